@@ -1,1 +1,32 @@
-//! placeholder
+//! One core: the interpreter of `ISA.md`, knowing nothing of the engine.
+//!
+//! Heads up! read `ISA.md` §1–§4 (DB001 §2–§3) first.
+//!
+//! | module | owns |
+//! | --- | --- |
+//! | [`time`] | [`Picos`], [`Femtojoules`] and the per-class [`CostTable`] |
+//! | [`core`](mod@crate::core) | [`Core`]: registers, stacks, RAM/ROM, [`Core::step`] |
+//!
+//! # How a core meets the world
+//!
+//! A core never calls out. When an opcode touches a port or the io register,
+//! [`Core::step`] returns [`Step::Port`] with a [`PortRequest`] and the core
+//! stays parked on that opcode; whoever drives it answers later with
+//! [`Core::complete_read`] or [`Core::complete_write`]. This is the resumable
+//! form of a bus trait: a trait method would have to return "not yet" anyway
+//! for a blocking rendezvous, and a returned request lets the engine answer it
+//! only once the global clock reaches the core's local time, which is what keeps
+//! io polling and multiport reads exact while cores run ahead between port
+//! accesses. Unit tests drive a core with a `Vec` of canned port words.
+//!
+//! ```text
+//!   engine ──step()──► Core ──Step::Retired(op)──► engine charges CostTable[op]
+//!                        └──Step::Port(req)──────► engine rendezvous ──complete_*()──► Core
+//! ```
+#![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
+
+pub mod core;
+pub mod time;
+
+pub use crate::core::{Core, PortRequest, ReadKind, Step, Trap};
+pub use time::{CostTable, Femtojoules, Picos};

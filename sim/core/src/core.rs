@@ -1,0 +1,603 @@
+//! [`Core`]: the registers, stacks and memory of one core, and the
+//! one-opcode-at-a-time interpreter.
+//!
+//! Heads up! read `ISA.md` §1 (registers, reset), §2 (word format), §3
+//! (opcodes, stack mechanics, `+*`, P9) and §4 (ports, port execution) first.
+//!
+//! Execution follows ISA.md §8: fetch the word at P (P increments unless it
+//! points into I/O space), run slots 0–3, refetch after slot 3 or after an
+//! opcode that ends the word; a taken `unext` restarts at slot 0 without a
+//! fetch.
+
+use crate::time::{CostTable, Picos};
+use s40_isa::addr::{incr, IO_REG};
+use s40_isa::{Bundle, Opcode, PortSet, Region, Word};
+
+const MASK: u32 = Word::MASK;
+const SIGN: u32 = Word::SIGN;
+const P9: u32 = 0x200;
+/// `slot` value meaning "fetch the next word first".
+const FETCH: u8 = 4;
+/// Where each of slots 0–2 starts in a word.
+const SHIFT: [u32; 3] = [13, 8, 3];
+
+/// What a pending port read is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReadKind {
+    /// A data read (`@b`, `@`, `@+`, `@p`): the word goes onto the stack.
+    Data,
+    /// An instruction fetch from a port (port execution, DB001 §3.3.2).
+    Fetch,
+}
+
+/// A request the core cannot finish alone. The core stays parked on it until
+/// the driver calls [`Core::complete_read`] or [`Core::complete_write`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PortRequest {
+    /// Read one word from any port of the set (several = multiport read).
+    Read {
+        /// Ports selected by the address.
+        ports: PortSet,
+        /// Data or an instruction word.
+        kind: ReadKind,
+    },
+    /// Write `value` to the ports of the set (several = multiport write).
+    Write {
+        /// Ports selected by the address.
+        ports: PortSet,
+        /// The word (T).
+        value: Word,
+    },
+    /// Read the io register; its status bits depend on the neighbours now.
+    IoRead,
+    /// Write the io register.
+    IoWrite(Word),
+}
+
+/// A fault: the core did something DB001 says may hang a node. The core stays
+/// where it was; a run that meets a trap cannot continue.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Trap {
+    /// Read, write or fetch at an I/O address with no meaning.
+    UndefinedIo {
+        /// The 9-bit address.
+        addr: u16,
+    },
+    /// A write into ROM.
+    RomWrite {
+        /// The 9-bit address.
+        addr: u16,
+    },
+}
+
+impl std::fmt::Display for Trap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Trap::UndefinedIo { addr } => write!(f, "access to undefined I/O address 0x{addr:03X}"),
+            Trap::RomWrite { addr } => write!(f, "write into ROM at 0x{addr:03X}"),
+        }
+    }
+}
+
+/// What one call of [`Core::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step {
+    /// The opcode ran to completion.
+    Retired(Opcode),
+    /// The core is parked on a port or io access.
+    Port(PortRequest),
+    /// The core faulted.
+    Trap(Trap),
+}
+
+/// Pending access: the request and the opcode that finishes with it (`None` for
+/// an instruction fetch).
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    req: PortRequest,
+    op: Option<Opcode>,
+}
+
+/// One core. See the module docs for the execution model.
+#[derive(Clone, Debug)]
+pub struct Core {
+    t: u32,
+    s: u32,
+    ds: [u32; 8],
+    dsp: usize,
+    r: u32,
+    rs: [u32; 8],
+    rsp: usize,
+    a: u32,
+    b: u32,
+    p: u32,
+    i: u32,
+    slot: u8,
+    carry: bool,
+    ram: [u32; 64],
+    rom: [u32; 64],
+    iaddr: u32,
+    pending: Option<Pending>,
+}
+
+impl Default for Core {
+    fn default() -> Self {
+        Core::new()
+    }
+}
+
+/// The ROM image s40 uses: every word is a slot-0 jump to `rdlu`, so code that
+/// calls into ROM idles waiting for a neighbour to send instructions.
+///
+/// [U] The 40C18's ROM contents are not public (ISA.md §6). What a GA144
+/// node does after reset or after `warm` is exactly this wait (PB001), and no
+/// s40 program calls ROM routines.
+pub fn rom_word() -> Word {
+    Bundle::new(&[Opcode::Jump], s40_isa::addr::RDLU as u32)
+        .map(|b| b.emit())
+        .unwrap_or(Word::ZERO)
+}
+
+impl Core {
+    /// A core in the simulator reset state of ISA.md §1: R, S, T and both
+    /// stacks 0x15555, A = 0, B = io, RAM all `call 0x0A9` (0x134A9), P = the
+    /// multiport-execute address (the core waits for code from any neighbour).
+    pub fn new() -> Core {
+        let rom = rom_word().get();
+        Core {
+            t: 0x15555,
+            s: 0x15555,
+            ds: [0x15555; 8],
+            dsp: 0,
+            r: 0x15555,
+            rs: [0x15555; 8],
+            rsp: 0,
+            a: 0,
+            b: IO_REG as u32,
+            p: s40_isa::addr::RDLU as u32,
+            i: 0,
+            slot: FETCH,
+            carry: false,
+            ram: [0x134A9; 64],
+            rom: [rom; 64],
+            iaddr: 0,
+            pending: None,
+        }
+    }
+
+    /// A reset core with `image` in RAM from address 0 and P = `entry`.
+    pub fn with_program(image: &[Word], entry: u16) -> Core {
+        let mut c = Core::new();
+        for (dst, w) in c.ram.iter_mut().zip(image) {
+            *dst = w.get();
+        }
+        c.p = entry as u32 & 0x3FF;
+        c
+    }
+
+    /// T.
+    pub fn t(&self) -> Word {
+        Word::masked(self.t)
+    }
+    /// S.
+    pub fn s(&self) -> Word {
+        Word::masked(self.s)
+    }
+    /// R.
+    pub fn r(&self) -> Word {
+        Word::masked(self.r)
+    }
+    /// A.
+    pub fn a(&self) -> Word {
+        Word::masked(self.a)
+    }
+    /// B (9 bits).
+    pub fn b(&self) -> u16 {
+        self.b as u16
+    }
+    /// P (10 bits, P9 = extended arithmetic).
+    pub fn p(&self) -> u16 {
+        self.p as u16
+    }
+    /// The carry latch of extended arithmetic.
+    pub fn carry(&self) -> bool {
+        self.carry
+    }
+    /// RAM word `i` (0..64).
+    pub fn ram(&self, i: usize) -> Word {
+        Word::masked(self.ram[i & 0x3F])
+    }
+    /// The data stack below S, top first (8 entries).
+    pub fn data_stack(&self) -> [Word; 8] {
+        std::array::from_fn(|k| Word::masked(self.ds[(self.dsp + 8 - k) & 7]))
+    }
+    /// The return stack below R, top first (8 entries).
+    pub fn return_stack(&self) -> [Word; 8] {
+        std::array::from_fn(|k| Word::masked(self.rs[(self.rsp + 8 - k) & 7]))
+    }
+    /// Address the current instruction word was fetched from (for mapping a
+    /// stopped core back to its source line).
+    pub fn word_addr(&self) -> u16 {
+        self.iaddr as u16
+    }
+    /// The request the core is parked on, if any.
+    pub fn pending(&self) -> Option<PortRequest> {
+        self.pending.map(|p| p.req)
+    }
+
+    fn push(&mut self, v: u32) {
+        self.dsp = (self.dsp + 1) & 7;
+        self.ds[self.dsp] = self.s;
+        self.s = self.t;
+        self.t = v;
+    }
+
+    fn pop(&mut self) -> u32 {
+        let v = self.t;
+        self.t = self.s;
+        self.s = self.ds[self.dsp];
+        self.dsp = (self.dsp + 7) & 7;
+        v
+    }
+
+    fn rpush(&mut self, v: u32) {
+        self.rsp = (self.rsp + 1) & 7;
+        self.rs[self.rsp] = self.r;
+        self.r = v;
+    }
+
+    fn rpop(&mut self) -> u32 {
+        let v = self.r;
+        self.r = self.rs[self.rsp];
+        self.rsp = (self.rsp + 7) & 7;
+        v
+    }
+
+    /// Move past the opcode in the current slot.
+    fn next_slot(&mut self) {
+        self.slot += 1;
+    }
+
+    fn park(&mut self, req: PortRequest, op: Option<Opcode>) -> Step {
+        self.pending = Some(Pending { req, op });
+        Step::Port(req)
+    }
+
+    /// Start a read at `addr`: memory answers at once, a port parks the core.
+    fn read_at(&mut self, addr: u32, op: Opcode) -> Result<u32, Step> {
+        match Region::of(addr) {
+            Region::Ram(i) => Ok(self.ram[i]),
+            Region::Rom(i) => Ok(self.rom[i]),
+            Region::Ports(ports) => Err(self.park(PortRequest::Read { ports, kind: ReadKind::Data }, Some(op))),
+            Region::Io => Err(self.park(PortRequest::IoRead, Some(op))),
+            Region::Undefined(addr) => Err(Step::Trap(Trap::UndefinedIo { addr })),
+        }
+    }
+
+    /// Start a write of T at `addr`.
+    fn write_at(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
+        match Region::of(addr) {
+            Region::Ram(i) => {
+                self.ram[i] = self.t;
+                Ok(())
+            }
+            Region::Rom(_) => Err(Step::Trap(Trap::RomWrite { addr: (addr & 0x1FF) as u16 })),
+            Region::Ports(ports) => {
+                let value = Word::masked(self.t);
+                Err(self.park(PortRequest::Write { ports, value }, Some(op)))
+            }
+            Region::Io => Err(self.park(PortRequest::IoWrite(Word::masked(self.t)), Some(op))),
+            Region::Undefined(addr) => Err(Step::Trap(Trap::UndefinedIo { addr })),
+        }
+    }
+
+    /// The effects a read opcode has once its word `v` is known.
+    fn finish_read(&mut self, op: Opcode, v: u32, from_port: bool) {
+        match op {
+            Opcode::FetchP if !from_port => self.p = incr(self.p) & 0x3FF,
+            Opcode::FetchPlus if !from_port => self.a = incr(self.a) & MASK,
+            _ => {}
+        }
+        self.push(v);
+        self.next_slot();
+    }
+
+    /// The effects a write opcode has once its word is taken.
+    fn finish_write(&mut self, op: Opcode, to_port: bool) {
+        match op {
+            Opcode::StoreP if !to_port => self.p = incr(self.p) & 0x3FF,
+            Opcode::StorePlus if !to_port => self.a = incr(self.a) & MASK,
+            _ => {}
+        }
+        self.pop();
+        self.next_slot();
+    }
+
+    /// Finish the pending read with `w`. Returns the opcode that retires with
+    /// it, or `None` when the read was an instruction fetch.
+    ///
+    /// Calling it with no read pending does nothing and returns `None`.
+    pub fn complete_read(&mut self, w: Word) -> Option<Opcode> {
+        let pending = self.pending.take()?;
+        match (pending.req, pending.op) {
+            (PortRequest::Read { kind: ReadKind::Fetch, .. }, _) => {
+                self.i = w.get();
+                self.iaddr = self.p;
+                self.slot = 0;
+                None
+            }
+            (PortRequest::Read { .. } | PortRequest::IoRead, Some(op)) => {
+                self.finish_read(op, w.get(), true);
+                Some(op)
+            }
+            _ => {
+                self.pending = Some(pending);
+                None
+            }
+        }
+    }
+
+    /// Finish the pending write. Returns the opcode that retires with it
+    /// (`None` when no write was pending).
+    pub fn complete_write(&mut self) -> Option<Opcode> {
+        let pending = self.pending.take()?;
+        match (pending.req, pending.op) {
+            (PortRequest::Write { .. } | PortRequest::IoWrite(_), Some(op)) => {
+                self.finish_write(op, true);
+                Some(op)
+            }
+            _ => {
+                self.pending = Some(pending);
+                None
+            }
+        }
+    }
+
+    /// Fetch the word at P. `Err` carries the step to report when the fetch
+    /// parks or traps.
+    fn fetch(&mut self) -> Result<(), Step> {
+        let w = match Region::of(self.p) {
+            Region::Ram(i) => self.ram[i],
+            Region::Rom(i) => self.rom[i],
+            Region::Ports(ports) => {
+                return Err(self.park(PortRequest::Read { ports, kind: ReadKind::Fetch }, None));
+            }
+            Region::Io | Region::Undefined(_) => {
+                return Err(Step::Trap(Trap::UndefinedIo { addr: (self.p & 0x1FF) as u16 }));
+            }
+        };
+        self.i = w;
+        self.iaddr = self.p;
+        self.p = incr(self.p) & 0x3FF;
+        self.slot = 0;
+        Ok(())
+    }
+
+    /// Jump target for the address opcode in `slot` of the current word.
+    fn dest(&self, slot: u8) -> u32 {
+        let field = self.i & [0x3FF, 0xFF, 0x7][slot as usize];
+        Bundle::destination(slot as usize, field, self.p)
+    }
+
+    /// Run one opcode (fetching first when the current word is finished).
+    #[inline]
+    pub fn step(&mut self) -> Step {
+        if let Some(p) = self.pending {
+            return Step::Port(p.req);
+        }
+        if self.slot == FETCH {
+            if let Err(step) = self.fetch() {
+                return step;
+            }
+        }
+        let slot = self.slot;
+        let x = self.i ^ Word::XOR;
+        let code = if slot == 3 { (x & 7) << 2 } else { (x >> SHIFT[slot as usize]) & 0x1F };
+        let op = Opcode::ALL[code as usize];
+        match self.exec(op, slot) {
+            Ok(()) => Step::Retired(op),
+            Err(step) => step,
+        }
+    }
+
+    /// Run opcodes until one needs a port or io access or traps, or until the
+    /// local time `now` passes `limit`. Each retired opcode adds its cost to
+    /// `now` and one to `counts[code]`. Returns the step that stopped the run
+    /// (`Retired` means the limit was reached).
+    #[inline]
+    pub fn run(&mut self, costs: &CostTable, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
+        let mut t = now.0;
+        let result = loop {
+            match self.step() {
+                Step::Retired(op) => {
+                    let c = op.code() as usize;
+                    t += costs.time[c].0;
+                    counts[c] += 1;
+                    if t > limit.0 {
+                        break Step::Retired(op);
+                    }
+                }
+                other => break other,
+            }
+        };
+        *now = Picos(t);
+        result
+    }
+
+    fn exec(&mut self, op: Opcode, slot: u8) -> Result<(), Step> {
+        use Opcode::*;
+        match op {
+            Ret => {
+                self.p = self.rpop() & 0x3FF;
+                self.slot = FETCH;
+            }
+            Ex => {
+                let p = self.p;
+                self.p = self.r & 0x3FF;
+                self.r = p;
+                self.slot = FETCH;
+            }
+            Jump => {
+                self.p = self.dest(slot);
+                self.slot = FETCH;
+            }
+            Call => {
+                let d = self.dest(slot);
+                self.rpush(self.p);
+                self.p = d;
+                self.slot = FETCH;
+            }
+            Unext => {
+                if self.r == 0 {
+                    self.rpop();
+                    self.next_slot();
+                } else {
+                    self.r = (self.r - 1) & MASK;
+                    self.slot = 0;
+                }
+            }
+            Next => {
+                if self.r == 0 {
+                    self.rpop();
+                } else {
+                    self.r = (self.r - 1) & MASK;
+                    self.p = self.dest(slot);
+                }
+                self.slot = FETCH;
+            }
+            If => {
+                if self.t == 0 {
+                    self.p = self.dest(slot);
+                }
+                self.slot = FETCH;
+            }
+            MinusIf => {
+                if self.t & SIGN == 0 {
+                    self.p = self.dest(slot);
+                }
+                self.slot = FETCH;
+            }
+            FetchP => {
+                let v = self.read_at(self.p, op)?;
+                self.finish_read(op, v, false);
+            }
+            FetchPlus | Fetch => {
+                let v = self.read_at(self.a, op)?;
+                self.finish_read(op, v, false);
+            }
+            FetchB => {
+                let v = self.read_at(self.b, op)?;
+                self.finish_read(op, v, false);
+            }
+            StoreP => {
+                self.write_at(self.p, op)?;
+                self.finish_write(op, false);
+            }
+            StorePlus | Store => {
+                self.write_at(self.a, op)?;
+                self.finish_write(op, false);
+            }
+            StoreB => {
+                self.write_at(self.b, op)?;
+                self.finish_write(op, false);
+            }
+            MulStep => {
+                self.mul_step();
+                self.next_slot();
+            }
+            TwoStar => {
+                self.t = (self.t << 1) & MASK;
+                self.next_slot();
+            }
+            TwoSlash => {
+                self.t = (self.t >> 1) | (self.t & SIGN);
+                self.next_slot();
+            }
+            Inv => {
+                self.t = !self.t & MASK;
+                self.next_slot();
+            }
+            Add => {
+                let sum = self.s + self.t + u32::from(self.extended() && self.carry);
+                if self.extended() {
+                    self.carry = sum >> 18 != 0;
+                }
+                self.pop();
+                self.t = sum & MASK;
+                self.next_slot();
+            }
+            And => {
+                let v = self.s & self.t;
+                self.pop();
+                self.t = v;
+                self.next_slot();
+            }
+            Xor => {
+                let v = self.s ^ self.t;
+                self.pop();
+                self.t = v;
+                self.next_slot();
+            }
+            Drop => {
+                self.pop();
+                self.next_slot();
+            }
+            Dup => {
+                self.push(self.t);
+                self.next_slot();
+            }
+            FromR => {
+                let v = self.rpop();
+                self.push(v);
+                self.next_slot();
+            }
+            Over => {
+                self.push(self.s);
+                self.next_slot();
+            }
+            A => {
+                self.push(self.a);
+                self.next_slot();
+            }
+            Nop => self.next_slot(),
+            ToR => {
+                let v = self.pop();
+                self.rpush(v);
+                self.next_slot();
+            }
+            BStore => {
+                self.b = self.pop() & 0x1FF;
+                self.next_slot();
+            }
+            AStore => {
+                self.a = self.pop();
+                self.next_slot();
+            }
+        }
+        Ok(())
+    }
+
+    fn extended(&self) -> bool {
+        self.p & P9 != 0
+    }
+
+    /// `+*` exactly as DB001 §2.3.3 (ISA.md §3): T:A is one 36-bit register.
+    fn mul_step(&mut self) {
+        if self.a & 1 == 0 {
+            self.a = (self.a >> 1) | ((self.t & 1) << 17);
+            self.t = (self.t >> 1) | (self.t & SIGN);
+        } else {
+            let sext = |v: u32| v | ((v & SIGN) << 1);
+            let cin = u32::from(self.extended() && self.carry);
+            let sum19 = (sext(self.s) + sext(self.t) + cin) & 0x7FFFF;
+            if self.extended() {
+                self.carry = (self.s + self.t + cin) >> 18 != 0;
+            }
+            self.a = ((sum19 & 1) << 17) | (self.a >> 1);
+            self.t = sum19 >> 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
