@@ -1,0 +1,586 @@
+//! The packer: tokens to words, following the packing rules in the crate docs.
+
+use crate::error::{AsmError, AsmErrorKind, AsmErrors};
+use crate::lex::{tokens, Token};
+use crate::program::{Program, WordKind, RAM_WORDS};
+use s40_isa::addr::{incr, IO_REG};
+use s40_isa::{Bundle, Opcode, PortSet, Word};
+use std::collections::BTreeMap;
+
+/// Names the caller supplies: constants and symbolic ports (a port name
+/// mapped to its address for this core's position). Both assemble as literals.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Symbols {
+    /// Named numbers.
+    pub constants: BTreeMap<String, i64>,
+    /// Named port addresses.
+    pub ports: BTreeMap<String, u16>,
+}
+
+/// Assemble `src` (named `file` in errors). Returns every error found, in
+/// source order, or the program.
+pub fn assemble(file: &str, src: &str, symbols: &Symbols) -> Result<Program, AsmErrors> {
+    let mut asm = Asm::new(file, symbols);
+    for name in symbols.constants.keys().chain(symbols.ports.keys()) {
+        if is_reserved(name) {
+            asm.errors.push(AsmError { file: file.to_string(), at: None, kind: AsmErrorKind::ReservedName(name.clone()) });
+        }
+    }
+    let (toks, open) = tokens(src);
+    if let Some(at) = open {
+        asm.error(at, AsmErrorKind::UnclosedComment);
+    }
+    asm.run(&toks);
+    asm.finish(src)
+}
+
+/// The word being filled.
+#[derive(Debug)]
+struct Cur {
+    addr: usize,
+    ops: Vec<Opcode>,
+    field: u32,
+    lits: Vec<Lit>,
+    line: u32,
+}
+
+#[derive(Debug)]
+enum Lit {
+    Value(Word),
+    Label(String, (u32, u32)),
+}
+
+/// A jump whose target is not known yet.
+#[derive(Debug)]
+struct Fixup {
+    addr: usize,
+    slot: usize,
+    p_next: u32,
+    dest: Option<u32>,
+    label: Option<String>,
+    at: (u32, u32),
+}
+
+#[derive(Debug)]
+enum Ctl {
+    Begin(usize),
+    For(usize),
+    If(usize),
+    Else(usize),
+}
+
+/// How a jump names its target.
+enum Target {
+    Known(u32),
+    Label(String),
+    Later,
+}
+
+struct Asm<'s> {
+    file: String,
+    symbols: &'s Symbols,
+    errors: Vec<AsmError>,
+    words: Vec<Option<Word>>,
+    kinds: Vec<Option<WordKind>>,
+    lines: Vec<Option<u32>>,
+    lc: usize,
+    cur: Option<Cur>,
+    labels: BTreeMap<String, u16>,
+    fixups: Vec<Fixup>,
+    lit_fixups: Vec<(usize, String, (u32, u32))>,
+    ctl: Vec<(Ctl, String, (u32, u32))>,
+    last_call: Option<usize>,
+}
+
+fn parse_number(text: &str) -> Option<i64> {
+    let (neg, body) = match text.strip_prefix('-') {
+        Some(rest) => (true, rest),
+        None => (false, text),
+    };
+    let v = if let Some(hex) = body.strip_prefix("0x").or_else(|| body.strip_prefix("0X")) {
+        i64::from_str_radix(hex, 16).ok()?
+    } else if let Some(bin) = body.strip_prefix("0b") {
+        i64::from_str_radix(bin, 2).ok()?
+    } else if !body.is_empty() && body.bytes().all(|b| b.is_ascii_digit()) {
+        body.parse().ok()?
+    } else {
+        return None;
+    };
+    Some(if neg { -v } else { v })
+}
+
+/// Words of the dialect itself, which caller symbols may not reuse.
+const DIRECTIVES: [&str; 19] = [
+    ":", ";", "org", "'", "jump", "call", "{", "}", ",", "begin", "again", "until", "-until", "for", "next",
+    "unext", "if", "-if", "then",
+];
+
+/// True when `name` is an opcode, a port, a directive or `else`.
+pub fn is_reserved(name: &str) -> bool {
+    DIRECTIVES.contains(&name) || name == "else" || Opcode::from_name(name).is_some() || port_addr(name).is_some()
+}
+
+/// Port names as literals: single ports, multiports and `io`.
+fn port_addr(name: &str) -> Option<u16> {
+    if name == "io" {
+        return Some(IO_REG);
+    }
+    PortSet::from_name(name).map(PortSet::addr)
+}
+
+impl<'s> Asm<'s> {
+    fn new(file: &str, symbols: &'s Symbols) -> Asm<'s> {
+        Asm {
+            file: file.to_string(),
+            symbols,
+            errors: vec![],
+            words: vec![],
+            kinds: vec![],
+            lines: vec![],
+            lc: 0,
+            cur: None,
+            labels: BTreeMap::new(),
+            fixups: vec![],
+            lit_fixups: vec![],
+            ctl: vec![],
+            last_call: None,
+        }
+    }
+
+    fn error(&mut self, at: (u32, u32), kind: AsmErrorKind) {
+        self.errors.push(AsmError { file: self.file.clone(), at: Some(at), kind });
+    }
+
+    fn put(&mut self, addr: usize, w: Word, kind: WordKind, line: u32) {
+        if addr >= self.words.len() {
+            self.words.resize(addr + 1, None);
+            self.kinds.resize(addr + 1, None);
+            self.lines.resize(addr + 1, None);
+        }
+        if self.words[addr].is_some() {
+            self.errors.push(AsmError { file: self.file.clone(), at: Some((line, 1)), kind: AsmErrorKind::Overlap(addr) });
+        }
+        self.words[addr] = Some(w);
+        self.kinds[addr] = Some(kind);
+        self.lines[addr] = Some(line);
+    }
+
+    /// The open word, opening one at the location counter if needed.
+    fn open(&mut self, line: u32) -> &mut Cur {
+        let lc = self.lc;
+        self.cur.get_or_insert_with(|| Cur { addr: lc, ops: vec![], field: 0, lits: vec![], line })
+    }
+
+    /// P after fetching the open word and reading its literals so far.
+    fn p_next(cur: &Cur) -> u32 {
+        (0..=cur.lits.len()).fold(cur.addr as u32, |p, _| incr(p))
+    }
+
+    /// Finish the open word: pad with `.`, store it and its literals.
+    fn close(&mut self) {
+        let Some(mut cur) = self.cur.take() else { return };
+        let ends_in_address = cur.ops.last().is_some_and(|o| o.takes_address());
+        while cur.ops.len() < 4 && !ends_in_address {
+            cur.ops.push(Opcode::Nop);
+        }
+        let word = match Bundle::new(&cur.ops, cur.field) {
+            Ok(b) => b.emit(),
+            Err(e) => {
+                self.error((cur.line, 1), AsmErrorKind::Encode(e));
+                Word::ZERO
+            }
+        };
+        self.put(cur.addr, word, WordKind::Code, cur.line);
+        self.lc = cur.addr + 1 + cur.lits.len();
+        for (i, lit) in cur.lits.into_iter().enumerate() {
+            let addr = cur.addr + 1 + i;
+            match lit {
+                Lit::Value(w) => self.put(addr, w, WordKind::Literal, cur.line),
+                Lit::Label(name, at) => {
+                    self.put(addr, Word::ZERO, WordKind::Literal, cur.line);
+                    self.lit_fixups.push((addr, name, at));
+                }
+            }
+        }
+    }
+
+    /// A boundary: close the open word and forget any tail-call candidate.
+    fn boundary(&mut self) {
+        self.close();
+        self.last_call = None;
+    }
+
+    /// Make room for `op` in the open word and put it there.
+    fn place(&mut self, op: Opcode, line: u32) {
+        self.last_call = None;
+        if self.open(line).ops.len() == 3 && !op.fits_slot3() {
+            self.open(line).ops.push(Opcode::Nop);
+            self.close();
+        }
+        self.open(line).ops.push(op);
+    }
+
+    /// Close the open word when it is full or its last opcode ends it.
+    fn settle(&mut self) {
+        if let Some(cur) = &self.cur {
+            if cur.ops.len() == 4 || cur.ops.last().is_some_and(|o| o.ends_word()) {
+                self.close();
+            }
+        }
+    }
+
+    fn op(&mut self, op: Opcode, line: u32) {
+        self.place(op, line);
+        self.settle();
+    }
+
+    fn literal(&mut self, lit: Lit, line: u32) {
+        self.place(Opcode::FetchP, line);
+        self.open(line).lits.push(lit);
+        self.settle();
+    }
+
+    fn number_literal(&mut self, v: i64, t: &Token<'_>) {
+        match Word::from_i64(v) {
+            Some(w) => self.literal(Lit::Value(w), t.line),
+            None => self.error((t.line, t.col), AsmErrorKind::NumberTooWide(t.text.to_string())),
+        }
+    }
+
+    /// Emit an address opcode; returns the address of the word it went into
+    /// and, for a forward target, the fixup index.
+    fn branch(&mut self, op: Opcode, target: Target, t: &Token<'_>) -> (usize, Option<usize>) {
+        let at = (t.line, t.col);
+        loop {
+            let cur = self.open(t.line);
+            let slot = cur.ops.len();
+            if slot == 3 {
+                cur.ops.push(Opcode::Nop);
+                self.close();
+                continue;
+            }
+            let p_next = Self::p_next(cur);
+            match &target {
+                Target::Known(dest) => match Bundle::field_for(slot, *dest, p_next) {
+                    Some(field) => {
+                        let addr = cur.addr;
+                        cur.ops.push(op);
+                        cur.field = field;
+                        self.close();
+                        return (addr, None);
+                    }
+                    None if slot == 0 => {
+                        let addr = cur.addr;
+                        self.error(at, AsmErrorKind::TargetOutOfRange(*dest));
+                        return (addr, None);
+                    }
+                    None => self.close(),
+                },
+                Target::Label(_) | Target::Later if slot >= 2 => self.close(),
+                Target::Label(_) | Target::Later => {
+                    let addr = cur.addr;
+                    cur.ops.push(op);
+                    let label = match &target {
+                        Target::Label(name) => Some(name.clone()),
+                        _ => None,
+                    };
+                    self.fixups.push(Fixup { addr, slot, p_next, dest: None, label, at });
+                    self.close();
+                    return (addr, Some(self.fixups.len() - 1));
+                }
+            }
+        }
+    }
+
+    fn call(&mut self, op: Opcode, target: Target, t: &Token<'_>) {
+        self.last_call = None;
+        let (addr, _) = self.branch(op, target, t);
+        if op == Opcode::Call {
+            self.last_call = Some(addr);
+        }
+    }
+
+    /// The label, port, constant or number a directive argument names.
+    fn resolve(&self, text: &str) -> Option<Target> {
+        if let Some(v) = parse_number(text) {
+            return Some(Target::Known(v as u32));
+        }
+        if let Some(a) = port_addr(text).or_else(|| self.symbols.ports.get(text).copied()) {
+            return Some(Target::Known(a as u32));
+        }
+        if let Some(&v) = self.symbols.constants.get(text) {
+            return Some(Target::Known(v as u32));
+        }
+        Some(match self.labels.get(text) {
+            Some(&a) => Target::Known(a as u32),
+            None => Target::Label(text.to_string()),
+        })
+    }
+
+    fn run(&mut self, toks: &[Token<'_>]) {
+        let mut i = 0;
+        while i < toks.len() {
+            let t = &toks[i];
+            let at = (t.line, t.col);
+            let next = toks.get(i + 1);
+            i += 1;
+            if let Some(v) = parse_number(t.text) {
+                if next.is_some_and(|n| n.text == ",") {
+                    i += 1;
+                    self.boundary();
+                    match Word::from_i64(v) {
+                        Some(w) => self.put(self.lc, w, WordKind::Data, t.line),
+                        None => self.error(at, AsmErrorKind::NumberTooWide(t.text.to_string())),
+                    }
+                    self.lc += 1;
+                } else {
+                    self.number_literal(v, t);
+                }
+                continue;
+            }
+            match t.text {
+                ":" | "org" | "'" | "jump" | "call" => {
+                    let Some(arg) = next else {
+                        self.error(at, AsmErrorKind::MissingArgument(t.text.to_string()));
+                        continue;
+                    };
+                    i += 1;
+                    self.directive(t, arg);
+                }
+                "{" => {
+                    let close = toks[i..].iter().position(|x| x.text == "}");
+                    let Some(len) = close else {
+                        self.error(at, AsmErrorKind::Unclosed("{".into()));
+                        return;
+                    };
+                    self.raw_word(t, &toks[i..i + len]);
+                    i += len + 1;
+                }
+                ";" => {
+                    if let (Some(addr), None) = (self.last_call, &self.cur) {
+                        let b = Bundle::parse(self.words[addr].unwrap_or(Word::ZERO));
+                        let mut ops = b.ops().to_vec();
+                        if let Some(last) = ops.last_mut() {
+                            *last = Opcode::Jump;
+                        }
+                        if let Ok(nb) = Bundle::new(&ops, b.field()) {
+                            self.words[addr] = Some(nb.emit());
+                        }
+                        self.last_call = None;
+                    } else {
+                        self.op(Opcode::Ret, t.line);
+                    }
+                }
+                "begin" => {
+                    self.boundary();
+                    self.ctl.push((Ctl::Begin(self.lc), t.text.into(), at));
+                }
+                "again" | "until" | "-until" => {
+                    let op = match t.text {
+                        "again" => Opcode::Jump,
+                        "until" => Opcode::If,
+                        _ => Opcode::MinusIf,
+                    };
+                    match self.ctl.pop() {
+                        Some((Ctl::Begin(a), ..)) => {
+                            self.last_call = None;
+                            self.branch(op, Target::Known(a as u32), t);
+                        }
+                        other => self.unmatched(other, t, "begin"),
+                    }
+                }
+                "for" => {
+                    self.op(Opcode::ToR, t.line);
+                    self.boundary();
+                    self.ctl.push((Ctl::For(self.lc), t.text.into(), at));
+                }
+                "next" => match self.ctl.pop() {
+                    Some((Ctl::For(a), ..)) => {
+                        self.last_call = None;
+                        self.branch(Opcode::Next, Target::Known(a as u32), t);
+                    }
+                    other => self.unmatched(other, t, "for"),
+                },
+                "unext" => match self.ctl.pop() {
+                    Some((Ctl::For(a), ..)) => {
+                        let same_word = self.cur.as_ref().is_some_and(|c| c.addr == a);
+                        if !same_word {
+                            self.error(at, AsmErrorKind::UnextBodyTooLong);
+                        }
+                        self.op(Opcode::Unext, t.line);
+                    }
+                    other => self.unmatched(other, t, "for"),
+                },
+                "if" | "-if" => {
+                    let op = if t.text == "if" { Opcode::If } else { Opcode::MinusIf };
+                    self.last_call = None;
+                    if let (_, Some(f)) = self.branch(op, Target::Later, t) {
+                        self.ctl.push((Ctl::If(f), t.text.into(), at));
+                    }
+                }
+                "else" => match self.ctl.pop() {
+                    Some((Ctl::If(f), ..)) => {
+                        self.last_call = None;
+                        let (_, skip) = self.branch(Opcode::Jump, Target::Later, t);
+                        self.boundary();
+                        self.fixups[f].dest = Some(self.lc as u32);
+                        if let Some(s) = skip {
+                            self.ctl.push((Ctl::Else(s), t.text.into(), at));
+                        }
+                    }
+                    other => self.unmatched(other, t, "if"),
+                },
+                "then" => match self.ctl.pop() {
+                    Some((Ctl::If(f) | Ctl::Else(f), ..)) => {
+                        self.boundary();
+                        self.fixups[f].dest = Some(self.lc as u32);
+                    }
+                    other => self.unmatched(other, t, "if"),
+                },
+                "," => self.error(at, AsmErrorKind::MissingArgument(",".into())),
+                name => self.name(name, t),
+            }
+        }
+    }
+
+    fn unmatched(&mut self, popped: Option<(Ctl, String, (u32, u32))>, t: &Token<'_>, expected: &'static str) {
+        if let Some(entry) = popped {
+            self.ctl.push(entry);
+        }
+        self.error((t.line, t.col), AsmErrorKind::Unmatched { word: t.text.to_string(), expected });
+    }
+
+    fn directive(&mut self, t: &Token<'_>, arg: &Token<'_>) {
+        let at = (t.line, t.col);
+        match t.text {
+            ":" => {
+                self.boundary();
+                if self.labels.insert(arg.text.to_string(), self.lc as u16).is_some() {
+                    self.error((arg.line, arg.col), AsmErrorKind::DuplicateLabel(arg.text.to_string()));
+                }
+            }
+            "org" => {
+                self.boundary();
+                match parse_number(arg.text) {
+                    Some(n) if (0..RAM_WORDS as i64).contains(&n) => self.lc = n as usize,
+                    Some(n) => self.error((arg.line, arg.col), AsmErrorKind::OrgOutOfRange(n)),
+                    None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
+                }
+            }
+            "'" => match self.labels.get(arg.text) {
+                Some(&a) => self.literal(Lit::Value(Word::masked(a as u32)), t.line),
+                None => self.literal(Lit::Label(arg.text.to_string(), (arg.line, arg.col)), t.line),
+            },
+            _ => {
+                let op = if t.text == "jump" { Opcode::Jump } else { Opcode::Call };
+                match self.resolve(arg.text) {
+                    Some(Target::Known(d)) if d > 0x3FF => self.error(at, AsmErrorKind::TargetOutOfRange(d)),
+                    Some(target) => self.call(op, target, arg),
+                    None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
+                }
+            }
+        }
+    }
+
+    /// `{ op op … [field] }`: one word exactly as written.
+    fn raw_word(&mut self, t: &Token<'_>, body: &[Token<'_>]) {
+        self.boundary();
+        let mut ops = vec![];
+        let mut field = 0;
+        for x in body {
+            match (Opcode::from_name(x.text), parse_number(x.text)) {
+                (Some(op), _) => ops.push(op),
+                (None, Some(v)) if ops.last().is_some_and(|o| o.takes_address()) => field = v as u32,
+                _ => self.error((x.line, x.col), AsmErrorKind::UnknownWord(x.text.to_string())),
+            }
+        }
+        match Bundle::new(&ops, field) {
+            Ok(b) => self.put(self.lc, b.emit(), WordKind::Code, t.line),
+            Err(e) => self.error((t.line, t.col), AsmErrorKind::Encode(e)),
+        }
+        self.lc += 1;
+    }
+
+    fn name(&mut self, name: &str, t: &Token<'_>) {
+        if let Some(op) = Opcode::from_name(name) {
+            if op.takes_address() {
+                self.error((t.line, t.col), AsmErrorKind::UnknownWord(name.to_string()));
+            } else {
+                self.op(op, t.line);
+            }
+            return;
+        }
+        if let Some(a) = port_addr(name).or_else(|| self.symbols.ports.get(name).copied()) {
+            self.literal(Lit::Value(Word::masked(a as u32)), t.line);
+            return;
+        }
+        if let Some(&v) = self.symbols.constants.get(name) {
+            self.number_literal(v, t);
+            return;
+        }
+        let target = match self.labels.get(name) {
+            Some(&a) => Target::Known(a as u32),
+            None => Target::Label(name.to_string()),
+        };
+        self.call(Opcode::Call, target, t);
+    }
+
+    fn finish(mut self, src: &str) -> Result<Program, AsmErrors> {
+        self.close();
+        for (ctl, word, at) in std::mem::take(&mut self.ctl) {
+            let _ = ctl;
+            self.error(at, AsmErrorKind::Unclosed(word));
+        }
+        for f in std::mem::take(&mut self.fixups) {
+            let dest = match (&f.label, f.dest) {
+                (_, Some(d)) => d,
+                (Some(name), None) => match self.labels.get(name) {
+                    Some(&a) => a as u32,
+                    None => {
+                        self.error(f.at, AsmErrorKind::UnknownWord(name.clone()));
+                        continue;
+                    }
+                },
+                (None, None) => continue,
+            };
+            let Some(field) = Bundle::field_for(f.slot, dest, f.p_next) else {
+                self.error(f.at, AsmErrorKind::TargetOutOfRange(dest));
+                continue;
+            };
+            let old = Bundle::parse(self.words[f.addr].unwrap_or(Word::ZERO));
+            if let Ok(b) = Bundle::new(old.ops(), field) {
+                self.words[f.addr] = Some(b.emit());
+            }
+        }
+        for (addr, name, at) in std::mem::take(&mut self.lit_fixups) {
+            match self.labels.get(&name) {
+                Some(&a) => self.words[addr] = Some(Word::masked(a as u32)),
+                None => self.error(at, AsmErrorKind::UnknownWord(name)),
+            }
+        }
+        if self.words.len() > RAM_WORDS {
+            self.errors.push(AsmError {
+                file: self.file.clone(),
+                at: None,
+                kind: AsmErrorKind::OverBudget { needs: self.words.len(), budget: RAM_WORDS },
+            });
+        }
+        if !self.errors.is_empty() {
+            self.errors.sort_by_key(|e| e.at.unwrap_or((u32::MAX, 0)));
+            return Err(AsmErrors(self.errors));
+        }
+        let entry = self.labels.get("main").copied().unwrap_or(0);
+        Ok(Program {
+            name: self.file,
+            words: self.words,
+            kinds: self.kinds,
+            lines: self.lines,
+            entry,
+            labels: self.labels,
+            source: src.to_string(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;
