@@ -1,1 +1,60 @@
-//! placeholder
+//! The `s40` command line. The binary's `main` only calls [`main`].
+//!
+//! | module | owns |
+//! | --- | --- |
+//! | [`args`] | clap definitions (raw arguments, no loading) |
+//! | [`commands`] | each subcommand: load, check, run, print |
+//! | [`summary`] | the text summary of a run |
+//! | [`logging`] | tracing setup, log lines stamped with simulation time |
+//! | [`embedded`] | the demo built into the binary |
+//!
+//! Errors are `anyhow` here and only here; [`exit_code`] maps the library
+//! errors inside them to the documented exit codes.
+#![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
+
+pub mod args;
+pub mod commands;
+pub mod embedded;
+pub mod logging;
+pub mod summary;
+
+use s40_engine::SimError;
+use std::process::ExitCode;
+
+/// Exit code: success.
+pub const EXIT_OK: u8 = 0;
+/// Exit code: an internal failure (a bug) or an output write failure.
+pub const EXIT_FAILURE: u8 = 1;
+/// Exit code: bad input (arguments, JSON, programs, placement, files).
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code: the run deadlocked.
+pub const EXIT_DEADLOCK: u8 = 3;
+/// Exit code: the run reached its step limit.
+pub const EXIT_STEP_LIMIT: u8 = 4;
+/// Exit code: a core trapped (undefined I/O address, ROM write).
+pub const EXIT_TRAP: u8 = 5;
+
+/// The exit code for an error.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    match e.downcast_ref::<SimError>() {
+        Some(SimError::Deadlock(_)) => EXIT_DEADLOCK,
+        Some(SimError::StepLimit { .. }) => EXIT_STEP_LIMIT,
+        Some(SimError::Trap { .. }) => EXIT_TRAP,
+        Some(_) => EXIT_FAILURE,
+        None if e.downcast_ref::<commands::OutputError>().is_some() => EXIT_FAILURE,
+        None => EXIT_BAD_INPUT,
+    }
+}
+
+/// Parse arguments, run, print any error as one message, return the exit code.
+pub fn main() -> ExitCode {
+    let args = <args::Cli as clap::Parser>::parse();
+    logging::init(args.verbose);
+    match commands::dispatch(args) {
+        Ok(()) => ExitCode::from(EXIT_OK),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}

@@ -1,1 +1,65 @@
-//! placeholder
+//! The chip and its discrete-event engine.
+//!
+//! Heads up! read `ISA.md` §4 (ports) and §8 (execution, time) first.
+//!
+//! | module | owns |
+//! | --- | --- |
+//! | [`grid`] | [`CoreId`], [`Side`], [`Grid`], the port parity rule |
+//! | [`profile`] | [`ChipProfile`]: grid, I/O cores, class costs, step, power |
+//! | [`build`] | [`ChipBuilder`]: cores, programs and devices, checked, to a [`Simulation`] |
+//! | [`sim`] | [`Simulation::run`]: the event loop, rendezvous, io status, deadlock |
+//! | [`event`] | [`SimEvent`], [`Observer`], the event-stream [`Fingerprint`] |
+//! | [`stats`] | [`ChipReport`], [`CoreReport`]: what a run measured |
+//! | [`error`] | [`BuildError`], [`SimError`], [`DeadlockReport`] |
+//!
+//! ```text
+//!   ChipProfile ─┐
+//!   CoreSetup ───┼─► ChipBuilder::build() ─► Simulation ─run()─► Finished + ChipReport
+//!   DeviceSetup ─┘        (all checks here)       │ SimEvent
+//!                                                 ▼
+//!                                              Observer (reports, tracing)
+//! ```
+//!
+//! # How time advances
+//!
+//! Cores are actors, not threads. A core runs ahead on its own local clock
+//! through every opcode that touches only its registers and RAM (the
+//! interpreter's [`s40_core::Core::run`]); the engine hears from it only when it
+//! reaches a port or io access, which becomes an *arrival event* at the core's
+//! local time. Arrivals are handled in global time order, so whenever an
+//! arrival is handled, every core's state at that instant is known exactly:
+//! a neighbour is either parked on an earlier arrival or still computing.
+//! That makes rendezvous, multiport reads and io status polling exact while
+//! the hot loop never touches the event queue.
+//!
+//! A rendezvous completes at max(writer arrival, reader arrival) + the
+//! profile's memory-class cost; both sides resume then. Waiting is suspended
+//! time, charged leakage only.
+//!
+//! # Ordering contract
+//!
+//! Events are handled in order of (time, sequence number), where the sequence
+//! number counts every event posted since the run began: equal-time events come
+//! out first-posted, first-handled. At time 0 the cores start in id order. A
+//! multiport read served by several writers at once takes the first of
+//! right, down, left, up. Nothing reads the wall clock or a random source, so
+//! the same inputs give the same event stream, the same [`Fingerprint`], the
+//! same counts and the same output bytes.
+#![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
+
+pub mod build;
+pub mod error;
+pub mod event;
+pub mod grid;
+pub mod profile;
+pub mod sim;
+pub mod stats;
+
+pub use build::{ChipBuilder, CoreSetup, DeviceKind, DeviceSetup, SourceMap};
+pub use error::{BlockedCore, BuildError, DeadlockReport, SimError};
+pub use event::{Endpoint, Fingerprint, NoObserver, Observer, SimEvent};
+pub use grid::{CoreId, Grid, Side};
+pub use profile::{ChipProfile, ProfileError};
+pub use s40_core::{Femtojoules, Picos};
+pub use sim::{Finished, SinkLog, Simulation};
+pub use stats::{ChipReport, CoreReport, DeviceReport};

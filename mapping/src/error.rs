@@ -1,0 +1,55 @@
+//! [`MapError`]: why a run file or placement was refused, with file and key.
+
+use thiserror::Error;
+
+/// A refused input. Nothing has run and nothing was written.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum MapError {
+    /// JSON that does not fit the schema; `path` is the failing key.
+    #[error("{file}: `{path}`: {message}")]
+    Schema {
+        /// The file.
+        file: String,
+        /// Key path, e.g. `cores[1].program`.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value the schema allows but the chip cannot take.
+    #[error("{file}: `{key}`: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// Key path.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A program file that could not be read.
+    #[error("{file}: `{key}`: cannot read {path}: {source}")]
+    Read {
+        /// The run file.
+        file: String,
+        /// Key path of the reference.
+        key: String,
+        /// The program path.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A program that did not assemble (every error, one per line).
+    #[error("{0}")]
+    Asm(#[from] s40_asm::AsmErrors),
+    /// The profile was refused.
+    #[error("{0}")]
+    Profile(#[from] s40_engine::ProfileError),
+    /// The chip builder refused the result.
+    #[error("{file}: {source}")]
+    Build {
+        /// The run file.
+        file: String,
+        /// Why.
+        source: s40_engine::BuildError,
+    },
+}

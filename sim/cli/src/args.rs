@@ -1,0 +1,72 @@
+//! Command-line arguments (clap derive). Validation of their contents happens
+//! when the commands load files, not here.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+const AFTER_HELP: &str = "\
+Examples:
+  s40 run                              run the built-in demo
+  s40 run scenarios/demo/run.json      run a run file
+  s40 run scenarios/demo/run.json --json --profile s40c18-db001
+  s40 asm programs/demo/square.fs --port in=right --port out=left
+  s40 disasm words.txt                 words (hex) back to source
+  s40 isa                              the opcode table
+
+Exit codes:
+  0 success   1 internal or output failure   2 bad input
+  3 deadlock  4 step limit reached           5 a core trapped";
+
+/// s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip.
+#[derive(Debug, Parser)]
+#[command(name = "s40", version, about, after_help = AFTER_HELP)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug, -vvv every transfer); RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a run file (default: the built-in demo) and print a summary.
+    #[command(after_help = "Examples:\n  s40 run\n  s40 run scenarios/demo/run.json --json\n  s40 run my.json --profile s40c18-db001 --step-limit 1000000")]
+    Run {
+        /// The run file; without it, the built-in demo runs.
+        file: Option<PathBuf>,
+        /// Print the report as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Override the run file's chip profile (a built-in name or a JSON file).
+        #[arg(long)]
+        profile: Option<String>,
+        /// Override the run file's step limit.
+        #[arg(long)]
+        step_limit: Option<u64>,
+    },
+    /// Assemble a program and print its listing and size.
+    #[command(after_help = "Examples:\n  s40 asm programs/demo/pass.fs --port in=right --port out=left\n  s40 asm pe.fs --const width=384 --words")]
+    Asm {
+        /// The program.
+        file: PathBuf,
+        /// A constant, NAME=VALUE (repeatable).
+        #[arg(long = "const", value_name = "NAME=VALUE")]
+        constants: Vec<String>,
+        /// A symbolic port, NAME=PORT with PORT a port name or address (repeatable).
+        #[arg(long = "port", value_name = "NAME=PORT")]
+        ports: Vec<String>,
+        /// Print only the words, one hex word a line (what `s40 disasm` reads).
+        #[arg(long)]
+        words: bool,
+    },
+    /// Disassemble hex words (whitespace-separated) into source the assembler reads back.
+    Disasm {
+        /// The file of hex words.
+        file: PathBuf,
+    },
+    /// Print the opcode table.
+    Isa,
+}

@@ -1,0 +1,173 @@
+//! The subcommands: load, check, run, print.
+
+use crate::args::{Cli, Command};
+use crate::embedded::{Embedded, DEMO_NAME, DEMO_RUN};
+use crate::logging::{set_time, TraceEvents};
+use crate::summary;
+use anyhow::{bail, Context, Result};
+use s40_asm::{assemble, disassemble, Symbols};
+use s40_engine::{ChipProfile, NoObserver, SimError};
+use s40_isa::{Opcode, PortSet, Word};
+use s40_mapping::{load_run, ProgramSource};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Writing to stdout failed (exit code 1, not bad input).
+#[derive(Debug)]
+pub struct OutputError(pub std::io::Error);
+
+impl std::fmt::Display for OutputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write output: {}", self.0)
+    }
+}
+
+impl std::error::Error for OutputError {}
+
+/// Reads program files relative to the run file's folder.
+#[derive(Debug)]
+struct Files {
+    base: PathBuf,
+}
+
+impl ProgramSource for Files {
+    fn read(&self, path: &str) -> std::io::Result<String> {
+        std::fs::read_to_string(self.base.join(path))
+    }
+}
+
+fn out(text: &str) -> Result<()> {
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes()).and_then(|_| o.flush()).map_err(|e| OutputError(e).into())
+}
+
+/// Run the parsed command.
+pub fn dispatch(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run { file, json, profile, step_limit } => run(file.as_deref(), json, profile, step_limit, cli.verbose),
+        Command::Asm { file, constants, ports, words } => asm(&file, &constants, &ports, words),
+        Command::Disasm { file } => disasm(&file),
+        Command::Isa => out(&isa_table()),
+    }
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+fn run(file: Option<&Path>, json: bool, profile: Option<String>, step_limit: Option<u64>, verbose: u8) -> Result<()> {
+    let (name, text, files): (String, String, Box<dyn ProgramSource>) = match file {
+        Some(path) => {
+            let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            (path.display().to_string(), read(path)?, Box::new(Files { base }))
+        }
+        None => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded)),
+    };
+    let mut loaded = load_run(&name, &text, files.as_ref())?;
+    if let Some(p) = profile {
+        let prof = if ChipProfile::builtin_names().any(|n| n == p) {
+            ChipProfile::builtin(&p)?
+        } else {
+            ChipProfile::from_json(&p, &read(Path::new(&p))?)?
+        };
+        loaded.builder = loaded.builder.with_profile(prof);
+    }
+    if let Some(n) = step_limit {
+        loaded.builder = loaded.builder.step_limit(n);
+    }
+    let mut sim = loaded.builder.build().map_err(|source| s40_mapping::MapError::Build { file: name.clone(), source })?;
+    tracing::info!(target: "s40::run", file = %name, profile = %sim.profile().name, "start");
+    let result = if verbose >= 3 { sim.run(&mut TraceEvents) } else { sim.run(&mut NoObserver) };
+    let report = sim.report();
+    set_time(report.end_ps);
+    tracing::info!(target: "s40::run", steps = report.steps, fingerprint = %report.fingerprint, "end");
+    let status = match &result {
+        Ok(_) => "finished".to_string(),
+        Err(SimError::Deadlock(_)) => "stopped: deadlock".to_string(),
+        Err(SimError::StepLimit { .. }) => "stopped: step limit".to_string(),
+        Err(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("error")),
+    };
+    let text = if json {
+        let sinks = result.as_ref().map(|f| f.sinks.clone()).unwrap_or_default();
+        summary::json(&name, &status, &report, &sinks)?
+    } else {
+        summary::text(&name, &status, &report, &loaded.roles, result.as_ref().ok())
+    };
+    out(&text)?;
+    result.map(|_| ()).map_err(Into::into)
+}
+
+/// Parse `NAME=VALUE` pairs.
+fn pairs<'a>(items: &'a [String], what: &str) -> Result<Vec<(&'a str, &'a str)>> {
+    items
+        .iter()
+        .map(|s| s.split_once('=').with_context(|| format!("--{what} `{s}`: expected NAME=VALUE")))
+        .collect()
+}
+
+fn parse_int(s: &str) -> Option<i64> {
+    match s.strip_prefix("0x") {
+        Some(h) => i64::from_str_radix(h, 16).ok(),
+        None => s.parse().ok(),
+    }
+}
+
+fn asm(file: &Path, constants: &[String], ports: &[String], words: bool) -> Result<()> {
+    let src = read(file)?;
+    let mut symbols = Symbols::default();
+    for (k, v) in pairs(constants, "const")? {
+        let n = parse_int(v).with_context(|| format!("--const {k}={v}: `{v}` is not a number"))?;
+        symbols.constants.insert(k.to_string(), n);
+    }
+    for (k, v) in pairs(ports, "port")? {
+        let addr = PortSet::from_name(v)
+            .map(PortSet::addr)
+            .or_else(|| parse_int(v).map(|n| n as u16))
+            .with_context(|| format!("--port {k}={v}: `{v}` is not a port name or address"))?;
+        symbols.ports.insert(k.to_string(), addr);
+    }
+    let p = assemble(&file.display().to_string(), &src, &symbols)?;
+    if words {
+        let text: String = p.image().iter().map(|w| format!("{:05X}\n", w.get())).collect();
+        out(&text)
+    } else {
+        out(&p.listing())
+    }
+}
+
+fn disasm(file: &Path) -> Result<()> {
+    let text = read(file)?;
+    let mut words = vec![];
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('\\').next().unwrap_or("");
+        for tok in line.split_whitespace() {
+            let v = u32::from_str_radix(tok.trim_start_matches("0x"), 16)
+                .ok()
+                .and_then(Word::new)
+                .with_context(|| format!("{}:{}: `{tok}` is not an 18-bit hex word", file.display(), n + 1))?;
+            words.push(v);
+        }
+    }
+    if words.is_empty() {
+        bail!("{}: no words", file.display());
+    }
+    out(&disassemble(&words))
+}
+
+/// The opcode table, from the ISA definition.
+pub fn isa_table() -> String {
+    let mut s = String::from("code  name   old    class    slot3  address  effect\n");
+    for op in Opcode::ALL {
+        s.push_str(&format!(
+            "0x{:02X}  {:<6} {:<6} {:<8} {:<6} {:<8} {}\n",
+            op.code(),
+            op.name(),
+            op.old_name().unwrap_or(""),
+            op.class().name(),
+            if op.fits_slot3() { "yes" } else { "" },
+            if op.takes_address() { "yes" } else { "" },
+            op.summary()
+        ));
+    }
+    s
+}

@@ -1,0 +1,155 @@
+//! Building a chip: programs on cores and devices on edge ports, every check
+//! done here so that a [`Simulation`] that exists can run.
+
+use crate::error::BuildError;
+use crate::grid::{CoreId, Side};
+use crate::profile::ChipProfile;
+use crate::sim::Simulation;
+use s40_core::Picos;
+use s40_isa::Word;
+
+/// Source line of each RAM word, for reports that point at code.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SourceMap {
+    /// The program file.
+    pub file: String,
+    /// Line number and text of the word at each address.
+    pub lines: Vec<Option<(u32, String)>>,
+}
+
+impl SourceMap {
+    /// "file:line `text`" for the word at `addr`, if known.
+    pub fn describe(&self, addr: u16) -> Option<String> {
+        if addr & 0x180 != 0 {
+            return None;
+        }
+        let (line, text) = self.lines.get(addr as usize & 0x3F)?.as_ref()?;
+        Some(format!("{}:{line} `{text}`", self.file))
+    }
+}
+
+/// A program for one core.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CoreSetup {
+    /// Where it runs.
+    pub core: CoreId,
+    /// Its role name (reports use it).
+    pub role: String,
+    /// RAM from address 0 (at most 64 words).
+    pub image: Vec<Word>,
+    /// Starting P.
+    pub entry: u16,
+    /// Where each word came from.
+    pub source: Option<SourceMap>,
+}
+
+/// What a device does.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum DeviceKind {
+    /// Offers `words` in order; word k is ready at `start + k × interval`
+    /// (interval = bits per word / bit rate; 0 = all ready at once).
+    Source {
+        /// The stream.
+        words: Vec<Word>,
+        /// Time between words.
+        interval: Picos,
+        /// When word 0 is ready.
+        start: Picos,
+    },
+    /// Takes words, at most one per `interval`, and logs them with their times.
+    Sink {
+        /// Least time between words (0 = no limit).
+        interval: Picos,
+    },
+}
+
+/// A device on an outward port of an I/O-capable edge core.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DeviceSetup {
+    /// Name (reports and errors use it).
+    pub name: String,
+    /// The core it is wired to.
+    pub core: CoreId,
+    /// The outward side of that core.
+    pub side: Side,
+    /// What it does.
+    pub kind: DeviceKind,
+}
+
+/// Collects a chip's programs and devices; [`ChipBuilder::build`] checks them.
+#[derive(Clone, Debug)]
+pub struct ChipBuilder {
+    pub(crate) profile: ChipProfile,
+    pub(crate) cores: Vec<CoreSetup>,
+    pub(crate) devices: Vec<DeviceSetup>,
+    pub(crate) step_limit: u64,
+}
+
+impl ChipBuilder {
+    /// A chip of `profile` with no programs; cores without one wait for code
+    /// on all ports, as after reset. The step limit defaults to 10^10 steps.
+    pub fn new(profile: ChipProfile) -> ChipBuilder {
+        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000 }
+    }
+
+    /// Put a program on a core.
+    pub fn core(mut self, setup: CoreSetup) -> ChipBuilder {
+        self.cores.push(setup);
+        self
+    }
+
+    /// Attach a device.
+    pub fn device(mut self, setup: DeviceSetup) -> ChipBuilder {
+        self.devices.push(setup);
+        self
+    }
+
+    /// Use `profile` instead of the one given to [`ChipBuilder::new`].
+    pub fn with_profile(mut self, profile: ChipProfile) -> ChipBuilder {
+        self.profile = profile;
+        self
+    }
+
+    /// Stop a run whose time passes `steps` reporting steps.
+    pub fn step_limit(mut self, steps: u64) -> ChipBuilder {
+        self.step_limit = steps;
+        self
+    }
+
+    /// Check everything and make the simulation.
+    pub fn build(self) -> Result<Simulation, BuildError> {
+        let grid = self.profile.grid;
+        let mut taken = vec![None::<&str>; grid.len()];
+        for c in &self.cores {
+            if !grid.contains(c.core) {
+                return Err(BuildError::CoreOutsideGrid { role: c.role.clone(), core: c.core, cores: grid.len() });
+            }
+            if let Some(other) = taken[c.core.0 as usize] {
+                return Err(BuildError::CoreTaken { core: c.core, first: other.to_string(), second: c.role.clone() });
+            }
+            taken[c.core.0 as usize] = Some(&c.role);
+            if c.image.len() > 64 {
+                return Err(BuildError::ProgramTooLarge { role: c.role.clone(), words: c.image.len() });
+            }
+        }
+        let mut used = std::collections::HashMap::new();
+        for d in &self.devices {
+            if !grid.contains(d.core) {
+                return Err(BuildError::DeviceOutsideGrid { device: d.name.clone(), core: d.core });
+            }
+            if !grid.is_edge(d.core) {
+                return Err(BuildError::DeviceOnInnerCore { device: d.name.clone(), core: grid.label(d.core) });
+            }
+            if !self.profile.is_io_core(d.core) {
+                return Err(BuildError::NotIoCore { device: d.name.clone(), core: grid.label(d.core) });
+            }
+            if !grid.is_outward(d.core, d.side) {
+                return Err(BuildError::InwardPort { device: d.name.clone(), core: grid.label(d.core), side: d.side });
+            }
+            if let Some(other) = used.insert((d.core, d.side), d.name.clone()) {
+                return Err(BuildError::PortTaken { first: other, second: d.name.clone(), core: grid.label(d.core), side: d.side });
+            }
+        }
+        Ok(Simulation::new(self))
+    }
+}

@@ -1,0 +1,177 @@
+//! Errors: refusing to build a chip, and the ways a run can end badly.
+
+use crate::grid::{CoreId, Side};
+use s40_core::{Picos, Trap};
+use std::fmt;
+use thiserror::Error;
+
+/// Why a chip was not built. Nothing has run.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum BuildError {
+    /// A program placed on a core the grid does not have.
+    #[error("role `{role}`: core {core} is outside the grid (cores 0..{cores})")]
+    CoreOutsideGrid {
+        /// The role.
+        role: String,
+        /// The core asked for.
+        core: CoreId,
+        /// Cores in the grid.
+        cores: usize,
+    },
+    /// Two programs on one core.
+    #[error("core {core} is given to both `{first}` and `{second}`")]
+    CoreTaken {
+        /// The core.
+        core: CoreId,
+        /// The first role.
+        first: String,
+        /// The second role.
+        second: String,
+    },
+    /// A RAM image over 64 words.
+    #[error("role `{role}`: needs {words} words, a core has 64")]
+    ProgramTooLarge {
+        /// The role.
+        role: String,
+        /// Its size.
+        words: usize,
+    },
+    /// A device on a core the grid does not have.
+    #[error("device `{device}`: core {core} is outside the grid")]
+    DeviceOutsideGrid {
+        /// The device.
+        device: String,
+        /// The core asked for.
+        core: CoreId,
+    },
+    /// A device on a core with no outward side.
+    #[error("device `{device}`: core {core} is an inner core; devices attach to edge cores")]
+    DeviceOnInnerCore {
+        /// The device.
+        device: String,
+        /// The core.
+        core: String,
+    },
+    /// A device on an edge core the profile does not list as I/O-capable.
+    #[error("device `{device}`: core {core} has no I/O in this profile")]
+    NotIoCore {
+        /// The device.
+        device: String,
+        /// The core.
+        core: String,
+    },
+    /// A device on a side that faces another core.
+    #[error("device `{device}`: the {side} side of core {core} faces another core, not the outside")]
+    InwardPort {
+        /// The device.
+        device: String,
+        /// The core.
+        core: String,
+        /// The side.
+        side: Side,
+    },
+    /// Two devices on one port.
+    #[error("devices `{first}` and `{second}` both use the {side} port of core {core}")]
+    PortTaken {
+        /// The first device.
+        first: String,
+        /// The second.
+        second: String,
+        /// The core.
+        core: String,
+        /// The side.
+        side: Side,
+    },
+}
+
+/// A core that can never move again, as a deadlock report lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BlockedCore {
+    /// The core.
+    pub core: CoreId,
+    /// "12 (x4,y1)".
+    pub label: String,
+    /// Role, or "(no program)".
+    pub role: String,
+    /// Ports it waits on, with their compass sides: "right (east)".
+    pub ports: String,
+    /// "read", "write" or "fetch".
+    pub dir: &'static str,
+    /// When it arrived.
+    pub since: Picos,
+    /// The same, in reporting steps.
+    pub since_steps: u64,
+    /// "pe.fs:12 `@b`" when the source is known.
+    pub site: Option<String>,
+}
+
+impl fmt::Display for BlockedCore {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "core {} `{}`: {} on {} since step {} ({})",
+            self.label, self.role, self.dir, self.ports, self.since_steps, self.since
+        )?;
+        if let Some(site) = &self.site {
+            write!(f, " at {site}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Every stuck core, and the cycles of the wait-for graph among them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DeadlockReport {
+    /// Stuck cores, by id.
+    pub blocked: Vec<BlockedCore>,
+    /// Each cycle as core ids, first id repeated at the end.
+    pub cycles: Vec<Vec<CoreId>>,
+}
+
+impl fmt::Display for DeadlockReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "deadlock: {} core(s) can never move", self.blocked.len())?;
+        for b in &self.blocked {
+            write!(f, "\n  {b}")?;
+        }
+        for c in &self.cycles {
+            let ids: Vec<String> = c.iter().map(|id| id.to_string()).collect();
+            write!(f, "\n  wait-for cycle: {}", ids.join(" -> "))?;
+        }
+        Ok(())
+    }
+}
+
+/// How a run ended badly. Each is fatal for the run: the simulation cannot
+/// continue, but its counters up to the stop stay readable.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// Nothing can run and no device can deliver, but some cores wait for a
+    /// partner that will never come. Fatal.
+    #[error("{0}")]
+    Deadlock(DeadlockReport),
+    /// Simulated time passed the step limit. Fatal.
+    #[error("step limit reached: {steps} steps ({time}) simulated without finishing")]
+    StepLimit {
+        /// The limit in steps.
+        steps: u64,
+        /// The limit as time.
+        time: Picos,
+    },
+    /// A core did something that may hang real hardware. Fatal.
+    #[error("core {label} `{role}` trapped at {time}: {trap}{}", site.as_ref().map(|s| format!(" at {s}")).unwrap_or_default())]
+    Trap {
+        /// "12 (x4,y1)".
+        label: String,
+        /// Role.
+        role: String,
+        /// What it did.
+        trap: Trap,
+        /// When.
+        time: Picos,
+        /// Source site, if known.
+        site: Option<String>,
+    },
+}

@@ -1,0 +1,237 @@
+//! Chip profiles: the grid, which cores may carry devices, and what each
+//! opcode class costs in time and energy.
+//!
+//! Heads up! read `ISA.md` §5 (timing, energy) and §6 (what is known of the
+//! 40C18) first.
+//!
+//! Two profiles are built in (JSON under `sim/engine/profiles/`):
+//!
+//! * `s40c18` (the default): one 1.6 ns step per executed opcode, as the
+//!   paper's vendor simulator counted ("each step of a generic instruction is
+//!   completed in about 1.6 ns", §3.1), and 10 pJ a step, which is 250 mW over
+//!   40 cores all active. It is the default because the paper's tables, the
+//!   yardstick of every scenario, are in these steps.
+//! * `s40c18-db001`: DB001's class timings and 4.5 mW active power.
+//!
+//! Choices marked [U] in ISA.md §6, made here and kept in the profile: the
+//! grid is 8 columns × 5 rows (ids 0–39 row by row from the lower left), all
+//! 22 edge cores may carry devices, and the SerDes cores are 1 and 31 (both
+//! on the edge in this layout, as in the paper's numbering).
+
+use crate::grid::{CoreId, Grid};
+use s40_core::{CostTable, Femtojoules, Picos};
+use s40_isa::Class;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Cost of one opcode of a class.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassCost {
+    /// Duration, picoseconds.
+    pub ps: u64,
+    /// Energy, femtojoules.
+    pub fj: u64,
+}
+
+/// Costs of the four classes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Classes {
+    /// Register, stack and arithmetic opcodes.
+    pub alu: ClassCost,
+    /// Memory and port opcodes; also the cost of a port transfer and of an
+    /// instruction fetched from a port.
+    pub memory: ClassCost,
+    /// Control transfers.
+    pub control: ClassCost,
+    /// `unext`.
+    pub unext: ClassCost,
+}
+
+/// A chip profile, as read from JSON.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct ChipProfile {
+    /// Schema version; must be 1.
+    pub version: u32,
+    /// Short name.
+    pub name: String,
+    /// What the profile models.
+    #[serde(default)]
+    pub description: String,
+    /// Array shape.
+    pub grid: Grid,
+    /// Cores whose outward ports may carry devices.
+    pub io_cores: Vec<CoreId>,
+    /// Cores with a SerDes link.
+    #[serde(default)]
+    pub serdes_cores: Vec<CoreId>,
+    /// Length of the reporting step, picoseconds.
+    pub step_ps: u64,
+    /// Chip power with every core active, mW (the "% of max" base).
+    pub max_power_mw: f64,
+    /// Opcode class costs.
+    pub classes: Classes,
+    /// Power of a suspended core, nanowatts.
+    pub suspended_nw: f64,
+}
+
+/// Why a profile was refused.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ProfileError {
+    /// Not valid JSON for the schema; `path` is the failing key.
+    #[error("{file}: `{path}`: {message}")]
+    Schema {
+        /// The file.
+        file: String,
+        /// Key path, e.g. `classes.alu.ps`.
+        path: String,
+        /// What serde said.
+        message: String,
+    },
+    /// A value the schema allows but the chip cannot have.
+    #[error("{file}: `{key}`: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// The key.
+        key: String,
+        /// Why.
+        message: String,
+    },
+    /// No built-in profile of that name.
+    #[error("no built-in profile `{0}` (built in: s40c18, s40c18-db001)")]
+    UnknownBuiltin(String),
+}
+
+const BUILTIN: [(&str, &str); 2] = [
+    ("s40c18", include_str!("../profiles/s40c18.json")),
+    ("s40c18-db001", include_str!("../profiles/s40c18-db001.json")),
+];
+
+impl ChipProfile {
+    /// The default profile, `s40c18`.
+    pub fn default_profile() -> ChipProfile {
+        ChipProfile::builtin("s40c18").unwrap_or_else(|e| unreachable!("built-in profile is valid: {e}"))
+    }
+
+    /// A built-in profile by name.
+    pub fn builtin(name: &str) -> Result<ChipProfile, ProfileError> {
+        let (_, text) = BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| ProfileError::UnknownBuiltin(name.to_string()))?;
+        ChipProfile::from_json(name, text)
+    }
+
+    /// Names of the built-in profiles.
+    pub fn builtin_names() -> impl Iterator<Item = &'static str> {
+        BUILTIN.iter().map(|(n, _)| *n)
+    }
+
+    /// Parse and check a profile; `file` names it in errors.
+    pub fn from_json(file: &str, text: &str) -> Result<ChipProfile, ProfileError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let p: ChipProfile = serde_path_to_error::deserialize(de).map_err(|e| ProfileError::Schema {
+            file: file.to_string(),
+            path: e.path().to_string(),
+            message: e.inner().to_string(),
+        })?;
+        p.check(file)?;
+        Ok(p)
+    }
+
+    fn check(&self, file: &str) -> Result<(), ProfileError> {
+        let bad = |key: &str, message: String| ProfileError::Invalid { file: file.to_string(), key: key.to_string(), message };
+        if self.version != 1 {
+            return Err(bad("version", format!("version {} is not supported (1 is)", self.version)));
+        }
+        if self.grid.is_empty() || self.grid.len() > 4096 {
+            return Err(bad("grid", format!("{} cores: a grid has 1 to 4096", self.grid.len())));
+        }
+        for (i, id) in self.io_cores.iter().enumerate() {
+            if !self.grid.contains(*id) {
+                return Err(bad(&format!("io-cores[{i}]"), format!("core {id} is outside the {}-core grid", self.grid.len())));
+            }
+            if !self.grid.is_edge(*id) {
+                return Err(bad(&format!("io-cores[{i}]"), format!("core {id} is not on the edge")));
+            }
+        }
+        for (i, id) in self.serdes_cores.iter().enumerate() {
+            if !self.grid.contains(*id) {
+                return Err(bad(&format!("serdes-cores[{i}]"), format!("core {id} is outside the grid")));
+            }
+        }
+        if self.step_ps == 0 {
+            return Err(bad("step-ps", "must be above 0".into()));
+        }
+        if !(self.max_power_mw > 0.0) {
+            return Err(bad("max-power-mw", "must be above 0".into()));
+        }
+        if !(self.suspended_nw >= 0.0) {
+            return Err(bad("suspended-nw", "must be 0 or more".into()));
+        }
+        Ok(())
+    }
+
+    /// Cost of `class`.
+    pub fn class(&self, class: Class) -> ClassCost {
+        match class {
+            Class::Alu => self.classes.alu,
+            Class::Memory => self.classes.memory,
+            Class::Control => self.classes.control,
+            Class::Unext => self.classes.unext,
+        }
+    }
+
+    /// The per-opcode cost table the interpreter charges from.
+    pub fn cost_table(&self) -> CostTable {
+        CostTable::from_classes(
+            Class::ALL.map(|c| Picos(self.class(c).ps)),
+            Class::ALL.map(|c| Femtojoules(self.class(c).fj)),
+        )
+    }
+
+    /// The reporting step.
+    pub fn step(&self) -> Picos {
+        Picos(self.step_ps)
+    }
+
+    /// True when `id` may carry devices.
+    pub fn is_io_core(&self, id: CoreId) -> bool {
+        self.io_cores.contains(&id)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_load() {
+        for name in ChipProfile::builtin_names() {
+            let p = ChipProfile::builtin(name).unwrap();
+            assert_eq!(p.grid.len(), 40);
+            assert_eq!(p.io_cores.len(), 22);
+        }
+        let p = ChipProfile::default_profile();
+        assert_eq!(p.cost_table().time[0x14], Picos(1600));
+        let d = ChipProfile::builtin("s40c18-db001").unwrap();
+        assert_eq!(d.cost_table(), CostTable::db001());
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let text = include_str!("../profiles/s40c18.json").replace("\"ps\": 1600, \"fj\": 10000 },\n    \"memory\"", "\"ps\": -1, \"fj\": 10000 },\n    \"memory\"");
+        let e = ChipProfile::from_json("p.json", &text).unwrap_err().to_string();
+        assert!(e.starts_with("p.json: `classes.alu.ps`: invalid value: integer `-1`"), "{e}");
+        let text = include_str!("../profiles/s40c18.json").replace("\"serdes-cores\"", "\"serdes\"");
+        let e = ChipProfile::from_json("p.json", &text).unwrap_err().to_string();
+        assert!(e.starts_with("p.json: `serdes`: unknown field `serdes`"), "{e}");
+        let text = include_str!("../profiles/s40c18.json").replace("[0, 1, 2,", "[9, 1, 2,");
+        let e = ChipProfile::from_json("p.json", &text).unwrap_err().to_string();
+        assert_eq!(e, "p.json: `io-cores[0]`: core 9 is not on the edge");
+    }
+}

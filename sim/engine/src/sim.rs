@@ -1,0 +1,706 @@
+//! The event loop: arrivals in time order, rendezvous, devices, io status,
+//! and the end of a run (finished, deadlocked, limited or trapped).
+//!
+//! Heads up! read the crate docs ("How time advances", "Ordering contract")
+//! and `ISA.md` §4 first.
+
+use crate::build::{ChipBuilder, DeviceKind, DeviceSetup, SourceMap};
+use crate::error::{BlockedCore, DeadlockReport, SimError};
+use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
+use crate::grid::{CoreId, Grid, Side};
+use crate::profile::ChipProfile;
+use crate::stats::ChipReport;
+use petgraph::graph::{DiGraph, NodeIndex};
+use s40_core::{Core, CostTable, Picos, PortRequest, ReadKind, Step};
+use s40_isa::{Port, PortSet, Word};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+
+/// What a port of a core is wired to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Link {
+    /// Nothing: an outward port with no device.
+    None,
+    /// A neighbouring core.
+    Core(u16),
+    /// A device, by index.
+    Device(u16),
+}
+
+/// A parked core: what it waits on and since when.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Wait {
+    pub(crate) since: Picos,
+    pub(crate) req: PortRequest,
+}
+
+/// One core in the engine.
+#[derive(Clone, Debug)]
+pub(crate) struct Node {
+    pub(crate) core: Core,
+    /// Local time: of the pending arrival while parked, else of the last opcode.
+    pub(crate) now: Picos,
+    pub(crate) wait: Option<Wait>,
+    pub(crate) counts: [u64; 32],
+    pub(crate) port_fetches: u64,
+    /// Suspended picoseconds by port: [read, write].
+    pub(crate) suspended: [[u64; 2]; 4],
+    /// Suspended picoseconds waiting for code on several ports (idle).
+    pub(crate) idle: u64,
+    pub(crate) words_in: [u64; 4],
+    pub(crate) words_out: [u64; 4],
+    pub(crate) io_written: u32,
+    pub(crate) links: [Link; 4],
+    pub(crate) role: Option<String>,
+    pub(crate) source: Option<SourceMap>,
+    pub(crate) past_limit: bool,
+}
+
+/// A device in the engine.
+#[derive(Clone, Debug)]
+pub(crate) struct Device {
+    pub(crate) setup: DeviceSetup,
+    pub(crate) core: u16,
+    pub(crate) port: Port,
+    /// Source: next word to offer.
+    pub(crate) next: usize,
+    /// Sink: earliest time it takes the next word.
+    pub(crate) free_at: Picos,
+    pub(crate) log: Vec<(Picos, Word)>,
+}
+
+impl Device {
+    fn ready_at(&self) -> Option<Picos> {
+        match &self.setup.kind {
+            DeviceKind::Source { words, interval, start } => {
+                (self.next < words.len()).then(|| Picos(start.0 + interval.0 * self.next as u64))
+            }
+            DeviceKind::Sink { .. } => Some(self.free_at),
+        }
+    }
+
+    fn is_source(&self) -> bool {
+        matches!(self.setup.kind, DeviceKind::Source { .. })
+    }
+}
+
+/// Words a sink collected.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SinkLog {
+    /// The device name.
+    pub name: String,
+    /// Each word with the time it arrived.
+    pub words: Vec<(Picos, Word)>,
+}
+
+/// A run that ended with every core idle or drained: waiting for input the
+/// sources have finished giving, or for code.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finished {
+    /// Time of the last activity.
+    pub end: Picos,
+    /// What the sinks got.
+    pub sinks: Vec<SinkLog>,
+    /// Sources that still held words nobody read: (name, words left).
+    pub undelivered: Vec<(String, usize)>,
+}
+
+/// A chip ready to run. Made by [`ChipBuilder::build`].
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    pub(crate) profile: ChipProfile,
+    pub(crate) costs: CostTable,
+    pub(crate) nodes: Vec<Node>,
+    pub(crate) devices: Vec<Device>,
+    heap: BinaryHeap<Reverse<(u64, u64, u32)>>,
+    seq: u64,
+    pub(crate) now: Picos,
+    limit: Picos,
+    step_limit: u64,
+    pub(crate) fingerprint: Fingerprint,
+    pub(crate) transfers: u64,
+    started: bool,
+}
+
+/// What handling an arrival decided.
+enum Outcome {
+    Done,
+    Stop(SimError),
+}
+
+impl Simulation {
+    pub(crate) fn new(b: ChipBuilder) -> Simulation {
+        let grid = b.profile.grid;
+        let mut nodes: Vec<Node> = grid
+            .ids()
+            .map(|id| Node {
+                core: Core::new(),
+                now: Picos::ZERO,
+                wait: None,
+                counts: [0; 32],
+                port_fetches: 0,
+                suspended: [[0; 2]; 4],
+                idle: 0,
+                words_in: [0; 4],
+                words_out: [0; 4],
+                io_written: 0x15555,
+                links: Port::ALL.map(|p| match grid.neighbour(id, grid.side_of(id, p)) {
+                    Some(n) => Link::Core(n.0),
+                    None => Link::None,
+                }),
+                role: None,
+                source: None,
+                past_limit: false,
+            })
+            .collect();
+        for c in b.cores {
+            let n = &mut nodes[c.core.0 as usize];
+            n.core = Core::with_program(&c.image, c.entry);
+            n.role = Some(c.role);
+            n.source = c.source;
+        }
+        let devices = b
+            .devices
+            .into_iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let port = grid.port_of(d.core, d.side);
+                nodes[d.core.0 as usize].links[port.index()] = Link::Device(i as u16);
+                Device { core: d.core.0, port, next: 0, free_at: Picos::ZERO, log: vec![], setup: d }
+            })
+            .collect();
+        let step = b.profile.step_ps;
+        Simulation {
+            costs: b.profile.cost_table(),
+            profile: b.profile,
+            nodes,
+            devices,
+            heap: BinaryHeap::new(),
+            seq: 0,
+            now: Picos::ZERO,
+            limit: Picos(b.step_limit.saturating_mul(step)),
+            step_limit: b.step_limit,
+            fingerprint: Fingerprint::default(),
+            transfers: 0,
+            started: false,
+        }
+    }
+
+    /// The profile the chip was built with.
+    pub fn profile(&self) -> &ChipProfile {
+        &self.profile
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> Grid {
+        self.profile.grid
+    }
+
+    /// The core at `id` (for tests and inspection).
+    pub fn core(&self, id: CoreId) -> &Core {
+        &self.nodes[id.0 as usize].core
+    }
+
+    /// Fingerprint of the transfers so far.
+    pub fn fingerprint(&self) -> Fingerprint {
+        self.fingerprint
+    }
+
+    /// Words moved so far (core-to-core and device transfers).
+    pub fn transfers(&self) -> u64 {
+        self.transfers
+    }
+
+    /// Counters so far, at the current time.
+    pub fn report(&self) -> ChipReport {
+        ChipReport::of(self)
+    }
+
+    fn post(&mut self, time: Picos, target: u32) {
+        self.heap.push(Reverse((time.0, self.seq, target)));
+        self.seq += 1;
+    }
+
+    /// Run a core from its local time to its next port access and post it.
+    fn resume<O: Observer>(&mut self, c: usize, _obs: &mut O) -> Outcome {
+        let node = &mut self.nodes[c];
+        match node.core.run(&self.costs, &mut node.now, self.limit, &mut node.counts) {
+            Step::Port(_) => {}
+            Step::Retired(_) => node.past_limit = true,
+            Step::Trap(trap) => {
+                let grid = self.profile.grid;
+                let node = &self.nodes[c];
+                return Outcome::Stop(SimError::Trap {
+                    label: grid.label(CoreId(c as u16)),
+                    role: node.role.clone().unwrap_or_else(|| "(no program)".into()),
+                    trap,
+                    time: node.now,
+                    site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr())),
+                });
+            }
+        }
+        let t = self.nodes[c].now;
+        self.post(t, c as u32);
+        Outcome::Done
+    }
+
+    /// Run until the chip is quiet, deadlocked, trapped or past the step limit.
+    pub fn run<O: Observer>(&mut self, obs: &mut O) -> Result<Finished, SimError> {
+        if !self.started {
+            self.started = true;
+            for c in 0..self.nodes.len() {
+                if let Outcome::Stop(e) = self.resume(c, obs) {
+                    return Err(e);
+                }
+            }
+        }
+        let ncores = self.nodes.len() as u32;
+        while let Some(Reverse((t, _, target))) = self.heap.pop() {
+            let t = Picos(t);
+            if t > self.limit {
+                self.now = self.limit;
+                return Err(SimError::StepLimit { steps: self.step_limit, time: self.limit });
+            }
+            self.now = t;
+            let outcome = if target < ncores {
+                self.arrive(target as usize, obs)
+            } else {
+                self.device_ready((target - ncores) as usize, obs)
+            };
+            if let Outcome::Stop(e) = outcome {
+                return Err(e);
+            }
+        }
+        self.finish()
+    }
+
+    /// Handle core `c` arriving at its pending request at `self.now`.
+    fn arrive<O: Observer>(&mut self, c: usize, obs: &mut O) -> Outcome {
+        let Some(req) = self.nodes[c].core.pending() else {
+            return Outcome::Done;
+        };
+        let now = self.now;
+        self.nodes[c].wait = Some(Wait { since: now, req });
+        match req {
+            PortRequest::IoRead => {
+                let v = self.io_status(c);
+                self.complete(c, now, Some(v), obs)
+            }
+            PortRequest::IoWrite(v) => {
+                self.nodes[c].io_written = v.get();
+                self.complete(c, now, None, obs)
+            }
+            PortRequest::Read { ports, .. } => {
+                if let Some((port, from)) = self.find_writer(c, ports) {
+                    self.transfer(from, &[(c, port)], now, obs)
+                } else {
+                    self.suspend(c, req, ports, obs);
+                    Outcome::Done
+                }
+            }
+            PortRequest::Write { ports, .. } => {
+                let readers = self.find_readers(c, ports);
+                if readers.is_empty() {
+                    self.suspend(c, req, ports, obs);
+                    Outcome::Done
+                } else {
+                    let port = readers[0].1;
+                    self.transfer((Endpoint::Core(CoreId(c as u16), port), c as u32), &readers, now, obs)
+                }
+            }
+        }
+    }
+
+    /// Park `c`, and wake it later if a device on one of its ports will be ready.
+    fn suspend<O: Observer>(&mut self, c: usize, request: PortRequest, ports: PortSet, obs: &mut O) {
+        obs.on_event(&SimEvent::Suspend { time: self.now, core: CoreId(c as u16), request });
+        for p in ports.iter() {
+            if let Link::Device(d) = self.nodes[c].links[p.index()] {
+                let dev = &self.devices[d as usize];
+                let wants = matches!(request, PortRequest::Read { .. }) == dev.is_source();
+                if let (true, Some(at)) = (wants, dev.ready_at()) {
+                    if at > self.now {
+                        let ncores = self.nodes.len() as u32;
+                        self.post(at, ncores + d as u32);
+                    }
+                }
+            }
+        }
+    }
+
+    /// A device's next word (or free slot) is ready: serve its core if it waits.
+    fn device_ready<O: Observer>(&mut self, d: usize, obs: &mut O) -> Outcome {
+        let dev = &self.devices[d];
+        let (c, port) = (dev.core as usize, dev.port);
+        let Some(wait) = self.nodes[c].wait else {
+            return Outcome::Done;
+        };
+        match wait.req {
+            PortRequest::Read { ports, .. } if ports.contains(port) && dev.is_source() => {
+                match self.find_writer(c, ports) {
+                    Some((p, from)) => self.transfer(from, &[(c, p)], self.now, obs),
+                    None => Outcome::Done,
+                }
+            }
+            PortRequest::Write { ports, .. } if ports.contains(port) && !dev.is_source() => {
+                let readers = self.find_readers(c, ports);
+                if readers.is_empty() {
+                    return Outcome::Done;
+                }
+                let first = readers[0].1;
+                self.transfer((Endpoint::Core(CoreId(c as u16), first), c as u32), &readers, self.now, obs)
+            }
+            _ => Outcome::Done,
+        }
+    }
+
+    /// The first partner (right, down, left, up) ready to write to `c` on `ports`.
+    /// Returns the port and the writer as (endpoint, node-or-device code).
+    fn find_writer(&self, c: usize, ports: PortSet) -> Option<(Port, (Endpoint, u32))> {
+        for p in ports.iter() {
+            match self.nodes[c].links[p.index()] {
+                Link::Core(n) => {
+                    if let Some(Wait { req: PortRequest::Write { ports: wp, .. }, .. }) = self.nodes[n as usize].wait {
+                        if wp.contains(p) {
+                            return Some((p, (Endpoint::Core(CoreId(n), p), n as u32)));
+                        }
+                    }
+                }
+                Link::Device(d) => {
+                    let dev = &self.devices[d as usize];
+                    if dev.is_source() && dev.ready_at().is_some_and(|t| t <= self.now) {
+                        return Some((p, (Endpoint::Device(d as usize), DEVICE | d as u32)));
+                    }
+                }
+                Link::None => {}
+            }
+        }
+        None
+    }
+
+    /// Every partner ready to read what `c` writes on `ports`.
+    fn find_readers(&self, c: usize, ports: PortSet) -> Vec<(usize, Port)> {
+        let mut out = vec![];
+        for p in ports.iter() {
+            match self.nodes[c].links[p.index()] {
+                Link::Core(n) => {
+                    if let Some(Wait { req: PortRequest::Read { ports: rp, .. }, .. }) = self.nodes[n as usize].wait {
+                        if rp.contains(p) {
+                            out.push((n as usize, p));
+                        }
+                    }
+                }
+                Link::Device(d) => {
+                    let dev = &self.devices[d as usize];
+                    if !dev.is_source() && dev.free_at <= self.now {
+                        out.push((DEVICE as usize | d as usize, p));
+                    }
+                }
+                Link::None => {}
+            }
+        }
+        out
+    }
+
+    /// Move the word from `from` to each reader, completing at `start` + the
+    /// memory-class cost, and resume every core involved.
+    fn transfer<O: Observer>(
+        &mut self,
+        from: (Endpoint, u32),
+        readers: &[(usize, Port)],
+        start: Picos,
+        obs: &mut O,
+    ) -> Outcome {
+        let done = start + Picos(self.profile.classes.memory.ps);
+        let (from_end, from_code) = from;
+        let value = match from_end {
+            Endpoint::Device(d) => {
+                let dev = &mut self.devices[d];
+                let DeviceKind::Source { words, .. } = &dev.setup.kind else { unreachable!("writer devices are sources") };
+                let v = words[dev.next];
+                dev.next += 1;
+                v
+            }
+            Endpoint::Core(..) => match self.nodes[from_code as usize].wait.map(|w| w.req) {
+                Some(PortRequest::Write { value, .. }) => value,
+                _ => Word::ZERO,
+            },
+        };
+        let mut to_resume = vec![];
+        if let Endpoint::Core(_, p) = from_end {
+            let w = from_code as usize;
+            for &(_, rp) in readers {
+                self.nodes[w].words_out[rp.index()] += 1;
+            }
+            self.settle(w, p, start, done);
+            to_resume.push(w);
+        }
+        for &(r, p) in readers {
+            let to = if r & DEVICE as usize != 0 {
+                let d = r & !(DEVICE as usize);
+                let dev = &mut self.devices[d];
+                dev.log.push((done, value));
+                if let DeviceKind::Sink { interval } = dev.setup.kind {
+                    dev.free_at = start + interval;
+                }
+                Endpoint::Device(d)
+            } else {
+                self.nodes[r].words_in[p.index()] += 1;
+                self.settle(r, p, start, done);
+                if let Some(op) = self.nodes[r].core.complete_read(value) {
+                    self.nodes[r].counts[op.code() as usize] += 1;
+                } else {
+                    self.nodes[r].port_fetches += 1;
+                }
+                to_resume.push(r);
+                Endpoint::Core(CoreId(r as u16), p)
+            };
+            self.fingerprint.transfer(done, from_end, to, value);
+            self.transfers += 1;
+            obs.on_event(&SimEvent::Transfer { start, done, from: from_end, to, value });
+        }
+        if let Endpoint::Core(..) = from_end {
+            let w = from_code as usize;
+            if let Some(op) = self.nodes[w].core.complete_write() {
+                self.nodes[w].counts[op.code() as usize] += 1;
+            }
+        }
+        for c in to_resume {
+            if let Outcome::Stop(e) = self.resume(c, obs) {
+                return Outcome::Stop(e);
+            }
+        }
+        Outcome::Done
+    }
+
+    /// Close a core's wait on `p`: book the suspended time and set its clock to `done`.
+    fn settle(&mut self, c: usize, p: Port, start: Picos, done: Picos) {
+        let node = &mut self.nodes[c];
+        if let Some(w) = node.wait.take() {
+            let waited = (start - w.since).0;
+            match w.req {
+                PortRequest::Read { ports, kind: ReadKind::Fetch } if ports.is_multi() => node.idle += waited,
+                PortRequest::Read { .. } => node.suspended[p.index()][0] += waited,
+                _ => node.suspended[p.index()][1] += waited,
+            }
+        }
+        node.now = done;
+    }
+
+    /// Finish an io access of `c` that needs no partner.
+    fn complete<O: Observer>(&mut self, c: usize, start: Picos, read: Option<Word>, obs: &mut O) -> Outcome {
+        let done = start + Picos(self.profile.classes.memory.ps);
+        let node = &mut self.nodes[c];
+        node.wait = None;
+        node.now = done;
+        let op = match read {
+            Some(v) => node.core.complete_read(v),
+            None => node.core.complete_write(),
+        };
+        if let Some(op) = op {
+            node.counts[op.code() as usize] += 1;
+        }
+        self.resume(c, obs)
+    }
+
+    /// The io register of `c` as read now (ISA.md §1.3): for each port with a
+    /// partner, bit r− is 0 while the partner reads and bit w is 1 while it
+    /// writes; every other bit reads back as the inverse of the last value
+    /// written.
+    fn io_status(&self, c: usize) -> Word {
+        // (r- bit, w bit) for right, down, left, up.
+        const BITS: [(u32, u32); 4] = [(16, 15), (14, 13), (12, 11), (10, 9)];
+        let node = &self.nodes[c];
+        let mut v = !node.io_written & Word::MASK;
+        for p in Port::ALL {
+            let (rbit, wbit) = BITS[p.index()];
+            let (reading, writing) = match node.links[p.index()] {
+                Link::None => continue,
+                Link::Core(n) => match self.nodes[n as usize].wait.map(|w| w.req) {
+                    Some(PortRequest::Read { ports, .. }) if ports.contains(p) => (true, false),
+                    Some(PortRequest::Write { ports, .. }) if ports.contains(p) => (false, true),
+                    _ => (false, false),
+                },
+                Link::Device(d) => {
+                    let dev = &self.devices[d as usize];
+                    let ready = dev.ready_at().is_some_and(|t| t <= self.now);
+                    if dev.is_source() { (false, ready) } else { (ready, false) }
+                }
+            };
+            v &= !((1 << rbit) | (1 << wbit));
+            if !reading {
+                v |= 1 << rbit;
+            }
+            if writing {
+                v |= 1 << wbit;
+            }
+        }
+        Word::masked(v)
+    }
+
+    /// The queue is empty: decide between a finished run and a deadlock.
+    fn finish(&mut self) -> Result<Finished, SimError> {
+        let end = self.end_time();
+        self.now = end;
+        let n = self.nodes.len();
+        // A reader is drained when every partner it could hear from is an
+        // exhausted source or a drained reader (least fixpoint).
+        let mut drained = vec![false; n];
+        loop {
+            let mut changed = false;
+            for c in 0..n {
+                if drained[c] {
+                    continue;
+                }
+                let Some(Wait { req: PortRequest::Read { ports, kind: ReadKind::Data }, .. }) = self.nodes[c].wait else {
+                    continue;
+                };
+                let all = ports.iter().all(|p| match self.nodes[c].links[p.index()] {
+                    Link::Device(d) => self.devices[d as usize].is_source() && self.devices[d as usize].ready_at().is_none(),
+                    Link::Core(m) => drained[m as usize],
+                    Link::None => false,
+                });
+                if all {
+                    drained[c] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let stuck: Vec<usize> = (0..n)
+            .filter(|&c| match self.nodes[c].wait.map(|w| w.req) {
+                Some(PortRequest::Read { kind: ReadKind::Fetch, .. }) | None => false,
+                Some(_) => !drained[c],
+            })
+            .collect();
+        let deadlock = (!stuck.is_empty()).then(|| self.deadlock_report(&stuck));
+        // Book the time every parked core has waited up to the end.
+        for c in 0..n {
+            if let Some(w) = self.nodes[c].wait {
+                let waited = (end - w.since).0;
+                let node = &mut self.nodes[c];
+                match w.req {
+                    PortRequest::Read { ports, kind } => {
+                        let first = ports.iter().next().unwrap_or(Port::Right);
+                        if kind == ReadKind::Fetch && ports.is_multi() {
+                            node.idle += waited;
+                        } else {
+                            node.suspended[first.index()][0] += waited;
+                        }
+                    }
+                    PortRequest::Write { ports, .. } => {
+                        let first = ports.iter().next().unwrap_or(Port::Right);
+                        node.suspended[first.index()][1] += waited;
+                    }
+                    _ => {}
+                }
+                node.wait = Some(Wait { since: end, req: w.req });
+            }
+        }
+        if let Some(report) = deadlock {
+            return Err(SimError::Deadlock(report));
+        }
+        let sinks = self
+            .devices
+            .iter()
+            .filter(|d| !d.is_source())
+            .map(|d| SinkLog { name: d.setup.name.clone(), words: d.log.clone() })
+            .collect();
+        let undelivered = self
+            .devices
+            .iter()
+            .filter_map(|d| match &d.setup.kind {
+                DeviceKind::Source { words, .. } if d.next < words.len() => Some((d.setup.name.clone(), words.len() - d.next)),
+                _ => None,
+            })
+            .collect();
+        Ok(Finished { end, sinks, undelivered })
+    }
+
+    /// Time of the last thing that happened.
+    pub(crate) fn end_time(&self) -> Picos {
+        let cores = self.nodes.iter().map(|n| n.wait.map_or(n.now, |w| w.since));
+        let devs = self.devices.iter().filter_map(|d| d.log.last().map(|(t, _)| *t));
+        cores.chain(devs).max().unwrap_or(Picos::ZERO)
+    }
+
+    fn deadlock_report(&self, stuck: &[usize]) -> DeadlockReport {
+        let grid = self.profile.grid;
+        let step = self.profile.step_ps;
+        let mut blocked = vec![];
+        let mut graph = DiGraph::<u16, ()>::new();
+        let index: HashMap<usize, NodeIndex> = stuck.iter().map(|&c| (c, graph.add_node(c as u16))).collect();
+        for &c in stuck {
+            let node = &self.nodes[c];
+            let (dir, ports) = match node.core.pending() {
+                Some(PortRequest::Read { ports, kind: ReadKind::Data }) => ("read", ports),
+                Some(PortRequest::Read { ports, kind: ReadKind::Fetch }) => ("fetch", ports),
+                Some(PortRequest::Write { ports, .. }) => ("write", ports),
+                _ => ("io", PortSet::default()),
+            };
+            let names: Vec<String> = ports.iter().map(|p| format!("{p} ({})", describe_link(grid, self, c, p))).collect();
+            let since = node.wait.map_or(node.now, |w| w.since);
+            for p in ports.iter() {
+                if let Link::Core(m) = node.links[p.index()] {
+                    if let Some(&to) = index.get(&(m as usize)) {
+                        graph.add_edge(index[&c], to, ());
+                    }
+                }
+            }
+            blocked.push(BlockedCore {
+                core: CoreId(c as u16),
+                label: grid.label(CoreId(c as u16)),
+                role: node.role.clone().unwrap_or_else(|| "(no program)".into()),
+                ports: names.join(", "),
+                dir,
+                since,
+                since_steps: since.0 / step,
+                site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr())),
+            });
+        }
+        let mut cycles = vec![];
+        for scc in petgraph::algo::tarjan_scc(&graph) {
+            if scc.len() < 2 {
+                continue;
+            }
+            let members: Vec<u16> = scc.iter().map(|&i| graph[i]).collect();
+            let start = *members.iter().min().unwrap_or(&0);
+            let mut cycle = vec![CoreId(start)];
+            let mut at = index[&(start as usize)];
+            loop {
+                let next = graph
+                    .neighbors(at)
+                    .filter(|nb| members.contains(&graph[*nb]))
+                    .min_by_key(|nb| {
+                        let id = graph[*nb];
+                        (cycle.contains(&CoreId(id)) && id != start, id)
+                    });
+                let Some(nb) = next else { break };
+                let id = graph[nb];
+                cycle.push(CoreId(id));
+                if id == start || cycle.len() > members.len() + 1 {
+                    break;
+                }
+                at = nb;
+            }
+            cycles.push(cycle);
+        }
+        cycles.sort();
+        DeadlockReport { blocked, cycles }
+    }
+}
+
+/// Flag marking a device in a reader or writer code.
+const DEVICE: u32 = 1 << 31;
+
+/// The compass side of port `p` of `c` and what is there.
+fn describe_link(grid: Grid, sim: &Simulation, c: usize, p: Port) -> String {
+    let side: Side = grid.side_of(CoreId(c as u16), p);
+    match sim.nodes[c].links[p.index()] {
+        Link::Core(n) => format!("{side}, core {n}"),
+        Link::Device(d) => format!("{side}, device `{}`", sim.devices[d as usize].setup.name),
+        Link::None => format!("{side}, nothing there"),
+    }
+}

@@ -1,0 +1,191 @@
+//! What a run measured, per core and for the chip: opcode counts, active and
+//! suspended time, words per port, energy, power.
+//!
+//! Active time is the sum of the cost of every retired opcode plus one
+//! memory-class cost per instruction word fetched from a port. Suspended time
+//! is booked to the port (and direction) a core waited on; waiting for code on
+//! several ports at once (an idle core) is booked as idle. For every core,
+//! active + suspended + idle = the run's end time.
+
+use crate::grid::CoreId;
+use crate::sim::Simulation;
+use crate::build::DeviceKind;
+use s40_isa::{Opcode, Port};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Suspended time on one port.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct PortWait {
+    /// Waiting to read, ps.
+    pub read_ps: u64,
+    /// Waiting to write, ps.
+    pub write_ps: u64,
+}
+
+/// Words through one port.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct PortWords {
+    /// Words read.
+    pub words_in: u64,
+    /// Words written.
+    pub words_out: u64,
+}
+
+/// One core's counters.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CoreReport {
+    /// Core id.
+    pub id: CoreId,
+    /// Column.
+    pub x: u16,
+    /// Row.
+    pub y: u16,
+    /// Role, when the core has a program.
+    pub role: Option<String>,
+    /// Opcodes retired.
+    pub ops: u64,
+    /// Opcodes retired, by name (only those that ran).
+    pub ops_by_opcode: BTreeMap<String, u64>,
+    /// Instruction words fetched from ports.
+    pub port_fetches: u64,
+    /// Time executing, ps.
+    pub active_ps: u64,
+    /// Time suspended on a port, ps.
+    pub suspended_ps: u64,
+    /// Time waiting for code on several ports, ps.
+    pub idle_ps: u64,
+    /// Suspended time by port name.
+    pub wait_by_port: BTreeMap<String, PortWait>,
+    /// Words by port name.
+    pub words_by_port: BTreeMap<String, PortWords>,
+    /// Active share of the run, 0..1.
+    pub activity: f64,
+    /// Energy: opcodes plus leakage while suspended or idle, joules.
+    pub energy_j: f64,
+}
+
+/// One device's log summary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DeviceReport {
+    /// Name.
+    pub name: String,
+    /// "source" or "sink".
+    pub kind: &'static str,
+    /// Core and side.
+    pub core: CoreId,
+    /// Words moved.
+    pub words: u64,
+}
+
+/// The chip's counters.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ChipReport {
+    /// Profile name.
+    pub profile: String,
+    /// The reporting step, ps.
+    pub step_ps: u64,
+    /// Run end, ps.
+    pub end_ps: u64,
+    /// Run end in reporting steps (rounded up).
+    pub steps: u64,
+    /// Run end, seconds.
+    pub seconds: f64,
+    /// Opcodes retired on the whole chip.
+    pub ops: u64,
+    /// Words moved (core to core and with devices).
+    pub transfers: u64,
+    /// Energy, joules.
+    pub energy_j: f64,
+    /// Average power, mW.
+    pub power_mw: f64,
+    /// Average power as % of the profile's maximum.
+    pub power_pct_of_max: f64,
+    /// Event-stream fingerprint (hex).
+    pub fingerprint: String,
+    /// Per core, by id.
+    pub cores: Vec<CoreReport>,
+    /// Per device.
+    pub devices: Vec<DeviceReport>,
+}
+
+impl ChipReport {
+    pub(crate) fn of(sim: &Simulation) -> ChipReport {
+        let p = &sim.profile;
+        let end = sim.end_time().max(sim.now).0;
+        let costs = &sim.costs;
+        let mem = p.classes.memory;
+        let mut cores = vec![];
+        for (i, n) in sim.nodes.iter().enumerate() {
+            let id = CoreId(i as u16);
+            let (x, y) = p.grid.pos(id);
+            let ops: u64 = n.counts.iter().sum();
+            let active: u64 = n.counts.iter().enumerate().map(|(c, k)| k * costs.time[c].0).sum::<u64>()
+                + n.port_fetches * mem.ps;
+            let active_fj: u64 = n.counts.iter().enumerate().map(|(c, k)| k * costs.energy[c].0).sum::<u64>()
+                + n.port_fetches * mem.fj;
+            let suspended: u64 = n.suspended.iter().map(|[r, w]| r + w).sum();
+            let parked = end.saturating_sub(active);
+            let energy_j = active_fj as f64 * 1e-15 + parked as f64 * 1e-12 * p.suspended_nw * 1e-9;
+            let ops_by_opcode = Opcode::ALL
+                .iter()
+                .filter(|op| n.counts[op.code() as usize] > 0)
+                .map(|op| (op.name().to_string(), n.counts[op.code() as usize]))
+                .collect();
+            let wait_by_port = Port::ALL
+                .iter()
+                .filter(|q| n.suspended[q.index()] != [0, 0])
+                .map(|q| (q.name().to_string(), PortWait { read_ps: n.suspended[q.index()][0], write_ps: n.suspended[q.index()][1] }))
+                .collect();
+            let words_by_port = Port::ALL
+                .iter()
+                .filter(|q| n.words_in[q.index()] + n.words_out[q.index()] > 0)
+                .map(|q| (q.name().to_string(), PortWords { words_in: n.words_in[q.index()], words_out: n.words_out[q.index()] }))
+                .collect();
+            cores.push(CoreReport {
+                id,
+                x,
+                y,
+                role: n.role.clone(),
+                ops,
+                ops_by_opcode,
+                port_fetches: n.port_fetches,
+                active_ps: active,
+                suspended_ps: suspended,
+                idle_ps: n.idle,
+                wait_by_port,
+                words_by_port,
+                activity: if end == 0 { 0.0 } else { active as f64 / end as f64 },
+                energy_j,
+            });
+        }
+        let devices = sim
+            .devices
+            .iter()
+            .map(|d| DeviceReport {
+                name: d.setup.name.clone(),
+                kind: if matches!(d.setup.kind, DeviceKind::Source { .. }) { "source" } else { "sink" },
+                core: d.setup.core,
+                words: if matches!(d.setup.kind, DeviceKind::Source { .. }) { d.next as u64 } else { d.log.len() as u64 },
+            })
+            .collect();
+        let energy_j: f64 = cores.iter().map(|c| c.energy_j).sum();
+        let seconds = end as f64 * 1e-12;
+        let power_mw = if end == 0 { 0.0 } else { energy_j / seconds * 1e3 };
+        ChipReport {
+            profile: p.name.clone(),
+            step_ps: p.step_ps,
+            end_ps: end,
+            steps: end.div_ceil(p.step_ps),
+            seconds,
+            ops: cores.iter().map(|c| c.ops).sum(),
+            transfers: sim.transfers,
+            energy_j,
+            power_mw,
+            power_pct_of_max: power_mw / p.max_power_mw * 100.0,
+            fingerprint: sim.fingerprint.to_string(),
+            cores,
+            devices,
+        }
+    }
+}
