@@ -140,16 +140,17 @@ pub fn load_run(file: &str, text: &str, files: &dyn ProgramSource) -> Result<Loa
         })?;
         match assemble(&c.program, &src, &symbols) {
             Ok(p) => {
-                let lines = (0..p.size())
-                    .map(|a| p.lines[a].map(|l| (l, p.source_line(l).to_string())))
-                    .collect();
                 roles.push((id, c.role.clone(), c.program.clone(), p.size()));
                 builder = builder.core(CoreSetup {
                     core: id,
                     role: c.role.clone(),
                     image: p.image(),
                     entry: p.entry,
-                    source: Some(SourceMap { file: c.program.clone(), lines }),
+                    source: Some(SourceMap {
+                        file: c.program.clone(),
+                        slots: p.slot_lines.clone(),
+                        text: src.lines().map(str::to_string).collect(),
+                    }),
                 });
             }
             Err(e) => errors.extend(e.0),

@@ -39,6 +39,7 @@ pub fn assemble(file: &str, src: &str, symbols: &Symbols) -> Result<Program, Asm
 struct Cur {
     addr: usize,
     ops: Vec<Opcode>,
+    op_lines: Vec<u32>,
     field: u32,
     lits: Vec<Lit>,
     line: u32,
@@ -83,6 +84,7 @@ struct Asm<'s> {
     words: Vec<Option<Word>>,
     kinds: Vec<Option<WordKind>>,
     lines: Vec<Option<u32>>,
+    slot_lines: Vec<[Option<u32>; 4]>,
     lc: usize,
     cur: Option<Cur>,
     labels: BTreeMap<String, u16>,
@@ -137,6 +139,7 @@ impl<'s> Asm<'s> {
             words: vec![],
             kinds: vec![],
             lines: vec![],
+            slot_lines: vec![],
             lc: 0,
             cur: None,
             labels: BTreeMap::new(),
@@ -156,7 +159,9 @@ impl<'s> Asm<'s> {
             self.words.resize(addr + 1, None);
             self.kinds.resize(addr + 1, None);
             self.lines.resize(addr + 1, None);
+            self.slot_lines.resize(addr + 1, [None; 4]);
         }
+        self.slot_lines[addr] = [Some(line); 4];
         if self.words[addr].is_some() {
             self.errors.push(AsmError { file: self.file.clone(), at: Some((line, 1)), kind: AsmErrorKind::Overlap(addr) });
         }
@@ -168,7 +173,7 @@ impl<'s> Asm<'s> {
     /// The open word, opening one at the location counter if needed.
     fn open(&mut self, line: u32) -> &mut Cur {
         let lc = self.lc;
-        self.cur.get_or_insert_with(|| Cur { addr: lc, ops: vec![], field: 0, lits: vec![], line })
+        self.cur.get_or_insert_with(|| Cur { addr: lc, ops: vec![], op_lines: vec![], field: 0, lits: vec![], line })
     }
 
     /// P after fetching the open word and reading its literals so far.
@@ -191,6 +196,9 @@ impl<'s> Asm<'s> {
             }
         };
         self.put(cur.addr, word, WordKind::Code, cur.line);
+        for (slot, &l) in cur.op_lines.iter().enumerate() {
+            self.slot_lines[cur.addr][slot] = Some(l);
+        }
         self.lc = cur.addr + 1 + cur.lits.len();
         for (i, lit) in cur.lits.into_iter().enumerate() {
             let addr = cur.addr + 1 + i;
@@ -214,10 +222,11 @@ impl<'s> Asm<'s> {
     fn place(&mut self, op: Opcode, line: u32) {
         self.last_call = None;
         if self.open(line).ops.len() == 3 && !op.fits_slot3() {
-            self.open(line).ops.push(Opcode::Nop);
             self.close();
         }
-        self.open(line).ops.push(op);
+        let cur = self.open(line);
+        cur.ops.push(op);
+        cur.op_lines.push(line);
     }
 
     /// Close the open word when it is full or its last opcode ends it.
@@ -255,7 +264,6 @@ impl<'s> Asm<'s> {
             let cur = self.open(t.line);
             let slot = cur.ops.len();
             if slot == 3 {
-                cur.ops.push(Opcode::Nop);
                 self.close();
                 continue;
             }
@@ -265,6 +273,7 @@ impl<'s> Asm<'s> {
                     Some(field) => {
                         let addr = cur.addr;
                         cur.ops.push(op);
+                        cur.op_lines.push(t.line);
                         cur.field = field;
                         self.close();
                         return (addr, None);
@@ -280,6 +289,7 @@ impl<'s> Asm<'s> {
                 Target::Label(_) | Target::Later => {
                     let addr = cur.addr;
                     cur.ops.push(op);
+                    cur.op_lines.push(t.line);
                     let label = match &target {
                         Target::Label(name) => Some(name.clone()),
                         _ => None,
@@ -575,6 +585,7 @@ impl<'s> Asm<'s> {
             words: self.words,
             kinds: self.kinds,
             lines: self.lines,
+            slot_lines: self.slot_lines,
             entry,
             labels: self.labels,
             source: src.to_string(),

@@ -27,8 +27,10 @@ pub struct Program {
     pub words: Vec<Option<Word>>,
     /// What each word is.
     pub kinds: Vec<Option<WordKind>>,
-    /// Source line of each word.
+    /// Source line of each word (where the word starts).
     pub lines: Vec<Option<u32>>,
+    /// Source line of each slot of each word (literals and data: the word's line).
+    pub slot_lines: Vec<[Option<u32>; 4]>,
     /// Where execution starts.
     pub entry: u16,
     /// Labels and their addresses.

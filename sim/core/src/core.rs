@@ -220,6 +220,10 @@ impl Core {
     pub fn word_addr(&self) -> u16 {
         self.iaddr as u16
     }
+    /// The slot about to run, or parked on (4 while a fetch is due).
+    pub fn slot(&self) -> u8 {
+        self.slot
+    }
     /// The request the core is parked on, if any.
     pub fn pending(&self) -> Option<PortRequest> {
         self.pending.map(|p| p.req)

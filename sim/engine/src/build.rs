@@ -8,22 +8,25 @@ use crate::sim::Simulation;
 use s40_core::Picos;
 use s40_isa::Word;
 
-/// Source line of each RAM word, for reports that point at code.
+/// Source line of each slot of each RAM word, for reports that point at code.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct SourceMap {
     /// The program file.
     pub file: String,
-    /// Line number and text of the word at each address.
-    pub lines: Vec<Option<(u32, String)>>,
+    /// Line number (1-based) of each slot of the word at each address.
+    pub slots: Vec<[Option<u32>; 4]>,
+    /// The program's source lines.
+    pub text: Vec<String>,
 }
 
 impl SourceMap {
-    /// "file:line `text`" for the word at `addr`, if known.
-    pub fn describe(&self, addr: u16) -> Option<String> {
+    /// "file:line `text`" for slot `slot` of the word at `addr`, if known.
+    pub fn describe(&self, addr: u16, slot: u8) -> Option<String> {
         if addr & 0x180 != 0 {
             return None;
         }
-        let (line, text) = self.lines.get(addr as usize & 0x3F)?.as_ref()?;
+        let line = (*self.slots.get(addr as usize & 0x3F)?.get(slot as usize)?)?;
+        let text = self.text.get(line as usize - 1)?.trim();
         Some(format!("{}:{line} `{text}`", self.file))
     }
 }

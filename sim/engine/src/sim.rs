@@ -235,7 +235,7 @@ impl Simulation {
                     role: node.role.clone().unwrap_or_else(|| "(no program)".into()),
                     trap,
                     time: node.now,
-                    site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr())),
+                    site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr(), node.core.slot())),
                 });
             }
         }
@@ -657,7 +657,7 @@ impl Simulation {
                 dir,
                 since,
                 since_steps: since.0 / step,
-                site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr())),
+                site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr(), node.core.slot())),
             });
         }
         let mut cycles = vec![];

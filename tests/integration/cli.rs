@@ -1,0 +1,113 @@
+//! The binary: bad input gives one clear line and exit code 2; the demo runs.
+
+use std::process::Command;
+
+fn s40(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("s40-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+const PASS: &str = ": main in b! out a! begin @b ! again";
+
+fn run_file(cores: &str, devices: &str) -> String {
+    format!(r#"{{ "version": 1, "cores": [{cores}], "devices": [{devices}] }}"#)
+}
+
+/// Exit code 2 and exactly one line on stderr that contains `needle`.
+fn bad(args: &[&str], needle: &str) {
+    let (code, out, err) = s40(args);
+    assert_eq!(code, 2, "stderr: {err}");
+    assert!(out.is_empty(), "nothing on stdout: {out}");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "`{needle}` not in: {err}");
+}
+
+#[test]
+fn demo_runs_with_no_arguments() {
+    let (code, out, _) = s40(&["run"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("status   finished at step"), "{out}");
+    assert!(out.contains("sink `sums`: 100 words"), "{out}");
+}
+
+#[test]
+fn malformed_json_names_the_key() {
+    let d = temp_dir("json");
+    write(&d, "p.fs", PASS);
+    let f = write(&d, "r.json", &run_file(r#"{ "core": "zero", "role": "x", "program": "p.fs" }"#, ""));
+    bad(&["run", &f], "`cores[0].core`: invalid type: string \"zero\"");
+    let f = write(&d, "r2.json", &run_file(r#"{ "core": 0, "role": "x", "program": "p.fs", "colour": 1 }"#, ""));
+    bad(&["run", &f], "`cores[0].colour`: unknown field `colour`");
+    let f = write(&d, "r3.json", "{ \"version\": 1, ");
+    bad(&["run", &f], "r3.json");
+}
+
+#[test]
+fn bad_programs() {
+    let d = temp_dir("prog");
+    let f = write(&d, "u.fs", "dup frob");
+    bad(&["asm", &f], "u.fs:1:5: unknown word `frob`");
+    let f = write(&d, "n.fs", "300000");
+    bad(&["asm", &f], "n.fs:1:1: number 300000 does not fit 18 bits");
+    let big: String = (0..71).map(|i| format!("{i} ,\n")).collect();
+    let f = write(&d, "pe.fs", &big);
+    bad(&["asm", &f], "pe.fs: needs 71 words, a core has 64");
+    bad(&["asm", &d.join("missing.fs").display().to_string()], "cannot read");
+}
+
+#[test]
+fn bad_devices_and_files() {
+    let d = temp_dir("dev");
+    write(&d, "p.fs", PASS);
+    let core = r#"{ "core": 9, "role": "x", "program": "p.fs", "ports": { "in": "west", "out": "east" } }"#;
+    let f = write(&d, "inner.json", &run_file(core, r#"{ "name": "cam", "kind": "source", "core": 9, "side": "west" }"#));
+    bad(&["run", &f], "device `cam`: core 9 (x1,y1) is an inner core");
+    let f = write(&d, "inward.json", &run_file(core, r#"{ "name": "cam", "kind": "source", "core": 0, "side": "east" }"#));
+    bad(&["run", &f], "device `cam`: the east side of core 0 (x0,y0) faces another core");
+    let f = write(&d, "missing.json", &run_file(r#"{ "core": 0, "role": "x", "program": "nope.fs" }"#, ""));
+    bad(&["run", &f], "`cores[0].program`: cannot read nope.fs");
+    bad(&["run", &d.join("absent.json").display().to_string()], "cannot read");
+}
+
+#[test]
+fn deadlock_and_step_limit_have_their_own_exit_codes() {
+    let d = temp_dir("stop");
+    write(&d, "r.fs", ": main in b! @b");
+    write(&d, "spin.fs", ": main begin again");
+    let f = write(&d, "dl.json", &run_file(r#"{ "core": 5, "role": "r", "program": "r.fs", "ports": { "in": "east" } }"#, ""));
+    let (code, _, err) = s40(&["run", &f]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.starts_with("error: deadlock: 1 core(s) can never move"), "{err}");
+    let f = write(&d, "sl.json", &run_file(r#"{ "core": 5, "role": "s", "program": "spin.fs" }"#, ""));
+    let (code, out, err) = s40(&["run", &f, "--step-limit", "500"]);
+    assert_eq!(code, 4, "{err}");
+    assert!(out.contains("stopped: step limit"), "{out}");
+}
+
+#[test]
+fn asm_listing_and_disasm_round_trip() {
+    let d = temp_dir("asm");
+    let f = write(&d, "p.fs", PASS);
+    let (code, out, _) = s40(&["asm", &f, "--port", "in=right", "--port", "out=left"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("of 64 words, entry 0x00"), "{out}");
+    let (_, words, _) = s40(&["asm", &f, "--port", "in=right", "--port", "out=left", "--words"]);
+    let wf = write(&d, "w.txt", &words);
+    let (code, text, _) = s40(&["disasm", &wf]);
+    assert_eq!(code, 0);
+    let back = write(&d, "back.fs", &text);
+    let (_, words2, _) = s40(&["asm", &back, "--words"]);
+    assert_eq!(words, words2);
+}

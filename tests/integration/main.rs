@@ -1,0 +1,6 @@
+//! The integration tests: one binary, a module per behaviour.
+
+mod cli;
+mod demo;
+mod engine;
+mod support;
