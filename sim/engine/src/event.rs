@@ -59,9 +59,10 @@ impl Observer for NoObserver {
     fn on_event(&mut self, _: &SimEvent) {}
 }
 
-/// FNV-1a (64-bit) over every transfer: time, both ends and the word. Two runs
-/// with equal fingerprints moved the same words between the same ends at the
-/// same times.
+/// A 64-bit FNV-1a-style hash over every transfer (time, both ends, the word),
+/// mixing one 64-bit value per step rather than one byte, which keeps it off
+/// the engine's profile. Two runs with equal fingerprints moved the same words
+/// between the same ends at the same times.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Fingerprint(pub u64);
 
@@ -78,11 +79,8 @@ impl Fingerprint {
             Endpoint::Core(c, p) => (c.0 as u64) << 2 | p.index() as u64,
             Endpoint::Device(d) => 1 << 40 | d as u64,
         };
-        for v in [done.0, code(from), code(to), value.get() as u64] {
-            for b in v.to_le_bytes() {
-                self.0 ^= b as u64;
-                self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-            }
+        for v in [done.0, code(from) << 20 ^ code(to), value.get() as u64] {
+            self.0 = (self.0 ^ v).wrapping_mul(0x0100_0000_01b3).rotate_left(29);
         }
     }
 }

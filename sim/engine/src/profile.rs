@@ -167,10 +167,10 @@ impl ChipProfile {
         if self.step_ps == 0 {
             return Err(bad("step-ps", "must be above 0".into()));
         }
-        if !(self.max_power_mw > 0.0) {
+        if !self.max_power_mw.is_finite() || self.max_power_mw <= 0.0 {
             return Err(bad("max-power-mw", "must be above 0".into()));
         }
-        if !(self.suspended_nw >= 0.0) {
+        if !self.suspended_nw.is_finite() || self.suspended_nw < 0.0 {
             return Err(bad("suspended-nw", "must be 0 or more".into()));
         }
         Ok(())

@@ -112,7 +112,12 @@ pub struct Simulation {
     pub(crate) costs: CostTable,
     pub(crate) nodes: Vec<Node>,
     pub(crate) devices: Vec<Device>,
-    heap: BinaryHeap<Reverse<(u64, u64, u32)>>,
+    /// Pending events as `time << 64 | seq << 16 | target`, so one integer
+    /// comparison orders them by (time, seq).
+    heap: BinaryHeap<Reverse<u128>>,
+    /// The last posted event, kept out of the heap: most events are handled
+    /// right after they are posted, and this saves their push and pop.
+    staged: Option<u128>,
     seq: u64,
     pub(crate) now: Picos,
     limit: Picos,
@@ -176,6 +181,7 @@ impl Simulation {
             nodes,
             devices,
             heap: BinaryHeap::new(),
+            staged: None,
             seq: 0,
             now: Picos::ZERO,
             limit: Picos(b.step_limit.saturating_mul(step)),
@@ -217,8 +223,31 @@ impl Simulation {
     }
 
     fn post(&mut self, time: Picos, target: u32) {
-        self.heap.push(Reverse((time.0, self.seq, target)));
+        let key = (time.0 as u128) << 64 | (self.seq as u128) << 16 | target as u128;
         self.seq += 1;
+        if let Some(old) = self.staged.replace(key) {
+            self.heap.push(Reverse(old));
+        }
+    }
+
+    /// The earliest pending event by (time, seq).
+    fn pop(&mut self) -> Option<(Picos, u32)> {
+        let key = match (self.staged, self.heap.peek()) {
+            (Some(s), Some(&Reverse(h))) if h < s => {
+                self.heap.pop();
+                h
+            }
+            (Some(s), _) => {
+                self.staged = None;
+                s
+            }
+            (None, Some(&Reverse(h))) => {
+                self.heap.pop();
+                h
+            }
+            (None, None) => return None,
+        };
+        Some((Picos((key >> 64) as u64), (key & 0xFFFF) as u32))
     }
 
     /// Run a core from its local time to its next port access and post it.
@@ -255,8 +284,7 @@ impl Simulation {
             }
         }
         let ncores = self.nodes.len() as u32;
-        while let Some(Reverse((t, _, target))) = self.heap.pop() {
-            let t = Picos(t);
+        while let Some((t, target)) = self.pop() {
             if t > self.limit {
                 self.now = self.limit;
                 return Err(SimError::StepLimit { steps: self.step_limit, time: self.limit });
@@ -304,8 +332,8 @@ impl Simulation {
                     self.suspend(c, req, ports, obs);
                     Outcome::Done
                 } else {
-                    let port = readers[0].1;
-                    self.transfer((Endpoint::Core(CoreId(c as u16), port), c as u32), &readers, now, obs)
+                    let port = readers.items[0].1;
+                    self.transfer((Endpoint::Core(CoreId(c as u16), port), c as u32), readers.as_slice(), now, obs)
                 }
             }
         }
@@ -347,8 +375,8 @@ impl Simulation {
                 if readers.is_empty() {
                     return Outcome::Done;
                 }
-                let first = readers[0].1;
-                self.transfer((Endpoint::Core(CoreId(c as u16), first), c as u32), &readers, self.now, obs)
+                let first = readers.items[0].1;
+                self.transfer((Endpoint::Core(CoreId(c as u16), first), c as u32), readers.as_slice(), self.now, obs)
             }
             _ => Outcome::Done,
         }
@@ -379,8 +407,8 @@ impl Simulation {
     }
 
     /// Every partner ready to read what `c` writes on `ports`.
-    fn find_readers(&self, c: usize, ports: PortSet) -> Vec<(usize, Port)> {
-        let mut out = vec![];
+    fn find_readers(&self, c: usize, ports: PortSet) -> Readers {
+        let mut out = Readers::default();
         for p in ports.iter() {
             match self.nodes[c].links[p.index()] {
                 Link::Core(n) => {
@@ -426,14 +454,16 @@ impl Simulation {
                 _ => Word::ZERO,
             },
         };
-        let mut to_resume = vec![];
+        let mut to_resume = [0usize; 5];
+        let mut resumes = 0;
         if let Endpoint::Core(_, p) = from_end {
             let w = from_code as usize;
             for &(_, rp) in readers {
                 self.nodes[w].words_out[rp.index()] += 1;
             }
             self.settle(w, p, start, done);
-            to_resume.push(w);
+            to_resume[resumes] = w;
+            resumes += 1;
         }
         for &(r, p) in readers {
             let to = if r & DEVICE as usize != 0 {
@@ -452,7 +482,8 @@ impl Simulation {
                 } else {
                     self.nodes[r].port_fetches += 1;
                 }
-                to_resume.push(r);
+                to_resume[resumes] = r;
+                resumes += 1;
                 Endpoint::Core(CoreId(r as u16), p)
             };
             self.fingerprint.transfer(done, from_end, to, value);
@@ -465,7 +496,7 @@ impl Simulation {
                 self.nodes[w].counts[op.code() as usize] += 1;
             }
         }
-        for c in to_resume {
+        for &c in &to_resume[..resumes] {
             if let Outcome::Stop(e) = self.resume(c, obs) {
                 return Outcome::Stop(e);
             }
@@ -689,6 +720,34 @@ impl Simulation {
         }
         cycles.sort();
         DeadlockReport { blocked, cycles }
+    }
+}
+
+/// Up to four readers of one write (one per port), without allocating.
+#[derive(Clone, Copy, Debug)]
+struct Readers {
+    items: [(usize, Port); 4],
+    len: usize,
+}
+
+impl Default for Readers {
+    fn default() -> Readers {
+        Readers { items: [(0, Port::Right); 4], len: 0 }
+    }
+}
+
+impl Readers {
+    fn push(&mut self, r: (usize, Port)) {
+        self.items[self.len] = r;
+        self.len += 1;
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn as_slice(&self) -> &[(usize, Port)] {
+        &self.items[..self.len]
     }
 }
 
