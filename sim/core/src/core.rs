@@ -117,6 +117,8 @@ pub struct Core {
     ram: [u32; 64],
     rom: [u32; 64],
     iaddr: u32,
+    /// The opcodes of I, decoded once per fetch.
+    decoded: [Opcode; 4],
     pending: Option<Pending>,
 }
 
@@ -161,6 +163,7 @@ impl Core {
             ram: [0x134A9; 64],
             rom: [rom; 64],
             iaddr: 0,
+            decoded: [Opcode::Nop; 4],
             pending: None,
         }
     }
@@ -325,7 +328,7 @@ impl Core {
         let pending = self.pending.take()?;
         match (pending.req, pending.op) {
             (PortRequest::Read { kind: ReadKind::Fetch, .. }, _) => {
-                self.i = w.get();
+                self.set_i(w.get());
                 self.iaddr = self.p;
                 self.slot = 0;
                 None
@@ -370,11 +373,23 @@ impl Core {
                 return Err(Step::Trap(Trap::UndefinedIo { addr: (self.p & 0x1FF) as u16 }));
             }
         };
-        self.i = w;
+        self.set_i(w);
         self.iaddr = self.p;
         self.p = incr(self.p) & 0x3FF;
         self.slot = 0;
         Ok(())
+    }
+
+    /// Load I and decode its four slots (ISA.md §8 step 2).
+    fn set_i(&mut self, w: u32) {
+        self.i = w;
+        let x = w ^ Word::XOR;
+        self.decoded = [
+            Opcode::ALL[((x >> SHIFT[0]) & 0x1F) as usize],
+            Opcode::ALL[((x >> SHIFT[1]) & 0x1F) as usize],
+            Opcode::ALL[((x >> SHIFT[2]) & 0x1F) as usize],
+            Opcode::ALL[((x & 7) << 2) as usize],
+        ];
     }
 
     /// Jump target for the address opcode in `slot` of the current word.
@@ -389,15 +404,19 @@ impl Core {
         if let Some(p) = self.pending {
             return Step::Port(p.req);
         }
+        self.step_unparked()
+    }
+
+    /// [`Core::step`] for a core known not to be parked.
+    #[inline(always)]
+    fn step_unparked(&mut self) -> Step {
         if self.slot == FETCH {
             if let Err(step) = self.fetch() {
                 return step;
             }
         }
         let slot = self.slot;
-        let x = self.i ^ Word::XOR;
-        let code = if slot == 3 { (x & 7) << 2 } else { (x >> SHIFT[slot as usize]) & 0x1F };
-        let op = Opcode::ALL[code as usize];
+        let op = self.decoded[slot as usize & 3];
         match self.exec(op, slot) {
             Ok(()) => Step::Retired(op),
             Err(step) => step,
@@ -410,9 +429,12 @@ impl Core {
     /// (`Retired` means the limit was reached).
     #[inline]
     pub fn run(&mut self, costs: &CostTable, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
+        if let Some(p) = self.pending {
+            return Step::Port(p.req);
+        }
         let mut t = now.0;
         let result = loop {
-            match self.step() {
+            match self.step_unparked() {
                 Step::Retired(op) => {
                     let c = op.code() as usize;
                     t += costs.time[c].0;
