@@ -1,6 +1,7 @@
 \ square: read x from `in`, write the low 18 bits of x*x to `out`,
 \ using eighteen +* multiply steps (ISA.md section 3).
-\ Ports: in, out.
+needs in
+needs out
 : main
   begin
     in b! @b  dup a! 0      \ S = x (multiplicand), A = x (multiplier), T = 0

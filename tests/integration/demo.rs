@@ -9,11 +9,11 @@ pub fn demo() -> Simulation {
     let root = env!("CARGO_MANIFEST_DIR");
     let text = std::fs::read_to_string(format!("{root}/scenarios/demo/run.json")).unwrap();
     let files = crate::support::Mem(
-        ["pass", "square", "accumulate"]
+        ["relay", "demo/square", "demo/accumulate"]
             .iter()
             .map(|n| {
-                let path = format!("../../programs/demo/{n}.fs");
-                let src = std::fs::read_to_string(format!("{root}/programs/demo/{n}.fs")).unwrap();
+                let path = format!("../../programs/{n}.fs");
+                let src = std::fs::read_to_string(format!("{root}/programs/{n}.fs")).unwrap();
                 (path, src)
             })
             .collect(),

@@ -112,9 +112,9 @@ fn parse_number(text: &str) -> Option<i64> {
 }
 
 /// Words of the dialect itself, which caller symbols may not reuse.
-const DIRECTIVES: [&str; 19] = [
+const DIRECTIVES: [&str; 20] = [
     ":", ";", "org", "'", "jump", "call", "{", "}", ",", "begin", "again", "until", "-until", "for", "next",
-    "unext", "if", "-if", "then",
+    "unext", "if", "-if", "then", "needs",
 ];
 
 /// True when `name` is an opcode, a port, a directive or `else`.
@@ -349,7 +349,7 @@ impl<'s> Asm<'s> {
                 continue;
             }
             match t.text {
-                ":" | "org" | "'" | "jump" | "call" => {
+                ":" | "org" | "'" | "jump" | "call" | "needs" => {
                     let Some(arg) = next else {
                         self.error(at, AsmErrorKind::MissingArgument(t.text.to_string()));
                         continue;
@@ -475,6 +475,12 @@ impl<'s> Asm<'s> {
                     Some(n) if (0..RAM_WORDS as i64).contains(&n) => self.lc = n as usize,
                     Some(n) => self.error((arg.line, arg.col), AsmErrorKind::OrgOutOfRange(n)),
                     None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
+                }
+            }
+            "needs" => {
+                let given = self.symbols.constants.contains_key(arg.text) || self.symbols.ports.contains_key(arg.text);
+                if !given {
+                    self.error((arg.line, arg.col), AsmErrorKind::NotGiven(arg.text.to_string()));
                 }
             }
             "'" => match self.labels.get(arg.text) {

@@ -56,6 +56,9 @@ pub enum AsmErrorKind {
     /// A caller-supplied constant or port named like an opcode, port or directive.
     #[error("symbol `{0}` is a reserved word")]
     ReservedName(String),
+    /// A `needs NAME` whose constant or port the caller does not give.
+    #[error("needs `{0}`, which is not given (a constant or port of the placement)")]
+    NotGiven(String),
     /// Two things placed at one address.
     #[error("address {0} is written twice")]
     Overlap(usize),

@@ -26,6 +26,7 @@
 //! jump X  call X  explicit target (a number, a label or a port: `jump rdlu`)
 //! { op op op op }  { op call 0x12 }  one word, slot by slot (what `disassemble` prints)
 //! org N         continue at address N
+//! needs NAME    the caller must give constant or port NAME (else an error naming it)
 //! ```
 //!
 //! Constants and symbolic port names come from the caller (the placement) in

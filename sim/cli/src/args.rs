@@ -48,7 +48,7 @@ pub enum Command {
         step_limit: Option<u64>,
     },
     /// Assemble a program and print its listing and size.
-    #[command(after_help = "Examples:\n  s40 asm programs/demo/pass.fs --port in=right --port out=left\n  s40 asm pe.fs --const width=384 --words")]
+    #[command(after_help = "Examples:\n  s40 asm programs/relay.fs --port in=right --port out=left\n  s40 asm pe.fs --const width=384 --words")]
     Asm {
         /// The program.
         file: PathBuf,

@@ -2,8 +2,8 @@
 //! so `s40 run` works on a fresh machine with no arguments.
 //!
 //! The demo is the four-stage pipeline of `scenarios/demo/run.json`: a source
-//! of the numbers 1..=100, then pass, square (eighteen `+*` steps), running
-//! sum and pass to a sink.
+//! of the numbers 1..=100, then relay, square (eighteen `+*` steps), running
+//! sum and relay to a sink.
 
 use s40_mapping::ProgramSource;
 
@@ -13,7 +13,7 @@ pub const DEMO_NAME: &str = "scenarios/demo/run.json (built in)";
 pub const DEMO_RUN: &str = include_str!("../../../scenarios/demo/run.json");
 
 const FILES: [(&str, &str); 3] = [
-    ("../../programs/demo/pass.fs", include_str!("../../../programs/demo/pass.fs")),
+    ("../../programs/relay.fs", include_str!("../../../programs/relay.fs")),
     ("../../programs/demo/square.fs", include_str!("../../../programs/demo/square.fs")),
     ("../../programs/demo/accumulate.fs", include_str!("../../../programs/demo/accumulate.fs")),
 ];

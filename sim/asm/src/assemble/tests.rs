@@ -171,3 +171,12 @@ fn symbols_may_not_shadow_reserved_words() {
     let e = assemble("t.fs", "dup", &syms).unwrap_err().to_string();
     assert_eq!(e, "t.fs: symbol `dup` is a reserved word\nt.fs: symbol `next` is a reserved word");
 }
+
+#[test]
+fn needs_names_what_the_caller_must_give() {
+    let mut syms = Symbols::default();
+    syms.ports.insert("in".into(), 0x1D5);
+    assert!(assemble("t.fs", "needs in", &syms).is_ok());
+    let e = assemble("t.fs", "needs in\nneeds width", &syms).unwrap_err().to_string();
+    assert_eq!(e, "t.fs:2:7: needs `width`, which is not given (a constant or port of the placement)");
+}
