@@ -4,6 +4,7 @@
 //! | module | owns |
 //! | --- | --- |
 //! | [`runfile`] | the run file (`s40 run FILE`): cores, programs, devices listed directly |
+//! | [`placement`] | placement files: roles, symbolic links, devices, relay routing, the grid map |
 //! | [`error`] | [`MapError`]: every refusal names its file and key path |
 //!
 //! ```text
@@ -18,7 +19,21 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod error;
+pub mod placement;
 pub mod runfile;
 
 pub use error::MapError;
-pub use runfile::{load_run, LoadedRun, ProgramSource};
+pub use placement::{grid_map, load_placement, LinkInfo, Relay};
+pub use runfile::{load_run, LoadedRun, ProgramSource, RoleInfo};
+
+/// Load a run file or a placement: a JSON object with `roles` is a placement.
+pub fn load_any(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
+    let is_placement = serde_json::from_str::<serde_json::Value>(text)
+        .map(|v| v.get("roles").is_some())
+        .unwrap_or(false);
+    if is_placement {
+        load_placement(file, text, files)
+    } else {
+        load_run(file, text, files)
+    }
+}

@@ -54,9 +54,17 @@ struct CoreEntry {
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 struct DeviceEntry {
     name: String,
-    kind: DeviceKindEntry,
     core: u16,
     side: Side,
+    #[serde(flatten)]
+    fields: DeviceFields,
+}
+
+/// What a device is and does, as run files and placements write it.
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) struct DeviceFields {
+    kind: DeviceKindEntry,
     #[serde(default)]
     rate_bps: Option<f64>,
     #[serde(default)]
@@ -79,21 +87,109 @@ pub trait ProgramSource {
     fn read(&self, path: &str) -> std::io::Result<String>;
 }
 
+/// One programmed core, for summaries.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RoleInfo {
+    /// Its core.
+    pub core: CoreId,
+    /// Role name.
+    pub role: String,
+    /// Program file.
+    pub program: String,
+    /// Words of RAM the program uses.
+    pub words: usize,
+}
+
 /// A loaded run: the chip, ready to build, and what it was made from.
 #[derive(Debug)]
 pub struct LoadedRun {
     /// The builder, every program assembled.
     pub builder: ChipBuilder,
-    /// Role of each programmed core, with its program file and size.
-    pub roles: Vec<(CoreId, String, String, usize)>,
+    /// Every programmed core, by core id.
+    pub roles: Vec<RoleInfo>,
+    /// Relays the mapper placed (placements only).
+    pub relays: Vec<crate::placement::Relay>,
+    /// Resolved links (placements only).
+    pub links: Vec<crate::placement::LinkInfo>,
 }
 
-fn schema<T: for<'de> Deserialize<'de>>(file: &str, text: &str) -> Result<T, MapError> {
+pub(crate) fn schema<T: for<'de> Deserialize<'de>>(file: &str, text: &str) -> Result<T, MapError> {
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de).map_err(|e| MapError::Schema {
         file: file.to_string(),
         path: e.path().to_string(),
         message: e.inner().to_string(),
+    })
+}
+
+/// A built-in profile by name, or a profile file read through `files`.
+pub(crate) fn load_profile(file: &str, name: &str, files: &dyn ProgramSource) -> Result<ChipProfile, MapError> {
+    if ChipProfile::builtin_names().any(|n| n == name) {
+        return Ok(ChipProfile::builtin(name)?);
+    }
+    let text = files.read(name).map_err(|source| MapError::Read {
+        file: file.to_string(),
+        key: "profile".into(),
+        path: name.to_string(),
+        source,
+    })?;
+    Ok(ChipProfile::from_json(name, &text)?)
+}
+
+/// Read and assemble `program` for role `role` on `core` with its constants
+/// and port addresses.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn assemble_role(
+    file: &str,
+    key: &str,
+    role: &str,
+    core: CoreId,
+    program: &str,
+    constants: &BTreeMap<String, i64>,
+    ports: BTreeMap<String, u16>,
+    files: &dyn ProgramSource,
+) -> Result<(CoreSetup, RoleInfo), MapError> {
+    let src = files.read(program).map_err(|source| MapError::Read {
+        file: file.to_string(),
+        key: key.to_string(),
+        path: program.to_string(),
+        source,
+    })?;
+    let symbols = Symbols { constants: constants.clone(), ports };
+    let p = assemble(program, &src, &symbols)?;
+    let setup = CoreSetup {
+        core,
+        role: role.to_string(),
+        image: p.image(),
+        entry: p.entry,
+        source: Some(SourceMap { file: program.to_string(), slots: p.slot_lines.clone(), text: src.lines().map(str::to_string).collect() }),
+    };
+    Ok((setup, RoleInfo { core, role: role.to_string(), program: program.to_string(), words: p.size() }))
+}
+
+/// The engine's device from its file form; `key` names it in errors.
+pub(crate) fn device_kind(file: &str, key: &str, d: &DeviceFields) -> Result<DeviceKind, MapError> {
+    let invalid = |k: String, message: String| MapError::Invalid { file: file.to_string(), key: k, message };
+    let bits = d.bits_per_word.unwrap_or(18);
+    let interval = match d.rate_bps {
+        None => Picos::ZERO,
+        Some(r) if r > 0.0 && r.is_finite() => Picos((bits as f64 / r * 1e12).round() as u64),
+        Some(r) => return Err(invalid(format!("{key}.rate-bps"), format!("{r} is not a positive rate"))),
+    };
+    Ok(match d.kind {
+        DeviceKindEntry::Source => {
+            let mut words = Vec::with_capacity(d.words.len());
+            for (k, &v) in d.words.iter().enumerate() {
+                words.push(Word::from_i64(v).ok_or_else(|| invalid(format!("{key}.words[{k}]"), format!("{v} does not fit 18 bits")))?);
+            }
+            DeviceKind::Source { words, interval, start: Picos::ZERO }
+        }
+        DeviceKindEntry::Sink => {
+            if !d.words.is_empty() {
+                return Err(invalid(format!("{key}.words"), "a sink takes no words".into()));
+            }
+            DeviceKind::Sink { interval }
+        }
     })
 }
 
@@ -105,17 +201,7 @@ pub fn load_run(file: &str, text: &str, files: &dyn ProgramSource) -> Result<Loa
     if run.version != 1 {
         return Err(invalid("version".into(), format!("version {} is not supported (1 is)", run.version)));
     }
-    let profile = if ChipProfile::builtin_names().any(|n| n == run.profile) {
-        ChipProfile::builtin(&run.profile)?
-    } else {
-        let text = files.read(&run.profile).map_err(|source| MapError::Read {
-            file: file.to_string(),
-            key: "profile".into(),
-            path: run.profile.clone(),
-            source,
-        })?;
-        ChipProfile::from_json(&run.profile, &text)?
-    };
+    let profile = load_profile(file, &run.profile, files)?;
     let grid = profile.grid;
     let mut builder = ChipBuilder::new(profile.clone());
     if let Some(limit) = run.step_limit {
@@ -128,62 +214,22 @@ pub fn load_run(file: &str, text: &str, files: &dyn ProgramSource) -> Result<Loa
         if !grid.contains(id) {
             return Err(invalid(format!("cores[{i}].core"), format!("core {} is outside the {}-core grid", c.core, grid.len())));
         }
-        let mut symbols = Symbols { constants: c.constants.clone(), ports: BTreeMap::new() };
-        for (name, side) in &c.ports {
-            symbols.ports.insert(name.clone(), grid.port_of(id, *side).addr());
-        }
-        let src = files.read(&c.program).map_err(|source| MapError::Read {
-            file: file.to_string(),
-            key: format!("cores[{i}].program"),
-            path: c.program.clone(),
-            source,
-        })?;
-        match assemble(&c.program, &src, &symbols) {
-            Ok(p) => {
-                roles.push((id, c.role.clone(), c.program.clone(), p.size()));
-                builder = builder.core(CoreSetup {
-                    core: id,
-                    role: c.role.clone(),
-                    image: p.image(),
-                    entry: p.entry,
-                    source: Some(SourceMap {
-                        file: c.program.clone(),
-                        slots: p.slot_lines.clone(),
-                        text: src.lines().map(str::to_string).collect(),
-                    }),
-                });
+        let ports = c.ports.iter().map(|(name, side)| (name.clone(), grid.port_of(id, *side).addr())).collect();
+        match assemble_role(file, &format!("cores[{i}].program"), &c.role, id, &c.program, &c.constants, ports, files) {
+            Ok((setup, info)) => {
+                builder = builder.core(setup);
+                roles.push(info);
             }
-            Err(e) => errors.extend(e.0),
+            Err(MapError::Asm(e)) => errors.extend(e.0),
+            Err(e) => return Err(e),
         }
     }
     if !errors.is_empty() {
         return Err(MapError::Asm(s40_asm::AsmErrors(errors)));
     }
     for (i, d) in run.devices.iter().enumerate() {
-        let bits = d.bits_per_word.unwrap_or(18);
-        let interval = match d.rate_bps {
-            None => Picos::ZERO,
-            Some(r) if r > 0.0 && r.is_finite() => Picos((bits as f64 / r * 1e12).round() as u64),
-            Some(r) => return Err(invalid(format!("devices[{i}].rate-bps"), format!("{r} is not a positive rate"))),
-        };
-        let kind = match d.kind {
-            DeviceKindEntry::Source => {
-                let mut words = Vec::with_capacity(d.words.len());
-                for (k, &v) in d.words.iter().enumerate() {
-                    words.push(Word::from_i64(v).ok_or_else(|| {
-                        invalid(format!("devices[{i}].words[{k}]"), format!("{v} does not fit 18 bits"))
-                    })?);
-                }
-                DeviceKind::Source { words, interval, start: Picos::ZERO }
-            }
-            DeviceKindEntry::Sink => {
-                if !d.words.is_empty() {
-                    return Err(invalid(format!("devices[{i}].words"), "a sink takes no words".into()));
-                }
-                DeviceKind::Sink { interval }
-            }
-        };
+        let kind = device_kind(file, &format!("devices[{i}]"), &d.fields)?;
         builder = builder.device(DeviceSetup { name: d.name.clone(), core: CoreId(d.core), side: d.side, kind });
     }
-    Ok(LoadedRun { builder, roles })
+    Ok(LoadedRun { builder, roles, relays: vec![], links: vec![] })
 }

@@ -3,4 +3,5 @@
 mod cli;
 mod demo;
 mod engine;
+mod placement;
 mod support;

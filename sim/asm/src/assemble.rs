@@ -92,6 +92,8 @@ struct Asm<'s> {
     lit_fixups: Vec<(usize, String, (u32, u32))>,
     ctl: Vec<(Ctl, String, (u32, u32))>,
     last_call: Option<usize>,
+    /// Names a `needs` asked for and the caller did not give (already reported).
+    missing: Vec<String>,
 }
 
 fn parse_number(text: &str) -> Option<i64> {
@@ -147,6 +149,7 @@ impl<'s> Asm<'s> {
             lit_fixups: vec![],
             ctl: vec![],
             last_call: None,
+            missing: vec![],
         }
     }
 
@@ -481,6 +484,7 @@ impl<'s> Asm<'s> {
                 let given = self.symbols.constants.contains_key(arg.text) || self.symbols.ports.contains_key(arg.text);
                 if !given {
                     self.error((arg.line, arg.col), AsmErrorKind::NotGiven(arg.text.to_string()));
+                    self.missing.push(arg.text.to_string());
                 }
             }
             "'" => match self.labels.get(arg.text) {
@@ -553,7 +557,9 @@ impl<'s> Asm<'s> {
                 (Some(name), None) => match self.labels.get(name) {
                     Some(&a) => a as u32,
                     None => {
-                        self.error(f.at, AsmErrorKind::UnknownWord(name.clone()));
+                        if !self.missing.contains(name) {
+                            self.error(f.at, AsmErrorKind::UnknownWord(name.clone()));
+                        }
                         continue;
                     }
                 },

@@ -10,6 +10,7 @@ Examples:
   s40 run scenarios/demo/run.json      run a run file
   s40 run scenarios/demo/run.json --json --profile s40c18-db001
   s40 asm programs/demo/square.fs --port in=right --port out=left
+  s40 check scenarios/demo/placement.json   roles on the grid, links, relays
   s40 disasm words.txt                 words (hex) back to source
   s40 isa                              the opcode table
 
@@ -65,6 +66,12 @@ pub enum Command {
     /// Disassemble hex words (whitespace-separated) into source the assembler reads back.
     Disasm {
         /// The file of hex words.
+        file: PathBuf,
+    },
+    /// Check a placement or run file and print the grid map, roles, links and relays.
+    #[command(after_help = "Example:\n  s40 check scenarios/demo/placement.json")]
+    Check {
+        /// The placement or run file.
         file: PathBuf,
     },
     /// Print the opcode table.

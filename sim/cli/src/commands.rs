@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use s40_asm::{assemble, disassemble, Symbols};
 use s40_engine::{ChipProfile, NoObserver, SimError};
 use s40_isa::{Opcode, PortSet, Word};
-use s40_mapping::{load_run, ProgramSource};
+use s40_mapping::{grid_map, load_any, ProgramSource};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -47,6 +47,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Run { file, json, profile, step_limit } => run(file.as_deref(), json, profile, step_limit, cli.verbose),
         Command::Asm { file, constants, ports, words } => asm(&file, &constants, &ports, words),
         Command::Disasm { file } => disasm(&file),
+        Command::Check { file } => check(&file),
         Command::Isa => out(&isa_table()),
     }
 }
@@ -63,7 +64,7 @@ fn run(file: Option<&Path>, json: bool, profile: Option<String>, step_limit: Opt
         }
         None => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded)),
     };
-    let mut loaded = load_run(&name, &text, files.as_ref())?;
+    let mut loaded = load_any(&name, &text, files.as_ref())?;
     if let Some(p) = profile {
         let prof = if ChipProfile::builtin_names().any(|n| n == p) {
             ChipProfile::builtin(&p)?
@@ -91,10 +92,38 @@ fn run(file: Option<&Path>, json: bool, profile: Option<String>, step_limit: Opt
         let sinks = result.as_ref().map(|f| f.sinks.clone()).unwrap_or_default();
         summary::json(&name, &status, &report, &sinks)?
     } else {
-        summary::text(&name, &status, &report, &loaded.roles, result.as_ref().ok())
+        summary::text(&name, &status, &report, &loaded.roles, &loaded.relays, result.as_ref().ok())
     };
     out(&text)?;
     result.map(|_| ()).map_err(Into::into)
+}
+
+fn check(path: &Path) -> Result<()> {
+    let name = path.display().to_string();
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let loaded = load_any(&name, &read(path)?, &Files { base })?;
+    let profile = loaded.builder.profile().clone();
+    loaded.builder.clone().build().map_err(|source| s40_mapping::MapError::Build { file: name.clone(), source })?;
+    let mut s = format!(
+        "{name}: valid; {} roles, {} relays on profile {}\n\n",
+        loaded.roles.len() - loaded.relays.len(),
+        loaded.relays.len(),
+        profile.name
+    );
+    s.push_str(&grid_map(&profile, &loaded));
+    s.push_str("\nroles:\n");
+    for r in &loaded.roles {
+        s.push_str(&format!("  {:<24} core {:<3} {} ({} words)\n", r.role, r.core.0, r.program, r.words));
+    }
+    if !loaded.links.is_empty() {
+        s.push_str("links:\n");
+        for l in &loaded.links {
+            let cores: Vec<String> = l.path.iter().map(|c| c.0.to_string()).collect();
+            let relays = l.path.len().saturating_sub(2);
+            s.push_str(&format!("  {:<36} cores {}{}\n", l.name, cores.join(" > "), if relays > 0 { format!(" ({relays} relays)") } else { String::new() }));
+        }
+    }
+    out(&s)
 }
 
 /// Parse `NAME=VALUE` pairs.

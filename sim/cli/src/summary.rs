@@ -1,7 +1,8 @@
 //! The text and JSON summaries of a run.
 
 use anyhow::Result;
-use s40_engine::{ChipReport, CoreId, Finished, SinkLog};
+use s40_engine::{ChipReport, Finished, SinkLog};
+use s40_mapping::{Relay, RoleInfo};
 use std::fmt::Write as _;
 
 /// Thousands separators: 24988679 → "24,988,679".
@@ -37,7 +38,7 @@ pub fn joules(j: f64) -> String {
 }
 
 /// The text summary.
-pub fn text(name: &str, status: &str, r: &ChipReport, roles: &[(CoreId, String, String, usize)], fin: Option<&Finished>) -> String {
+pub fn text(name: &str, status: &str, r: &ChipReport, roles: &[RoleInfo], relays: &[Relay], fin: Option<&Finished>) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "run      {name}");
     let _ = writeln!(s, "profile  {} (step {:.1} ns)", r.profile, r.step_ps as f64 / 1000.0);
@@ -46,12 +47,12 @@ pub fn text(name: &str, status: &str, r: &ChipReport, roles: &[(CoreId, String, 
     let _ = writeln!(s, "work     {} opcodes, {} words moved", group(r.ops), group(r.transfers));
     let _ = writeln!(s, "events   fingerprint {}", r.fingerprint);
     let _ = writeln!(s);
-    let _ = writeln!(s, "core  pos     role          program                          words  opcodes      active   energy");
-    for (id, role, program, size) in roles {
+    let _ = writeln!(s, "core  pos     role                 program                          words  opcodes      active   energy");
+    for RoleInfo { core: id, role, program, words: size } in roles {
         let c = &r.cores[id.0 as usize];
         let _ = writeln!(
             s,
-            "{:<5} {:<7} {:<13} {:<32} {:>5}  {:>11}  {:>6.2}%  {}",
+            "{:<5} {:<7} {:<20} {:<32} {:>5}  {:>11}  {:>6.2}%  {}",
             id.0,
             format!("({},{})", c.x, c.y),
             role,
@@ -65,6 +66,18 @@ pub fn text(name: &str, status: &str, r: &ChipReport, roles: &[(CoreId, String, 
     let idle = r.cores.len() - roles.len();
     if idle > 0 {
         let _ = writeln!(s, "({idle} cores without a program, waiting for code)");
+    }
+    if !relays.is_empty() {
+        let words: u64 = relays.iter().map(|rl| r.cores[rl.core.0 as usize].words_by_port.values().map(|w| w.words_in).sum::<u64>()).sum();
+        let energy: f64 = relays.iter().map(|rl| r.cores[rl.core.0 as usize].energy_j).sum();
+        let _ = writeln!(
+            s,
+            "relay tax: {} relay cores forwarded {} words for {} ({:.2}% of the chip's energy)",
+            relays.len(),
+            group(words),
+            joules(energy),
+            if r.energy_j > 0.0 { energy / r.energy_j * 100.0 } else { 0.0 }
+        );
     }
     if let Some(f) = fin {
         for sink in &f.sinks {

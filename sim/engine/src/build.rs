@@ -107,6 +107,11 @@ impl ChipBuilder {
         self
     }
 
+    /// The profile the chip will have.
+    pub fn profile(&self) -> &ChipProfile {
+        &self.profile
+    }
+
     /// Use `profile` instead of the one given to [`ChipBuilder::new`].
     pub fn with_profile(mut self, profile: ChipProfile) -> ChipBuilder {
         self.profile = profile;

@@ -1,0 +1,420 @@
+//! Placement files: roles on cores, symbolic ports naming the role or device
+//! at the other end, devices attached to roles; links between roles that are
+//! not neighbours are routed through free cores running the relay program.
+//!
+//! ```json
+//! { "version": 1, "profile": "s40c18",
+//!   "roles": {
+//!     "feed":   { "core": 0, "program": "../../programs/relay.fs",
+//!                 "ports": { "in": "numbers", "out": { "to": "square" } } },
+//!     "square": { "core": 9, "program": "../../programs/demo/square.fs",
+//!                 "ports": { "in": { "from": "feed" }, "out": "sum" } } },
+//!   "devices": {
+//!     "numbers": { "kind": "source", "role": "feed", "words": [1, 2, 3] } } }
+//! ```
+//!
+//! A port value is the peer's name, or `{ "to": peer }` / `{ "from": peer }`
+//! when the link may need relays: a relay forwards one way, so a routed link
+//! must say which way words go (on either end). Between neighbours the plain
+//! name is enough. Program paths are relative to the placement file;
+//! `relay-program` (default `../../programs/relay.fs`) is the relay.
+//!
+//! Routing: a breadth-first shortest path from writer to reader over cores
+//! that hold no role and no earlier relay, neighbours tried in north, east,
+//! south, west order, links routed in role-name then port-name order; so the
+//! same file always gives the same relays. A device takes its role core's
+//! first outward side (north, east, south, west) not used by a link, or the
+//! `side` it names.
+
+use crate::error::MapError;
+use crate::runfile::{assemble_role, device_kind, DeviceFields, LoadedRun, ProgramSource};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, DeviceSetup, Grid, Side};
+use serde::Deserialize;
+use std::collections::{BTreeMap, HashMap, VecDeque};
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+struct PlacementFile {
+    version: u32,
+    #[serde(default = "default_profile")]
+    profile: String,
+    #[serde(default)]
+    step_limit: Option<u64>,
+    #[serde(default = "default_relay")]
+    relay_program: String,
+    roles: BTreeMap<String, RoleEntry>,
+    #[serde(default)]
+    devices: BTreeMap<String, DeviceEntry>,
+}
+
+fn default_profile() -> String {
+    "s40c18".into()
+}
+
+fn default_relay() -> String {
+    "../../programs/relay.fs".into()
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+struct RoleEntry {
+    core: u16,
+    program: String,
+    #[serde(default)]
+    ports: BTreeMap<String, PortSpec>,
+    #[serde(default)]
+    constants: BTreeMap<String, i64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum PortSpec {
+    Peer(String),
+    Directed(Directed),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Directed {
+    #[serde(default)]
+    to: Option<String>,
+    #[serde(default)]
+    from: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+struct DeviceEntry {
+    role: String,
+    #[serde(default)]
+    side: Option<Side>,
+    #[serde(flatten)]
+    fields: DeviceFields,
+}
+
+/// Which way words go on a link, as one end declared it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Dir {
+    Any,
+    Out,
+    In,
+}
+
+/// One end of a role-to-role link.
+#[derive(Clone, Debug)]
+struct End {
+    role: String,
+    port: String,
+    dir: Dir,
+}
+
+/// A relay the mapper placed.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Relay {
+    /// Its core.
+    pub core: CoreId,
+    /// Its role name (`relay:writer.port`).
+    pub role: String,
+    /// The link it serves: "writer.port -> reader.port".
+    pub link: String,
+}
+
+/// A resolved link, for maps and reports.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LinkInfo {
+    /// "a.out -> b.in" (or "a.x -- b.y" when undirected).
+    pub name: String,
+    /// The cores it passes, from one end to the other.
+    pub path: Vec<CoreId>,
+}
+
+fn key_err(file: &str, key: String, message: String) -> MapError {
+    MapError::Invalid { file: file.to_string(), key, message }
+}
+
+fn side_towards(grid: Grid, from: CoreId, to: CoreId) -> Option<Side> {
+    Side::ALL.into_iter().find(|&s| grid.neighbour(from, s) == Some(to))
+}
+
+/// Shortest path from `a` to `b` whose inner cores are all free.
+fn route(grid: Grid, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId>> {
+    let mut prev: HashMap<CoreId, CoreId> = HashMap::new();
+    let mut queue = VecDeque::from([a]);
+    prev.insert(a, a);
+    while let Some(c) = queue.pop_front() {
+        for s in Side::ALL {
+            let Some(n) = grid.neighbour(c, s) else { continue };
+            if prev.contains_key(&n) {
+                continue;
+            }
+            if n == b {
+                let mut path = vec![b, c];
+                let mut at = c;
+                while at != a {
+                    at = prev[&at];
+                    path.push(at);
+                }
+                path.reverse();
+                return Some(path);
+            }
+            if free[n.0 as usize] {
+                prev.insert(n, c);
+                queue.push_back(n);
+            }
+        }
+    }
+    None
+}
+
+/// Parse a placement named `file` and build its chip; programs are read
+/// through `files` relative to the placement.
+pub fn load_placement(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
+    let p: PlacementFile = crate::runfile::schema(file, text)?;
+    if p.version != 1 {
+        return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", p.version)));
+    }
+    let profile = crate::runfile::load_profile(file, &p.profile, files)?;
+    let grid = profile.grid;
+
+    // Roles on cores.
+    let mut owner: Vec<Option<String>> = vec![None; grid.len()];
+    for (name, r) in &p.roles {
+        let id = CoreId(r.core);
+        if !grid.contains(id) {
+            return Err(key_err(file, format!("roles.{name}.core"), format!("core {} is outside the {}-core grid", r.core, grid.len())));
+        }
+        if let Some(other) = &owner[r.core as usize] {
+            return Err(key_err(file, format!("roles.{name}.core"), format!("core {} is already taken by role `{other}`", r.core)));
+        }
+        if p.devices.contains_key(name) {
+            return Err(key_err(file, format!("roles.{name}"), format!("`{name}` names both a role and a device")));
+        }
+        owner[r.core as usize] = Some(name.clone());
+    }
+
+    // Symbolic ports: links between roles, and device ports.
+    let mut links: BTreeMap<(String, String), Vec<End>> = BTreeMap::new();
+    let mut device_ports: Vec<(String, String, String)> = vec![];
+    for (name, r) in &p.roles {
+        for (port, spec) in &r.ports {
+            let key = format!("roles.{name}.ports.{port}");
+            let (peer, dir) = match spec {
+                PortSpec::Peer(peer) => (peer.clone(), Dir::Any),
+                PortSpec::Directed(Directed { to: Some(t), from: None }) => (t.clone(), Dir::Out),
+                PortSpec::Directed(Directed { to: None, from: Some(f) }) => (f.clone(), Dir::In),
+                PortSpec::Directed(_) => {
+                    return Err(key_err(file, key, "give exactly one of `to` and `from`".into()));
+                }
+            };
+            if let Some(d) = p.devices.get(&peer) {
+                if &d.role != name {
+                    return Err(key_err(file, key, format!("device `{peer}` is attached to role `{}`, not `{name}`", d.role)));
+                }
+                device_ports.push((name.clone(), port.clone(), peer));
+                continue;
+            }
+            if !p.roles.contains_key(&peer) {
+                return Err(key_err(file, key, format!("unknown role or device `{peer}`")));
+            }
+            if &peer == name {
+                return Err(key_err(file, key, "a role cannot link to itself".into()));
+            }
+            let pair = if *name < peer { (name.clone(), peer.clone()) } else { (peer.clone(), name.clone()) };
+            links.entry(pair).or_default().push(End { role: name.clone(), port: port.clone(), dir });
+        }
+    }
+
+    // Every link needs both ends to name each other.
+    for ((a, b), ends) in &links {
+        for (me, other) in [(a, b), (b, a)] {
+            if !ends.iter().any(|e| &e.role == me) {
+                let there = ends.iter().find(|e| &e.role == other).map(|e| e.port.clone()).unwrap_or_default();
+                return Err(key_err(
+                    file,
+                    format!("roles.{me}.ports"),
+                    format!("no port names `{other}`, but roles.{other}.ports.{there} names `{me}`"),
+                ));
+            }
+        }
+    }
+
+    let mut free: Vec<bool> = owner.iter().map(Option::is_none).collect();
+    let mut addr: BTreeMap<(String, String), u16> = BTreeMap::new();
+    let mut used: HashMap<(CoreId, Side), String> = HashMap::new();
+    let mut relays: Vec<Relay> = vec![];
+    let mut relay_ports: Vec<(CoreId, Side, Side)> = vec![];
+    let mut link_info = vec![];
+    let claim = |used: &mut HashMap<(CoreId, Side), String>, core: CoreId, side: Side, what: String, key: String| {
+        match used.insert((core, side), what.clone()) {
+            Some(prev) => Err(key_err(file, key, format!("the {side} port of core {} carries both {prev} and {what}", grid.label(core)))),
+            None => Ok(()),
+        }
+    };
+    for ((a, b), ends) in &links {
+        let (ra, rb) = (&p.roles[a], &p.roles[b]);
+        let (ca, cb) = (CoreId(ra.core), CoreId(rb.core));
+        let writes = |role: &str| ends.iter().any(|e| (e.role == role && e.dir == Dir::Out) || (e.role != role && e.dir == Dir::In));
+        let (writer, reader) = if writes(b) && !writes(a) { (b, a) } else { (a, b) };
+        let directed = writes(a) || writes(b);
+        if writes(a) && writes(b) {
+            let e = &ends[0];
+            return Err(key_err(file, format!("roles.{}.ports.{}", e.role, e.port), format!("`{a}` and `{b}` both say they write this link")));
+        }
+        let end_of = |role: &str| ends.iter().find(|e| e.role == role).map(|e| e.port.clone()).unwrap_or_default();
+        let (wc, rc) = if writer == a { (ca, cb) } else { (cb, ca) };
+        let name = format!("{writer}.{} {} {reader}.{}", end_of(writer), if directed { "->" } else { "--" }, end_of(reader));
+        let key = format!("roles.{writer}.ports.{}", end_of(writer));
+        let path = match side_towards(grid, wc, rc) {
+            Some(_) => vec![wc, rc],
+            None if !directed => {
+                return Err(key_err(
+                    file,
+                    key,
+                    format!(
+                        "`{writer}` (core {wc}) and `{reader}` (core {rc}) are not neighbours; write {{\"to\": \"{reader}\"}} or {{\"from\": \"{writer}\"}} so relays can carry the link"
+                    ),
+                ))
+            }
+            None => route(grid, wc, rc, &free).ok_or_else(|| {
+                key_err(file, key.clone(), format!("no free path from core {wc} to core {rc}: every route crosses a taken core"))
+            })?,
+        };
+        for (i, w) in path.windows(2).enumerate() {
+            let out = side_towards(grid, w[0], w[1]).unwrap_or(Side::North);
+            let back = side_towards(grid, w[1], w[0]).unwrap_or(Side::North);
+            claim(&mut used, w[0], out, format!("`{name}`"), key.clone())?;
+            claim(&mut used, w[1], back, format!("`{name}`"), key.clone())?;
+            if i == 0 {
+                for e in ends.iter().filter(|e| &e.role == writer) {
+                    addr.insert((writer.to_string(), e.port.clone()), grid.port_of(w[0], out).addr());
+                }
+            }
+            if i + 2 == path.len() {
+                for e in ends.iter().filter(|e| &e.role == reader) {
+                    addr.insert((reader.to_string(), e.port.clone()), grid.port_of(w[1], back).addr());
+                }
+            }
+        }
+        for (k, &core) in path.iter().enumerate().skip(1).take(path.len().saturating_sub(2)) {
+            free[core.0 as usize] = false;
+            let input = side_towards(grid, core, path[k - 1]).unwrap_or(Side::North);
+            let output = side_towards(grid, core, path[k + 1]).unwrap_or(Side::North);
+            relays.push(Relay { core, role: format!("relay:{writer}.{}#{k}", end_of(writer)), link: name.clone() });
+            relay_ports.push((core, input, output));
+        }
+        link_info.push(LinkInfo { name, path });
+    }
+
+    // Devices: a free outward side of their role's core.
+    let mut builder = ChipBuilder::new(profile.clone());
+    if let Some(limit) = p.step_limit {
+        builder = builder.step_limit(limit);
+    }
+    for (dname, d) in &p.devices {
+        let key = format!("devices.{dname}");
+        let Some(role) = p.roles.get(&d.role) else {
+            return Err(key_err(file, format!("{key}.role"), format!("unknown role `{}`", d.role)));
+        };
+        let core = CoreId(role.core);
+        if !grid.is_edge(core) {
+            return Err(key_err(file, key, format!("role `{}` sits on core {}, an inner core; devices attach to edge cores", d.role, grid.label(core))));
+        }
+        let side = match d.side {
+            Some(s) => s,
+            None => Side::ALL
+                .into_iter()
+                .find(|&s| grid.is_outward(core, s) && !used.contains_key(&(core, s)))
+                .ok_or_else(|| {
+                    key_err(file, key.clone(), format!("role `{}` sits on core {}, which has no free outward port", d.role, grid.label(core)))
+                })?,
+        };
+        if !grid.is_outward(core, side) {
+            return Err(key_err(file, format!("{key}.side"), format!("the {side} side of core {} faces another core, not the outside", grid.label(core))));
+        }
+        claim(&mut used, core, side, format!("device `{dname}`"), key.clone())?;
+        for (r, port, _) in device_ports.iter().filter(|(_, _, dev)| dev == dname) {
+            addr.insert((r.clone(), port.clone()), grid.port_of(core, side).addr());
+        }
+        let kind = device_kind(file, &key, &d.fields)?;
+        builder = builder.device(DeviceSetup { name: dname.clone(), core, side, kind });
+    }
+    for (dname, d) in &p.devices {
+        if !device_ports.iter().any(|(_, _, dev)| dev == dname) {
+            return Err(key_err(file, format!("devices.{dname}"), format!("no port of role `{}` names this device", d.role)));
+        }
+    }
+
+    // Assemble every role and relay for its position.
+    let mut roles = vec![];
+    let mut errors = vec![];
+    for (name, r) in &p.roles {
+        let ports = r.ports.keys().filter_map(|port| addr.get(&(name.clone(), port.clone())).map(|&a| (port.clone(), a))).collect();
+        match assemble_role(file, &format!("roles.{name}.program"), name, CoreId(r.core), &r.program, &r.constants, ports, files) {
+            Ok((setup, info)) => {
+                builder = builder.core(setup);
+                roles.push(info);
+            }
+            Err(MapError::Asm(e)) => errors.extend(e.0),
+            Err(e) => return Err(e),
+        }
+    }
+    for (relay, &(core, input, output)) in relays.iter().zip(&relay_ports) {
+        let ports = BTreeMap::from([("in".to_string(), grid.port_of(core, input).addr()), ("out".to_string(), grid.port_of(core, output).addr())]);
+        let (setup, info) = assemble_role(file, "relay-program", &relay.role, core, &p.relay_program, &BTreeMap::new(), ports, files)?;
+        builder = builder.core(setup);
+        roles.push(info);
+    }
+    if !errors.is_empty() {
+        return Err(MapError::Asm(s40_asm::AsmErrors(errors)));
+    }
+    roles.sort_by_key(|r| r.core);
+    Ok(LoadedRun { builder, roles, relays, links: link_info })
+}
+
+/// The placement as a map of the grid: role names in cells, relays as `~`.
+pub fn grid_map(profile: &ChipProfile, run: &LoadedRun) -> String {
+    let grid = profile.grid;
+    let width = 12;
+    let mut s = String::new();
+    s.push_str("      ");
+    for x in 0..grid.columns {
+        s.push_str(&format!("{:<width$}", format!("x{x}")));
+    }
+    s.truncate(s.trim_end().len());
+    s.push('\n');
+    for y in (0..grid.rows).rev() {
+        s.push_str(&format!("y{y:<4} "));
+        for x in 0..grid.columns {
+            let Some(id) = grid.at(x, y) else { continue };
+            let cell = match run.roles.iter().find(|r| r.core == id) {
+                Some(_) if run.relays.iter().any(|rel| rel.core == id) => format!("~{id}"),
+                Some(r) => {
+                    let mut n = r.role.clone();
+                    n.truncate(width - 2);
+                    n
+                }
+                None => ".".into(),
+            };
+            s.push_str(&format!("{cell:<width$}"));
+        }
+        s.truncate(s.trim_end().len());
+        s.push('\n');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn route_avoids_taken_cores() {
+        let g = Grid { columns: 4, rows: 3 };
+        let mut free = vec![true; 12];
+        free[1] = false;
+        let p = route(g, CoreId(0), CoreId(2), &free).unwrap();
+        assert_eq!(p, [CoreId(0), CoreId(4), CoreId(5), CoreId(6), CoreId(2)]);
+        free[4] = false;
+        assert_eq!(route(g, CoreId(0), CoreId(2), &free), None);
+    }
+}
