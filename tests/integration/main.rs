@@ -4,4 +4,5 @@ mod cli;
 mod demo;
 mod engine;
 mod placement;
+mod stereo;
 mod support;

@@ -114,9 +114,9 @@ fn parse_number(text: &str) -> Option<i64> {
 }
 
 /// Words of the dialect itself, which caller symbols may not reuse.
-const DIRECTIVES: [&str; 20] = [
+const DIRECTIVES: [&str; 21] = [
     ":", ";", "org", "'", "jump", "call", "{", "}", ",", "begin", "again", "until", "-until", "for", "next",
-    "unext", "if", "-if", "then", "needs",
+    "unext", "if", "-if", "then", "needs", "zeros",
 ];
 
 /// True when `name` is an opcode, a port, a directive or `else`.
@@ -352,7 +352,7 @@ impl<'s> Asm<'s> {
                 continue;
             }
             match t.text {
-                ":" | "org" | "'" | "jump" | "call" | "needs" => {
+                ":" | "org" | "'" | "jump" | "call" | "needs" | "zeros" => {
                     let Some(arg) = next else {
                         self.error(at, AsmErrorKind::MissingArgument(t.text.to_string()));
                         continue;
@@ -476,6 +476,20 @@ impl<'s> Asm<'s> {
                 self.boundary();
                 match parse_number(arg.text) {
                     Some(n) if (0..RAM_WORDS as i64).contains(&n) => self.lc = n as usize,
+                    Some(n) => self.error((arg.line, arg.col), AsmErrorKind::OrgOutOfRange(n)),
+                    None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
+                }
+            }
+            "zeros" => {
+                self.boundary();
+                let n = parse_number(arg.text).or_else(|| self.symbols.constants.get(arg.text).copied());
+                match n {
+                    Some(n) if (0..=RAM_WORDS as i64).contains(&n) => {
+                        for _ in 0..n {
+                            self.put(self.lc, Word::ZERO, WordKind::Data, arg.line);
+                            self.lc += 1;
+                        }
+                    }
                     Some(n) => self.error((arg.line, arg.col), AsmErrorKind::OrgOutOfRange(n)),
                     None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
                 }

@@ -27,6 +27,7 @@
 //! { op op op op }  { op call 0x12 }  one word, slot by slot (what `disassemble` prints)
 //! org N         continue at address N
 //! needs NAME    the caller must give constant or port NAME (else an error naming it)
+//! zeros N       N data words of 0 (N a number or a constant)
 //! ```
 //!
 //! Constants and symbolic port names come from the caller (the placement) in

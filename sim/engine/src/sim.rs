@@ -574,8 +574,10 @@ impl Simulation {
         let end = self.end_time();
         self.now = end;
         let n = self.nodes.len();
-        // A reader is drained when every partner it could hear from is an
-        // exhausted source or a drained reader (least fixpoint).
+        // A parked core is drained when every partner on its ports is an
+        // exhausted source or a drained core (least fixpoint): it waits, in
+        // the end, only for input the sources have finished giving. Whatever
+        // else is parked (but idle cores waiting for code) is a deadlock.
         let mut drained = vec![false; n];
         loop {
             let mut changed = false;
@@ -583,8 +585,9 @@ impl Simulation {
                 if drained[c] {
                     continue;
                 }
-                let Some(Wait { req: PortRequest::Read { ports, kind: ReadKind::Data }, .. }) = self.nodes[c].wait else {
-                    continue;
+                let ports = match self.nodes[c].wait.map(|w| w.req) {
+                    Some(PortRequest::Read { ports, kind: ReadKind::Data }) | Some(PortRequest::Write { ports, .. }) => ports,
+                    _ => continue,
                 };
                 let all = ports.iter().all(|p| match self.nodes[c].links[p.index()] {
                     Link::Device(d) => self.devices[d as usize].is_source() && self.devices[d as usize].ready_at().is_none(),

@@ -180,3 +180,12 @@ fn needs_names_what_the_caller_must_give() {
     let e = assemble("t.fs", "needs in\nneeds width", &syms).unwrap_err().to_string();
     assert_eq!(e, "t.fs:2:7: needs `width`, which is not given (a constant or port of the placement)");
 }
+
+#[test]
+fn zeros_reserves_cleared_words() {
+    let mut syms = Symbols::default();
+    syms.constants.insert("len".into(), 5);
+    let p = assemble("t.fs", "zeros len\n: main dup", &syms).unwrap();
+    assert_eq!(p.labels["main"], 5);
+    assert!(p.words[..5].iter().all(|w| *w == Some(Word::ZERO)));
+}

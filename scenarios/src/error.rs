@@ -1,0 +1,48 @@
+//! [`ScenarioError`]: why a scenario could not run.
+
+use thiserror::Error;
+
+/// A refused scenario or input. Nothing was written.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// JSON that does not fit the schema.
+    #[error("{file}: `{path}`: {message}")]
+    Schema {
+        /// The file.
+        file: String,
+        /// The failing key.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value the scenario cannot use.
+    #[error("{file}: `{key}`: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// The key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// An image that could not be read or decoded.
+    #[error("{path}: {message}")]
+    Image {
+        /// The image file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The placement was refused.
+    #[error("{0}")]
+    Map(#[from] s40_mapping::MapError),
+    /// The chip builder refused the placement.
+    #[error("{file}: {source}")]
+    Build {
+        /// The placement file.
+        file: String,
+        /// Why.
+        source: s40_engine::BuildError,
+    },
+}

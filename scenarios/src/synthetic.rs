@@ -1,0 +1,107 @@
+//! Synthetic stereo pairs made in code, with their true disparity.
+//!
+//! A scene is a list of fronto-parallel textured rectangles, each at one
+//! disparity, painted back to front. The left view shows a surface at its own
+//! coordinates, the right view shifted left by its disparity:
+//! `R(x - d, y) = L(x, y)` wherever the surface is visible in both. Textures
+//! are value noise from a local xorshift generator with a fixed seed, so the
+//! same size always gives the same pixels.
+
+use crate::gray::Gray;
+
+/// One textured rectangle, in left-view coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Surface {
+    /// Left, top, right (exclusive), bottom (exclusive).
+    pub rect: (usize, usize, usize, usize),
+    /// Disparity, pixels.
+    pub disparity: u8,
+    /// Texture seed.
+    pub seed: u32,
+}
+
+/// A stereo pair and the left view's true disparity.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Scene {
+    /// Left view.
+    pub left: Gray,
+    /// Right view.
+    pub right: Gray,
+    /// True disparity of each left pixel.
+    pub disparity: Gray,
+}
+
+fn xorshift(mut x: u32) -> u32 {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    x
+}
+
+/// Texture value of surface `seed` at (u, v): 4x4 blocks of noise, smoothed a little.
+fn texture(seed: u32, u: usize, v: usize) -> u8 {
+    let cell = |cu: usize, cv: usize| {
+        let h = xorshift(seed.wrapping_mul(0x9E37_79B9) ^ (cu as u32).wrapping_mul(0x85EB_CA6B) ^ (cv as u32).wrapping_mul(0xC2B2_AE35) | 1);
+        (xorshift(h) % 200) as u32 + 28
+    };
+    let (cu, cv) = (u / 4, v / 4);
+    ((cell(cu, cv) * 3 + cell(cu + 1, cv) + cell(cu, cv + 1) + cell(u / 3, v / 3)) / 6) as u8
+}
+
+/// Paint `surfaces` (back first) into a pair of `width` x `height` views.
+pub fn render(width: usize, height: usize, surfaces: &[Surface]) -> Scene {
+    let mut left = Gray::new(width, height);
+    let mut right = Gray::new(width, height);
+    let mut disparity = Gray::new(width, height);
+    for s in surfaces {
+        let (x0, y0, x1, y1) = s.rect;
+        let d = s.disparity as usize;
+        for y in y0..y1.min(height) {
+            for x in x0..x1.min(width) {
+                left.pixels[y * width + x] = texture(s.seed, x, y);
+                disparity.pixels[y * width + x] = s.disparity;
+            }
+            for xr in x0.saturating_sub(d)..(x1 - d.min(x1)).min(width) {
+                right.pixels[y * width + xr] = texture(s.seed, xr + d, y);
+            }
+        }
+    }
+    Scene { left, right, disparity }
+}
+
+/// The default scene: a textured background plane at disparity 2 and boxes at
+/// disparities 5, 9, 12 and 15, sized to the image.
+pub fn default_scene(width: usize, height: usize) -> Scene {
+    let (w, h) = (width, height);
+    let surfaces = [
+        Surface { rect: (0, 0, w, h), disparity: 2, seed: 1 },
+        Surface { rect: (w / 10, h / 8, w * 4 / 10, h / 2), disparity: 5, seed: 2 },
+        Surface { rect: (w / 2, h / 5, w * 9 / 10, h * 3 / 5), disparity: 9, seed: 3 },
+        Surface { rect: (w / 5, h * 3 / 5, w / 2, h * 9 / 10), disparity: 12, seed: 4 },
+        Surface { rect: (w * 6 / 10, h * 7 / 10, w * 8 / 10, h * 19 / 20), disparity: 15, seed: 5 },
+    ];
+    render(width, height, &surfaces)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn right_view_is_left_shifted_by_disparity() {
+        let s = default_scene(96, 64);
+        let mut checked = 0;
+        for y in 0..64 {
+            for x in 16..96 {
+                let d = s.disparity.at(x, y) as usize;
+                // Only where the same surface is the front one in both views.
+                if s.disparity.at(x - d, y) as usize == d && (x - d..=x).all(|k| s.disparity.at(k, y) as usize <= d) {
+                    assert_eq!(s.right.at(x - d, y), s.left.at(x, y), "({x},{y}) d={d}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 4000, "{checked}");
+        assert_eq!(default_scene(96, 64), default_scene(96, 64), "deterministic");
+    }
+}
