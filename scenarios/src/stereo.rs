@@ -49,7 +49,7 @@ struct ScenarioFile {
 
 /// The scenario's images.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(rename_all = "kebab-case", rename_all_fields = "kebab-case", deny_unknown_fields)]
 pub enum Input {
     /// Made in code.
     Synthetic {
@@ -302,4 +302,152 @@ impl StereoScenario {
     pub fn run_plain(&self) -> Result<StereoResult, ScenarioError> {
         self.run(&mut NoObserver)
     }
+}
+
+/// The figures of one frame, beside the paper's (Tables 1 and 2).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Figures {
+    /// Steps per frame.
+    pub steps: u64,
+    /// Frame time, seconds.
+    pub seconds: f64,
+    /// Frames per second.
+    pub fps: f64,
+    /// Average power, mW.
+    pub mw: f64,
+    /// Power as % of the maximum.
+    pub pct: f64,
+    /// Each camera's data rate at this frame rate, Mbit/s (8 bits a pixel).
+    pub input_mbps: f64,
+    /// The depth stream's data rate, Mbit/s (8 bits a pixel).
+    pub output_mbps: f64,
+    /// Executed opcodes per second, millions.
+    pub mops: f64,
+    /// GOPs per watt (MOPs / mW).
+    pub gops_per_w: f64,
+    /// Pixel-disparities per second, millions.
+    pub mpds: f64,
+    /// Steps per depth pixel.
+    pub steps_per_pixel: f64,
+    /// Time per depth pixel, ns.
+    pub ns_per_pixel: f64,
+}
+
+impl StereoResult {
+    /// The figures, for a `width` x `height` frame.
+    pub fn figures(&self, width: usize, height: usize) -> Figures {
+        let r = &self.report;
+        let px = (width * height) as f64;
+        let fps = if r.seconds > 0.0 { 1.0 / r.seconds } else { 0.0 };
+        let mops = r.ops as f64 * fps / 1e6;
+        Figures {
+            steps: r.steps,
+            seconds: r.seconds,
+            fps,
+            mw: r.power_mw,
+            pct: r.power_pct_of_max,
+            input_mbps: px * 8.0 * fps / 1e6,
+            output_mbps: px * 8.0 * fps / 1e6,
+            mops,
+            gops_per_w: if r.power_mw > 0.0 { mops / r.power_mw } else { 0.0 },
+            mpds: px * reference::DISPARITIES as f64 * fps / 1e6,
+            steps_per_pixel: r.steps as f64 / px,
+            ns_per_pixel: r.seconds * 1e9 / px,
+        }
+    }
+}
+
+/// Bad-pixel rates against the scenario's truth: (bad, counted) over all known
+/// pixels and over the mask.
+pub fn accuracy(s: &StereoScenario, depth: &Gray) -> Option<((usize, usize), Option<(usize, usize)>)> {
+    let (truth, scale) = s.truth.as_ref()?;
+    let all = reference::bad_pixels(depth, truth, *scale, None);
+    let masked = s.mask.as_ref().map(|m| reference::bad_pixels(depth, truth, *scale, Some(m)));
+    Some((all, masked))
+}
+
+/// Interior pixels (18 ≤ x < W−18, 18 ≤ y < H−18) where the depth map differs
+/// from the scenario's reference map: (differing, compared).
+pub fn interior_vs_reference(s: &StereoScenario, depth: &Gray) -> Option<(usize, usize)> {
+    let (rf, scale) = s.reference.as_ref()?;
+    let (w, h) = (depth.width, depth.height);
+    let mut diff = 0;
+    let mut n = 0;
+    for y in 18..h.saturating_sub(18) {
+        for x in 18..w.saturating_sub(18) {
+            n += 1;
+            if depth.at(x, y) as u32 * *scale as u32 != rf.at(x, y) as u32 {
+                diff += 1;
+            }
+        }
+    }
+    Some((diff, n))
+}
+
+fn pct(a: usize, b: usize) -> f64 {
+    if b == 0 { 0.0 } else { a as f64 * 100.0 / b as f64 }
+}
+
+fn group(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The text summary: the frame, exactness, accuracy, and the figures beside the paper's.
+pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
+    use std::fmt::Write as _;
+    let (w, h) = (s.left.width, s.left.height);
+    let f = r.figures(w, h);
+    let p = &s.paper;
+    let mut o = String::new();
+    let _ = writeln!(o, "scenario  {} ({file})", s.name);
+    let _ = writeln!(o, "frame     {w}x{h}, 16 disparities, 3x3 window, {}, profile {}", s.cost.name(), r.report.profile);
+    let status = match &r.stop {
+        None => "finished".to_string(),
+        Some(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("")),
+    };
+    let _ = writeln!(o, "run       {status}; {} cores programmed, {} words moved", s.run.roles.len(), group(r.report.transfers));
+    let _ = writeln!(
+        o,
+        "exact     {} of {} depth words equal the reference ({})",
+        group((r.outputs.min(w * h) - r.mismatches.min(r.outputs)) as u64),
+        group((w * h) as u64),
+        if r.mismatches == 0 && r.outputs == w * h { "bit-exact" } else { "MISMATCH" }
+    );
+    if let Some((all, masked)) = accuracy(s, &r.depth) {
+        let _ = write!(o, "accuracy  bad pixels (|d - truth| > 1): {:.2}% of {} known", pct(all.0, all.1), group(all.1 as u64));
+        if let Some(m) = masked {
+            let _ = write!(o, ", {:.2}% of {} non-occluded", pct(m.0, m.1), group(m.1 as u64));
+        }
+        let _ = writeln!(o);
+    }
+    if let Some((d, n)) = interior_vs_reference(s, &r.depth) {
+        let _ = writeln!(o, "interior  {} of {} pixels differ from the shared reference map", group(d as u64), group(n as u64));
+    }
+    let _ = writeln!(o);
+    let _ = writeln!(o, "{:<28} {:>14} {:>14}", "", "s40", "paper");
+    let row = |o: &mut String, name: &str, ours: String, paper: Option<String>| {
+        let _ = writeln!(o, "{name:<28} {ours:>14} {:>14}", paper.unwrap_or_else(|| "-".into()));
+    };
+    row(&mut o, "steps per frame", group(f.steps), p.steps.map(group));
+    row(&mut o, "frame time (ms)", format!("{:.2}", f.seconds * 1e3), p.fps.map(|x| format!("{:.1}", 1e3 / x)));
+    row(&mut o, "fps", format!("{:.2}", f.fps), p.fps.map(|x| format!("{x}")));
+    row(&mut o, "power (mW)", format!("{:.2}", f.mw), p.mw.map(|x| format!("{x}")));
+    row(&mut o, "power (% of max)", format!("{:.2}", f.pct), p.pct.map(|x| format!("{x}")));
+    row(&mut o, "input, each camera (Mbit/s)", format!("{:.2}", f.input_mbps), p.input_mbps.map(|x| format!("{x}")));
+    row(&mut o, "output (Mbit/s)", format!("{:.2}", f.output_mbps), p.output_mbps.map(|x| format!("{x}")));
+    row(&mut o, "sustained (MOPs)", format!("{:.2}", f.mops), p.mops.map(|x| format!("{x}")));
+    row(&mut o, "GOPs/W", format!("{:.2}", f.gops_per_w), p.gops_per_w.map(|x| format!("{x}")));
+    row(&mut o, "MPDS", format!("{:.2}", f.mpds), p.mpds.map(|x| format!("{x}")));
+    row(&mut o, "steps per pixel", format!("{:.1}", f.steps_per_pixel), p.steps.map(|x| format!("{:.1}", x as f64 / (w * h) as f64)));
+    row(&mut o, "ns per pixel", format!("{:.1}", f.ns_per_pixel), p.ns_per_pixel.map(|x| format!("{x} (hw)")));
+    let _ = writeln!(o, "\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.");
+    o
 }

@@ -36,7 +36,7 @@ fn bad(args: &[&str], needle: &str) {
 
 #[test]
 fn demo_runs_with_no_arguments() {
-    let (code, out, _) = s40(&["run"]);
+    let (code, out, _) = s40(&["run", "--demo"]);
     assert_eq!(code, 0);
     assert!(out.contains("status   finished at step"), "{out}");
     assert!(out.contains("sink `sums`: 100 words"), "{out}");

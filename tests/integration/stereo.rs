@@ -35,3 +35,4 @@ fn small_frames_are_bit_exact() {
         assert_eq!(r.mismatches, 0, "{cost:?} {w}x{h}");
     }
 }
+

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 const AFTER_HELP: &str = "\
 Examples:
-  s40 run                              run the built-in demo
+  s40 run                              stereo SAD on a built-in synthetic 384x288 pair
+  s40 run scenarios/stereo/sad-tsukuba.json --out out/   Tsukuba, depth map written to out/
   s40 run scenarios/demo/run.json      run a run file
   s40 run scenarios/demo/run.json --json --profile s40c18-db001
   s40 asm programs/demo/square.fs --port in=right --port out=left
@@ -33,11 +34,20 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run a run file (default: the built-in demo) and print a summary.
-    #[command(after_help = "Examples:\n  s40 run\n  s40 run scenarios/demo/run.json --json\n  s40 run my.json --profile s40c18-db001 --step-limit 1000000")]
+    /// Run a scenario, placement or run file (default: stereo SAD on a built-in synthetic pair).
+    #[command(after_help = "Examples:\n  s40 run\n  s40 run scenarios/stereo/sad-tsukuba.json --out out/\n  s40 run scenarios/stereo/ssd-tsukuba.json --data ../shared/data/stereo\n  s40 run --demo\n  s40 run scenarios/demo/run.json --json --profile s40c18-db001")]
     Run {
-        /// The run file; without it, the built-in demo runs.
+        /// The file; without it, the built-in stereo scenario runs.
         file: Option<PathBuf>,
+        /// Run the built-in four-core demo pipeline instead.
+        #[arg(long, conflicts_with = "file")]
+        demo: bool,
+        /// Folder of a stereo scenario's image files (replaces the scenario's `dir`).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// Write the depth map (PGM and PNG, disparity x16) and the summary here.
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Print the report as JSON instead of text.
         #[arg(long)]
         json: bool,

@@ -1,7 +1,7 @@
 //! The subcommands: load, check, run, print.
 
 use crate::args::{Cli, Command};
-use crate::embedded::{Embedded, DEMO_NAME, DEMO_RUN};
+use crate::embedded::{Embedded, DEFAULT_NAME, DEFAULT_SCENARIO, DEMO_NAME, DEMO_RUN};
 use crate::logging::{set_time, TraceEvents};
 use crate::summary;
 use anyhow::{bail, Context, Result};
@@ -9,6 +9,7 @@ use s40_asm::{assemble, disassemble, Symbols};
 use s40_engine::{ChipProfile, NoObserver, SimError};
 use s40_isa::{Opcode, PortSet, Word};
 use s40_mapping::{grid_map, load_any, ProgramSource};
+use s40_scenarios::stereo;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -44,7 +45,10 @@ fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, json, profile, step_limit } => run(file.as_deref(), json, profile, step_limit, cli.verbose),
+        Command::Run { file, demo, data, out, json, profile, step_limit } => {
+            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, out };
+            run(file.as_deref(), demo, &opts)
+        }
         Command::Asm { file, constants, ports, words } => asm(&file, &constants, &ports, words),
         Command::Disasm { file } => disasm(&file),
         Command::Check { file } => check(&file),
@@ -56,29 +60,59 @@ fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
-fn run(file: Option<&Path>, json: bool, profile: Option<String>, step_limit: Option<u64>, verbose: u8) -> Result<()> {
-    let (name, text, files): (String, String, Box<dyn ProgramSource>) = match file {
+/// Options of `s40 run`.
+#[derive(Debug)]
+struct RunOpts {
+    json: bool,
+    profile: Option<String>,
+    step_limit: Option<u64>,
+    verbose: u8,
+    data: Option<PathBuf>,
+    out: Option<PathBuf>,
+}
+
+fn load_profile(p: &str) -> Result<ChipProfile> {
+    Ok(if ChipProfile::builtin_names().any(|n| n == p) {
+        ChipProfile::builtin(p)?
+    } else {
+        ChipProfile::from_json(p, &read(Path::new(p))?)?
+    })
+}
+
+/// Write `bytes` to `dir/name` through a temporary file and a rename, so an
+/// interrupted run leaves no half-written file.
+fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let tmp = dir.join(format!(".{name}.tmp"));
+    let dst = dir.join(name);
+    std::fs::write(&tmp, bytes)
+        .and_then(|_| std::fs::rename(&tmp, &dst))
+        .map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", dst.display()))))?;
+    Ok(())
+}
+
+fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
+    let (name, text, files, base): (String, String, Box<dyn ProgramSource>, PathBuf) = match file {
         Some(path) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-            (path.display().to_string(), read(path)?, Box::new(Files { base }))
+            (path.display().to_string(), read(path)?, Box::new(Files { base: base.clone() }), base)
         }
-        None => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded)),
+        None if demo => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded), PathBuf::new()),
+        None => (DEFAULT_NAME.to_string(), DEFAULT_SCENARIO.to_string(), Box::new(Embedded), PathBuf::new()),
     };
-    let mut loaded = load_any(&name, &text, files.as_ref())?;
-    if let Some(p) = profile {
-        let prof = if ChipProfile::builtin_names().any(|n| n == p) {
-            ChipProfile::builtin(&p)?
-        } else {
-            ChipProfile::from_json(&p, &read(Path::new(&p))?)?
-        };
-        loaded.builder = loaded.builder.with_profile(prof);
+    if stereo::is_stereo(&text) {
+        return run_stereo(&name, &text, &base, files.as_ref(), o);
     }
-    if let Some(n) = step_limit {
+    let mut loaded = load_any(&name, &text, files.as_ref())?;
+    if let Some(p) = &o.profile {
+        loaded.builder = loaded.builder.with_profile(load_profile(p)?);
+    }
+    if let Some(n) = o.step_limit {
         loaded.builder = loaded.builder.step_limit(n);
     }
     let mut sim = loaded.builder.build().map_err(|source| s40_mapping::MapError::Build { file: name.clone(), source })?;
     tracing::info!(target: "s40::run", file = %name, profile = %sim.profile().name, "start");
-    let result = if verbose >= 3 { sim.run(&mut TraceEvents) } else { sim.run(&mut NoObserver) };
+    let result = if o.verbose >= 3 { sim.run(&mut TraceEvents) } else { sim.run(&mut NoObserver) };
     let report = sim.report();
     set_time(report.end_ps);
     tracing::info!(target: "s40::run", steps = report.steps, fingerprint = %report.fingerprint, "end");
@@ -88,14 +122,52 @@ fn run(file: Option<&Path>, json: bool, profile: Option<String>, step_limit: Opt
         Err(SimError::StepLimit { .. }) => "stopped: step limit".to_string(),
         Err(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("error")),
     };
-    let text = if json {
+    let text = if o.json {
         let sinks = result.as_ref().map(|f| f.sinks.clone()).unwrap_or_default();
         summary::json(&name, &status, &report, &sinks)?
     } else {
         summary::text(&name, &status, &report, &loaded.roles, &loaded.relays, result.as_ref().ok())
     };
+    if let Some(dir) = &o.out {
+        write_atomic(dir, if o.json { "summary.json" } else { "summary.txt" }, text.as_bytes())?;
+    }
     out(&text)?;
     result.map(|_| ()).map_err(Into::into)
+}
+
+fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o: &RunOpts) -> Result<()> {
+    let mut sc = stereo::load(name, text, base, o.data.as_deref(), files)?;
+    if let Some(p) = &o.profile {
+        sc.run.builder = sc.run.builder.clone().with_profile(load_profile(p)?);
+    }
+    if let Some(n) = o.step_limit {
+        sc.run.builder = sc.run.builder.clone().step_limit(n);
+    }
+    tracing::info!(target: "s40::run", file = %name, "stereo frame start");
+    let r = if o.verbose >= 3 { sc.run(&mut TraceEvents)? } else { sc.run_plain()? };
+    set_time(r.report.end_ps);
+    tracing::info!(target: "s40::run", steps = r.report.steps, "stereo frame end");
+    let text = if o.json {
+        let (w, h) = (sc.left.width, sc.left.height);
+        serde_json::to_string_pretty(&serde_json::json!({
+            "scenario": name, "name": sc.name, "figures": r.figures(w, h), "paper": sc.paper,
+            "bit-exact": r.mismatches == 0 && r.outputs == w * h, "report": r.report,
+        }))? + "\n"
+    } else {
+        stereo::summary(name, &sc, &r)
+    };
+    if let Some(dir) = &o.out {
+        let scaled = s40_scenarios::Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
+        write_atomic(dir, "depth.pgm", &scaled.pgm())?;
+        write_atomic(dir, "depth.png", &scaled.png())?;
+        write_atomic(dir, if o.json { "summary.json" } else { "summary.txt" }, text.as_bytes())?;
+    }
+    out(&text)?;
+    match r.stop {
+        Some(e) => Err(e.into()),
+        None if r.mismatches > 0 => anyhow::bail!("the depth map differs from the reference in {} words", r.mismatches),
+        None => Ok(()),
+    }
 }
 
 fn check(path: &Path) -> Result<()> {
