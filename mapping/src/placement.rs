@@ -365,6 +365,9 @@ pub fn load_placement(file: &str, text: &str, files: &dyn ProgramSource) -> Resu
         roles.push(info);
     }
     if !errors.is_empty() {
+        // Roles sharing a program repeat its errors; report each once.
+        let mut seen = std::collections::HashSet::new();
+        errors.retain(|e| seen.insert(e.to_string()));
         return Err(MapError::Asm(s40_asm::AsmErrors(errors)));
     }
     roles.sort_by_key(|r| r.core);

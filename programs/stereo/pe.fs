@@ -10,26 +10,32 @@
 \ The cost is |L - R| when `sq` is 0 (SAD) and (L - R)^2 / 2 when it is 1
 \ (SSD, paper eq. 4). Sums wrap modulo 2^18.
 \ P0 has `rin` and `lin` on the two camera cores; the others have both on the
-\ previous PE. P15's `succ` is the first min-search core, which drops pixels.
+\ previous PE. `fwd` is 0 on P15, which passes no pixels on: its `succ` is
+\ the first min-search core, which takes only the 16 values.
 needs rin
 needs lin
 needs succ
 needs j
 needs sq
+needs fwd
 : main
   begin
     ' col a!
-    2 for  rin b! @b  @ over !+  succ b! !b  next
+    2 for  rin b! @b  @ over !+  [if] fwd succ b! !b [else] drop [then]  next
     ' col a!  0
-    2 for  lin b! @b dup succ b! !b  @+  inv +  sq if drop sd else drop ad then  +  next
+    2 for  lin b! @b  [if] fwd dup succ b! !b [then]  @+  inv + cost  +  next
     @+ @  ' c1 a!  dup !+ +  over ! +
     succ a!  rin b!
     j if dup -1 + for @b ! unext then drop
     !
   again
-\ |d| from x = L - R - 1 (DB001 arithmetic: L + ~R).
-: ad  -if inv ; then 1 + ;
-\ (L - R)^2 / 2 with eighteen +* steps; A is saved on the return stack.
-: sd  1 + -if inv 1 + then  a >r  dup a! 0  17 for +* unext  drop drop a 2/  r> a! ;
+[if] sq
+\ (L - R)^2 / 2 from x = L + ~R = L - R - 1, with eighteen +* steps; A is
+\ saved on the return stack.
+: cost  1 + -if inv 1 + then  a >r  dup a! 0  17 for +* unext  drop drop a 2/  r> a! ;
+[else]
+\ |L - R| from x = L + ~R = L - R - 1.
+: cost  -if inv ; then 1 + ;
+[then]
 : col 0 , 0 , 0 ,
 : c1 0 , 0 ,

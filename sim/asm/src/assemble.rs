@@ -114,9 +114,9 @@ fn parse_number(text: &str) -> Option<i64> {
 }
 
 /// Words of the dialect itself, which caller symbols may not reuse.
-const DIRECTIVES: [&str; 21] = [
+const DIRECTIVES: [&str; 24] = [
     ":", ";", "org", "'", "jump", "call", "{", "}", ",", "begin", "again", "until", "-until", "for", "next",
-    "unext", "if", "-if", "then", "needs", "zeros",
+    "unext", "if", "-if", "then", "needs", "zeros", "[if]", "[else]", "[then]",
 ];
 
 /// True when `name` is an opcode, a port, a directive or `else`.
@@ -330,13 +330,57 @@ impl<'s> Asm<'s> {
         })
     }
 
+    /// The value of a conditional-assembly test: a number or a constant.
+    fn condition(&mut self, arg: Option<&Token<'_>>, t: &Token<'_>) -> bool {
+        let Some(arg) = arg else {
+            self.error((t.line, t.col), AsmErrorKind::MissingArgument(t.text.to_string()));
+            return false;
+        };
+        match parse_number(arg.text).or_else(|| self.symbols.constants.get(arg.text).copied()) {
+            Some(v) => v != 0,
+            None => {
+                self.error((arg.line, arg.col), AsmErrorKind::NotGiven(arg.text.to_string()));
+                false
+            }
+        }
+    }
+
     fn run(&mut self, toks: &[Token<'_>]) {
         let mut i = 0;
+        // Conditional assembly: one entry per open `[if]`: (this branch taken, any branch taken).
+        let mut conds: Vec<(bool, bool, (u32, u32))> = vec![];
         while i < toks.len() {
             let t = &toks[i];
             let at = (t.line, t.col);
             let next = toks.get(i + 1);
             i += 1;
+            let active = conds.iter().all(|c| c.0);
+            match t.text {
+                "[if]" => {
+                    i += 1;
+                    let taken = active && self.condition(next, t);
+                    conds.push((taken, !active || taken, at));
+                    continue;
+                }
+                "[else]" => {
+                    match conds.last_mut() {
+                        Some(c) => {
+                            c.0 = !c.1;
+                            c.1 = true;
+                        }
+                        None => self.error(at, AsmErrorKind::Unmatched { word: t.text.into(), expected: "[if]" }),
+                    }
+                    continue;
+                }
+                "[then]" => {
+                    if conds.pop().is_none() {
+                        self.error(at, AsmErrorKind::Unmatched { word: t.text.into(), expected: "[if]" });
+                    }
+                    continue;
+                }
+                _ if !active => continue,
+                _ => {}
+            }
             if let Some(v) = parse_number(t.text) {
                 if next.is_some_and(|n| n.text == ",") {
                     i += 1;
@@ -453,6 +497,9 @@ impl<'s> Asm<'s> {
                 "," => self.error(at, AsmErrorKind::MissingArgument(",".into())),
                 name => self.name(name, t),
             }
+        }
+        for (_, _, at) in conds {
+            self.error(at, AsmErrorKind::Unclosed("[if]".into()));
         }
     }
 

@@ -28,6 +28,7 @@
 //! org N         continue at address N
 //! needs NAME    the caller must give constant or port NAME (else an error naming it)
 //! zeros N       N data words of 0 (N a number or a constant)
+//! [if] N … [else] … [then]   assemble one branch: N (a number or constant) nonzero or zero
 //! ```
 //!
 //! Constants and symbolic port names come from the caller (the placement) in

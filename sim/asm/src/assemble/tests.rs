@@ -189,3 +189,15 @@ fn zeros_reserves_cleared_words() {
     assert_eq!(p.labels["main"], 5);
     assert!(p.words[..5].iter().all(|w| *w == Some(Word::ZERO)));
 }
+
+#[test]
+fn conditional_assembly_picks_a_branch() {
+    let mut syms = Symbols::default();
+    syms.constants.insert("sq".into(), 1);
+    syms.constants.insert("off".into(), 0);
+    let p = assemble("t.fs", "[if] sq dup [else] drop [then] [if] off over [then] [if] off [else] [if] sq + [then] [then]", &syms).unwrap();
+    assert_eq!(ops_at(&p, 0), [Dup, Add, Nop, Nop]);
+    assert_eq!(err("[if] 1 dup"), "t.fs:1:1: `[if]` is never closed");
+    assert_eq!(err("[then]"), "t.fs:1:1: `[then]` without a matching `[if]`");
+    assert_eq!(err("[if] nothere [then]"), "t.fs:1:6: needs `nothere`, which is not given (a constant or port of the placement)");
+}
