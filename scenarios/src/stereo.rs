@@ -136,6 +136,8 @@ pub struct StereoScenario {
     pub paper: Paper,
     /// Camera frame rate limit, if any.
     pub camera_fps: Option<f64>,
+    /// Steps of one cost sequence, fewest and most (see [`cost_steps`]).
+    pub cost_steps: Option<(u64, u64)>,
 }
 
 /// What one frame gave.
@@ -222,7 +224,8 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
     let ptext = files.read(&s.placement).map_err(|e| invalid(file, "placement", format!("cannot read {}: {e}", s.placement)))?;
     let ptext = configure(&s.placement, &ptext, left.width, s.cost, &left, &right, s.camera_fps)?;
     let run = load_placement(&s.placement, &ptext, files)?;
-    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps })
+    let cost_steps = cost_steps(s.cost, files);
+    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps })
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
@@ -302,6 +305,40 @@ impl StereoScenario {
     pub fn run_plain(&self) -> Result<StereoResult, ScenarioError> {
         self.run(&mut NoObserver)
     }
+}
+
+/// Steps of one cost sequence on a PE, measured by running the PE program's
+/// `cost` word on a core: the fewest and most over both signs of L − R, plus
+/// the 6 steps around each call in the column loop (`@+ inv + .`, `call`,
+/// and the `+` into the column sum). The paper's counts are 19 (absolute) and
+/// 56 (squared).
+pub fn cost_steps(cost: Cost, files: &dyn ProgramSource) -> Option<(u64, u64)> {
+    let src = files.read("../../programs/stereo/pe.fs").ok()?;
+    let mut syms = s40_asm::Symbols::default();
+    for (k, v) in [("j", 0), ("sq", cost.pe_constant()), ("fwd", 1)] {
+        syms.constants.insert(k.into(), v);
+    }
+    for p in ["rin", "lin", "succ"] {
+        syms.ports.insert(p.into(), s40_isa::Port::Right.addr());
+    }
+    let prog = s40_asm::assemble("pe.fs", &src, &syms).ok()?;
+    let entry = *prog.labels.get("cost")?;
+    let costs = s40_core::CostTable::from_classes([s40_core::Picos(1); 4], [s40_core::Femtojoules(0); 4]);
+    let steps = |x: i64| {
+        // T = x = L + ~R; the return address (R's reset value) points into I/O
+        // space, so the core stops at the fetch after `;`.
+        let mut image = prog.image();
+        let start = image.len();
+        image.push(s40_isa::Bundle::new(&[s40_isa::Opcode::FetchP, s40_isa::Opcode::Jump], entry as u32).ok()?.emit());
+        image.push(s40_isa::Word::from_i64(x)?);
+        let mut core = s40_core::Core::with_program(&image, start as u16);
+        let mut now = s40_core::Picos(0);
+        let mut counts = [0u64; 32];
+        let _ = core.run(&costs, &mut now, s40_core::Picos(10_000), &mut counts);
+        Some(counts.iter().sum::<u64>() - 2 + 6)
+    };
+    let (a, b) = (steps(-10)?, steps(10)?);
+    Some((a.min(b), a.max(b)))
 }
 
 /// The figures of one frame, beside the paper's (Tables 1 and 2).
@@ -448,6 +485,10 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
     row(&mut o, "MPDS", format!("{:.2}", f.mpds), p.mpds.map(|x| format!("{x}")));
     row(&mut o, "steps per pixel", format!("{:.1}", f.steps_per_pixel), p.steps.map(|x| format!("{:.1}", x as f64 / (w * h) as f64)));
     row(&mut o, "ns per pixel", format!("{:.1}", f.ns_per_pixel), p.ns_per_pixel.map(|x| format!("{x} (hw)")));
+    if let Some((lo, hi)) = s.cost_steps {
+        let label = if s.cost == Cost::Sad { "abs. difference (steps)" } else { "sq. difference (steps)" };
+        row(&mut o, label, if lo == hi { lo.to_string() } else { format!("{lo}-{hi}") }, p.cost_steps.map(|x| x.to_string()));
+    }
     let _ = writeln!(o, "\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.");
     o
 }

@@ -89,19 +89,22 @@ mod tests {
 
     #[test]
     fn right_view_is_left_shifted_by_disparity() {
-        let s = default_scene(96, 64);
-        let mut checked = 0;
-        for y in 0..64 {
-            for x in 16..96 {
-                let d = s.disparity.at(x, y) as usize;
-                // Only where the same surface is the front one in both views.
-                if s.disparity.at(x - d, y) as usize == d && (x - d..=x).all(|k| s.disparity.at(k, y) as usize <= d) {
-                    assert_eq!(s.right.at(x - d, y), s.left.at(x, y), "({x},{y}) d={d}");
-                    checked += 1;
+        let surfaces = [Surface { rect: (0, 0, 96, 32), disparity: 2, seed: 1 }, Surface { rect: (40, 8, 60, 24), disparity: 9, seed: 2 }];
+        let s = render(96, 32, &surfaces);
+        for y in 0..32 {
+            for x in 2..96 {
+                let in_box = (8..24).contains(&y) && (40..60).contains(&x);
+                // Background pixels whose right-view spot the box does not cover.
+                let covered = (8..24).contains(&y) && (40 - 9..60 - 9).contains(&(x - 2));
+                if in_box {
+                    assert_eq!(s.right.at(x - 9, y), s.left.at(x, y), "box ({x},{y})");
+                    assert_eq!(s.disparity.at(x, y), 9);
+                } else if !covered {
+                    assert_eq!(s.right.at(x - 2, y), s.left.at(x, y), "background ({x},{y})");
+                    assert_eq!(s.disparity.at(x, y), 2);
                 }
             }
         }
-        assert!(checked > 4000, "{checked}");
         assert_eq!(default_scene(96, 64), default_scene(96, 64), "deterministic");
     }
 }

@@ -36,3 +36,92 @@ fn small_frames_are_bit_exact() {
     }
 }
 
+
+fn shared_data() -> Option<std::path::PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/stereo");
+    if dir.join("tsukuba_l.pgm").exists() {
+        Some(dir)
+    } else {
+        eprintln!("SKIPPED: ../shared/data/stereo is not present; the Tsukuba checks need it");
+        None
+    }
+}
+
+fn scenario_file(name: &str, data: Option<&Path>) -> stereo::StereoScenario {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stereo");
+    let text = std::fs::read_to_string(root.join(name)).unwrap();
+    stereo::load(name, &text, &root, data, &files()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn tsukuba_sad_full_frame_matches_reference_and_shared_map() {
+    let Some(data) = shared_data() else { return };
+    let s = scenario_file("sad-tsukuba.json", Some(&data));
+    let r = s.run_plain().unwrap();
+    assert!(r.stop.is_none());
+    assert_eq!((r.outputs, r.mismatches), (384 * 288, 0), "bit-exact against the Rust reference");
+    assert_eq!(stereo::interior_vs_reference(&s, &r.depth), Some((0, 348 * 252)), "interior equals tools/ref_sad.py's map");
+    let ((bad, n), masked) = stereo::accuracy(&s, &r.depth).unwrap();
+    // The shared README's reference rates for SAD 3x3: 23.24% and 21.52%.
+    assert_eq!((format!("{:.2}", bad as f64 * 100.0 / n as f64), n), ("23.24".to_string(), 87_696));
+    let (mb, mn) = masked.unwrap();
+    assert_eq!((format!("{:.2}", mb as f64 * 100.0 / mn as f64), mn), ("21.52".to_string(), 85_438));
+}
+
+#[test]
+fn bad_stereo_inputs_are_refused() {
+    let dir = std::env::temp_dir().join(format!("s40-stereo-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = s40_scenarios::Gray::new(40, 10);
+    let b = s40_scenarios::Gray::new(41, 10);
+    std::fs::write(dir.join("a.pgm"), a.pgm()).unwrap();
+    std::fs::write(dir.join("b.pgm"), b.pgm()).unwrap();
+    std::fs::write(dir.join("junk.pgm"), b"not an image").unwrap();
+    std::fs::write(dir.join("narrow.pgm"), s40_scenarios::Gray::new(12, 10).pgm()).unwrap();
+    std::fs::write(dir.join("wide.pgm"), s40_scenarios::Gray::new(400, 4).pgm()).unwrap();
+    let load = |l: &str, r: &str| {
+        let text = format!(
+            r#"{{ "version": 1, "kind": "stereo", "name": "t", "placement": "placement.json", "cost": "sad",
+                 "input": {{ "files": {{ "dir": ".", "left": "{l}", "right": "{r}" }} }} }}"#
+        );
+        stereo::load("bad.json", &text, &dir, None, &files()).map(|_| ()).unwrap_err().to_string()
+    };
+    assert_eq!(load("a.pgm", "b.pgm"), "bad.json: `input`: left is 40x10 but right is 41x10: the views must be the same size");
+    assert!(load("a.pgm", "junk.pgm").contains("junk.pgm: not a PGM or PNG image"), "{}", load("a.pgm", "junk.pgm"));
+    assert!(load("a.pgm", "missing.pgm").contains("missing.pgm: cannot read"));
+    assert_eq!(load("narrow.pgm", "narrow.pgm"), "bad.json: `input`: 12x10 is too small: the 3x3 window and 16 disparities need at least 18x3");
+    assert_eq!(
+        load("wide.pgm", "wide.pgm"),
+        "placement.json: `roles.lin.ports.head`: an image 400 pixels wide does not fit the row ring of 7 segments: it holds 7 to 385 pixels"
+    );
+}
+
+/// Step counts and checksums of small frames and of the default scenario
+/// (`scenarios/stereo/sad-synthetic.json`, what `s40 run` runs), recorded
+/// from real runs into `tests/golden/stereo.json`; `S40_BLESS=1` records them
+/// again.
+#[test]
+fn stereo_goldens() {
+    let mut got = serde_json::Map::new();
+    let runs = [
+        ("SAD-64x48".to_string(), synthetic(Cost::Sad, 64, 48)),
+        ("SSD-64x48".to_string(), synthetic(Cost::Ssd, 64, 48)),
+        ("default".to_string(), scenario_file("sad-synthetic.json", None)),
+    ];
+    for (name, s) in runs {
+        let r = s.run_plain().unwrap();
+        assert_eq!(r.mismatches, 0, "{name}");
+        let sum: u64 = r.depth.pixels.iter().enumerate().map(|(i, &d)| (i as u64 + 1) * d as u64).sum();
+        got.insert(
+            name,
+            serde_json::json!({ "steps": r.report.steps, "fingerprint": r.report.fingerprint, "depth-checksum": sum, "ops": r.report.ops }),
+        );
+    }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/stereo.json");
+    let got = serde_json::Value::Object(got);
+    if std::env::var_os("S40_BLESS").is_some() {
+        std::fs::write(&path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
+    }
+    let want: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(got, want, "stereo goldens changed; rerun with S40_BLESS=1 if intended");
+}
