@@ -1,12 +1,18 @@
 \ pe: one processing element of the 16-PE wavefront chain (paper, Algorithm 1).
 \
 \ Per column step, with j = `j` (this PE's disparity):
-\   right phase: for each of the 3 rows (top first) take the new right pixel
-\     from `rin`, pass the old one on to `succ`, keep the new one;
-\   left phase: for each row take the left pixel from `lin`, pass it on, and
-\     add cost(L, R) over the column: the column sum CSSD;
+\   right phase: take the new right column from `rin` (top row first), pass
+\     the old one on to `succ` in the same order, keep the new one (`col`
+\     holds it bottom row first);
+\   left phase: for each row, bottom first as the left camera core sends
+\     them, take the left pixel from `lin`, pass it on, and add cost(L, R):
+\     the column sum CSSD;
 \   window: SAD = CSSD(n-1) + CSSD(n) + CSSD(n+1), keeping the last two CSSDs;
-\   delivery: pass on the `j` values from upstream, then send our own.
+\   delivery: pass on the `j` values from upstream, then send our own; or,
+\     when `wta` is 1, take the running winner (disparity, value) from
+\     upstream (P0 starts from 0, 0x1FFFF), put ours in its place when it is
+\     strictly smaller (best - SAD - 1 >= 0), and send the winner on: the
+\     winner-takes-all search then runs in the chain and no min cores are needed.
 \ The cost is |L - R| when `sq` is 0 (SAD) and (L - R)^2 / 2 when it is 1
 \ (SSD, paper eq. 4). Sums wrap modulo 2^18.
 \ P0 has `rin` and `lin` on the two camera cores; the others have both on the
@@ -18,16 +24,24 @@ needs succ
 needs j
 needs sq
 needs fwd
+needs wta
 : main
   begin
-    ' col a!
-    2 for  rin b! @b  @ over !+  [if] fwd succ b! !b [else] drop [then]  next
+    rin b! @b @b @b  ' col a! @+ @+ @+
+    [if] fwd succ b! !b !b !b [else] drop drop drop [then]
+    ' col a! !+ !+ !+
     ' col a!  0
     2 for  lin b! @b  [if] fwd dup succ b! !b [then]  @+  inv + cost  +  next
     @+ @  ' c1 a!  dup !+ +  over ! +
     succ a!  rin b!
-    j if dup -1 + for @b ! unext then drop
-    !
+    [if] wta
+      >r  [if] j @b @b [else] 0 0x1FFFF [then]
+      r> dup >r inv over + -if drop r> drop else drop drop drop j r> then
+      over ! ! drop
+    [else]
+      j if dup -1 + for @b ! unext then drop
+      !
+    [then]
   again
 [if] sq
 \ (L - R)^2 / 2 from x = L + ~R = L - R - 1, with eighteen +* steps; A is
