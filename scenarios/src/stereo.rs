@@ -437,12 +437,37 @@ fn group(n: u64) -> String {
     out
 }
 
+/// The figures beside the paper's, as table rows (Tables 1 and 2).
+pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::FigureRow> {
+    let (w, h) = (s.left.width, s.left.height);
+    let f = r.figures(w, h);
+    let p = &s.paper;
+    let mut rows = vec![];
+    let mut row = |name: &str, ours: String, paper: Option<String>| rows.push(s40_reports::FigureRow { name: name.into(), ours, paper });
+    row("steps per frame", group(f.steps), p.steps.map(group));
+    row("frame time (ms)", format!("{:.2}", f.seconds * 1e3), p.fps.map(|x| format!("{:.1}", 1e3 / x)));
+    row("fps", format!("{:.2}", f.fps), p.fps.map(|x| format!("{x}")));
+    row("power (mW)", format!("{:.2}", f.mw), p.mw.map(|x| format!("{x}")));
+    row("power (% of max)", format!("{:.2}", f.pct), p.pct.map(|x| format!("{x}")));
+    row("energy per frame (mJ)", format!("{:.3}", r.report.energy_j * 1e3), p.mw.zip(p.fps).map(|(mw, fps)| format!("{:.3}", mw / fps)));
+    row("input, each camera (Mbit/s)", format!("{:.2}", f.input_mbps), p.input_mbps.map(|x| format!("{x}")));
+    row("output (Mbit/s)", format!("{:.2}", f.output_mbps), p.output_mbps.map(|x| format!("{x}")));
+    row("sustained (MOPs)", format!("{:.2}", f.mops), p.mops.map(|x| format!("{x}")));
+    row("GOPs/W", format!("{:.2}", f.gops_per_w), p.gops_per_w.map(|x| format!("{x}")));
+    row("MPDS", format!("{:.2}", f.mpds), p.mpds.map(|x| format!("{x}")));
+    row("steps per pixel", format!("{:.1}", f.steps_per_pixel), p.steps.map(|x| format!("{:.1}", x as f64 / (w * h) as f64)));
+    row("ns per pixel", format!("{:.1}", f.ns_per_pixel), p.ns_per_pixel.map(|x| format!("{x} (hw)")));
+    if let Some((lo, hi)) = s.cost_steps {
+        let label = if s.cost == Cost::Sad { "abs. difference (steps)" } else { "sq. difference (steps)" };
+        row(label, if lo == hi { lo.to_string() } else { format!("{lo}-{hi}") }, p.cost_steps.map(|x| x.to_string()));
+    }
+    rows
+}
+
 /// The text summary: the frame, exactness, accuracy, and the figures beside the paper's.
 pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
     use std::fmt::Write as _;
     let (w, h) = (s.left.width, s.left.height);
-    let f = r.figures(w, h);
-    let p = &s.paper;
     let mut o = String::new();
     let _ = writeln!(o, "scenario  {} ({file})", s.name);
     let _ = writeln!(o, "frame     {w}x{h}, 16 disparities, 3x3 window, {}, profile {}", s.cost.name(), r.report.profile);
@@ -470,24 +495,8 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
     }
     let _ = writeln!(o);
     let _ = writeln!(o, "{:<28} {:>14} {:>14}", "", "s40", "paper");
-    let row = |o: &mut String, name: &str, ours: String, paper: Option<String>| {
-        let _ = writeln!(o, "{name:<28} {ours:>14} {:>14}", paper.unwrap_or_else(|| "-".into()));
-    };
-    row(&mut o, "steps per frame", group(f.steps), p.steps.map(group));
-    row(&mut o, "frame time (ms)", format!("{:.2}", f.seconds * 1e3), p.fps.map(|x| format!("{:.1}", 1e3 / x)));
-    row(&mut o, "fps", format!("{:.2}", f.fps), p.fps.map(|x| format!("{x}")));
-    row(&mut o, "power (mW)", format!("{:.2}", f.mw), p.mw.map(|x| format!("{x}")));
-    row(&mut o, "power (% of max)", format!("{:.2}", f.pct), p.pct.map(|x| format!("{x}")));
-    row(&mut o, "input, each camera (Mbit/s)", format!("{:.2}", f.input_mbps), p.input_mbps.map(|x| format!("{x}")));
-    row(&mut o, "output (Mbit/s)", format!("{:.2}", f.output_mbps), p.output_mbps.map(|x| format!("{x}")));
-    row(&mut o, "sustained (MOPs)", format!("{:.2}", f.mops), p.mops.map(|x| format!("{x}")));
-    row(&mut o, "GOPs/W", format!("{:.2}", f.gops_per_w), p.gops_per_w.map(|x| format!("{x}")));
-    row(&mut o, "MPDS", format!("{:.2}", f.mpds), p.mpds.map(|x| format!("{x}")));
-    row(&mut o, "steps per pixel", format!("{:.1}", f.steps_per_pixel), p.steps.map(|x| format!("{:.1}", x as f64 / (w * h) as f64)));
-    row(&mut o, "ns per pixel", format!("{:.1}", f.ns_per_pixel), p.ns_per_pixel.map(|x| format!("{x} (hw)")));
-    if let Some((lo, hi)) = s.cost_steps {
-        let label = if s.cost == Cost::Sad { "abs. difference (steps)" } else { "sq. difference (steps)" };
-        row(&mut o, label, if lo == hi { lo.to_string() } else { format!("{lo}-{hi}") }, p.cost_steps.map(|x| x.to_string()));
+    for row in figure_rows(s, r) {
+        let _ = writeln!(o, "{:<28} {:>14} {:>14}", row.name, row.ours, row.paper.unwrap_or_else(|| "-".into()));
     }
     let _ = writeln!(o, "\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.");
     o

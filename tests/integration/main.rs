@@ -4,5 +4,6 @@ mod cli;
 mod demo;
 mod engine;
 mod placement;
+mod reports;
 mod stereo;
 mod support;

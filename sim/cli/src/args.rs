@@ -7,7 +7,7 @@ use std::path::PathBuf;
 const AFTER_HELP: &str = "\
 Examples:
   s40 run                              stereo SAD on a built-in synthetic 384x288 pair
-  s40 run scenarios/stereo/sad-tsukuba.json --out out/   Tsukuba, depth map written to out/
+  s40 run scenarios/stereo/sad-tsukuba.json --report out/   Tsukuba; depth map, heatmap, trace in out/
   s40 run scenarios/demo/run.json      run a run file
   s40 run scenarios/demo/run.json --json --profile s40c18-db001
   s40 asm programs/demo/square.fs --port in=right --port out=left
@@ -35,7 +35,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run a scenario, placement or run file (default: stereo SAD on a built-in synthetic pair).
-    #[command(after_help = "Examples:\n  s40 run\n  s40 run scenarios/stereo/sad-tsukuba.json --out out/\n  s40 run scenarios/stereo/ssd-tsukuba.json --data ../shared/data/stereo\n  s40 run --demo\n  s40 run scenarios/demo/run.json --json --profile s40c18-db001")]
+    #[command(after_help = "Examples:\n  s40 run\n  s40 run scenarios/stereo/sad-tsukuba.json --report out/\n  s40 run scenarios/stereo/ssd-tsukuba.json --data ../shared/data/stereo\n  s40 run --demo\n  s40 run scenarios/demo/run.json --json --profile s40c18-db001")]
     Run {
         /// The file; without it, the built-in stereo scenario runs.
         file: Option<PathBuf>,
@@ -45,9 +45,16 @@ pub enum Command {
         /// Folder of a stereo scenario's image files (replaces the scenario's `dir`).
         #[arg(long)]
         data: Option<PathBuf>,
-        /// Write the depth map (PGM and PNG, disparity x16) and the summary here.
-        #[arg(long)]
-        out: Option<PathBuf>,
+        /// Write the report here: summary.md/.json, heatmap.png/.svg, trace.json
+        /// (and for stereo the depth map, depth.pgm/.png, disparity x16).
+        #[arg(long, value_name = "DIR")]
+        report: Option<PathBuf>,
+        /// First step of the trace window (default 0).
+        #[arg(long, default_value_t = 0)]
+        trace_from: u64,
+        /// End of the trace window, in steps (default 20000; traces of whole frames are gigabytes).
+        #[arg(long, default_value_t = 20_000)]
+        trace_to: u64,
         /// Print the report as JSON instead of text.
         #[arg(long)]
         json: bool,

@@ -6,7 +6,7 @@ use crate::logging::{set_time, TraceEvents};
 use crate::summary;
 use anyhow::{bail, Context, Result};
 use s40_asm::{assemble, disassemble, Symbols};
-use s40_engine::{ChipProfile, NoObserver, SimError};
+use s40_engine::{ChipProfile, NoObserver, Picos, SimError};
 use s40_isa::{Opcode, PortSet, Word};
 use s40_mapping::{grid_map, load_any, ProgramSource};
 use s40_scenarios::stereo;
@@ -45,8 +45,8 @@ fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, out, json, profile, step_limit } => {
-            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, out };
+        Command::Run { file, demo, data, report, trace_from, trace_to, json, profile, step_limit } => {
+            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, report, trace: (trace_from, trace_to) };
             run(file.as_deref(), demo, &opts)
         }
         Command::Asm { file, constants, ports, words } => asm(&file, &constants, &ports, words),
@@ -68,7 +68,57 @@ struct RunOpts {
     step_limit: Option<u64>,
     verbose: u8,
     data: Option<PathBuf>,
-    out: Option<PathBuf>,
+    report: Option<PathBuf>,
+    trace: (u64, u64),
+}
+
+/// The trace writer for a report directory: streams into a temporary file
+/// that [`finish_trace`] renames.
+type Trace = s40_reports::trace::ChromeTrace<std::io::BufWriter<std::fs::File>>;
+
+fn start_trace(dir: &Path, o: &RunOpts, step_ps: u64, names: Vec<String>) -> Result<Trace> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let f = std::fs::File::create(dir.join(".trace.json.tmp")).map_err(OutputError)?;
+    let (a, b) = o.trace;
+    Ok(s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(f), Picos(a * step_ps), Picos(b * step_ps), &names))
+}
+
+fn finish_trace(dir: &Path, t: Trace) -> Result<()> {
+    t.finish().map_err(OutputError)?;
+    std::fs::rename(dir.join(".trace.json.tmp"), dir.join("trace.json")).map_err(OutputError)?;
+    Ok(())
+}
+
+fn core_names(grid: s40_engine::Grid, roles: &[s40_mapping::RoleInfo]) -> Vec<String> {
+    grid.ids()
+        .map(|id| match roles.iter().find(|r| r.core == id) {
+            Some(r) => format!("{id} {}", r.role),
+            None => format!("{id} (idle)"),
+        })
+        .collect()
+}
+
+/// Write summary.md/.json and the heatmaps.
+fn write_report(
+    dir: &Path,
+    title: &str,
+    figures: &[s40_reports::FigureRow],
+    r: &s40_engine::ChipReport,
+    grid: s40_engine::Grid,
+    (roles, relays): (&[s40_mapping::RoleInfo], &[s40_mapping::Relay]),
+) -> Result<()> {
+    let roles: Vec<s40_reports::summary::CoreRole> = roles
+        .iter()
+        .map(|x| s40_reports::summary::CoreRole { core: x.core.0, role: x.role.clone(), program: x.program.clone() })
+        .collect();
+    let relays: Vec<s40_engine::CoreId> = relays.iter().map(|x| x.core).collect();
+    write_atomic(dir, "summary.md", s40_reports::summary::markdown(title, figures, r, &roles).as_bytes())?;
+    write_atomic(dir, "summary.json", s40_reports::summary::json(title, figures, r, &roles).as_bytes())?;
+    let png = s40_reports::heatmap::png(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    write_atomic(dir, "heatmap.png", &png)?;
+    let svg = s40_reports::heatmap::svg(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    write_atomic(dir, "heatmap.svg", svg.as_bytes())?;
+    Ok(())
 }
 
 fn load_profile(p: &str) -> Result<ChipProfile> {
@@ -79,16 +129,10 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
     })
 }
 
-/// Write `bytes` to `dir/name` through a temporary file and a rename, so an
-/// interrupted run leaves no half-written file.
+/// Write a report file atomically (see [`s40_reports::write::atomic`]).
 fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let dst = dir.join(name);
-    std::fs::write(&tmp, bytes)
-        .and_then(|_| std::fs::rename(&tmp, &dst))
-        .map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", dst.display()))))?;
-    Ok(())
+    s40_reports::write::atomic(dir, name, bytes)
+        .map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", dir.join(name).display()))).into())
 }
 
 fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
@@ -112,7 +156,16 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     }
     let mut sim = loaded.builder.build().map_err(|source| s40_mapping::MapError::Build { file: name.clone(), source })?;
     tracing::info!(target: "s40::run", file = %name, profile = %sim.profile().name, "start");
-    let result = if o.verbose >= 3 { sim.run(&mut TraceEvents) } else { sim.run(&mut NoObserver) };
+    let result = match &o.report {
+        Some(dir) => {
+            let mut t = start_trace(dir, o, sim.profile().step_ps, core_names(sim.grid(), &loaded.roles))?;
+            let r = sim.run(&mut t);
+            finish_trace(dir, t)?;
+            r
+        }
+        None if o.verbose >= 3 => sim.run(&mut TraceEvents),
+        None => sim.run(&mut NoObserver),
+    };
     let report = sim.report();
     set_time(report.end_ps);
     tracing::info!(target: "s40::run", steps = report.steps, fingerprint = %report.fingerprint, "end");
@@ -128,8 +181,9 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     } else {
         summary::text(&name, &status, &report, &loaded.roles, &loaded.relays, result.as_ref().ok())
     };
-    if let Some(dir) = &o.out {
-        write_atomic(dir, if o.json { "summary.json" } else { "summary.txt" }, text.as_bytes())?;
+    if let Some(dir) = &o.report {
+        write_atomic(dir, "summary.txt", text.as_bytes())?;
+        write_report(dir, &name, &[], &report, sim.grid(), (&loaded.roles, &loaded.relays))?;
     }
     out(&text)?;
     result.map(|_| ()).map_err(Into::into)
@@ -144,7 +198,17 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
         sc.run.builder = sc.run.builder.clone().step_limit(n);
     }
     tracing::info!(target: "s40::run", file = %name, "stereo frame start");
-    let r = if o.verbose >= 3 { sc.run(&mut TraceEvents)? } else { sc.run_plain()? };
+    let r = match &o.report {
+        Some(dir) => {
+            let grid = sc.run.builder.profile().grid;
+            let mut t = start_trace(dir, o, sc.run.builder.profile().step_ps, core_names(grid, &sc.run.roles))?;
+            let r = sc.run(&mut t)?;
+            finish_trace(dir, t)?;
+            r
+        }
+        None if o.verbose >= 3 => sc.run(&mut TraceEvents)?,
+        None => sc.run_plain()?,
+    };
     set_time(r.report.end_ps);
     tracing::info!(target: "s40::run", steps = r.report.steps, "stereo frame end");
     let text = if o.json {
@@ -156,11 +220,13 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
     } else {
         stereo::summary(name, &sc, &r)
     };
-    if let Some(dir) = &o.out {
+    if let Some(dir) = &o.report {
         let scaled = s40_scenarios::Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
         write_atomic(dir, "depth.pgm", &scaled.pgm())?;
         write_atomic(dir, "depth.png", &scaled.png())?;
-        write_atomic(dir, if o.json { "summary.json" } else { "summary.txt" }, text.as_bytes())?;
+        write_atomic(dir, "summary.txt", stereo::summary(name, &sc, &r).as_bytes())?;
+        let title = format!("{} ({name})", sc.name);
+        write_report(dir, &title, &stereo::figure_rows(&sc, &r), &r.report, sc.run.builder.profile().grid, (&sc.run.roles, &sc.run.relays))?;
     }
     out(&text)?;
     match r.stop {

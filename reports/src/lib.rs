@@ -1,0 +1,29 @@
+//! What people read: the summary of a run in the paper's columns, the
+//! activity heatmap like the paper's Figures 6 and 9, and traces.
+//!
+//! | module | owns |
+//! | --- | --- |
+//! | [`summary`] | `summary.md` / `summary.json`: figures beside the paper's, per-core and per-role rows |
+//! | [`heatmap`] | `heatmap.png` / `.svg`: the grid coloured by activity, arrows by words moved |
+//! | [`trace`] | `trace.json`: Chrome/Perfetto trace of a window of the run, written as it runs |
+//! | [`write`] | atomic file writes (temporary file, then rename) |
+//!
+//! Reports read the engine's [`s40_engine::ChipReport`] and event stream;
+//! they never look inside the engine.
+#![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
+
+pub mod heatmap;
+pub mod summary;
+pub mod trace;
+pub mod write;
+
+/// One row of a figures table: name, our value, the paper's (if the scenario names it).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FigureRow {
+    /// What is measured.
+    pub name: String,
+    /// Our figure, formatted.
+    pub ours: String,
+    /// The paper's, formatted.
+    pub paper: Option<String>,
+}

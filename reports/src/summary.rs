@@ -1,0 +1,78 @@
+//! `summary.md` and `summary.json`: the run's figures beside the paper's,
+//! then a row per programmed core and per role group.
+
+use crate::FigureRow;
+use s40_engine::ChipReport;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// One programmed core for the tables: id, role, program.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct CoreRole {
+    /// Core id.
+    pub core: u16,
+    /// Role name.
+    pub role: String,
+    /// Program file.
+    pub program: String,
+}
+
+/// The role group a role belongs to: its name without trailing digits and
+/// without a relay suffix (`pe12` → `pe`, `relay:a.out#2` → `relay`).
+pub fn group_of(role: &str) -> String {
+    if role.starts_with("relay:") {
+        return "relay".into();
+    }
+    role.trim_end_matches(|c: char| c.is_ascii_digit()).to_string()
+}
+
+/// The Markdown summary.
+pub fn markdown(title: &str, figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {title}\n");
+    let _ = writeln!(s, "Profile `{}`, {} steps of {} ps, {:.3} mW average ({:.2}% of max), fingerprint `{}`.\n", r.profile, r.steps, r.step_ps, r.power_mw, r.power_pct_of_max, r.fingerprint);
+    if !figures.is_empty() {
+        let _ = writeln!(s, "| figure | s40 | paper |\n| --- | ---: | ---: |");
+        for f in figures {
+            let _ = writeln!(s, "| {} | {} | {} |", f.name, f.ours, f.paper.as_deref().unwrap_or("-"));
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s, "## Cores\n\n| core | (x,y) | role | program | opcodes | active % | suspended % | mW |\n| ---: | --- | --- | --- | ---: | ---: | ---: | ---: |");
+    let secs = r.seconds.max(1e-18);
+    for cr in roles {
+        let c = &r.cores[cr.core as usize];
+        let susp = if r.end_ps == 0 { 0.0 } else { c.suspended_ps as f64 / r.end_ps as f64 * 100.0 };
+        let _ = writeln!(
+            s,
+            "| {} | ({},{}) | {} | {} | {} | {:.2} | {:.2} | {:.3} |",
+            cr.core, c.x, c.y, cr.role, cr.program, c.ops, c.activity * 100.0, susp, c.energy_j / secs * 1e3
+        );
+    }
+    let mut groups: BTreeMap<String, (usize, u64, f64, f64)> = BTreeMap::new();
+    for cr in roles {
+        let c = &r.cores[cr.core as usize];
+        let g = groups.entry(group_of(&cr.role)).or_default();
+        g.0 += 1;
+        g.1 += c.ops;
+        g.2 += c.activity;
+        g.3 += c.energy_j;
+    }
+    let _ = writeln!(s, "\n## Roles\n\n| role | cores | opcodes | mean active % | mW | share of energy % |\n| --- | ---: | ---: | ---: | ---: | ---: |");
+    for (g, (n, ops, act, e)) in &groups {
+        let _ = writeln!(
+            s,
+            "| {g} | {n} | {ops} | {:.2} | {:.3} | {:.2} |",
+            act / *n as f64 * 100.0,
+            e / secs * 1e3,
+            if r.energy_j > 0.0 { e / r.energy_j * 100.0 } else { 0.0 }
+        );
+    }
+    s
+}
+
+/// The JSON summary: figures, the chip's counters, and the roles.
+pub fn json(title: &str, figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
+    let v = serde_json::json!({ "title": title, "figures": figures, "report": r, "roles": roles });
+    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+}

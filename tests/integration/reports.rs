@@ -1,0 +1,85 @@
+//! Reports: the summary by golden file, the heatmap's pixels, the trace's order.
+
+use crate::support::Mem;
+use s40_engine::Picos;
+use s40_mapping::load_placement;
+use s40_reports::{heatmap, summary, trace::ChromeTrace};
+use std::path::Path;
+
+fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRole>, Vec<s40_engine::CoreId>, Vec<u8>) {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let files = Mem(["relay", "demo/square", "demo/accumulate"]
+        .iter()
+        .map(|n| (format!("../../programs/{n}.fs"), std::fs::read_to_string(format!("{root}/programs/{n}.fs")).unwrap()))
+        .collect());
+    let text = std::fs::read_to_string(format!("{root}/scenarios/demo/placement-relays.json")).unwrap();
+    let run = load_placement("placement-relays.json", &text, &files).unwrap();
+    let mut sim = run.builder.clone().build().unwrap();
+    let names: Vec<String> = sim.grid().ids().map(|i| i.to_string()).collect();
+    let mut t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), &names);
+    sim.run(&mut t).unwrap();
+    let trace = t.finish().unwrap();
+    let roles = run.roles.iter().map(|r| summary::CoreRole { core: r.core.0, role: r.role.clone(), program: r.program.clone() }).collect();
+    let relays = run.relays.iter().map(|r| r.core).collect();
+    (sim.report(), sim.grid(), roles, relays, trace)
+}
+
+#[test]
+fn summary_markdown_golden() {
+    let (r, _, roles, _, _) = relay_run();
+    let md = summary::markdown("placement-relays.json", &[], &r, &roles);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/summary-relays.md");
+    if std::env::var_os("S40_BLESS").is_some() {
+        std::fs::write(&path, &md).unwrap();
+    }
+    assert_eq!(md, std::fs::read_to_string(&path).unwrap(), "summary.md changed; S40_BLESS=1 records it again");
+}
+
+#[test]
+fn heatmap_cells_have_their_activity_colour() {
+    let (r, grid, _, relays, _) = relay_run();
+    let png = heatmap::png(&r, grid, "t", &relays).unwrap();
+    let img = image::load_from_memory(&png).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), heatmap::size(grid));
+    // Core 17 (square) is the busy one; sample its cell's lower right corner, clear of text and arrows.
+    for id in [17u16, 33] {
+        let c = &r.cores[id as usize];
+        let (cx, cy) = heatmap::centre(grid, s40_engine::CoreId(id));
+        let px = img.get_pixel((cx + 60) as u32, (cy + 40) as u32);
+        let want = heatmap::colour(c.activity);
+        assert_eq!((px[0], px[1], px[2]), (want.0, want.1, want.2), "core {id} at {:.1}%", c.activity * 100.0);
+    }
+    assert!(r.cores[17].activity > 0.5 && r.cores[33].activity == 0.0);
+    let svg = heatmap::svg(&r, grid, "t", &relays).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("17 square"));
+}
+
+#[test]
+fn trace_parses_and_is_ordered() {
+    let (_, _, _, _, trace) = relay_run();
+    let v: serde_json::Value = serde_json::from_slice(&trace).unwrap();
+    let events = v["traceEvents"].as_array().unwrap();
+    let mut last_slice: std::collections::HashMap<u64, f64> = Default::default();
+    let mut last_flow = 0.0;
+    let (mut slices, mut flows) = (0, 0);
+    for e in events {
+        let ts = e["ts"].as_f64().unwrap_or(0.0);
+        match e["ph"].as_str().unwrap() {
+            "X" => {
+                let tid = e["tid"].as_u64().unwrap();
+                assert!(ts >= *last_slice.get(&tid).unwrap_or(&0.0), "slices of core {tid} out of order");
+                last_slice.insert(tid, ts + e["dur"].as_f64().unwrap());
+                slices += 1;
+            }
+            "s" => {
+                assert!(ts >= last_flow);
+                last_flow = ts;
+                flows += 1;
+            }
+            "f" | "M" => {}
+            other => panic!("unexpected phase {other}"),
+        }
+    }
+    assert_eq!(flows, 1100, "11 core-to-core links on the way carry 100 words each");
+    assert!(slices > 1000);
+}
