@@ -6,6 +6,7 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use crate::group;
 use s40_engine::{ChipReport, CoreId, Grid, Side};
 
 /// Cell size in pixels.
@@ -104,18 +105,6 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
         }
     }
     Ok(())
-}
-
-fn group(n: u64) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
 }
 
 /// The heatmap as PNG bytes.

@@ -27,3 +27,16 @@ pub struct FigureRow {
     /// The paper's, formatted.
     pub paper: Option<String>,
 }
+
+/// Thousands separators: 24988679 → "24,988,679".
+pub fn group(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}

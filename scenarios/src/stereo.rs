@@ -25,6 +25,7 @@ use crate::reference::{self, Cost};
 use crate::synthetic;
 use s40_engine::{ChipReport, NoObserver, Observer, SimError};
 use s40_mapping::{load_placement, LoadedRun, ProgramSource};
+use s40_reports::group;
 use serde::Deserialize;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -394,9 +395,12 @@ impl StereoResult {
     }
 }
 
-/// Bad-pixel rates against the scenario's truth: (bad, counted) over all known
-/// pixels and over the mask.
-pub fn accuracy(s: &StereoScenario, depth: &Gray) -> Option<((usize, usize), Option<(usize, usize)>)> {
+/// Bad pixels and pixels counted.
+pub type Rate = (usize, usize);
+
+/// Bad-pixel rates against the scenario's truth: over all known pixels and
+/// over the mask.
+pub fn accuracy(s: &StereoScenario, depth: &Gray) -> Option<(Rate, Option<Rate>)> {
     let (truth, scale) = s.truth.as_ref()?;
     let all = reference::bad_pixels(depth, truth, *scale, None);
     let masked = s.mask.as_ref().map(|m| reference::bad_pixels(depth, truth, *scale, Some(m)));
@@ -423,18 +427,6 @@ pub fn interior_vs_reference(s: &StereoScenario, depth: &Gray) -> Option<(usize,
 
 fn pct(a: usize, b: usize) -> f64 {
     if b == 0 { 0.0 } else { a as f64 * 100.0 / b as f64 }
-}
-
-fn group(n: u64) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
 }
 
 /// The figures beside the paper's, as table rows (Tables 1 and 2).

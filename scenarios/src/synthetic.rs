@@ -42,7 +42,7 @@ fn xorshift(mut x: u32) -> u32 {
 fn texture(seed: u32, u: usize, v: usize) -> u8 {
     let cell = |cu: usize, cv: usize| {
         let h = xorshift(seed.wrapping_mul(0x9E37_79B9) ^ (cu as u32).wrapping_mul(0x85EB_CA6B) ^ (cv as u32).wrapping_mul(0xC2B2_AE35) | 1);
-        (xorshift(h) % 200) as u32 + 28
+        xorshift(h) % 200 + 28
     };
     let (cu, cv) = (u / 4, v / 4);
     ((cell(cu, cv) * 3 + cell(cu + 1, cv) + cell(cu, cv + 1) + cell(u / 3, v / 3)) / 6) as u8

@@ -111,3 +111,41 @@ fn asm_listing_and_disasm_round_trip() {
     let (_, words2, _) = s40(&["asm", &back, "--words"]);
     assert_eq!(words, words2);
 }
+
+fn copy_tree(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let dst = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_tree(&e.path(), &dst);
+        } else {
+            std::fs::copy(e.path(), dst).unwrap();
+        }
+    }
+}
+
+#[test]
+fn regress_fails_on_a_changed_step_count_and_passes_after_bless() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = temp_dir("regress");
+    copy_tree(&root.join("scenarios/demo"), &d.join("scenarios/demo"));
+    copy_tree(&root.join("programs"), &d.join("programs"));
+    std::fs::copy(root.join("scenarios/goldens.json"), d.join("scenarios/goldens.json")).unwrap();
+    let dir = d.display().to_string();
+    let (code, out, err) = s40(&["regress", "--root", &dir, "--only", "demo"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("no changes"), "{out}");
+    // One more opcode in the square stage changes the step count.
+    let sq = d.join("programs/demo/square.fs");
+    let text = std::fs::read_to_string(&sq).unwrap().replace("drop drop a", "drop drop dup drop a");
+    std::fs::write(&sq, text).unwrap();
+    let (code, out, err) = s40(&["regress", "--root", &dir, "--only", "demo"]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(out.contains("scenarios/demo/run.json") && out.contains("steps"), "{out}");
+    assert!(err.contains("expectation(s) changed"), "{err}");
+    let (code, _, _) = s40(&["regress", "--root", &dir, "--only", "demo", "--bless"]);
+    assert_eq!(code, 0);
+    let (code, out, _) = s40(&["regress", "--root", &dir, "--only", "demo"]);
+    assert_eq!(code, 0, "{out}");
+}

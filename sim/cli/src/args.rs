@@ -91,6 +91,19 @@ pub enum Command {
         /// The placement or run file.
         file: PathBuf,
     },
+    /// Run every scenario with pinned expectations (scenarios/goldens.json) and report changes.
+    #[command(after_help = "Examples:\n  s40 regress\n  s40 regress --bless    record the current values")]
+    Regress {
+        /// Record the current values as the goldens.
+        #[arg(long)]
+        bless: bool,
+        /// The repository root.
+        #[arg(long, default_value = ".")]
+        root: PathBuf,
+        /// Only scenarios whose path contains this text.
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Print the opcode table.
     Isa,
 }

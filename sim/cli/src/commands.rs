@@ -27,8 +27,9 @@ impl std::error::Error for OutputError {}
 
 /// Reads program files relative to the run file's folder.
 #[derive(Debug)]
-struct Files {
-    base: PathBuf,
+pub struct Files {
+    /// The folder.
+    pub base: PathBuf,
 }
 
 impl ProgramSource for Files {
@@ -52,6 +53,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Asm { file, constants, ports, words } => asm(&file, &constants, &ports, words),
         Command::Disasm { file } => disasm(&file),
         Command::Check { file } => check(&file),
+        Command::Regress { bless, root, only } => crate::regress::regress(&root, bless, only.as_deref()),
         Command::Isa => out(&isa_table()),
     }
 }

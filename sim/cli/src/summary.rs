@@ -5,18 +5,7 @@ use s40_engine::{ChipReport, Finished, SinkLog};
 use s40_mapping::{Relay, RoleInfo};
 use std::fmt::Write as _;
 
-/// Thousands separators: 24988679 → "24,988,679".
-pub fn group(n: u64) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
+pub use s40_reports::group;
 
 /// A duration in seconds with a fitting unit.
 pub fn seconds(s: f64) -> String {

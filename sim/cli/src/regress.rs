@@ -1,0 +1,127 @@
+//! `s40 regress`: run every scenario that pins expectations and compare.
+//!
+//! The goldens live in `scenarios/goldens.json`, one record per scenario
+//! file: steps, opcodes, event fingerprint, a checksum of the output words
+//! and the opcodes of every core. They are recorded from real runs with
+//! `s40 regress --bless`. Scenarios that need `../shared/data` are skipped,
+//! with a printed reason, when it is absent.
+
+use crate::commands::Files;
+use anyhow::{bail, Context, Result};
+use s40_engine::{ChipReport, NoObserver};
+use s40_mapping::load_any;
+use s40_scenarios::stereo;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// The scenarios `s40 regress` runs, relative to the repository root.
+pub const SCENARIOS: [&str; 11] = [
+    "scenarios/demo/run.json",
+    "scenarios/demo/placement.json",
+    "scenarios/demo/placement-relays.json",
+    "scenarios/stereo/sad-synthetic.json",
+    "scenarios/stereo/ssd-synthetic.json",
+    "scenarios/stereo/sad-synthetic-wta.json",
+    "scenarios/stereo/ssd-synthetic-wta.json",
+    "scenarios/stereo/sad-synthetic-3fps.json",
+    "scenarios/stereo/sad-synthetic-wta-25fps.json",
+    "scenarios/stereo/sad-tsukuba.json",
+    "scenarios/stereo/ssd-tsukuba.json",
+];
+
+fn checksum(words: impl Iterator<Item = u32>) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for w in words {
+        h = (h ^ w as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+fn record(r: &ChipReport, output: String) -> Value {
+    json!({
+        "steps": r.steps,
+        "ops": r.ops,
+        "fingerprint": r.fingerprint,
+        "output": output,
+        "core-ops": r.cores.iter().map(|c| c.ops).collect::<Vec<_>>(),
+    })
+}
+
+/// Run one scenario file and return its record, or `None` when its data is absent.
+fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
+    let path = root.join(rel);
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let files = Files { base: base.clone() };
+    if stereo::is_stereo(&text) {
+        let sc = match stereo::load(rel, &text, &base, None, &files) {
+            Ok(sc) => sc,
+            Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => {
+                println!("{rel}: SKIPPED, {path} is not present (needs ../shared/data)");
+                return Ok(None);
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let r = sc.run_plain()?;
+        if let Some(e) = r.stop {
+            bail!("{rel}: {e}");
+        }
+        if r.mismatches > 0 {
+            bail!("{rel}: depth map differs from the reference in {} words", r.mismatches);
+        }
+        return Ok(Some(record(&r.report, checksum(r.depth.pixels.iter().map(|&p| p as u32)))));
+    }
+    let loaded = load_any(rel, &text, &files)?;
+    let mut sim = loaded.builder.build().map_err(|source| s40_mapping::MapError::Build { file: rel.into(), source })?;
+    let f = sim.run(&mut NoObserver)?;
+    let out = checksum(f.sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())));
+    Ok(Some(record(&sim.report(), out)))
+}
+
+/// Run the regression (only scenarios whose path contains `only`, if given);
+/// with `bless`, record their goldens instead of comparing.
+pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
+    let golden_path: PathBuf = root.join("scenarios/goldens.json");
+    let mut goldens: serde_json::Map<String, Value> = match std::fs::read_to_string(&golden_path) {
+        Ok(t) => serde_json::from_str(&t).with_context(|| format!("{}: not valid JSON", golden_path.display()))?,
+        Err(_) if bless => serde_json::Map::new(),
+        Err(e) => bail!("cannot read {}: {e} (record it with `s40 regress --bless`)", golden_path.display()),
+    };
+    let mut changes = vec![];
+    for rel in SCENARIOS.into_iter().filter(|s| only.is_none_or(|o| s.contains(o))) {
+        let t = std::time::Instant::now();
+        let Some(now) = run_one(root, rel)? else { continue };
+        println!("{rel}: {} steps ({:.1} s)", now["steps"], t.elapsed().as_secs_f64());
+        match goldens.get(rel) {
+            Some(want) if !bless => {
+                for key in ["steps", "ops", "fingerprint", "output", "core-ops"] {
+                    if want.get(key) != now.get(key) {
+                        let show = |v: Option<&Value>| v.map(|v| if key == "core-ops" { "(40 counts)".into() } else { v.to_string() }).unwrap_or("-".into());
+                        changes.push(format!("{rel:<48} {key:<12} {:>20} -> {}", show(want.get(key)), show(now.get(key))));
+                    }
+                }
+            }
+            None if !bless => changes.push(format!("{rel:<48} no golden recorded")),
+            _ => {}
+        }
+        if bless {
+            goldens.insert(rel.to_string(), now);
+        }
+    }
+    if bless {
+        let text = serde_json::to_string_pretty(&Value::Object(goldens))? + "\n";
+        s40_reports::write::atomic(golden_path.parent().unwrap_or(root), "goldens.json", text.as_bytes())?;
+        println!("recorded {}", golden_path.display());
+        return Ok(());
+    }
+    if changes.is_empty() {
+        println!("no changes");
+        Ok(())
+    } else {
+        println!("\n{:<48} {:<12} {:>20}    now", "scenario", "field", "golden");
+        for c in &changes {
+            println!("{c}");
+        }
+        bail!("{} expectation(s) changed; `s40 regress --bless` records the new values if they are intended", changes.len())
+    }
+}
