@@ -316,7 +316,7 @@ impl StereoScenario {
 pub fn cost_steps(cost: Cost, files: &dyn ProgramSource) -> Option<(u64, u64)> {
     let src = files.read("../../programs/stereo/pe.fs").ok()?;
     let mut syms = s40_asm::Symbols::default();
-    for (k, v) in [("j", 0), ("sq", cost.pe_constant()), ("fwd", 1)] {
+    for (k, v) in [("j", 0), ("sq", cost.pe_constant()), ("fwd", 1), ("wta", 0)] {
         syms.constants.insert(k.into(), v);
     }
     for p in ["rin", "lin", "succ"] {
