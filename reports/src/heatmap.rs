@@ -34,7 +34,8 @@ pub fn centre(grid: Grid, id: CoreId) -> (i32, i32) {
     (MARGIN + x as i32 * CELL.0 + CELL.0 / 2, MARGIN + CAPTION + row_from_top * CELL.1 + CELL.1 / 2)
 }
 
-fn register_font() {
+/// Make the bundled DejaVu Sans the `sans-serif` font (once).
+pub(crate) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../fonts/DejaVuSans.ttf"));
@@ -116,12 +117,12 @@ pub fn png(r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId]) -> Result
         draw(&root, r, grid, title, relays).map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
-    Ok(image_png(w, h, &rgb))
+    Ok(encode_png(w, h, &rgb))
 }
 
 /// PNG encoding of an RGB buffer (the `image` crate; plotters' own encoder
 /// writes only to files).
-fn image_png(w: u32, h: u32, rgb: &[u8]) -> Vec<u8> {
+pub(crate) fn encode_png(w: u32, h: u32, rgb: &[u8]) -> Vec<u8> {
     let mut out = std::io::Cursor::new(Vec::new());
     if let Some(img) = image::RgbImage::from_raw(w, h, rgb.to_vec()) {
         let _ = img.write_to(&mut out, image::ImageFormat::Png);

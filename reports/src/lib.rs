@@ -5,7 +5,9 @@
 //! | --- | --- |
 //! | [`summary`] | `summary.md` / `summary.json`: figures beside the paper's, per-core and per-role rows |
 //! | [`heatmap`] | `heatmap.png` / `.svg`: the grid coloured by activity, arrows by words moved |
+//! | [`plots`] | `utilisation`, `power`, `ports` (PNG and SVG): activity over time, mW by role and core, waits by port |
 //! | [`trace`] | `trace.json`: Chrome/Perfetto trace of a window of the run, written as it runs |
+//! | [`vcd`] | `trace.vcd`: core states and the words they read, for GTKWave |
 //! | [`write`] | atomic file writes (temporary file, then rename) |
 //!
 //! Reports read the engine's [`s40_engine::ChipReport`] and event stream;
@@ -13,8 +15,10 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod heatmap;
+pub mod plots;
 pub mod summary;
 pub mod trace;
+pub mod vcd;
 pub mod write;
 
 /// One row of a figures table: name, our value, the paper's (if the scenario names it).

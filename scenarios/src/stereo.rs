@@ -139,6 +139,8 @@ pub struct StereoScenario {
     pub camera_fps: Option<f64>,
     /// Steps of one cost sequence, fewest and most (see [`cost_steps`]).
     pub cost_steps: Option<(u64, u64)>,
+    /// Stops the run when set (Ctrl-C); see [`s40_engine::Simulation::set_interrupt`].
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// What one frame gave.
@@ -226,7 +228,7 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
     let ptext = configure(&s.placement, &ptext, left.width, s.cost, &left, &right, s.camera_fps)?;
     let run = load_placement(&s.placement, &ptext, files)?;
     let cost_steps = cost_steps(s.cost, files);
-    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps })
+    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps, interrupt: None })
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
@@ -287,6 +289,9 @@ impl StereoScenario {
     /// Run one frame.
     pub fn run<O: Observer>(&self, obs: &mut O) -> Result<StereoResult, ScenarioError> {
         let mut sim = self.run.builder.clone().build().map_err(|source| ScenarioError::Build { file: "placement".into(), source })?;
+        if let Some(flag) = &self.interrupt {
+            sim.set_interrupt(flag.clone());
+        }
         let result = sim.run(obs);
         let report = sim.report();
         let (w, h) = (self.left.width, self.left.height);

@@ -83,3 +83,45 @@ fn trace_parses_and_is_ordered() {
     assert_eq!(flows, 1100, "11 core-to-core links on the way carry 100 words each");
     assert!(slices > 1000);
 }
+
+#[test]
+fn plots_decode_and_vcd_parses() {
+    let (r, grid, roles, _, _) = relay_run();
+    for (png, svg) in [s40_reports::plots::power("t", &r, &roles).unwrap(), s40_reports::plots::ports("t", &r).unwrap()] {
+        let img = image::load_from_memory(&png).unwrap();
+        assert!(img.width() >= 1000 && img.height() >= 500);
+        assert!(svg.starts_with("<svg"));
+    }
+    // Utilisation and VCD from one more run of the same chip.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let files = crate::support::Mem(["relay", "demo/square", "demo/accumulate"]
+        .iter()
+        .map(|n| (format!("../../programs/{n}.fs"), std::fs::read_to_string(format!("{root}/programs/{n}.fs")).unwrap()))
+        .collect());
+    let text = std::fs::read_to_string(format!("{root}/scenarios/demo/placement-relays.json")).unwrap();
+    let mut sim = load_placement("p.json", &text, &files).unwrap().builder.build().unwrap();
+    let names: Vec<String> = grid.ids().map(|i| format!("{i} core")).collect();
+    let vcd = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names);
+    let mut obs = (vcd, s40_reports::plots::Utilisation::new(40, Picos(1600)));
+    sim.run(&mut obs).unwrap();
+    let report = sim.report();
+    let (w, used, act) = obs.1.finish(Picos(report.end_ps));
+    assert!(used > 10 && w >= 1600);
+    let mean: f64 = act[17].iter().sum::<f64>() / used as f64;
+    assert!((mean - report.cores[17].activity).abs() < 0.02, "binned {mean} vs counted {}", report.cores[17].activity);
+    let (png, _) = s40_reports::plots::utilisation("t", 1600, &(w, used, act), &roles).unwrap();
+    assert!(image::load_from_memory(&png).is_ok());
+    let text = String::from_utf8(obs.0.finish().unwrap()).unwrap();
+    assert!(text.starts_with("$timescale 1ps $end\n$scope module chip $end\n"));
+    assert!(text.contains("$enddefinitions $end"));
+    let mut last = 0u64;
+    let mut stamps = 0;
+    for line in text.lines().filter(|l| l.starts_with('#')) {
+        let t: u64 = line[1..].parse().unwrap();
+        assert!(t > last || stamps == 0, "time goes forward");
+        last = t;
+        stamps += 1;
+    }
+    assert!(stamps > 1000, "{stamps}");
+    assert!(text.lines().any(|l| l.starts_with('b') && l.contains(' ')), "word values dumped");
+}

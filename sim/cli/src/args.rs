@@ -17,7 +17,8 @@ Examples:
 
 Exit codes:
   0 success   1 internal or output failure   2 bad input
-  3 deadlock  4 step limit reached           5 a core trapped";
+  3 deadlock  4 step limit reached           5 a core trapped
+  130 interrupted (Ctrl-C; the summary is partial)";
 
 /// s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip.
 #[derive(Debug, Parser)]

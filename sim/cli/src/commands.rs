@@ -6,9 +6,12 @@ use crate::logging::{set_time, TraceEvents};
 use crate::summary;
 use anyhow::{bail, Context, Result};
 use s40_asm::{assemble, disassemble, Symbols};
-use s40_engine::{ChipProfile, NoObserver, Picos, SimError};
+use s40_engine::{ChipProfile, NoObserver, Observer, Picos, SimError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use s40_isa::{Opcode, PortSet, Word};
 use s40_mapping::{grid_map, load_any, ProgramSource};
+use s40_reports::plots::Utilisation;
 use s40_scenarios::stereo;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -100,6 +103,75 @@ fn core_names(grid: s40_engine::Grid, roles: &[s40_mapping::RoleInfo]) -> Vec<St
         .collect()
 }
 
+/// Set when Ctrl-C is pressed; the handler is installed on first use.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = flag.clone();
+        let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
+        flag
+    })
+    .clone()
+}
+
+/// A spinner with the simulated step, on stderr; indicatif draws nothing
+/// when stderr is not a terminal.
+#[derive(Debug)]
+struct Progress {
+    bar: indicatif::ProgressBar,
+    events: u64,
+    step_ps: u64,
+}
+
+impl Progress {
+    fn new(step_ps: u64) -> Progress {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.set_message("starting");
+        Progress { bar, events: 0, step_ps: step_ps.max(1) }
+    }
+}
+
+impl Observer for Progress {
+    fn on_event(&mut self, event: &s40_engine::SimEvent) {
+        self.events += 1;
+        if self.events % (1 << 18) == 0 {
+            let t = match *event {
+                s40_engine::SimEvent::Suspend { time, .. } => time,
+                s40_engine::SimEvent::Transfer { start, .. } => start,
+            };
+            self.bar.set_message(format!("step {}, {} events", s40_reports::group(t.0 / self.step_ps), s40_reports::group(self.events)));
+            self.bar.tick();
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// The report observers: Perfetto trace, VCD, utilisation bins.
+type ReportObs = (Trace, (Vcd, Utilisation));
+type Vcd = s40_reports::vcd::Vcd<std::io::BufWriter<std::fs::File>>;
+
+fn start_report_obs(dir: &Path, o: &RunOpts, step_ps: u64, names: Vec<String>) -> Result<ReportObs> {
+    let t = start_trace(dir, o, step_ps, names.clone())?;
+    let f = std::fs::File::create(dir.join(".trace.vcd.tmp")).map_err(OutputError)?;
+    let (a, b) = o.trace;
+    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(f), Picos(a * step_ps), Picos(b * step_ps), &names);
+    Ok((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))))
+}
+
+fn finish_report_obs(dir: &Path, obs: ReportObs) -> Result<Utilisation> {
+    let (t, (v, u)) = obs;
+    finish_trace(dir, t)?;
+    v.finish().map_err(OutputError)?;
+    std::fs::rename(dir.join(".trace.vcd.tmp"), dir.join("trace.vcd")).map_err(OutputError)?;
+    Ok(u)
+}
+
 /// Write summary.md/.json and the heatmaps.
 fn write_report(
     dir: &Path,
@@ -108,6 +180,7 @@ fn write_report(
     r: &s40_engine::ChipReport,
     grid: s40_engine::Grid,
     (roles, relays): (&[s40_mapping::RoleInfo], &[s40_mapping::Relay]),
+    util: Option<Utilisation>,
 ) -> Result<()> {
     let roles: Vec<s40_reports::summary::CoreRole> = roles
         .iter()
@@ -120,6 +193,19 @@ fn write_report(
     write_atomic(dir, "heatmap.png", &png)?;
     let svg = s40_reports::heatmap::svg(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     write_atomic(dir, "heatmap.svg", svg.as_bytes())?;
+    let plot = |e: String| anyhow::anyhow!("plot: {e}");
+    let mut plots = vec![
+        ("power", s40_reports::plots::power(title, r, &roles).map_err(plot)?),
+        ("ports", s40_reports::plots::ports(title, r).map_err(plot)?),
+    ];
+    if let Some(u) = util {
+        let u = u.finish(Picos(r.end_ps));
+        plots.push(("utilisation", s40_reports::plots::utilisation(title, r.step_ps, &u, &roles).map_err(plot)?));
+    }
+    for (name, (png, svg)) in plots {
+        write_atomic(dir, &format!("{name}.png"), &png)?;
+        write_atomic(dir, &format!("{name}.svg"), svg.as_bytes())?;
+    }
     Ok(())
 }
 
@@ -157,16 +243,19 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         loaded.builder = loaded.builder.step_limit(n);
     }
     let mut sim = loaded.builder.build().map_err(|source| s40_mapping::MapError::Build { file: name.clone(), source })?;
+    sim.set_interrupt(interrupt_flag());
     tracing::info!(target: "s40::run", file = %name, profile = %sim.profile().name, "start");
+    let mut util = None;
     let result = match &o.report {
         Some(dir) => {
-            let mut t = start_trace(dir, o, sim.profile().step_ps, core_names(sim.grid(), &loaded.roles))?;
-            let r = sim.run(&mut t);
-            finish_trace(dir, t)?;
+            let obs = start_report_obs(dir, o, sim.profile().step_ps, core_names(sim.grid(), &loaded.roles))?;
+            let mut obs = (Progress::new(sim.profile().step_ps), obs);
+            let r = sim.run(&mut obs);
+            util = Some(finish_report_obs(dir, obs.1)?);
             r
         }
         None if o.verbose >= 3 => sim.run(&mut TraceEvents),
-        None => sim.run(&mut NoObserver),
+        None => sim.run(&mut (Progress::new(sim.profile().step_ps), NoObserver)),
     };
     let report = sim.report();
     set_time(report.end_ps);
@@ -175,6 +264,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         Ok(_) => "finished".to_string(),
         Err(SimError::Deadlock(_)) => "stopped: deadlock".to_string(),
         Err(SimError::StepLimit { .. }) => "stopped: step limit".to_string(),
+        Err(SimError::Interrupted { .. }) => "stopped: interrupted (partial)".to_string(),
         Err(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("error")),
     };
     let text = if o.json {
@@ -185,7 +275,8 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     };
     if let Some(dir) = &o.report {
         write_atomic(dir, "summary.txt", text.as_bytes())?;
-        write_report(dir, &name, &[], &report, sim.grid(), (&loaded.roles, &loaded.relays))?;
+        let title = if status == "finished" { name.clone() } else { format!("{name}, {status}") };
+        write_report(dir, &title, &[], &report, sim.grid(), (&loaded.roles, &loaded.relays), util)?;
     }
     out(&text)?;
     result.map(|_| ()).map_err(Into::into)
@@ -193,6 +284,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
 
 fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o: &RunOpts) -> Result<()> {
     let mut sc = stereo::load(name, text, base, o.data.as_deref(), files)?;
+    sc.interrupt = Some(interrupt_flag());
     if let Some(p) = &o.profile {
         sc.run.builder = sc.run.builder.clone().with_profile(load_profile(p)?);
     }
@@ -200,16 +292,19 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
         sc.run.builder = sc.run.builder.clone().step_limit(n);
     }
     tracing::info!(target: "s40::run", file = %name, "stereo frame start");
+    let mut util = None;
     let r = match &o.report {
         Some(dir) => {
             let grid = sc.run.builder.profile().grid;
-            let mut t = start_trace(dir, o, sc.run.builder.profile().step_ps, core_names(grid, &sc.run.roles))?;
-            let r = sc.run(&mut t)?;
-            finish_trace(dir, t)?;
+            let step = sc.run.builder.profile().step_ps;
+            let obs = start_report_obs(dir, o, step, core_names(grid, &sc.run.roles))?;
+            let mut obs = (Progress::new(step), obs);
+            let r = sc.run(&mut obs)?;
+            util = Some(finish_report_obs(dir, obs.1)?);
             r
         }
         None if o.verbose >= 3 => sc.run(&mut TraceEvents)?,
-        None => sc.run_plain()?,
+        None => sc.run(&mut (Progress::new(sc.run.builder.profile().step_ps), NoObserver))?,
     };
     set_time(r.report.end_ps);
     tracing::info!(target: "s40::run", steps = r.report.steps, "stereo frame end");
@@ -227,8 +322,9 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
         write_atomic(dir, "depth.pgm", &scaled.pgm())?;
         write_atomic(dir, "depth.png", &scaled.png())?;
         write_atomic(dir, "summary.txt", stereo::summary(name, &sc, &r).as_bytes())?;
-        let title = format!("{} ({name})", sc.name);
-        write_report(dir, &title, &stereo::figure_rows(&sc, &r), &r.report, sc.run.builder.profile().grid, (&sc.run.roles, &sc.run.relays))?;
+        let partial = matches!(r.stop, Some(SimError::Interrupted { .. }));
+        let title = format!("{} ({name}){}", sc.name, if partial { ", PARTIAL: interrupted" } else { "" });
+        write_report(dir, &title, &stereo::figure_rows(&sc, &r), &r.report, sc.run.builder.profile().grid, (&sc.run.roles, &sc.run.relays), util)?;
     }
     out(&text)?;
     match r.stop {

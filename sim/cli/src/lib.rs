@@ -35,6 +35,8 @@ pub const EXIT_DEADLOCK: u8 = 3;
 pub const EXIT_STEP_LIMIT: u8 = 4;
 /// Exit code: a core trapped (undefined I/O address, ROM write).
 pub const EXIT_TRAP: u8 = 5;
+/// Exit code: interrupted by Ctrl-C (the summary printed is partial).
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// The exit code for an error.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
@@ -42,6 +44,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         Some(SimError::Deadlock(_)) => EXIT_DEADLOCK,
         Some(SimError::StepLimit { .. }) => EXIT_STEP_LIMIT,
         Some(SimError::Trap { .. }) => EXIT_TRAP,
+        Some(SimError::Interrupted { .. }) => EXIT_INTERRUPTED,
         Some(_) => EXIT_FAILURE,
         None if e.downcast_ref::<commands::OutputError>().is_some() => EXIT_FAILURE,
         None => EXIT_BAD_INPUT,

@@ -160,6 +160,13 @@ pub enum SimError {
         /// The limit as time.
         time: Picos,
     },
+    /// The run was stopped on request (Ctrl-C). Fatal for the run; the
+    /// counters up to the stop stay readable, a partial result.
+    #[error("interrupted at {time}: the figures are partial")]
+    Interrupted {
+        /// When the run stopped.
+        time: Picos,
+    },
     /// A core did something that may hang real hardware. Fatal.
     #[error("core {label} `{role}` trapped at {time}: {trap}{}", site.as_ref().map(|s| format!(" at {s}")).unwrap_or_default())]
     Trap {

@@ -59,6 +59,14 @@ impl Observer for NoObserver {
     fn on_event(&mut self, _: &SimEvent) {}
 }
 
+/// Two observers see every event, the first first.
+impl<A: Observer, B: Observer> Observer for (A, B) {
+    fn on_event(&mut self, event: &SimEvent) {
+        self.0.on_event(event);
+        self.1.on_event(event);
+    }
+}
+
 /// A 64-bit FNV-1a-style hash over every transfer (time, both ends, the word),
 /// mixing one 64-bit value per step rather than one byte, which keeps it off
 /// the engine's profile. Two runs with equal fingerprints moved the same words

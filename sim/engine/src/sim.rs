@@ -125,6 +125,7 @@ pub struct Simulation {
     pub(crate) fingerprint: Fingerprint,
     pub(crate) transfers: u64,
     started: bool,
+    interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// What handling an arrival decided.
@@ -189,7 +190,14 @@ impl Simulation {
             fingerprint: Fingerprint::default(),
             transfers: 0,
             started: false,
+            interrupt: None,
         }
+    }
+
+    /// Stop [`Simulation::run`] with [`SimError::Interrupted`] once `flag` is
+    /// set (checked every 4096 events). Not set by default.
+    pub fn set_interrupt(&mut self, flag: std::sync::Arc<std::sync::atomic::AtomicBool>) {
+        self.interrupt = Some(flag);
     }
 
     /// The profile the chip was built with.
@@ -284,7 +292,13 @@ impl Simulation {
             }
         }
         let ncores = self.nodes.len() as u32;
+        let mut handled: u32 = 0;
         while let Some((t, target)) = self.pop() {
+            handled = handled.wrapping_add(1);
+            if handled % 4096 == 0 && self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                self.post(t, target);
+                return Err(SimError::Interrupted { time: self.now });
+            }
             if t > self.limit {
                 self.now = self.limit;
                 return Err(SimError::StepLimit { steps: self.step_limit, time: self.limit });

@@ -1,0 +1,257 @@
+//! Plots beside the heatmap: activity over time by role group
+//! (`utilisation`), power by role group and by core (`power`), and where
+//! each core waits (`ports`: suspended time by port and direction).
+//!
+//! Activity over time comes from the event stream through [`Utilisation`],
+//! an observer that bins each core's suspended intervals; the bins double in
+//! width whenever the run outgrows them, so memory stays bounded.
+
+use crate::summary::{group_of, CoreRole};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use s40_engine::{ChipReport, Endpoint, Observer, Picos, SimEvent};
+use std::collections::BTreeMap;
+
+const BINS: usize = 400;
+
+/// Bins each core's suspended time as the run goes.
+#[derive(Debug, Clone)]
+pub struct Utilisation {
+    width: u64,
+    /// Suspended picoseconds per core per bin.
+    suspended: Vec<Vec<u64>>,
+    since: Vec<Option<u64>>,
+}
+
+impl Utilisation {
+    /// An empty record for `cores` cores, starting with bins of `width` ps.
+    pub fn new(cores: usize, width: Picos) -> Utilisation {
+        Utilisation { width: width.0.max(1), suspended: vec![vec![0; BINS]; cores], since: vec![None; cores] }
+    }
+
+    fn add(&mut self, core: usize, mut a: u64, b: u64) {
+        while b > self.width * BINS as u64 {
+            for bins in &mut self.suspended {
+                for i in 0..BINS / 2 {
+                    bins[i] = bins[2 * i] + bins[2 * i + 1];
+                }
+                bins[BINS / 2..].iter_mut().for_each(|x| *x = 0);
+            }
+            self.width *= 2;
+        }
+        while a < b {
+            let bin = (a / self.width) as usize;
+            let end = ((bin as u64 + 1) * self.width).min(b);
+            self.suspended[core][bin.min(BINS - 1)] += end - a;
+            a = end;
+        }
+    }
+
+    /// Close every open suspension at `end`; returns (bin width in ps, number
+    /// of bins used, activity per core per bin in 0..1).
+    pub fn finish(mut self, end: Picos) -> (u64, usize, Vec<Vec<f64>>) {
+        for c in 0..self.since.len() {
+            if let Some(s) = self.since[c].take() {
+                self.add(c, s, end.0.max(s));
+            }
+        }
+        self.add(0, end.0, end.0);
+        let used = (end.0.div_ceil(self.width) as usize).clamp(1, BINS);
+        let w = self.width;
+        let act = self
+            .suspended
+            .iter()
+            .map(|bins| {
+                (0..used)
+                    .map(|i| {
+                        let span = (end.0.min((i as u64 + 1) * w)).saturating_sub(i as u64 * w).max(1);
+                        1.0 - (bins[i] as f64 / span as f64).min(1.0)
+                    })
+                    .collect()
+            })
+            .collect();
+        (w, used, act)
+    }
+}
+
+impl Observer for Utilisation {
+    fn on_event(&mut self, event: &SimEvent) {
+        match *event {
+            SimEvent::Suspend { time, core, .. } => {
+                if let Some(s) = self.since.get_mut(core.0 as usize) {
+                    *s = Some(time.0);
+                }
+            }
+            SimEvent::Transfer { start, from, to, .. } => {
+                for e in [from, to] {
+                    if let Endpoint::Core(c, _) = e {
+                        let c = c.0 as usize;
+                        if let Some(s) = self.since.get_mut(c).and_then(Option::take) {
+                            self.add(c, s, start.0.max(s));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn colour(i: usize) -> RGBColor {
+    const P: [(u8, u8, u8); 10] = [(230, 80, 60), (70, 140, 230), (90, 190, 90), (240, 180, 40), (170, 90, 200), (60, 190, 190), (240, 120, 180), (140, 140, 140), (180, 120, 60), (120, 200, 240)];
+    let (r, g, b) = P[i % P.len()];
+    RGBColor(r, g, b)
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> DrawResult<DB> {
+    crate::heatmap::register_font();
+    area.fill(&WHITE)?;
+    let (w, used, act) = util;
+    let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for r in roles {
+        groups.entry(group_of(&r.role)).or_default().push(r.core as usize);
+    }
+    let x_max = (*used as u64 * w) as f64 / step_ps as f64 / 1e6;
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("{title}: activity over time"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0f64..x_max.max(1e-9), 0f64..100f64)?;
+    chart.configure_mesh().x_desc("million steps").y_desc("active % (mean of the role's cores)").label_style(("sans-serif", 13)).draw()?;
+    for (i, (g, cores)) in groups.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = (0..*used)
+            .map(|b| {
+                let x = ((b as u64 * w + w / 2) as f64) / step_ps as f64 / 1e6;
+                let y = cores.iter().map(|&c| act[c][b]).sum::<f64>() / cores.len() as f64 * 100.0;
+                (x, y)
+            })
+            .collect();
+        let c = colour(i);
+        chart
+            .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
+            .label(format!("{g} ({})", cores.len()))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3)));
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
+    Ok(())
+}
+
+fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport, roles: &[CoreRole]) -> DrawResult<DB> {
+    crate::heatmap::register_font();
+    area.fill(&WHITE)?;
+    let (top, bottom) = area.split_vertically(area.dim_in_pixel().1 / 2);
+    let secs = r.seconds.max(1e-18);
+    let mw = |c: usize| r.cores[c].energy_j / secs * 1e3;
+    let mut groups: BTreeMap<String, f64> = BTreeMap::new();
+    for x in roles {
+        *groups.entry(group_of(&x.role)).or_default() += mw(x.core as usize);
+    }
+    let names: Vec<String> = groups.keys().cloned().collect();
+    let gmax = groups.values().cloned().fold(0.0, f64::max).max(1e-9) * 1.15;
+    let mut chart = ChartBuilder::on(&top)
+        .caption(format!("{title}: {:.2} mW in all ({:.1}% of max)", r.power_mw, r.power_pct_of_max), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(55)
+        .build_cartesian_2d((0..names.len()).into_segmented(), 0f64..gmax)?;
+    chart
+        .configure_mesh()
+        .y_desc("mW by role")
+        .x_label_formatter(&|x| match x {
+            SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+            _ => String::new(),
+        })
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    chart.draw_series(names.iter().enumerate().map(|(i, n)| {
+        let v = groups[n];
+        let mut bar = Rectangle::new([(SegmentValue::Exact(i), 0.0), (SegmentValue::Exact(i + 1), v)], colour(i).filled());
+        bar.set_margin(0, 0, 8, 8);
+        bar
+    }))?;
+    let cmax = (0..r.cores.len()).map(mw).fold(0.0, f64::max).max(1e-9) * 1.15;
+    let mut chart = ChartBuilder::on(&bottom)
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0u32..r.cores.len() as u32, 0f64..cmax)?;
+    chart.configure_mesh().x_desc("core").y_desc("mW by core").label_style(("sans-serif", 13)).draw()?;
+    chart.draw_series((0..r.cores.len()).map(|c| {
+        let g = roles.iter().find(|x| x.core as usize == c).map(|x| group_of(&x.role));
+        let colour = g.and_then(|g| names.iter().position(|n| *n == g)).map(colour).unwrap_or(RGBColor(200, 200, 200));
+        Rectangle::new([(c as u32, 0.0), (c as u32 + 1, mw(c))], colour.filled())
+    }))?;
+    Ok(())
+}
+
+fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport) -> DrawResult<DB> {
+    crate::heatmap::register_font();
+    area.fill(&WHITE)?;
+    let end = r.end_ps.max(1) as f64;
+    let kinds: Vec<(String, bool)> = ["right", "down", "left", "up"].iter().flat_map(|p| [(p.to_string(), true), (p.to_string(), false)]).collect();
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("{title}: where each core waits"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0u32..r.cores.len() as u32, 0f64..100f64)?;
+    chart.configure_mesh().x_desc("core").y_desc("% of the run suspended").label_style(("sans-serif", 13)).draw()?;
+    for (k, (port, read)) in kinds.iter().enumerate() {
+        let c = colour(k);
+        chart
+            .draw_series(r.cores.iter().enumerate().map(|(i, core)| {
+                let below: f64 = kinds[..k].iter().map(|(p, rd)| core.wait_by_port.get(p).map_or(0, |w| if *rd { w.read_ps } else { w.write_ps }) as f64).sum();
+                let this = core.wait_by_port.get(port).map_or(0, |w| if *read { w.read_ps } else { w.write_ps }) as f64;
+                Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + this) / end * 100.0)], c.filled())
+            }))?
+            .label(format!("{port} {}", if *read { "read" } else { "write" }))
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
+    }
+    let grey = RGBColor(200, 200, 200);
+    chart
+        .draw_series(r.cores.iter().enumerate().map(|(i, core)| {
+            let below = core.suspended_ps as f64;
+            Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + core.idle_ps as f64) / end * 100.0)], grey.filled())
+        }))?
+        .label("idle (waiting for code)")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], grey.filled()));
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 12)).draw()?;
+    Ok(())
+}
+
+/// Draw `$draw(&area)` on a PNG and an SVG of `$size`; gives (PNG bytes, SVG text).
+macro_rules! render {
+    ($size:expr, $draw:expr) => {{
+        let (w, h) = $size;
+        let mut rgb = vec![0u8; (w * h * 3) as usize];
+        {
+            let area = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            $draw(&area).map_err(|e| e.to_string())?;
+            area.present().map_err(|e| e.to_string())?;
+        }
+        let mut svg = String::new();
+        {
+            let area = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+            $draw(&area).map_err(|e| e.to_string())?;
+            area.present().map_err(|e| e.to_string())?;
+        }
+        Ok((crate::heatmap::encode_png(w, h, &rgb), svg))
+    }};
+}
+
+/// Activity over time by role group, from a finished [`Utilisation`].
+pub fn utilisation(title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
+    render!((1100u32, 550u32), |a: &DrawingArea<_, Shift>| draw_utilisation(a, title, step_ps, util, roles))
+}
+
+/// Power by role group and by core.
+pub fn power(title: &str, r: &ChipReport, roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
+    render!((1100u32, 700u32), |a: &DrawingArea<_, Shift>| draw_power(a, title, r, roles))
+}
+
+/// Suspended time by port and direction, per core.
+pub fn ports(title: &str, r: &ChipReport) -> Result<(Vec<u8>, String), String> {
+    render!((1100u32, 550u32), |a: &DrawingArea<_, Shift>| draw_ports(a, title, r))
+}
