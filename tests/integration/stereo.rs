@@ -42,7 +42,9 @@ fn shared_data() -> Option<std::path::PathBuf> {
     if dir.join("tsukuba_l.pgm").exists() {
         Some(dir)
     } else {
-        eprintln!("SKIPPED: ../shared/data/stereo is not present; the Tsukuba checks need it");
+        // Straight to the stream, past the test harness's capture, so the skip shows.
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), "SKIPPED: ../shared/data/stereo is not present; the Tsukuba checks need it");
         None
     }
 }

@@ -362,6 +362,7 @@ impl Core {
 
     /// Fetch the word at P. `Err` carries the step to report when the fetch
     /// parks or traps.
+    #[inline(always)]
     fn fetch(&mut self) -> Result<(), Step> {
         let w = match Region::of(self.p) {
             Region::Ram(i) => self.ram[i],
@@ -381,6 +382,7 @@ impl Core {
     }
 
     /// Load I and decode its four slots (ISA.md §8 step 2).
+    #[inline(always)]
     fn set_i(&mut self, w: u32) {
         self.i = w;
         let x = w ^ Word::XOR;
@@ -450,6 +452,7 @@ impl Core {
         result
     }
 
+    #[inline(always)]
     fn exec(&mut self, op: Opcode, slot: u8) -> Result<(), Step> {
         use Opcode::*;
         match op {
