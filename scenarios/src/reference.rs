@@ -153,3 +153,60 @@ mod tests {
         }
     }
 }
+
+/// Stripes of the obstacle-avoidance step.
+pub const STRIPES: usize = 12;
+
+/// The stripes a stream column counts into, as Ob Avoid's segments give them:
+/// stripe k covers columns 31k .. 31k+46, the last one 341 .. W-1.
+pub fn stripes_of(col: usize) -> impl Iterator<Item = usize> {
+    let (k, r) = (col / 31, col % 31);
+    let main = k.min(STRIPES - 1);
+    let overlap = (col < 372 && k >= 1 && r < 16).then(|| k - 1);
+    std::iter::once(main).chain(overlap)
+}
+
+/// Ob Avoid and Min Stripe on the depth stream, exactly as the chip: white
+/// flags (disparity ≥ `near`) counted per stripe over 4 bands of H/4 stream
+/// rows (stream word j of a row counts as column j), then the winner: the
+/// smallest total, scanning stripes 6..12 then 1..5 (0-based 5..11, 0..4)
+/// with a strictly-smaller test. Returns the 48 tile counts (band by band)
+/// and the winner (0-based), or just the winner.
+pub fn obstacle_values(stream: &[u8], width: usize, height: usize, near: u8, tiles: bool) -> Vec<u32> {
+    let band_rows = height / 4;
+    let mut bands = vec![[0u32; STRIPES]; 4];
+    for (c, &d) in stream.iter().enumerate().take(4 * band_rows * width) {
+        if d >= near {
+            for k in stripes_of(c % width) {
+                bands[c / width / band_rows][k] += 1;
+            }
+        }
+    }
+    let mut out: Vec<u32> = if tiles { bands.iter().flatten().copied().collect() } else { vec![] };
+    out.push(winner(&bands) as u32);
+    out
+}
+
+/// The winner stripe (0-based) over the totals of `bands`, with the chip's
+/// scan order and tie rule.
+pub fn winner(bands: &[[u32; STRIPES]]) -> usize {
+    let totals: Vec<u32> = (0..STRIPES).map(|k| bands.iter().map(|b| b[k]).sum()).collect();
+    let mut best = 0x1FFFF;
+    let mut idx = 0;
+    for k in (5..STRIPES).chain(0..5) {
+        if totals[k] < best {
+            best = totals[k];
+            idx = k;
+        }
+    }
+    idx
+}
+
+/// Heading for a winner stripe (0-based), as a fraction of the field of view:
+/// the stripe's centre column less the image centre, over the width;
+/// negative is left.
+pub fn heading(stripe: usize, width: usize) -> f64 {
+    let lo = 31 * stripe;
+    let hi = if stripe + 1 == STRIPES { width } else { (lo + 47).min(width) };
+    ((lo + hi) as f64 / 2.0 - width as f64 / 2.0) / width as f64
+}

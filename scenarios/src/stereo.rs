@@ -46,6 +46,37 @@ struct ScenarioFile {
     camera_fps: Option<f64>,
     #[serde(default)]
     paper: Paper,
+    #[serde(default)]
+    oa: Option<OaParams>,
+}
+
+/// Obstacle-avoidance parameters (scenario kind `oa`).
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct OaParams {
+    /// A pixel is white (near) when its disparity is at least this. Default 9.
+    #[serde(default = "default_near")]
+    pub near: u8,
+    /// Send the 48 tile counts as well as the winner (paper section 7). Default false.
+    #[serde(default)]
+    pub tiles: bool,
+    /// UART bit rate to the host (8N1: 10 bits a value). Default 115200.
+    #[serde(default = "default_uart")]
+    pub uart_bps: f64,
+}
+
+fn default_near() -> u8 {
+    9
+}
+
+fn default_uart() -> f64 {
+    115_200.0
+}
+
+impl Default for OaParams {
+    fn default() -> Self {
+        OaParams { near: default_near(), tiles: false, uart_bps: default_uart() }
+    }
 }
 
 /// The scenario's images.
@@ -58,6 +89,10 @@ pub enum Input {
         width: usize,
         /// Height.
         height: usize,
+        /// Scene: the default boxes, or an obstacle-avoidance scene
+        /// (`clear`, `left`, `right`, `centre`, `bridge`, `near`).
+        #[serde(default)]
+        scene: Option<String>,
     },
     /// Read from files.
     Files {
@@ -141,6 +176,8 @@ pub struct StereoScenario {
     pub cost_steps: Option<(u64, u64)>,
     /// Stops the run when set (Ctrl-C); see [`s40_engine::Simulation::set_interrupt`].
     pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// Obstacle avoidance, for scenarios of kind `oa`.
+    pub oa: Option<OaParams>,
 }
 
 /// What one frame gave.
@@ -156,15 +193,19 @@ pub struct StereoResult {
     pub outputs: usize,
     /// How the run ended (`None` = finished).
     pub stop: Option<SimError>,
+    /// Obstacle avoidance: what the host got over the UART (48 tile counts
+    /// and the winner, or the winner).
+    pub oa_values: Option<Vec<u32>>,
 }
 
 fn invalid(file: &str, key: &str, message: String) -> ScenarioError {
     ScenarioError::Invalid { file: file.to_string(), key: key.to_string(), message }
 }
 
-/// True when `text` is a stereo scenario file.
+/// True when `text` is a stereo or obstacle-avoidance scenario file.
 pub fn is_stereo(text: &str) -> bool {
-    serde_json::from_str::<Value>(text).ok().and_then(|v| v.get("kind").cloned()) == Some(Value::from("stereo"))
+    let kind = serde_json::from_str::<Value>(text).ok().and_then(|v| v.get("kind").cloned());
+    kind == Some(Value::from("stereo")) || kind == Some(Value::from("oa"))
 }
 
 /// Load scenario `file` (text `text`); images are read from disk relative to
@@ -180,15 +221,22 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
     if s.version != 1 {
         return Err(invalid(file, "version", format!("version {} is not supported (1 is)", s.version)));
     }
-    if s.kind != "stereo" {
-        return Err(invalid(file, "kind", format!("`{}` is not a scenario kind (stereo is)", s.kind)));
-    }
+    let oa = match s.kind.as_str() {
+        "stereo" => None,
+        "oa" => Some(s.oa.unwrap_or_default()),
+        other => return Err(invalid(file, "kind", format!("`{other}` is not a scenario kind (stereo and oa are)"))),
+    };
     let (left, right, truth, mask, reference) = match &s.input {
-        Input::Synthetic { width, height } => {
+        Input::Synthetic { width, height, scene } => {
             if *width > 4096 || *height > 4096 {
                 return Err(invalid(file, "input.synthetic", "at most 4096 x 4096".into()));
             }
-            let scene = synthetic::default_scene(*width, *height);
+            let scene = match scene.as_deref() {
+                None => synthetic::default_scene(*width, *height),
+                Some(name) => synthetic::oa_scene(name, *width, *height).ok_or_else(|| {
+                    invalid(file, "input.synthetic.scene", format!("unknown scene `{name}` (known: {})", synthetic::OA_SCENES.join(", ")))
+                })?,
+            };
             (scene.left, scene.right, Some((scene.disparity, 1)), None, None)
         }
         Input::Files { dir, left, right, ground_truth, scale, mask, reference } => {
@@ -224,15 +272,23 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
             format!("{}x{} is too small: the 3x3 window and 16 disparities need at least {min_width}x3", left.width, left.height),
         ));
     }
+    if oa.is_some() && (left.width < 373 || left.height % 4 != 0) {
+        return Err(invalid(
+            file,
+            "input",
+            format!("{}x{}: obstacle avoidance needs a width of at least 373 (12 stripes 31 apart) and a height that is a multiple of 4 (4 bands)", left.width, left.height),
+        ));
+    }
     let ptext = files.read(&s.placement).map_err(|e| invalid(file, "placement", format!("cannot read {}: {e}", s.placement)))?;
-    let ptext = configure(&s.placement, &ptext, left.width, s.cost, &left, &right, s.camera_fps)?;
+    let ptext = configure(&s.placement, &ptext, s.cost, (&left, &right), s.camera_fps, oa)?;
     let run = load_placement(&s.placement, &ptext, files)?;
     let cost_steps = cost_steps(s.cost, files);
-    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps, interrupt: None })
+    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps, interrupt: None, oa })
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
-fn configure(file: &str, text: &str, width: usize, cost: Cost, left: &Gray, right: &Gray, fps: Option<f64>) -> Result<String, ScenarioError> {
+fn configure(file: &str, text: &str, cost: Cost, (left, right): (&Gray, &Gray), fps: Option<f64>, oa: Option<OaParams>) -> Result<String, ScenarioError> {
+    let width = left.width;
     let mut v: Value = serde_json::from_str(text).map_err(|e| invalid(file, "", e.to_string()))?;
     let roles = v.get("roles").and_then(Value::as_object).cloned().unwrap_or_default();
     let program = |r: &str| roles.get(r).and_then(|x| x.get("program")).and_then(Value::as_str).unwrap_or("").to_string();
@@ -264,9 +320,27 @@ fn configure(file: &str, text: &str, width: usize, cost: Cost, left: &Gray, righ
         }
     }
     for r in roles.values_mut() {
-        if r.get("program").and_then(Value::as_str).is_some_and(|p| p.ends_with("pe.fs")) {
-            if let Some(c) = r.get_mut("constants").and_then(Value::as_object_mut) {
-                c.insert("sq".into(), cost.pe_constant().into());
+        let program = r.get("program").and_then(Value::as_str).unwrap_or("").to_string();
+        let set = |r: &mut Value, k: &str, v: i64| {
+            if let Some(c) = r.as_object_mut().map(|o| o.entry("constants").or_insert_with(|| serde_json::json!({}))) {
+                if let Some(c) = c.as_object_mut() {
+                    c.insert(k.into(), v.into());
+                }
+            }
+        };
+        if program.ends_with("/pe.fs") {
+            set(r, "sq", cost.pe_constant());
+        }
+        if let Some(oa) = oa {
+            if program.ends_with("/white.fs") {
+                set(r, "near", oa.near as i64);
+            }
+            if program.ends_with("/obavoid.fs") {
+                set(r, "rows", (left.height / 4) as i64 - 1);
+                set(r, "tail", width as i64 - 373);
+            }
+            if program.ends_with("/minstripe.fs") {
+                set(r, "tiles", oa.tiles as i64);
             }
         }
     }
@@ -279,8 +353,19 @@ fn configure(file: &str, text: &str, width: usize, cost: Cost, left: &Gray, righ
             d.insert("rate-bps".into(), r.into());
         }
     }
-    if !devices.contains_key("depth") {
-        return Err(invalid(file, "devices.depth", "the stereo scenario needs this sink".into()));
+    match oa {
+        None if !devices.contains_key("depth") => {
+            return Err(invalid(file, "devices.depth", "the stereo scenario needs this sink".into()));
+        }
+        Some(oa) => {
+            let uart = devices
+                .get_mut("uart")
+                .and_then(Value::as_object_mut)
+                .ok_or_else(|| invalid(file, "devices.uart", "the obstacle-avoidance scenario needs this sink".into()))?;
+            uart.insert("rate-bps".into(), oa.uart_bps.into());
+            uart.insert("bits-per-word".into(), 10.into());
+        }
+        None => {}
     }
     Ok(v.to_string())
 }
@@ -295,16 +380,22 @@ impl StereoScenario {
         let result = sim.run(obs);
         let report = sim.report();
         let (w, h) = (self.left.width, self.left.height);
-        let (words, stop): (Vec<u8>, _) = match result {
-            Ok(f) => (
-                f.sinks.iter().find(|s| s.name == "depth").map(|s| s.words.iter().map(|(_, w)| w.get() as u8).collect()).unwrap_or_default(),
-                None,
-            ),
+        let sink = if self.oa.is_some() { "uart" } else { "depth" };
+        let (words, stop): (Vec<u32>, _) = match result {
+            Ok(f) => (f.sinks.iter().find(|s| s.name == sink).map(|s| s.words.iter().map(|(_, w)| w.get()).collect()).unwrap_or_default(), None),
             Err(e) => (vec![], Some(e)),
         };
         let expect = reference::stream(&self.left, &self.right, self.cost);
+        let expect: Vec<u32> = match self.oa {
+            Some(oa) => reference::obstacle_values(&expect, w, h, oa.near, oa.tiles),
+            None => expect.iter().map(|&d| d as u32).collect(),
+        };
         let mismatches = expect.iter().zip(&words).filter(|(a, b)| a != b).count() + expect.len().abs_diff(words.len());
-        Ok(StereoResult { report, depth: reference::depth(&words, w, h), mismatches, outputs: words.len(), stop })
+        let (depth, oa_values) = match self.oa {
+            Some(_) => (Gray::new(w, h), Some(words.clone())),
+            None => (reference::depth(&words.iter().map(|&v| v as u8).collect::<Vec<_>>(), w, h), None),
+        };
+        Ok(StereoResult { report, depth, mismatches, outputs: words.len(), stop, oa_values })
     }
 
     /// Run one frame without observing events.
@@ -434,8 +525,12 @@ fn pct(a: usize, b: usize) -> f64 {
     if b == 0 { 0.0 } else { a as f64 * 100.0 / b as f64 }
 }
 
-/// The figures beside the paper's, as table rows (Tables 1 and 2).
+/// The figures beside the paper's, as table rows (Tables 1 and 2, or 3 and 4
+/// for obstacle avoidance).
 pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::FigureRow> {
+    if s.oa.is_some() {
+        return oa_rows(s, r);
+    }
     let (w, h) = (s.left.width, s.left.height);
     let f = r.figures(w, h);
     let p = &s.paper;
@@ -461,8 +556,54 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
     rows
 }
 
+/// The host's side of obstacle avoidance: the winner stripe (0-based) the
+/// chip sent, and, with tiles, the host's own winner over the 3 lower bands
+/// (the top band, where a bridge would be, ignored), both as stripe and heading.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Steering {
+    /// The chip's winner stripe, 0-based.
+    pub stripe: usize,
+    /// Its heading, fraction of the field of view (negative = left).
+    pub heading: f64,
+    /// With tiles: the host's winner ignoring the top band, and its heading.
+    pub lower: Option<(usize, f64)>,
+}
+
+/// What the host makes of the UART values; `None` when there are none.
+pub fn steering(s: &StereoScenario, values: &[u32]) -> Option<Steering> {
+    let oa = s.oa?;
+    let w = s.left.width;
+    let stripe = *values.last()? as usize;
+    let lower = if oa.tiles && values.len() == 49 {
+        let bands: Vec<[u32; reference::STRIPES]> = values[12..48].chunks(12).map(|c| std::array::from_fn(|k| c[k])).collect();
+        let k = reference::winner(&bands);
+        Some((k, reference::heading(k, w)))
+    } else {
+        None
+    };
+    (stripe < reference::STRIPES).then(|| Steering { stripe, heading: reference::heading(stripe, w), lower })
+}
+
+fn oa_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::FigureRow> {
+    let f = r.figures(s.left.width, s.left.height);
+    let p = &s.paper;
+    let values = r.oa_values.as_ref().map_or(0, Vec::len) as f64;
+    let mut rows = vec![];
+    let mut row = |name: &str, ours: String, paper: Option<String>| rows.push(s40_reports::FigureRow { name: name.into(), ours, paper });
+    row("steps per maneuver", group(f.steps), p.steps.map(group));
+    row("maneuvers/s", format!("{:.2}", f.fps), p.fps.map(|x| format!("{x}")));
+    row("power (mW)", format!("{:.2}", f.mw), p.mw.map(|x| format!("{x}")));
+    row("power (% of max)", format!("{:.2}", f.pct), p.pct.map(|x| format!("{x}")));
+    row("input, each camera (Mbit/s)", format!("{:.2}", f.input_mbps), p.input_mbps.map(|x| format!("{x}")));
+    row("steering data (bit/s)", format!("{:.0}", values * 10.0 * f.fps), p.output_mbps.map(|x| format!("{}", x * 1e6)));
+    rows
+}
+
 /// The text summary: the frame, exactness, accuracy, and the figures beside the paper's.
 pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
+    if s.oa.is_some() {
+        return oa_summary(file, s, r);
+    }
     use std::fmt::Write as _;
     let (w, h) = (s.left.width, s.left.height);
     let mut o = String::new();
@@ -496,5 +637,51 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
         let _ = writeln!(o, "{:<28} {:>14} {:>14}", row.name, row.ours, row.paper.unwrap_or_else(|| "-".into()));
     }
     let _ = writeln!(o, "\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.");
+    o
+}
+
+fn oa_summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
+    use std::fmt::Write as _;
+    let (w, h) = (s.left.width, s.left.height);
+    let oa = s.oa.unwrap_or_default();
+    let mut o = String::new();
+    let _ = writeln!(o, "scenario  {} ({file})", s.name);
+    let _ = writeln!(
+        o,
+        "frame     {w}x{h}, {} depth, obstacle avoidance: 12 stripes, white = disparity >= {}, {}",
+        s.cost.name(),
+        oa.near,
+        if oa.tiles { "4x12 tiles" } else { "winner only" }
+    );
+    let status = match &r.stop {
+        None => "finished".to_string(),
+        Some(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("")),
+    };
+    let _ = writeln!(o, "run       {status}; {} cores programmed", s.run.roles.len());
+    let values = r.oa_values.clone().unwrap_or_default();
+    let want = if oa.tiles { 49 } else { 1 };
+    let _ = writeln!(
+        o,
+        "exact     {} of {want} UART values equal the reference ({})",
+        values.len() - r.mismatches.min(values.len()),
+        if r.mismatches == 0 && values.len() == want { "bit-exact" } else { "MISMATCH" }
+    );
+    if oa.tiles && values.len() == 49 {
+        let _ = writeln!(o, "tiles     white pixels per tile, top band first:");
+        for band in values[..48].chunks(12) {
+            let cells: Vec<String> = band.iter().map(|v| format!("{v:>5}")).collect();
+            let _ = writeln!(o, "          {}", cells.join(""));
+        }
+    }
+    if let Some(st) = steering(s, &values) {
+        let _ = writeln!(o, "steer     winner stripe {} of 12: heading {:+.3} of the field of view ({:+.1}/12)", st.stripe + 1, st.heading, st.heading * 12.0);
+        if let Some((k, hd)) = st.lower {
+            let _ = writeln!(o, "host      ignoring the top band: stripe {} of 12, heading {:+.3} ({:+.1}/12)", k + 1, hd, hd * 12.0);
+        }
+    }
+    let _ = writeln!(o, "\n{:<28} {:>14} {:>14}", "", "s40", "paper");
+    for row in oa_rows(s, r) {
+        let _ = writeln!(o, "{:<28} {:>14} {:>14}", row.name, row.ours, row.paper.unwrap_or_else(|| "-".into()));
+    }
     o
 }

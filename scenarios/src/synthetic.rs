@@ -108,3 +108,28 @@ mod tests {
         assert_eq!(default_scene(96, 64), default_scene(96, 64), "deterministic");
     }
 }
+
+/// The obstacle-avoidance test scenes, named as scenarios give them.
+pub const OA_SCENES: [&str; 6] = ["clear", "left", "right", "centre", "bridge", "near"];
+
+/// An obstacle-avoidance scene: a far textured plane (disparity 3) and, but
+/// for `clear`, near boxes: `left`, `right` and `centre` obstacles the full
+/// height at disparity 13; `bridge`, a span across the top quarter of the
+/// view (ending two rows above the quarter, so that the 3x3 window does not
+/// carry it into the next band), open on the left; `near`, a box low in the left foreground at
+/// disparity 15 (like the paper's recycle bin and leg). `None` for an unknown name.
+pub fn oa_scene(name: &str, width: usize, height: usize) -> Option<Scene> {
+    let (w, h) = (width, height);
+    let far = Surface { rect: (0, 0, w, h), disparity: 3, seed: 11 };
+    let near = |rect, disparity, seed| Surface { rect, disparity, seed };
+    let surfaces: Vec<Surface> = match name {
+        "clear" => vec![far],
+        "left" => vec![far, near((0, 0, w * 35 / 100, h), 13, 12)],
+        "right" => vec![far, near((w * 65 / 100, 0, w, h), 13, 13)],
+        "centre" => vec![far, near((w * 35 / 100, 0, w * 65 / 100, h), 13, 14)],
+        "bridge" => vec![far, near((w / 4, 0, w, (h / 4).saturating_sub(2)), 13, 15)],
+        "near" => vec![far, near((w * 5 / 100, h / 2, w * 30 / 100, h), 15, 16)],
+        _ => return None,
+    };
+    Some(render(width, height, &surfaces))
+}

@@ -9,10 +9,13 @@ use std::path::Path;
 fn files() -> Mem {
     let root = env!("CARGO_MANIFEST_DIR");
     let mut m = std::collections::HashMap::new();
-    for p in ["ring", "camin", "pe", "min", "dout"] {
+    for p in ["ring", "camin", "pe", "min", "dout", "white", "obavoid", "minstripe"] {
         m.insert(format!("../../programs/stereo/{p}.fs"), std::fs::read_to_string(format!("{root}/programs/stereo/{p}.fs")).unwrap());
     }
-    m.insert("placement.json".into(), std::fs::read_to_string(format!("{root}/scenarios/stereo/placement.json")).unwrap());
+    m.insert("../../programs/relay.fs".into(), std::fs::read_to_string(format!("{root}/programs/relay.fs")).unwrap());
+    for p in ["placement.json", "placement-wta.json", "placement-oa.json"] {
+        m.insert(p.into(), std::fs::read_to_string(format!("{root}/scenarios/stereo/{p}")).unwrap());
+    }
     Mem(m)
 }
 
@@ -126,4 +129,70 @@ fn stereo_goldens() {
     }
     let want: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(got, want, "stereo goldens changed; rerun with S40_BLESS=1 if intended");
+}
+
+
+fn oa(scene: &str, tiles: bool) -> (stereo::StereoScenario, stereo::StereoResult) {
+    let text = format!(
+        r#"{{ "version": 1, "kind": "oa", "name": "{scene}", "placement": "placement-oa.json", "cost": "sad",
+             "input": {{ "synthetic": {{ "width": 384, "height": 48, "scene": "{scene}" }} }}, "oa": {{ "tiles": {tiles} }} }}"#
+    );
+    let s = stereo::load("oa.json", &text, Path::new("."), None, &files()).unwrap_or_else(|e| panic!("{e}"));
+    let r = s.run_plain().unwrap();
+    assert!(r.stop.is_none(), "{scene}");
+    assert_eq!(r.mismatches, 0, "{scene} tiles={tiles}: chip values equal the reference");
+    assert_eq!(r.outputs, if tiles { 49 } else { 1 });
+    (s, r)
+}
+
+/// Columns of a 0-based stripe, as Ob Avoid counts them.
+fn stripe_cols(k: usize) -> std::ops::Range<usize> {
+    31 * k..if k == 11 { 384 } else { 31 * k + 47 }
+}
+
+#[test]
+fn obstacle_scenes_steer_clear_in_both_modes() {
+    // Obstacle columns of each scene (see synthetic::oa_scene), width 384.
+    let blocked: [(&str, std::ops::Range<usize>); 5] =
+        [("left", 0..134), ("right", 249..384), ("centre", 134..249), ("near", 19..115), ("clear", 0..0)];
+    for tiles in [false, true] {
+        for (scene, cols) in blocked.iter().cloned() {
+            let (s, r) = oa(scene, tiles);
+            let st = stereo::steering(&s, r.oa_values.as_ref().unwrap()).unwrap();
+            let lane = stripe_cols(st.stripe);
+            assert!(lane.end <= cols.start || lane.start >= cols.end, "{scene}: stripe {} runs into the obstacle", st.stripe + 1);
+            if scene == "clear" {
+                assert_eq!(st.stripe + 1, 6, "a clear path: ties go to stripe 6, straight ahead");
+                assert!(st.heading.abs() < 0.05);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_bridge_blocks_stripes_but_not_tiles() {
+    // The bridge spans columns 96.. across the top quarter only.
+    let (s, r) = oa("bridge", false);
+    let st = stereo::steering(&s, r.oa_values.as_ref().unwrap()).unwrap();
+    assert!(stripe_cols(st.stripe).end <= 96, "stripes: the bridge looks like a wall; turn to the open left");
+    assert!(st.heading < -0.3, "{}", st.heading);
+    let (s, r) = oa("bridge", true);
+    let st = stereo::steering(&s, r.oa_values.as_ref().unwrap()).unwrap();
+    let (lower, heading) = st.lower.unwrap();
+    assert_eq!(lower + 1, 6, "tiles: the host ignores the top band and goes straight under the bridge");
+    assert!(heading.abs() < 0.05);
+    assert_eq!(st.stripe, stereo::steering(&s, r.oa_values.as_ref().unwrap()).unwrap().stripe);
+}
+
+#[test]
+fn tsukuba_obstacle_values_match_the_reference() {
+    let Some(data) = shared_data() else { return };
+    for name in ["oa-stripes-tsukuba.json", "oa-tiles-tsukuba.json"] {
+        let s = scenario_file(name, Some(&data));
+        let r = s.run_plain().unwrap();
+        assert_eq!(r.mismatches, 0, "{name}");
+        let st = stereo::steering(&s, r.oa_values.as_ref().unwrap()).unwrap();
+        // Recorded from a real run; the paper also finds stripe 1 on Tsukuba.
+        assert_eq!(st.stripe + 1, 1, "{name}");
+    }
 }

@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 11] = [
+pub const SCENARIOS: [&str; 15] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -27,6 +27,10 @@ pub const SCENARIOS: [&str; 11] = [
     "scenarios/stereo/sad-synthetic-wta-25fps.json",
     "scenarios/stereo/sad-tsukuba.json",
     "scenarios/stereo/ssd-tsukuba.json",
+    "scenarios/stereo/oa-stripes-synthetic.json",
+    "scenarios/stereo/oa-tiles-synthetic.json",
+    "scenarios/stereo/oa-stripes-tsukuba.json",
+    "scenarios/stereo/oa-tiles-tsukuba.json",
 ];
 
 fn checksum(words: impl Iterator<Item = u32>) -> String {
@@ -69,7 +73,11 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
         if r.mismatches > 0 {
             bail!("{rel}: depth map differs from the reference in {} words", r.mismatches);
         }
-        return Ok(Some(record(&r.report, checksum(r.depth.pixels.iter().map(|&p| p as u32)))));
+        let out = match &r.oa_values {
+            Some(v) => checksum(v.iter().copied()),
+            None => checksum(r.depth.pixels.iter().map(|&p| p as u32)),
+        };
+        return Ok(Some(record(&r.report, out)));
     }
     let loaded = load_any(rel, &text, &files)?;
     let mut sim = loaded.builder.build().map_err(|source| s40_mapping::MapError::Build { file: rel.into(), source })?;
