@@ -255,3 +255,69 @@ pub fn power(title: &str, r: &ChipReport, roles: &[CoreRole]) -> Result<(Vec<u8>
 pub fn ports(title: &str, r: &ChipReport) -> Result<(Vec<u8>, String), String> {
     render!((1100u32, 550u32), |a: &DrawingArea<_, Shift>| draw_ports(a, title, r))
 }
+
+fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, tiles: Option<&[u32]>, totals: &[u32], winner: usize) -> DrawResult<DB> {
+    crate::heatmap::register_font();
+    area.fill(&WHITE)?;
+    let (top, bottom) = match tiles {
+        Some(_) => area.split_vertically(area.dim_in_pixel().1 * 45 / 100),
+        None => (area.clone(), area.clone()),
+    };
+    if let Some(t) = tiles {
+        // The tile map, like the paper's Figure 13: 4 bands x 12 stripes, black (no white pixels) to red (the most).
+        let max = t.iter().copied().max().unwrap_or(0).max(1) as f64;
+        let mut chart = ChartBuilder::on(&top)
+            .caption(format!("{title}: white pixels per tile"), ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0u32..12, 0u32..4)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("stripe")
+            .y_desc("band (top at the top)")
+            .x_label_formatter(&|x| format!("{}", x + 1))
+            .y_label_formatter(&|y| format!("{}", 4 - y))
+            .label_style(("sans-serif", 13))
+            .draw()?;
+        chart.draw_series(t.iter().enumerate().map(|(i, &v)| {
+            let (band, k) = (i / 12, i % 12);
+            let y = 3 - band as u32;
+            Rectangle::new([(k as u32, y), (k as u32 + 1, y + 1)], crate::heatmap::colour(v as f64 / max).filled())
+        }))?;
+    }
+    // The stripe histogram, like Figure 11, the winner in yellow.
+    let max = totals.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
+    let caption = format!("{title}: white pixels per stripe; winner stripe {}", winner + 1);
+    let mut chart = ChartBuilder::on(&bottom)
+        .caption(caption, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d((0u32..12).into_segmented(), 0f64..max)?;
+    chart
+        .configure_mesh()
+        .x_desc("stripe")
+        .y_desc("white pixels")
+        .x_label_formatter(&|x| match x {
+            SegmentValue::CenterOf(i) => format!("{}", i + 1),
+            _ => String::new(),
+        })
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    chart.draw_series(totals.iter().enumerate().map(|(k, &v)| {
+        let c = if k == winner { RGBColor(240, 190, 30) } else { RGBColor(120, 120, 130) };
+        let mut bar = Rectangle::new([(SegmentValue::Exact(k as u32), 0.0), (SegmentValue::Exact(k as u32 + 1), v as f64)], c.filled());
+        bar.set_margin(0, 0, 6, 6);
+        bar
+    }))?;
+    Ok(())
+}
+
+/// The obstacle-avoidance picture: the 4x12 tile map when there are tiles
+/// (Figure 13), and the stripe histogram with the winner marked (Figure 11).
+pub fn obstacles(title: &str, tiles: Option<&[u32]>, totals: &[u32], winner: usize) -> Result<(Vec<u8>, String), String> {
+    let h = if tiles.is_some() { 800u32 } else { 450 };
+    render!((1000u32, h), |a: &DrawingArea<_, Shift>| draw_obstacles(a, title, tiles, totals, winner))
+}

@@ -318,9 +318,25 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
         stereo::summary(name, &sc, &r)
     };
     if let Some(dir) = &o.report {
-        let scaled = s40_scenarios::Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
-        write_atomic(dir, "depth.pgm", &scaled.pgm())?;
-        write_atomic(dir, "depth.png", &scaled.png())?;
+        match &r.oa_values {
+            Some(v) if !v.is_empty() => {
+                let tiles = (v.len() == 49).then(|| &v[..48]);
+                let totals: Vec<u32> = match tiles {
+                    Some(t) => (0..12).map(|k| (0..4).map(|b| t[12 * b + k]).sum()).collect(),
+                    None => vec![0; 12],
+                };
+                let winner = *v.last().unwrap_or(&0) as usize;
+                let (png, svg) = s40_reports::plots::obstacles(&sc.name, tiles, &totals, winner).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+                write_atomic(dir, "obstacles.png", &png)?;
+                write_atomic(dir, "obstacles.svg", svg.as_bytes())?;
+            }
+            Some(_) => {}
+            None => {
+                let scaled = s40_scenarios::Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
+                write_atomic(dir, "depth.pgm", &scaled.pgm())?;
+                write_atomic(dir, "depth.png", &scaled.png())?;
+            }
+        }
         write_atomic(dir, "summary.txt", stereo::summary(name, &sc, &r).as_bytes())?;
         let partial = matches!(r.stop, Some(SimError::Interrupted { .. }));
         let title = format!("{} ({name}){}", sc.name, if partial { ", PARTIAL: interrupted" } else { "" });
