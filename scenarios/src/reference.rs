@@ -138,21 +138,6 @@ pub fn bad_pixels(depth: &Gray, truth: &Gray, scale: u8, mask: Option<&Gray>) ->
     (bad, n)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn flat_shift_is_found() {
-        let s = crate::synthetic::render(64, 16, &[crate::synthetic::Surface { rect: (0, 0, 64, 16), disparity: 6, seed: 9 }]);
-        let d = depth(&stream(&s.left, &s.right, Cost::Sad), 64, 16);
-        for y in 2..14 {
-            for x in 20..60 {
-                assert_eq!(d.at(x, y), 6, "({x},{y})");
-            }
-        }
-    }
-}
 
 /// Stripes of the obstacle-avoidance step.
 pub const STRIPES: usize = 12;
@@ -209,4 +194,20 @@ pub fn heading(stripe: usize, width: usize) -> f64 {
     let lo = 31 * stripe;
     let hi = if stripe + 1 == STRIPES { width } else { (lo + 47).min(width) };
     ((lo + hi) as f64 / 2.0 - width as f64 / 2.0) / width as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_shift_is_found() {
+        let s = crate::synthetic::render(64, 16, &[crate::synthetic::Surface { rect: (0, 0, 64, 16), disparity: 6, seed: 9 }]);
+        let d = depth(&stream(&s.left, &s.right, Cost::Sad), 64, 16);
+        for y in 2..14 {
+            for x in 20..60 {
+                assert_eq!(d.at(x, y), 6, "({x},{y})");
+            }
+        }
+    }
 }

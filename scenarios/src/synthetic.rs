@@ -83,31 +83,6 @@ pub fn default_scene(width: usize, height: usize) -> Scene {
     render(width, height, &surfaces)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn right_view_is_left_shifted_by_disparity() {
-        let surfaces = [Surface { rect: (0, 0, 96, 32), disparity: 2, seed: 1 }, Surface { rect: (40, 8, 60, 24), disparity: 9, seed: 2 }];
-        let s = render(96, 32, &surfaces);
-        for y in 0..32 {
-            for x in 2..96 {
-                let in_box = (8..24).contains(&y) && (40..60).contains(&x);
-                // Background pixels whose right-view spot the box does not cover.
-                let covered = (8..24).contains(&y) && (40 - 9..60 - 9).contains(&(x - 2));
-                if in_box {
-                    assert_eq!(s.right.at(x - 9, y), s.left.at(x, y), "box ({x},{y})");
-                    assert_eq!(s.disparity.at(x, y), 9);
-                } else if !covered {
-                    assert_eq!(s.right.at(x - 2, y), s.left.at(x, y), "background ({x},{y})");
-                    assert_eq!(s.disparity.at(x, y), 2);
-                }
-            }
-        }
-        assert_eq!(default_scene(96, 64), default_scene(96, 64), "deterministic");
-    }
-}
 
 /// The obstacle-avoidance test scenes, named as scenarios give them.
 pub const OA_SCENES: [&str; 6] = ["clear", "left", "right", "centre", "bridge", "near"];
@@ -132,4 +107,30 @@ pub fn oa_scene(name: &str, width: usize, height: usize) -> Option<Scene> {
         _ => return None,
     };
     Some(render(width, height, &surfaces))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn right_view_is_left_shifted_by_disparity() {
+        let surfaces = [Surface { rect: (0, 0, 96, 32), disparity: 2, seed: 1 }, Surface { rect: (40, 8, 60, 24), disparity: 9, seed: 2 }];
+        let s = render(96, 32, &surfaces);
+        for y in 0..32 {
+            for x in 2..96 {
+                let in_box = (8..24).contains(&y) && (40..60).contains(&x);
+                // Background pixels whose right-view spot the box does not cover.
+                let covered = (8..24).contains(&y) && (40 - 9..60 - 9).contains(&(x - 2));
+                if in_box {
+                    assert_eq!(s.right.at(x - 9, y), s.left.at(x, y), "box ({x},{y})");
+                    assert_eq!(s.disparity.at(x, y), 9);
+                } else if !covered {
+                    assert_eq!(s.right.at(x - 2, y), s.left.at(x, y), "background ({x},{y})");
+                    assert_eq!(s.disparity.at(x, y), 2);
+                }
+            }
+        }
+        assert_eq!(default_scene(96, 64), default_scene(96, 64), "deterministic");
+    }
 }
