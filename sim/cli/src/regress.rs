@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 15] = [
+pub const SCENARIOS: [&str; 16] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -25,6 +25,7 @@ pub const SCENARIOS: [&str; 15] = [
     "scenarios/stereo/ssd-synthetic-wta.json",
     "scenarios/stereo/sad-synthetic-3fps.json",
     "scenarios/stereo/sad-synthetic-wta-25fps.json",
+    "scenarios/stereo/sad-synthetic-wta-27fps.json",
     "scenarios/stereo/sad-tsukuba.json",
     "scenarios/stereo/ssd-tsukuba.json",
     "scenarios/stereo/oa-stripes-synthetic.json",
