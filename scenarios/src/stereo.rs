@@ -147,6 +147,8 @@ pub struct Paper {
     pub cost_steps: Option<u64>,
     /// Hardware time per pixel, ns.
     pub ns_per_pixel: Option<f64>,
+    /// Steering data rate to the host, bit/s (obstacle avoidance).
+    pub steering_bps: Option<f64>,
 }
 
 /// A loaded stereo scenario, ready to run.
@@ -595,7 +597,7 @@ fn oa_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::FigureRow> 
     row("power (mW)", format!("{:.2}", f.mw), p.mw.map(|x| format!("{x}")));
     row("power (% of max)", format!("{:.2}", f.pct), p.pct.map(|x| format!("{x}")));
     row("input, each camera (Mbit/s)", format!("{:.2}", f.input_mbps), p.input_mbps.map(|x| format!("{x}")));
-    row("steering data (bit/s)", format!("{:.0}", values * 10.0 * f.fps), p.output_mbps.map(|x| format!("{}", x * 1e6)));
+    row("steering data (bit/s)", format!("{:.0}", values * 10.0 * f.fps), p.steering_bps.map(|x| format!("{x}")));
     rows
 }
 
