@@ -22,7 +22,7 @@ Exit codes:
 
 /// s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip.
 #[derive(Debug, Parser)]
-#[command(name = "s40", version, about, after_help = AFTER_HELP)]
+#[command(name = "s40", version, about = "s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip", after_help = AFTER_HELP)]
 pub struct Cli {
     /// More log output (-v info, -vv debug, -vvv every transfer); RUST_LOG overrides.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
