@@ -114,12 +114,7 @@ pub struct LoadedRun {
 }
 
 pub(crate) fn schema<T: for<'de> Deserialize<'de>>(file: &str, text: &str) -> Result<T, MapError> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| MapError::Schema {
-        file: file.to_string(),
-        path: e.path().to_string(),
-        message: e.inner().to_string(),
-    })
+    s40_engine::json::parse(text).map_err(|e| MapError::Schema { file: file.to_string(), path: e.path, message: e.message })
 }
 
 /// A built-in profile by name, or a profile file read through `files`.

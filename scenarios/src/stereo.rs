@@ -214,12 +214,7 @@ pub fn is_stereo(text: &str) -> bool {
 /// `base` (or `data_dir` for file inputs), programs and the placement through
 /// `files`.
 pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files: &dyn ProgramSource) -> Result<StereoScenario, ScenarioError> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let s: ScenarioFile = serde_path_to_error::deserialize(de).map_err(|e| ScenarioError::Schema {
-        file: file.to_string(),
-        path: e.path().to_string(),
-        message: e.inner().to_string(),
-    })?;
+    let s: ScenarioFile = s40_engine::json::parse(text).map_err(|e| ScenarioError::Schema { file: file.to_string(), path: e.path, message: e.message })?;
     if s.version != 1 {
         return Err(invalid(file, "version", format!("version {} is not supported (1 is)", s.version)));
     }

@@ -4,6 +4,7 @@
 //!
 //! | module | owns |
 //! | --- | --- |
+//! | [`json`] | schema-checked JSON with the failing key's path |
 //! | [`grid`] | [`CoreId`], [`Side`], [`Grid`], the port parity rule |
 //! | [`profile`] | [`ChipProfile`]: grid, I/O cores, class costs, step, power |
 //! | [`build`] | [`ChipBuilder`]: cores, programs and devices, checked, to a [`Simulation`] |
@@ -51,6 +52,7 @@ pub mod build;
 pub mod error;
 pub mod event;
 pub mod grid;
+pub mod json;
 pub mod profile;
 pub mod sim;
 pub mod stats;

@@ -133,12 +133,7 @@ impl ChipProfile {
 
     /// Parse and check a profile; `file` names it in errors.
     pub fn from_json(file: &str, text: &str) -> Result<ChipProfile, ProfileError> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let p: ChipProfile = serde_path_to_error::deserialize(de).map_err(|e| ProfileError::Schema {
-            file: file.to_string(),
-            path: e.path().to_string(),
-            message: e.inner().to_string(),
-        })?;
+        let p: ChipProfile = crate::json::parse(text).map_err(|e| ProfileError::Schema { file: file.to_string(), path: e.path, message: e.message })?;
         p.check(file)?;
         Ok(p)
     }
