@@ -6,26 +6,10 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum MapError {
-    /// JSON that does not fit the schema; `path` is the failing key.
-    #[error("{file}: `{path}`: {message}")]
-    Schema {
-        /// The file.
-        file: String,
-        /// Key path, e.g. `cores[1].program`.
-        path: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A value the schema allows but the chip cannot take.
-    #[error("{file}: `{key}`: {message}")]
-    Invalid {
-        /// The file.
-        file: String,
-        /// Key path.
-        key: String,
-        /// What is wrong.
-        message: String,
-    },
+    /// JSON that does not fit the schema, or a value the chip cannot take;
+    /// names the file and the key path.
+    #[error(transparent)]
+    Key(#[from] s40_engine::json::KeyError),
     /// A program file that could not be read.
     #[error("{file}: `{key}`: cannot read {path}: {source}")]
     Read {

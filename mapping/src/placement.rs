@@ -129,7 +129,7 @@ pub struct LinkInfo {
 }
 
 fn key_err(file: &str, key: String, message: String) -> MapError {
-    MapError::Invalid { file: file.to_string(), key, message }
+    MapError::Key(s40_engine::json::KeyError::new(file, key, message))
 }
 
 fn side_towards(grid: Grid, from: CoreId, to: CoreId) -> Option<Side> {

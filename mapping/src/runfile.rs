@@ -114,7 +114,7 @@ pub struct LoadedRun {
 }
 
 pub(crate) fn schema<T: for<'de> Deserialize<'de>>(file: &str, text: &str) -> Result<T, MapError> {
-    s40_engine::json::parse(text).map_err(|e| MapError::Schema { file: file.to_string(), path: e.path, message: e.message })
+    Ok(s40_engine::json::parse(file, text)?)
 }
 
 /// A built-in profile by name, or a profile file read through `files`.
@@ -164,7 +164,7 @@ pub(crate) fn assemble_role(
 
 /// The engine's device from its file form; `key` names it in errors.
 pub(crate) fn device_kind(file: &str, key: &str, d: &DeviceFields) -> Result<DeviceKind, MapError> {
-    let invalid = |k: String, message: String| MapError::Invalid { file: file.to_string(), key: k, message };
+    let invalid = |k: String, message: String| MapError::Key(s40_engine::json::KeyError::new(file, k, message));
     let bits = d.bits_per_word.unwrap_or(18);
     let interval = match d.rate_bps {
         None => Picos::ZERO,
@@ -192,7 +192,7 @@ pub(crate) fn device_kind(file: &str, key: &str, d: &DeviceFields) -> Result<Dev
 /// profile files are read through `files`.
 pub fn load_run(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
     let run: RunFile = schema(file, text)?;
-    let invalid = |key: String, message: String| MapError::Invalid { file: file.to_string(), key, message };
+    let invalid = |key: String, message: String| MapError::Key(s40_engine::json::KeyError::new(file, key, message));
     if run.version != 1 {
         return Err(invalid("version".into(), format!("version {} is not supported (1 is)", run.version)));
     }

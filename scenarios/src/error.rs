@@ -6,26 +6,10 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum ScenarioError {
-    /// JSON that does not fit the schema.
-    #[error("{file}: `{path}`: {message}")]
-    Schema {
-        /// The file.
-        file: String,
-        /// The failing key.
-        path: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A value the scenario cannot use.
-    #[error("{file}: `{key}`: {message}")]
-    Invalid {
-        /// The file.
-        file: String,
-        /// The key.
-        key: String,
-        /// What is wrong.
-        message: String,
-    },
+    /// JSON that does not fit the schema, or a value the scenario cannot
+    /// use; names the file and the key.
+    #[error(transparent)]
+    Key(#[from] s40_engine::json::KeyError),
     /// An image that could not be read or decoded.
     #[error("{path}: {message}")]
     Image {

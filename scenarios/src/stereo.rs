@@ -201,7 +201,7 @@ pub struct StereoResult {
 }
 
 fn invalid(file: &str, key: &str, message: String) -> ScenarioError {
-    ScenarioError::Invalid { file: file.to_string(), key: key.to_string(), message }
+    ScenarioError::Key(s40_engine::json::KeyError::new(file, key, message))
 }
 
 /// True when `text` is a stereo or obstacle-avoidance scenario file.
@@ -214,7 +214,7 @@ pub fn is_stereo(text: &str) -> bool {
 /// `base` (or `data_dir` for file inputs), programs and the placement through
 /// `files`.
 pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files: &dyn ProgramSource) -> Result<StereoScenario, ScenarioError> {
-    let s: ScenarioFile = s40_engine::json::parse(text).map_err(|e| ScenarioError::Schema { file: file.to_string(), path: e.path, message: e.message })?;
+    let s: ScenarioFile = s40_engine::json::parse(file, text)?;
     if s.version != 1 {
         return Err(invalid(file, "version", format!("version {} is not supported (1 is)", s.version)));
     }

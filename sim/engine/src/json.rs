@@ -1,19 +1,31 @@
-//! Reading JSON against a schema with the failing key's path, for every
-//! file s40 reads (profiles here; run files, placements and scenarios above).
+//! Reading JSON against a schema, and the refusal every file s40 reads
+//! gives: the file, the failing key's path, and what is wrong
+//! (profiles here; run files, placements and scenarios above).
 
 use serde::de::DeserializeOwned;
+use thiserror::Error;
 
-/// Where a document failed its schema.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SchemaFailure {
+/// A refusal that names its file and key: "file: `key`: message".
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{file}: `{key}`: {message}")]
+pub struct KeyError {
+    /// The file.
+    pub file: String,
     /// Key path, e.g. `roles.pe3.ports.succ`.
-    pub path: String,
-    /// What serde said.
+    pub key: String,
+    /// What is wrong.
     pub message: String,
 }
 
-/// Parse `text` as `T`, naming the failing key path on error.
-pub fn parse<T: DeserializeOwned>(text: &str) -> Result<T, SchemaFailure> {
+impl KeyError {
+    /// A refusal of `key` in `file`.
+    pub fn new(file: &str, key: impl Into<String>, message: impl Into<String>) -> KeyError {
+        KeyError { file: file.to_string(), key: key.into(), message: message.into() }
+    }
+}
+
+/// Parse `text` (named `file`) as `T`; a schema failure names its key path.
+pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, KeyError> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| SchemaFailure { path: e.path().to_string(), message: e.inner().to_string() })
+    serde_path_to_error::deserialize(de).map_err(|e| KeyError::new(file, e.path().to_string(), e.inner().to_string()))
 }

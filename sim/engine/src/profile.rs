@@ -81,26 +81,9 @@ pub struct ChipProfile {
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum ProfileError {
-    /// Not valid JSON for the schema; `path` is the failing key.
-    #[error("{file}: `{path}`: {message}")]
-    Schema {
-        /// The file.
-        file: String,
-        /// Key path, e.g. `classes.alu.ps`.
-        path: String,
-        /// What serde said.
-        message: String,
-    },
-    /// A value the schema allows but the chip cannot have.
-    #[error("{file}: `{key}`: {message}")]
-    Invalid {
-        /// The file.
-        file: String,
-        /// The key.
-        key: String,
-        /// Why.
-        message: String,
-    },
+    /// Not valid JSON for the schema, or a value the chip cannot have.
+    #[error(transparent)]
+    Key(#[from] crate::json::KeyError),
     /// No built-in profile of that name.
     #[error("no built-in profile `{0}` (built in: s40c18, s40c18-db001)")]
     UnknownBuiltin(String),
@@ -133,13 +116,13 @@ impl ChipProfile {
 
     /// Parse and check a profile; `file` names it in errors.
     pub fn from_json(file: &str, text: &str) -> Result<ChipProfile, ProfileError> {
-        let p: ChipProfile = crate::json::parse(text).map_err(|e| ProfileError::Schema { file: file.to_string(), path: e.path, message: e.message })?;
+        let p: ChipProfile = crate::json::parse(file, text)?;
         p.check(file)?;
         Ok(p)
     }
 
     fn check(&self, file: &str) -> Result<(), ProfileError> {
-        let bad = |key: &str, message: String| ProfileError::Invalid { file: file.to_string(), key: key.to_string(), message };
+        let bad = |key: &str, message: String| ProfileError::Key(crate::json::KeyError::new(file, key, message));
         if self.version != 1 {
             return Err(bad("version", format!("version {} is not supported (1 is)", self.version)));
         }
