@@ -608,8 +608,7 @@ impl<'s> Asm<'s> {
 
     fn finish(mut self, src: &str) -> Result<Program, AsmErrors> {
         self.close();
-        for (ctl, word, at) in std::mem::take(&mut self.ctl) {
-            let _ = ctl;
+        for (_, word, at) in std::mem::take(&mut self.ctl) {
             self.error(at, AsmErrorKind::Unclosed(word));
         }
         for f in std::mem::take(&mut self.fixups) {

@@ -56,6 +56,19 @@ pub(crate) struct Node {
     pub(crate) past_limit: bool,
 }
 
+impl Node {
+    /// Book `waited` picoseconds of suspension on `req`: to the port `p` it
+    /// waited on (read or write), or as idle when it waited for code on
+    /// several ports.
+    fn book_wait(&mut self, req: PortRequest, p: Port, waited: u64) {
+        match req {
+            PortRequest::Read { ports, kind: ReadKind::Fetch } if ports.is_multi() => self.idle += waited,
+            PortRequest::Read { .. } => self.suspended[p.index()][0] += waited,
+            _ => self.suspended[p.index()][1] += waited,
+        }
+    }
+}
+
 /// A device in the engine.
 #[derive(Clone, Debug)]
 pub(crate) struct Device {
@@ -522,12 +535,7 @@ impl Simulation {
     fn settle(&mut self, c: usize, p: Port, start: Picos, done: Picos) {
         let node = &mut self.nodes[c];
         if let Some(w) = node.wait.take() {
-            let waited = (start - w.since).0;
-            match w.req {
-                PortRequest::Read { ports, kind: ReadKind::Fetch } if ports.is_multi() => node.idle += waited,
-                PortRequest::Read { .. } => node.suspended[p.index()][0] += waited,
-                _ => node.suspended[p.index()][1] += waited,
-            }
+            node.book_wait(w.req, p, (start - w.since).0);
         }
         node.now = done;
     }
@@ -626,23 +634,10 @@ impl Simulation {
         let deadlock = (!stuck.is_empty()).then(|| self.deadlock_report(&stuck));
         // Book the time every parked core has waited up to the end.
         for c in 0..n {
-            if let Some(w) = self.nodes[c].wait {
-                let waited = (end - w.since).0;
-                let node = &mut self.nodes[c];
-                match w.req {
-                    PortRequest::Read { ports, kind } => {
-                        let first = ports.iter().next().unwrap_or(Port::Right);
-                        if kind == ReadKind::Fetch && ports.is_multi() {
-                            node.idle += waited;
-                        } else {
-                            node.suspended[first.index()][0] += waited;
-                        }
-                    }
-                    PortRequest::Write { ports, .. } => {
-                        let first = ports.iter().next().unwrap_or(Port::Right);
-                        node.suspended[first.index()][1] += waited;
-                    }
-                    _ => {}
+            let node = &mut self.nodes[c];
+            if let Some(w) = node.wait {
+                if let PortRequest::Read { ports, .. } | PortRequest::Write { ports, .. } = w.req {
+                    node.book_wait(w.req, ports.iter().next().unwrap_or(Port::Right), (end - w.since).0);
                 }
                 node.wait = Some(Wait { since: end, req: w.req });
             }
