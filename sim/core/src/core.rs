@@ -117,8 +117,14 @@ pub struct Core {
     ram: [u32; 64],
     rom: [u32; 64],
     iaddr: u32,
-    /// The opcodes of I, decoded once per fetch.
+    /// The opcodes of I.
     decoded: [Opcode; 4],
+    /// Each RAM word's opcodes, decoded on first fetch; bit `i` of
+    /// `ram_decoded_ok` says entry `i` matches `ram[i]` (a store clears it).
+    /// Programs fetch the same few words millions of times and store into
+    /// code rarely, so this takes decoding off the fetch path.
+    ram_decoded: [[Opcode; 4]; 64],
+    ram_decoded_ok: u64,
     pending: Option<Pending>,
 }
 
@@ -164,6 +170,8 @@ impl Core {
             rom: [rom; 64],
             iaddr: 0,
             decoded: [Opcode::Nop; 4],
+            ram_decoded: [[Opcode::Nop; 4]; 64],
+            ram_decoded_ok: 0,
             pending: None,
         }
     }
@@ -286,6 +294,7 @@ impl Core {
         match Region::of(addr) {
             Region::Ram(i) => {
                 self.ram[i] = self.t;
+                self.ram_decoded_ok &= !(1 << i);
                 Ok(())
             }
             Region::Rom(_) => Err(Step::Trap(Trap::RomWrite { addr: (addr & 0x1FF) as u16 })),
@@ -364,17 +373,23 @@ impl Core {
     /// parks or traps.
     #[inline(always)]
     fn fetch(&mut self) -> Result<(), Step> {
-        let w = match Region::of(self.p) {
-            Region::Ram(i) => self.ram[i],
-            Region::Rom(i) => self.rom[i],
+        match Region::of(self.p) {
+            Region::Ram(i) => {
+                if self.ram_decoded_ok & (1 << i) == 0 {
+                    self.ram_decoded[i] = decode(self.ram[i]);
+                    self.ram_decoded_ok |= 1 << i;
+                }
+                self.i = self.ram[i];
+                self.decoded = self.ram_decoded[i];
+            }
+            Region::Rom(i) => self.set_i(self.rom[i]),
             Region::Ports(ports) => {
                 return Err(self.park(PortRequest::Read { ports, kind: ReadKind::Fetch }, None));
             }
             Region::Io | Region::Undefined(_) => {
                 return Err(Step::Trap(Trap::UndefinedIo { addr: (self.p & 0x1FF) as u16 }));
             }
-        };
-        self.set_i(w);
+        }
         self.iaddr = self.p;
         self.p = incr(self.p) & 0x3FF;
         self.slot = 0;
@@ -385,13 +400,7 @@ impl Core {
     #[inline(always)]
     fn set_i(&mut self, w: u32) {
         self.i = w;
-        let x = w ^ Word::XOR;
-        self.decoded = [
-            Opcode::ALL[((x >> SHIFT[0]) & 0x1F) as usize],
-            Opcode::ALL[((x >> SHIFT[1]) & 0x1F) as usize],
-            Opcode::ALL[((x >> SHIFT[2]) & 0x1F) as usize],
-            Opcode::ALL[((x & 7) << 2) as usize],
-        ];
+        self.decoded = decode(w);
     }
 
     /// Jump target for the address opcode in `slot` of the current word.
@@ -626,6 +635,18 @@ impl Core {
             self.t = sum19 >> 1;
         }
     }
+}
+
+/// The four slot opcodes of instruction word `w` (ISA.md §2).
+#[inline(always)]
+fn decode(w: u32) -> [Opcode; 4] {
+    let x = w ^ Word::XOR;
+    [
+        Opcode::ALL[((x >> SHIFT[0]) & 0x1F) as usize],
+        Opcode::ALL[((x >> SHIFT[1]) & 0x1F) as usize],
+        Opcode::ALL[((x >> SHIFT[2]) & 0x1F) as usize],
+        Opcode::ALL[((x & 7) << 2) as usize],
+    ]
 }
 
 #[cfg(test)]

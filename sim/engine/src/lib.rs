@@ -8,6 +8,7 @@
 //! | [`grid`] | [`CoreId`], [`Side`], [`Grid`], the port parity rule |
 //! | [`profile`] | [`ChipProfile`]: grid, I/O cores, class costs, step, power |
 //! | [`build`] | [`ChipBuilder`]: cores, programs and devices, checked, to a [`Simulation`] |
+//! | `queue` | the pending events in (time, sequence) order |
 //! | [`sim`] | [`Simulation::run`]: the event loop, rendezvous, io status, deadlock |
 //! | [`event`] | [`SimEvent`], [`Observer`], the event-stream [`Fingerprint`] |
 //! | [`stats`] | [`ChipReport`], [`CoreReport`]: what a run measured |
@@ -54,6 +55,7 @@ pub mod event;
 pub mod grid;
 pub mod json;
 pub mod profile;
+mod queue;
 pub mod sim;
 pub mod stats;
 

@@ -9,12 +9,12 @@ use crate::error::{BlockedCore, DeadlockReport, SimError};
 use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
 use crate::grid::{CoreId, Grid, Side};
 use crate::profile::ChipProfile;
+use crate::queue::EventQueue;
 use crate::stats::ChipReport;
 use petgraph::graph::{DiGraph, NodeIndex};
 use s40_core::{Core, CostTable, Picos, PortRequest, ReadKind, Step};
 use s40_isa::{Port, PortSet, Word};
-use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::HashMap;
 
 /// What a port of a core is wired to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -125,12 +125,8 @@ pub struct Simulation {
     pub(crate) costs: CostTable,
     pub(crate) nodes: Vec<Node>,
     pub(crate) devices: Vec<Device>,
-    /// Pending events as `time << 64 | seq << 16 | target`, so one integer
-    /// comparison orders them by (time, seq).
-    heap: BinaryHeap<Reverse<u128>>,
-    /// The last posted event, kept out of the heap: most events are handled
-    /// right after they are posted, and this saves their push and pop.
-    staged: Option<u128>,
+    /// Pending events as `time << 64 | seq << 16 | target`.
+    queue: EventQueue,
     seq: u64,
     pub(crate) now: Picos,
     limit: Picos,
@@ -194,8 +190,7 @@ impl Simulation {
             profile: b.profile,
             nodes,
             devices,
-            heap: BinaryHeap::new(),
-            staged: None,
+            queue: EventQueue::default(),
             seq: 0,
             now: Picos::ZERO,
             limit: Picos(b.step_limit.saturating_mul(step)),
@@ -246,28 +241,12 @@ impl Simulation {
     fn post(&mut self, time: Picos, target: u32) {
         let key = (time.0 as u128) << 64 | (self.seq as u128) << 16 | target as u128;
         self.seq += 1;
-        if let Some(old) = self.staged.replace(key) {
-            self.heap.push(Reverse(old));
-        }
+        self.queue.push(key);
     }
 
     /// The earliest pending event by (time, seq).
     fn pop(&mut self) -> Option<(Picos, u32)> {
-        let key = match (self.staged, self.heap.peek()) {
-            (Some(s), Some(&Reverse(h))) if h < s => {
-                self.heap.pop();
-                h
-            }
-            (Some(s), _) => {
-                self.staged = None;
-                s
-            }
-            (None, Some(&Reverse(h))) => {
-                self.heap.pop();
-                h
-            }
-            (None, None) => return None,
-        };
+        let key = self.queue.pop()?;
         Some((Picos((key >> 64) as u64), (key & 0xFFFF) as u32))
     }
 

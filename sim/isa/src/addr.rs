@@ -120,6 +120,25 @@ impl fmt::Display for Port {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct PortSet(u8);
 
+/// The ports of a [`PortSet`], highest bit (right) first: one step per port
+/// in the set, not per port of the core.
+#[derive(Clone, Copy, Debug)]
+pub struct PortIter(u8);
+
+impl Iterator for PortIter {
+    type Item = Port;
+
+    #[inline]
+    fn next(&mut self) -> Option<Port> {
+        if self.0 == 0 {
+            return None;
+        }
+        let high = 7 - self.0.leading_zeros() as usize;
+        self.0 &= !(1 << high);
+        Some(Port::ALL[3 - high])
+    }
+}
+
 impl PortSet {
     /// The set holding just `p`.
     pub const fn single(p: Port) -> PortSet {
@@ -142,8 +161,19 @@ impl PortSet {
     }
 
     /// The ports in the set, in [`Port::ALL`] order.
-    pub fn iter(self) -> impl Iterator<Item = Port> {
-        Port::ALL.into_iter().filter(move |p| self.contains(*p))
+    pub fn iter(self) -> PortIter {
+        PortIter(self.0)
+    }
+
+    /// The port when the set holds exactly one.
+    pub const fn only(self) -> Option<Port> {
+        match self.0 {
+            8 => Some(Port::Right),
+            4 => Some(Port::Down),
+            2 => Some(Port::Left),
+            1 => Some(Port::Up),
+            _ => None,
+        }
     }
 
     /// True when the set holds more than one port.
@@ -222,6 +252,16 @@ mod tests {
         assert_eq!(PortSet::from_name("corner").unwrap().addr(), 0x195);
         assert_eq!(PortSet::from_name("----"), None);
         assert_eq!(PortSet::from_name("rxlu"), None);
+    }
+
+    #[test]
+    fn port_sets_list_their_ports_in_priority_order() {
+        for bits in 0..16 {
+            let set = PortSet::from_bits(bits);
+            let want: Vec<Port> = Port::ALL.into_iter().filter(|&p| set.contains(p)).collect();
+            assert_eq!(set.iter().collect::<Vec<_>>(), want, "{}", set.name());
+            assert_eq!(set.only(), (want.len() == 1).then(|| want[0]), "{}", set.name());
+        }
     }
 
     #[test]

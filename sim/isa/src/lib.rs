@@ -24,7 +24,7 @@ pub mod bundle;
 pub mod opcode;
 pub mod word;
 
-pub use addr::{Port, PortSet, Region};
+pub use addr::{Port, PortIter, PortSet, Region};
 pub use bundle::{Bundle, EncodeError};
 pub use opcode::{Class, Opcode};
 pub use word::Word;
