@@ -1,71 +1,96 @@
-//! [`EventQueue`]: the pending events, earliest first.
-//!
-//! A key packs `time << 64 | seq << 16 | target`, so one integer comparison
-//! orders events by (time, sequence number), the crate's ordering contract;
-//! sequence numbers are unique, so no two keys are equal.
+//! [`EventQueue`]: the pending events in the crate's ordering contract,
+//! (time, sequence number): earliest first, and first posted first among
+//! equal times.
 //!
 //! Why a sorted vector and not a binary heap: at most one event is pending
 //! per running core plus a few device wake-ups, so the queue is short (about
-//! a dozen keys through a stereo frame), and a core that resumes usually
-//! posts a time among the earliest pending (its next port access is a few
-//! steps away; the other keys are cores deep in computation and devices
-//! waiting out their interval). Keeping the keys in descending order makes a
-//! pop a `Vec::pop` and a post a short scan from the earliest end, where a
-//! heap pays a full sift on both.
+//! a dozen events through a stereo frame). Kept in descending time order, a
+//! pop is a `Vec::pop`, and a post is one pass that moves every earlier
+//! event down a place with masks instead of branches: where a new event
+//! lands is data no branch predictor can guess, and on a stereo frame the
+//! misses of a heap's sifts (or of a binary search) cost more than the pass.
+//! Inserting a new event in front of every pending one with the same time
+//! keeps equal times first-posted, first-handled without storing sequence
+//! numbers, so the comparison is one 64-bit compare.
+
+use s40_core::Picos;
+
+/// Pending events, latest first: `times[i]` with `targets[i]`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct EventQueue {
-    /// Pending keys, latest first.
-    keys: Vec<u128>,
+    times: Vec<u64>,
+    targets: Vec<u32>,
 }
 
 impl EventQueue {
-    /// Add `key` in its place.
+    /// Post an event for `target` at `time`, after every pending one at or
+    /// before `time`.
     #[inline]
-    pub(crate) fn push(&mut self, key: u128) {
-        let i = self.keys.partition_point(|&k| k > key);
-        self.keys.insert(i, key);
+    pub(crate) fn push(&mut self, time: Picos, target: u32) {
+        let t = time.0;
+        let n = self.times.len();
+        self.times.push(t);
+        self.targets.push(target);
+        let times = &mut self.times[..=n];
+        let targets = &mut self.targets[..=n];
+        let mut later = 0;
+        for j in (0..n).rev() {
+            let before = times[j] <= t;
+            let mask = u64::from(before).wrapping_neg();
+            times[j + 1] = (times[j] & mask) | (times[j + 1] & !mask);
+            let mask32 = mask as u32;
+            targets[j + 1] = (targets[j] & mask32) | (targets[j + 1] & !mask32);
+            later += usize::from(!before);
+        }
+        times[later] = t;
+        targets[later] = target;
     }
 
-    /// Take the smallest key.
+    /// Take the earliest event.
     #[inline]
-    pub(crate) fn pop(&mut self) -> Option<u128> {
-        self.keys.pop()
+    pub(crate) fn pop(&mut self) -> Option<(Picos, u32)> {
+        let t = self.times.pop()?;
+        let target = self.targets.pop()?;
+        Some((Picos(t), target))
     }
 
-    /// How many keys are pending.
+    /// How many events are pending.
     #[cfg(test)]
     pub(crate) fn len(&self) -> usize {
-        self.keys.len()
+        self.times.len()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::EventQueue;
+    use s40_core::Picos;
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
 
-    /// Random pushes and pops come out exactly as from a binary heap.
+    /// Random posts and pops come out exactly as from a binary heap ordered
+    /// by (time, sequence number), with many equal times.
     #[test]
-    fn pops_in_the_order_a_heap_does() {
+    fn pops_in_time_then_post_order() {
         let mut q = EventQueue::default();
         let mut heap = BinaryHeap::new();
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-        for seq in 0..200_000u128 {
+        for seq in 0..200_000u64 {
             x ^= x << 13;
             x ^= x >> 7;
             x ^= x << 17;
             if x % 5 < 3 {
-                let key = u128::from(x % 1000) << 64 | seq << 16;
-                q.push(key);
-                heap.push(Reverse(key));
+                let (time, target) = (x % 100, (x >> 32) as u32 & 0xFFFF);
+                q.push(Picos(time), target);
+                heap.push(Reverse((time, seq, target)));
             } else {
-                assert_eq!(q.pop(), heap.pop().map(|Reverse(k)| k));
+                let want = heap.pop().map(|Reverse((t, _, target))| (Picos(t), target));
+                assert_eq!(q.pop(), want);
             }
             assert_eq!(q.len(), heap.len());
         }
-        while let Some(Reverse(k)) = heap.pop() {
-            assert_eq!(q.pop(), Some(k));
+        while let Some(Reverse((t, _, target))) = heap.pop() {
+            assert_eq!(q.pop(), Some((Picos(t), target)));
         }
         assert_eq!(q.pop(), None);
     }

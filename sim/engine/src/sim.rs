@@ -125,9 +125,8 @@ pub struct Simulation {
     pub(crate) costs: CostTable,
     pub(crate) nodes: Vec<Node>,
     pub(crate) devices: Vec<Device>,
-    /// Pending events as `time << 64 | seq << 16 | target`.
+    /// Pending events, by target: a core id, or `ncores` + a device index.
     queue: EventQueue,
-    seq: u64,
     pub(crate) now: Picos,
     limit: Picos,
     step_limit: u64,
@@ -191,7 +190,6 @@ impl Simulation {
             nodes,
             devices,
             queue: EventQueue::default(),
-            seq: 0,
             now: Picos::ZERO,
             limit: Picos(b.step_limit.saturating_mul(step)),
             step_limit: b.step_limit,
@@ -239,15 +237,12 @@ impl Simulation {
     }
 
     fn post(&mut self, time: Picos, target: u32) {
-        let key = (time.0 as u128) << 64 | (self.seq as u128) << 16 | target as u128;
-        self.seq += 1;
-        self.queue.push(key);
+        self.queue.push(time, target);
     }
 
     /// The earliest pending event by (time, seq).
     fn pop(&mut self) -> Option<(Picos, u32)> {
-        let key = self.queue.pop()?;
-        Some((Picos((key >> 64) as u64), (key & 0xFFFF) as u32))
+        self.queue.pop()
     }
 
     /// Run a core from its local time to its next port access and post it.
@@ -325,6 +320,17 @@ impl Simulation {
                 self.complete(c, now, None, obs)
             }
             PortRequest::Read { ports, .. } => {
+                if let Some((p, Link::Core(n))) = ports.only().map(|p| (p, self.nodes[c].links[p.index()])) {
+                    return match self.nodes[n as usize].wait {
+                        Some(Wait { req: PortRequest::Write { ports: wp, value }, .. }) if wp.contains(p) => {
+                            self.pass(n as usize, c, p, value, now, obs)
+                        }
+                        _ => {
+                            self.suspend(c, req, ports, obs);
+                            Outcome::Done
+                        }
+                    };
+                }
                 if let Some((port, from)) = self.find_writer(c, ports) {
                     self.transfer(from, &[(c, port)], now, obs)
                 } else {
@@ -332,7 +338,18 @@ impl Simulation {
                     Outcome::Done
                 }
             }
-            PortRequest::Write { ports, .. } => {
+            PortRequest::Write { ports, value } => {
+                if let Some((p, Link::Core(n))) = ports.only().map(|p| (p, self.nodes[c].links[p.index()])) {
+                    return match self.nodes[n as usize].wait {
+                        Some(Wait { req: PortRequest::Read { ports: rp, .. }, .. }) if rp.contains(p) => {
+                            self.pass(c, n as usize, p, value, now, obs)
+                        }
+                        _ => {
+                            self.suspend(c, req, ports, obs);
+                            Outcome::Done
+                        }
+                    };
+                }
                 let readers = self.find_readers(c, ports);
                 if readers.is_empty() {
                     self.suspend(c, req, ports, obs);
@@ -436,6 +453,22 @@ impl Simulation {
         out
     }
 
+    /// The common rendezvous: core `w` writes `value` to core `r` alone
+    /// through port `p`. Does what [`Simulation::transfer`] does for that case,
+    /// in the same order, without its device and multiport cases.
+    fn pass<O: Observer>(&mut self, w: usize, r: usize, p: Port, value: Word, start: Picos, obs: &mut O) -> Outcome {
+        let done = start + Picos(self.profile.classes.memory.ps);
+        self.nodes[w].words_out[p.index()] += 1;
+        self.settle(w, p, start, done);
+        let from = Endpoint::Core(CoreId(w as u16), p);
+        self.deliver(from, r, p, value, start, done, obs);
+        self.finish_write(w);
+        match self.resume(w, obs) {
+            Outcome::Done => self.resume(r, obs),
+            stop => stop,
+        }
+    }
+
     /// Move the word from `from` to each reader, completing at `start` + the
     /// memory-class cost, and resume every core involved.
     fn transfer<O: Observer>(
@@ -472,35 +505,25 @@ impl Simulation {
             resumes += 1;
         }
         for &(r, p) in readers {
-            let to = if r & DEVICE as usize != 0 {
+            if r & DEVICE as usize != 0 {
                 let d = r & !(DEVICE as usize);
                 let dev = &mut self.devices[d];
                 dev.log.push((done, value));
                 if let DeviceKind::Sink { interval } = dev.setup.kind {
                     dev.free_at = start + interval;
                 }
-                Endpoint::Device(d)
+                let to = Endpoint::Device(d);
+                self.fingerprint.transfer(done, from_end, to, value);
+                self.transfers += 1;
+                obs.on_event(&SimEvent::Transfer { start, done, from: from_end, to, value });
             } else {
-                self.nodes[r].words_in[p.index()] += 1;
-                self.settle(r, p, start, done);
-                if let Some(op) = self.nodes[r].core.complete_read(value) {
-                    self.nodes[r].counts[op.code() as usize] += 1;
-                } else {
-                    self.nodes[r].port_fetches += 1;
-                }
+                self.deliver(from_end, r, p, value, start, done, obs);
                 to_resume[resumes] = r;
                 resumes += 1;
-                Endpoint::Core(CoreId(r as u16), p)
-            };
-            self.fingerprint.transfer(done, from_end, to, value);
-            self.transfers += 1;
-            obs.on_event(&SimEvent::Transfer { start, done, from: from_end, to, value });
+            }
         }
         if let Endpoint::Core(..) = from_end {
-            let w = from_code as usize;
-            if let Some(op) = self.nodes[w].core.complete_write() {
-                self.nodes[w].counts[op.code() as usize] += 1;
-            }
+            self.finish_write(from_code as usize);
         }
         for &c in &to_resume[..resumes] {
             if let Outcome::Stop(e) = self.resume(c, obs) {
@@ -508,6 +531,33 @@ impl Simulation {
             }
         }
         Outcome::Done
+    }
+
+    /// Hand `value` from `from` to core `r` on its port `p`: close its wait,
+    /// finish its read, and record the transfer.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn deliver<O: Observer>(&mut self, from: Endpoint, r: usize, p: Port, value: Word, start: Picos, done: Picos, obs: &mut O) {
+        self.nodes[r].words_in[p.index()] += 1;
+        self.settle(r, p, start, done);
+        let node = &mut self.nodes[r];
+        match node.core.complete_read(value) {
+            Some(op) => node.counts[op.code() as usize] += 1,
+            None => node.port_fetches += 1,
+        }
+        let to = Endpoint::Core(CoreId(r as u16), p);
+        self.fingerprint.transfer(done, from, to, value);
+        self.transfers += 1;
+        obs.on_event(&SimEvent::Transfer { start, done, from, to, value });
+    }
+
+    /// Finish the pending write of core `w` once its word is taken.
+    #[inline(always)]
+    fn finish_write(&mut self, w: usize) {
+        let node = &mut self.nodes[w];
+        if let Some(op) = node.core.complete_write() {
+            node.counts[op.code() as usize] += 1;
+        }
     }
 
     /// Close a core's wait on `p`: book the suspended time and set its clock to `done`.
