@@ -115,7 +115,8 @@ pub struct Core {
     slot: u8,
     carry: bool,
     ram: [u32; 64],
-    rom: [u32; 64],
+    /// Every ROM word (see [`rom_word`]): one copy, not 64.
+    rom: u32,
     iaddr: u32,
     /// The opcodes of I.
     decoded: [Opcode; 4],
@@ -167,7 +168,7 @@ impl Core {
             slot: FETCH,
             carry: false,
             ram: [0x134A9; 64],
-            rom: [rom; 64],
+            rom,
             iaddr: 0,
             decoded: [Opcode::Nop; 4],
             ram_decoded: [[Opcode::Nop; 4]; 64],
@@ -282,7 +283,7 @@ impl Core {
     fn read_at(&mut self, addr: u32, op: Opcode) -> Result<u32, Step> {
         match Region::of(addr) {
             Region::Ram(i) => Ok(self.ram[i]),
-            Region::Rom(i) => Ok(self.rom[i]),
+            Region::Rom(_) => Ok(self.rom),
             Region::Ports(ports) => Err(self.park(PortRequest::Read { ports, kind: ReadKind::Data }, Some(op))),
             Region::Io => Err(self.park(PortRequest::IoRead, Some(op))),
             Region::Undefined(addr) => Err(Step::Trap(Trap::UndefinedIo { addr })),
@@ -382,7 +383,7 @@ impl Core {
                 self.i = self.ram[i];
                 self.decoded = self.ram_decoded[i];
             }
-            Region::Rom(i) => self.set_i(self.rom[i]),
+            Region::Rom(_) => self.set_i(self.rom),
             Region::Ports(ports) => {
                 return Err(self.park(PortRequest::Read { ports, kind: ReadKind::Fetch }, None));
             }
@@ -428,7 +429,16 @@ impl Core {
         }
         let slot = self.slot;
         let op = self.decoded[slot as usize & 3];
-        match self.exec(op, slot) {
+        // One dispatch site per slot: the branch predictor then learns what
+        // follows what within a word, where a single shared site mispredicts
+        // most opcodes of a program mix.
+        let done = match slot {
+            0 => self.exec(op, 0),
+            1 => self.exec(op, 1),
+            2 => self.exec(op, 2),
+            _ => self.exec(op, 3),
+        };
+        match done {
             Ok(()) => Step::Retired(op),
             Err(step) => step,
         }

@@ -12,12 +12,19 @@
 //! Inserting a new event in front of every pending one with the same time
 //! keeps equal times first-posted, first-handled without storing sequence
 //! numbers, so the comparison is one 64-bit compare.
+//!
+//! The last event posted waits in a staging slot and enters the vector only
+//! when the next one is posted: a core that resumes often posts the earliest
+//! time of all, and then the pop takes it straight from the slot. Being the
+//! latest posted, it loses every tie with the vector.
 
 use s40_core::Picos;
 
-/// Pending events, latest first: `times[i]` with `targets[i]`.
+/// Pending events: the last posted in `staged`, the others latest first as
+/// `times[i]` with `targets[i]`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct EventQueue {
+    staged: Option<(u64, u32)>,
     times: Vec<u64>,
     targets: Vec<u32>,
 }
@@ -27,7 +34,14 @@ impl EventQueue {
     /// before `time`.
     #[inline]
     pub(crate) fn push(&mut self, time: Picos, target: u32) {
-        let t = time.0;
+        if let Some((t, target)) = self.staged.replace((time.0, target)) {
+            self.insert(t, target);
+        }
+    }
+
+    /// Put an event into the vector in its place.
+    #[inline]
+    fn insert(&mut self, t: u64, target: u32) {
         let n = self.times.len();
         self.times.push(t);
         self.targets.push(target);
@@ -49,6 +63,12 @@ impl EventQueue {
     /// Take the earliest event.
     #[inline]
     pub(crate) fn pop(&mut self) -> Option<(Picos, u32)> {
+        if let Some((t, target)) = self.staged {
+            if self.times.last().is_none_or(|&first| t < first) {
+                self.staged = None;
+                return Some((Picos(t), target));
+            }
+        }
         let t = self.times.pop()?;
         let target = self.targets.pop()?;
         Some((Picos(t), target))
@@ -57,7 +77,7 @@ impl EventQueue {
     /// How many events are pending.
     #[cfg(test)]
     pub(crate) fn len(&self) -> usize {
-        self.times.len()
+        self.times.len() + usize::from(self.staged.is_some())
     }
 }
 
