@@ -29,11 +29,11 @@ pub enum MapError {
     #[error("{0}")]
     Profile(#[from] s40_engine::ProfileError),
     /// The chip builder refused the result.
-    #[error("{file}: {source}")]
+    #[error("{file}: {error}")]
     Build {
         /// The run file.
         file: String,
         /// Why.
-        source: s40_engine::BuildError,
+        error: s40_engine::BuildError,
     },
 }

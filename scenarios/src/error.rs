@@ -22,11 +22,11 @@ pub enum ScenarioError {
     #[error("{0}")]
     Map(#[from] s40_mapping::MapError),
     /// The chip builder refused the placement.
-    #[error("{file}: {source}")]
+    #[error("{file}: {error}")]
     Build {
         /// The placement file.
         file: String,
         /// Why.
-        source: s40_engine::BuildError,
+        error: s40_engine::BuildError,
     },
 }

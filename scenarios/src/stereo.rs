@@ -170,6 +170,8 @@ pub struct StereoScenario {
     pub reference: Option<(Gray, u8)>,
     /// The chip.
     pub run: LoadedRun,
+    /// The placement file, as the scenario names it.
+    pub placement: String,
     /// The paper's figures.
     pub paper: Paper,
     /// Camera frame rate limit, if any.
@@ -280,7 +282,7 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
     let ptext = configure(&s.placement, &ptext, s.cost, (&left, &right), s.camera_fps, oa)?;
     let run = load_placement(&s.placement, &ptext, files)?;
     let cost_steps = cost_steps(s.cost, files);
-    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps, interrupt: None, oa })
+    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, placement: s.placement.clone(), paper: s.paper, camera_fps: s.camera_fps, cost_steps, interrupt: None, oa })
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
@@ -370,7 +372,7 @@ fn configure(file: &str, text: &str, cost: Cost, (left, right): (&Gray, &Gray), 
 impl StereoScenario {
     /// Run one frame.
     pub fn run<O: Observer>(&self, obs: &mut O) -> Result<StereoResult, ScenarioError> {
-        let mut sim = self.run.builder.clone().build().map_err(|source| ScenarioError::Build { file: "placement".into(), source })?;
+        let mut sim = self.run.builder.clone().build().map_err(|error| ScenarioError::Build { file: self.placement.clone(), error })?;
         if let Some(flag) = &self.interrupt {
             sim.set_interrupt(flag.clone());
         }

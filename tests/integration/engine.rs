@@ -157,6 +157,35 @@ fn busy_loop_hits_the_step_limit() {
     assert_eq!(r.unwrap_err(), SimError::StepLimit { steps: 1000, time: Picos(1_600_000) });
 }
 
+/// Sources whose second word comes 1000 s after the first (past the 2^48 ps
+/// a run can simulate) end the run at the largest step limit allowed, as a
+/// step limit; one step more is refused before anything runs. Two cores wait
+/// so that a wake-up past the horizon is queued behind another.
+#[test]
+fn step_limits_end_at_the_horizon() {
+    let run_json = |limit: u64| {
+        format!(
+            r#"{{ "version": 1, "step-limit": {limit},
+  "cores": [ {{ "core": 0, "role": "a", "program": "r.fs", "ports": {{ "in": "west" }} }},
+             {{ "core": 8, "role": "b", "program": "r.fs", "ports": {{ "in": "west" }} }} ],
+  "devices": [ {{ "name": "slow-a", "kind": "source", "core": 0, "side": "west",
+                 "rate-bps": 1, "bits-per-word": 1000, "words": [1, 2] }},
+               {{ "name": "slow-b", "kind": "source", "core": 8, "side": "west",
+                 "rate-bps": 1, "bits-per-word": 1001, "words": [1, 2] }} ] }}"#
+        )
+    };
+    let program = [("r.fs", ": main in b! @b @b")];
+    let max = ((1u64 << 48) - 2) / 1600;
+    let mut sim = build(&run_json(max), &program);
+    let (r, ev) = run(&mut sim);
+    assert_eq!(r.unwrap_err(), SimError::StepLimit { steps: max, time: Picos(max * 1600) });
+    assert_eq!(ev.transfers().len(), 2, "only the first word of each source");
+    let files = crate::support::Mem(program.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect());
+    let loaded = s40_mapping::load_run("big.json", &run_json(max + 1), &files).unwrap();
+    let err = loaded.builder.build().unwrap_err().to_string();
+    assert_eq!(err, format!("step limit {} is past what one run can simulate: at most {max} steps (2^48 ps) with this profile", max + 1));
+}
+
 #[test]
 fn time_accounting_adds_up_for_every_core() {
     let mut sim = crate::demo::demo();

@@ -68,7 +68,7 @@ fn refusal(text: &str, files: &Mem) -> String {
     match load_placement("p.json", text, files) {
         Ok(run) => match run.builder.build() {
             Ok(_) => panic!("accepted"),
-            Err(e) => MapError::Build { file: "p.json".into(), source: e }.to_string(),
+            Err(e) => MapError::Build { file: "p.json".into(), error: e }.to_string(),
         },
         Err(e) => e.to_string(),
     }

@@ -99,34 +99,40 @@ struct Pending {
 }
 
 /// One core. See the module docs for the execution model.
+///
+/// `repr(C)` keeps the declared order: what every opcode and every port
+/// access touches (the pending access, registers, I and its opcodes) comes
+/// first and shares a cache line or two; the stacks, RAM and its decoded
+/// opcodes follow.
 #[derive(Clone, Debug)]
+#[repr(C)]
 pub struct Core {
+    pending: Option<Pending>,
     t: u32,
     s: u32,
-    ds: [u32; 8],
-    dsp: usize,
     r: u32,
-    rs: [u32; 8],
-    rsp: usize,
     a: u32,
     b: u32,
     p: u32,
     i: u32,
-    slot: u8,
-    carry: bool,
-    ram: [u32; 64],
+    iaddr: u32,
     /// Every ROM word (see [`rom_word`]): one copy, not 64.
     rom: u32,
-    iaddr: u32,
     /// The opcodes of I.
     decoded: [Opcode; 4],
+    slot: u8,
+    carry: bool,
+    dsp: usize,
+    rsp: usize,
+    ram_decoded_ok: u64,
+    ds: [u32; 8],
+    rs: [u32; 8],
+    ram: [u32; 64],
     /// Each RAM word's opcodes, decoded on first fetch; bit `i` of
     /// `ram_decoded_ok` says entry `i` matches `ram[i]` (a store clears it).
     /// Programs fetch the same few words millions of times and store into
     /// code rarely, so this takes decoding off the fetch path.
     ram_decoded: [[Opcode; 4]; 64],
-    ram_decoded_ok: u64,
-    pending: Option<Pending>,
 }
 
 impl Default for Core {

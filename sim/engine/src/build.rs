@@ -4,6 +4,7 @@
 use crate::error::BuildError;
 use crate::grid::{CoreId, Side};
 use crate::profile::ChipProfile;
+use crate::queue::HORIZON;
 use crate::sim::Simulation;
 use s40_core::Picos;
 use s40_isa::Word;
@@ -118,7 +119,8 @@ impl ChipBuilder {
         self
     }
 
-    /// Stop a run whose time passes `steps` reporting steps.
+    /// Stop a run whose time passes `steps` reporting steps (at most 2^48 ps
+    /// of chip time: 175 billion steps of the default profile).
     pub fn step_limit(mut self, steps: u64) -> ChipBuilder {
         self.step_limit = steps;
         self
@@ -126,6 +128,10 @@ impl ChipBuilder {
 
     /// Check everything and make the simulation.
     pub fn build(self) -> Result<Simulation, BuildError> {
+        let max_steps = (HORIZON.0 - 2) / self.profile.step_ps.max(1);
+        if self.step_limit > max_steps {
+            return Err(BuildError::StepLimitPastHorizon { steps: self.step_limit, max_steps });
+        }
         let grid = self.profile.grid;
         let mut taken = vec![None::<&str>; grid.len()];
         for c in &self.cores {

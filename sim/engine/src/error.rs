@@ -29,6 +29,14 @@ pub enum BuildError {
         /// The second role.
         second: String,
     },
+    /// A step limit past the 2^48 ps of chip time a run can simulate.
+    #[error("step limit {steps} is past what one run can simulate: at most {max_steps} steps (2^48 ps) with this profile")]
+    StepLimitPastHorizon {
+        /// The limit asked for.
+        steps: u64,
+        /// The largest limit this profile's step allows.
+        max_steps: u64,
+    },
     /// A RAM image over 64 words.
     #[error("role `{role}`: needs {words} words, a core has 64")]
     ProgramTooLarge {

@@ -11,7 +11,10 @@
 //! misses of a heap's sifts (or of a binary search) cost more than the pass.
 //! Inserting a new event in front of every pending one with the same time
 //! keeps equal times first-posted, first-handled without storing sequence
-//! numbers, so the comparison is one 64-bit compare.
+//! numbers, so an event is one 64-bit key, `time << 16 | target`, and the
+//! comparison one 64-bit compare. That holds times below [`HORIZON`]: the
+//! builder refuses a step limit past it, and the engine posts every event
+//! after the limit (which only ends the run) at the limit + 1 ps.
 //!
 //! The last event posted waits in a staging slot and enters the vector only
 //! when the next one is posted: a core that resumes often posts the earliest
@@ -20,13 +23,15 @@
 
 use s40_core::Picos;
 
+/// Event times stay below 2^48 ps (281 s of chip time).
+pub(crate) const HORIZON: Picos = Picos(1 << 48);
+
 /// Pending events: the last posted in `staged`, the others latest first as
-/// `times[i]` with `targets[i]`.
+/// keys `time << 16 | target`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct EventQueue {
     staged: Option<(u64, u32)>,
-    times: Vec<u64>,
-    targets: Vec<u32>,
+    keys: Vec<u64>,
 }
 
 impl EventQueue {
@@ -42,42 +47,39 @@ impl EventQueue {
     /// Put an event into the vector in its place.
     #[inline]
     fn insert(&mut self, t: u64, target: u32) {
-        let n = self.times.len();
-        self.times.push(t);
-        self.targets.push(target);
-        let times = &mut self.times[..=n];
-        let targets = &mut self.targets[..=n];
+        debug_assert!(t < HORIZON.0 && target <= 0xFFFF);
+        let key = t << 16 | u64::from(target);
+        let bound = t << 16 | 0xFFFF;
+        let n = self.keys.len();
+        self.keys.push(key);
+        let keys = &mut self.keys[..=n];
         let mut later = 0;
         for j in (0..n).rev() {
-            let before = times[j] <= t;
+            let before = keys[j] <= bound;
             let mask = u64::from(before).wrapping_neg();
-            times[j + 1] = (times[j] & mask) | (times[j + 1] & !mask);
-            let mask32 = mask as u32;
-            targets[j + 1] = (targets[j] & mask32) | (targets[j + 1] & !mask32);
+            keys[j + 1] = (keys[j] & mask) | (keys[j + 1] & !mask);
             later += usize::from(!before);
         }
-        times[later] = t;
-        targets[later] = target;
+        keys[later] = key;
     }
 
     /// Take the earliest event.
     #[inline]
     pub(crate) fn pop(&mut self) -> Option<(Picos, u32)> {
         if let Some((t, target)) = self.staged {
-            if self.times.last().is_none_or(|&first| t < first) {
+            if self.keys.last().is_none_or(|&first| t < first >> 16) {
                 self.staged = None;
                 return Some((Picos(t), target));
             }
         }
-        let t = self.times.pop()?;
-        let target = self.targets.pop()?;
-        Some((Picos(t), target))
+        let k = self.keys.pop()?;
+        Some((Picos(k >> 16), (k & 0xFFFF) as u32))
     }
 
     /// How many events are pending.
     #[cfg(test)]
     pub(crate) fn len(&self) -> usize {
-        self.times.len() + usize::from(self.staged.is_some())
+        self.keys.len() + usize::from(self.staged.is_some())
     }
 }
 

@@ -35,25 +35,30 @@ pub(crate) struct Wait {
 }
 
 /// One core in the engine.
+///
+/// `repr(C)` keeps the declared order: the fields a rendezvous reads and
+/// books (wait, clock, links, word and wait counters) first, then the core
+/// (which puts its own hot fields first), then the per-opcode counts.
 #[derive(Clone, Debug)]
+#[repr(C)]
 pub(crate) struct Node {
-    pub(crate) core: Core,
+    pub(crate) wait: Option<Wait>,
     /// Local time: of the pending arrival while parked, else of the last opcode.
     pub(crate) now: Picos,
-    pub(crate) wait: Option<Wait>,
-    pub(crate) counts: [u64; 32],
+    pub(crate) links: [Link; 4],
+    pub(crate) past_limit: bool,
+    pub(crate) io_written: u32,
     pub(crate) port_fetches: u64,
+    pub(crate) words_in: [u64; 4],
+    pub(crate) words_out: [u64; 4],
     /// Suspended picoseconds by port: [read, write].
     pub(crate) suspended: [[u64; 2]; 4],
     /// Suspended picoseconds waiting for code on several ports (idle).
     pub(crate) idle: u64,
-    pub(crate) words_in: [u64; 4],
-    pub(crate) words_out: [u64; 4],
-    pub(crate) io_written: u32,
-    pub(crate) links: [Link; 4],
+    pub(crate) core: Core,
+    pub(crate) counts: [u64; 32],
     pub(crate) role: Option<String>,
     pub(crate) source: Option<SourceMap>,
-    pub(crate) past_limit: bool,
 }
 
 impl Node {
@@ -236,8 +241,10 @@ impl Simulation {
         ChipReport::of(self)
     }
 
+    /// Post an event; one after the limit only ends the run, so it is posted
+    /// at the limit + 1 ps (which keeps times below the queue's horizon).
     fn post(&mut self, time: Picos, target: u32) {
-        self.queue.push(time, target);
+        self.queue.push(time.min(self.limit + Picos(1)), target);
     }
 
     /// The earliest pending event by (time, seq).
