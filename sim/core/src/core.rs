@@ -243,6 +243,7 @@ impl Core {
         self.slot
     }
     /// The request the core is parked on, if any.
+    #[inline]
     pub fn pending(&self) -> Option<PortRequest> {
         self.pending.map(|p| p.req)
     }
@@ -286,6 +287,7 @@ impl Core {
     }
 
     /// Start a read at `addr`: memory answers at once, a port parks the core.
+    #[inline(always)]
     fn read_at(&mut self, addr: u32, op: Opcode) -> Result<u32, Step> {
         match Region::of(addr) {
             Region::Ram(i) => Ok(self.ram[i]),
@@ -297,6 +299,7 @@ impl Core {
     }
 
     /// Start a write of T at `addr`.
+    #[inline(always)]
     fn write_at(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
         match Region::of(addr) {
             Region::Ram(i) => {
@@ -340,6 +343,7 @@ impl Core {
     /// it, or `None` when the read was an instruction fetch.
     ///
     /// Calling it with no read pending does nothing and returns `None`.
+    #[inline]
     pub fn complete_read(&mut self, w: Word) -> Option<Opcode> {
         let pending = self.pending.take()?;
         match (pending.req, pending.op) {
@@ -362,6 +366,7 @@ impl Core {
 
     /// Finish the pending write. Returns the opcode that retires with it
     /// (`None` when no write was pending).
+    #[inline]
     pub fn complete_write(&mut self) -> Option<Opcode> {
         let pending = self.pending.take()?;
         match (pending.req, pending.op) {

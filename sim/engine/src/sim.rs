@@ -144,7 +144,8 @@ pub struct Simulation {
 /// What handling an arrival decided.
 enum Outcome {
     Done,
-    Stop(SimError),
+    /// Boxed: the error is rare and large, and every handler returns this.
+    Stop(Box<SimError>),
 }
 
 impl Simulation {
@@ -261,13 +262,13 @@ impl Simulation {
             Step::Trap(trap) => {
                 let grid = self.profile.grid;
                 let node = &self.nodes[c];
-                return Outcome::Stop(SimError::Trap {
+                return Outcome::Stop(Box::new(SimError::Trap {
                     label: grid.label(CoreId(c as u16)),
                     role: node.role.clone().unwrap_or_else(|| "(no program)".into()),
                     trap,
                     time: node.now,
                     site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr(), node.core.slot())),
-                });
+                }));
             }
         }
         let t = self.nodes[c].now;
@@ -281,7 +282,7 @@ impl Simulation {
             self.started = true;
             for c in 0..self.nodes.len() {
                 if let Outcome::Stop(e) = self.resume(c, obs) {
-                    return Err(e);
+                    return Err(*e);
                 }
             }
         }
@@ -304,7 +305,7 @@ impl Simulation {
                 self.device_ready((target - ncores) as usize, obs)
             };
             if let Outcome::Stop(e) = outcome {
-                return Err(e);
+                return Err(*e);
             }
         }
         self.finish()
