@@ -165,14 +165,14 @@ impl PortSet {
         PortIter(self.0)
     }
 
-    /// The port when the set holds exactly one.
+    /// The port when the set holds exactly one. Computed, not matched: on the
+    /// engine's hot path a branch on which port it is would mispredict.
+    #[inline]
     pub const fn only(self) -> Option<Port> {
-        match self.0 {
-            8 => Some(Port::Right),
-            4 => Some(Port::Down),
-            2 => Some(Port::Left),
-            1 => Some(Port::Up),
-            _ => None,
+        if self.0.is_power_of_two() {
+            Some(Port::ALL[3 - self.0.trailing_zeros() as usize])
+        } else {
+            None
         }
     }
 
