@@ -130,18 +130,25 @@ impl Progress {
         bar.set_message("starting");
         Progress { bar, events: 0, step_ps: step_ps.max(1) }
     }
+
+    /// Show the step and event count (every 2^18 events).
+    #[cold]
+    fn show(&mut self, event: &s40_engine::SimEvent) {
+        let t = match *event {
+            s40_engine::SimEvent::Suspend { time, .. } => time,
+            s40_engine::SimEvent::Transfer { start, .. } => start,
+        };
+        self.bar.set_message(format!("step {}, {} events", s40_reports::group(t.0 / self.step_ps), s40_reports::group(self.events)));
+        self.bar.tick();
+    }
 }
 
 impl Observer for Progress {
+    #[inline]
     fn on_event(&mut self, event: &s40_engine::SimEvent) {
         self.events += 1;
         if self.events % (1 << 18) == 0 {
-            let t = match *event {
-                s40_engine::SimEvent::Suspend { time, .. } => time,
-                s40_engine::SimEvent::Transfer { start, .. } => start,
-            };
-            self.bar.set_message(format!("step {}, {} events", s40_reports::group(t.0 / self.step_ps), s40_reports::group(self.events)));
-            self.bar.tick();
+            self.show(event);
         }
     }
 }

@@ -61,6 +61,7 @@ impl Observer for NoObserver {
 
 /// Two observers see every event, the first first.
 impl<A: Observer, B: Observer> Observer for (A, B) {
+    #[inline]
     fn on_event(&mut self, event: &SimEvent) {
         self.0.on_event(event);
         self.1.on_event(event);
@@ -82,6 +83,7 @@ impl Default for Fingerprint {
 
 impl Fingerprint {
     /// Mix in one transfer.
+    #[inline]
     pub fn transfer(&mut self, done: Picos, from: Endpoint, to: Endpoint, value: Word) {
         let code = |e: Endpoint| match e {
             Endpoint::Core(c, p) => (c.0 as u64) << 2 | p.index() as u64,
