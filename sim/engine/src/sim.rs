@@ -318,6 +318,29 @@ impl Simulation {
         };
         let now = self.now;
         self.nodes[c].wait = Some(Wait { since: now, req });
+        // The common case first: one port, to a core.
+        if let PortRequest::Read { ports, .. } | PortRequest::Write { ports, .. } = req {
+            if let Some((p, Link::Core(n))) = ports.only().map(|p| (p, self.nodes[c].links[p.index()])) {
+                let n = n as usize;
+                return match (req, self.nodes[n].wait.map(|w| w.req)) {
+                    (PortRequest::Read { .. }, Some(PortRequest::Write { ports: wp, value })) if wp.contains(p) => {
+                        self.pass(n, c, p, value, now, obs)
+                    }
+                    (PortRequest::Write { value, .. }, Some(PortRequest::Read { ports: rp, .. })) if rp.contains(p) => {
+                        self.pass(c, n, p, value, now, obs)
+                    }
+                    _ => {
+                        self.suspend(c, req, ports, obs);
+                        Outcome::Done
+                    }
+                };
+            }
+        }
+        self.arrive_general(c, req, now, obs)
+    }
+
+    /// [`Simulation::arrive`] for io, multiport and device accesses.
+    fn arrive_general<O: Observer>(&mut self, c: usize, req: PortRequest, now: Picos, obs: &mut O) -> Outcome {
         match req {
             PortRequest::IoRead => {
                 let v = self.io_status(c);
@@ -328,17 +351,6 @@ impl Simulation {
                 self.complete(c, now, None, obs)
             }
             PortRequest::Read { ports, .. } => {
-                if let Some((p, Link::Core(n))) = ports.only().map(|p| (p, self.nodes[c].links[p.index()])) {
-                    return match self.nodes[n as usize].wait {
-                        Some(Wait { req: PortRequest::Write { ports: wp, value }, .. }) if wp.contains(p) => {
-                            self.pass(n as usize, c, p, value, now, obs)
-                        }
-                        _ => {
-                            self.suspend(c, req, ports, obs);
-                            Outcome::Done
-                        }
-                    };
-                }
                 if let Some((port, from)) = self.find_writer(c, ports) {
                     self.transfer(from, &[(c, port)], now, obs)
                 } else {
@@ -346,18 +358,7 @@ impl Simulation {
                     Outcome::Done
                 }
             }
-            PortRequest::Write { ports, value } => {
-                if let Some((p, Link::Core(n))) = ports.only().map(|p| (p, self.nodes[c].links[p.index()])) {
-                    return match self.nodes[n as usize].wait {
-                        Some(Wait { req: PortRequest::Read { ports: rp, .. }, .. }) if rp.contains(p) => {
-                            self.pass(c, n as usize, p, value, now, obs)
-                        }
-                        _ => {
-                            self.suspend(c, req, ports, obs);
-                            Outcome::Done
-                        }
-                    };
-                }
+            PortRequest::Write { ports, .. } => {
                 let readers = self.find_readers(c, ports);
                 if readers.is_empty() {
                     self.suspend(c, req, ports, obs);
