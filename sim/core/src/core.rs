@@ -8,6 +8,14 @@
 //! points into I/O space), run slots 0–3, refetch after slot 3 or after an
 //! opcode that ends the word; a taken `unext` restarts at slot 0 without a
 //! fetch.
+//!
+//! Speed. A stereo frame runs about 260 million opcodes on 34 cores, a few
+//! at a time between port accesses, so what costs is the opcode dispatch and
+//! the fetch, not the arithmetic. [`Core::run`] dispatches from one `match`
+//! per slot (four sites the branch predictor tells apart, which took 13 % off
+//! a frame against one shared site), RAM words are decoded once and kept
+//! until a store changes them, and the hot registers sit together at the
+//! front of the struct.
 
 use crate::time::{CostTable, Picos};
 use s40_isa::addr::{incr, IO_REG};
