@@ -330,7 +330,8 @@ impl Simulation {
                         self.pass(c, n, p, value, now, obs)
                     }
                     _ => {
-                        self.suspend(c, req, ports, obs);
+                        // No device on the port, so no wake-up to post.
+                        obs.on_event(&SimEvent::Suspend { time: now, core: CoreId(c as u16), request: req });
                         Outcome::Done
                     }
                 };
