@@ -370,9 +370,15 @@ fn configure(file: &str, text: &str, cost: Cost, (left, right): (&Gray, &Gray), 
 }
 
 impl StereoScenario {
+    /// The chip, built and checked (what [`StereoScenario::run`] runs); a
+    /// caller can build first to refuse bad settings before writing output.
+    pub fn build(&self) -> Result<s40_engine::Simulation, ScenarioError> {
+        self.run.builder.clone().build().map_err(|error| ScenarioError::Build { file: self.placement.clone(), error })
+    }
+
     /// Run one frame.
     pub fn run<O: Observer>(&self, obs: &mut O) -> Result<StereoResult, ScenarioError> {
-        let mut sim = self.run.builder.clone().build().map_err(|error| ScenarioError::Build { file: self.placement.clone(), error })?;
+        let mut sim = self.build()?;
         if let Some(flag) = &self.interrupt {
             sim.set_interrupt(flag.clone());
         }

@@ -96,6 +96,20 @@ fn deadlock_and_step_limit_have_their_own_exit_codes() {
     assert!(out.contains("stopped: step limit"), "{out}");
 }
 
+/// A step limit past the run's horizon is refused in one line before any
+/// report file is written, for a stereo scenario and for a run file.
+#[test]
+fn a_refused_step_limit_writes_no_report() {
+    let d = temp_dir("horizon");
+    let root = env!("CARGO_MANIFEST_DIR");
+    for (i, file) in ["scenarios/stereo/sad-synthetic-wta.json", "scenarios/demo/run.json"].iter().enumerate() {
+        let rep = d.join(format!("rep{i}"));
+        let args = ["run", &format!("{root}/{file}"), "--step-limit", "999999999999", "--report", &rep.display().to_string()];
+        bad(&args, "step limit 999999999999 is past what one run can simulate: at most 175921860444 steps");
+        assert!(!rep.exists(), "{file}: {} was created", rep.display());
+    }
+}
+
 #[test]
 fn asm_listing_and_disasm_round_trip() {
     let d = temp_dir("asm");

@@ -298,6 +298,9 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
     if let Some(n) = o.step_limit {
         sc.run.builder = sc.run.builder.clone().step_limit(n);
     }
+    if o.report.is_some() {
+        sc.build()?;
+    }
     tracing::info!(target: "s40::run", file = %name, "stereo frame start");
     let mut util = None;
     let r = match &o.report {
