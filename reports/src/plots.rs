@@ -7,6 +7,8 @@
 //! width whenever the run outgrows them, so memory stays bounded.
 
 use crate::summary::{group_of, CoreRole};
+use plotters::coord::ranged1d::SegmentedCoord;
+use plotters::coord::types::RangedCoordusize;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use s40_engine::{ChipReport, Endpoint, Observer, Picos, SimEvent};
@@ -102,6 +104,26 @@ fn colour(i: usize) -> RGBColor {
     RGBColor(r, g, b)
 }
 
+/// An axis of `n` equal slots, labelled at their centres. plotters' integer
+/// ranges include their end, so the axis is over `0..n - 1`: `0..n` would add
+/// an empty slot at the end.
+fn slots(n: usize) -> SegmentedCoord<RangedCoordusize> {
+    (0..n.max(1) - 1).into_segmented()
+}
+
+/// The left and right edges of slot `k` of `n` (the last ends at the axis end).
+fn slot(k: usize, n: usize) -> (SegmentValue<usize>, SegmentValue<usize>) {
+    (SegmentValue::Exact(k), if k + 1 >= n { SegmentValue::Last } else { SegmentValue::Exact(k + 1) })
+}
+
+/// A slot's label at its centre, none at the edges.
+fn centre_label(v: &SegmentValue<usize>, label: impl Fn(usize) -> usize) -> String {
+    match v {
+        SegmentValue::CenterOf(k) => label(*k).to_string(),
+        _ => String::new(),
+    }
+}
+
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> DrawResult<DB> {
@@ -113,8 +135,10 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
         groups.entry(group_of(&r.role)).or_default().push(r.core as usize);
     }
     let x_max = (*used as u64 * w) as f64 / step_ps as f64 / 1e6;
+    let caption = format!("{title}: activity over time");
+    let pt = crate::heatmap::caption_size(area, &caption, 30)?;
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("{title}: activity over time"), ("sans-serif", 20))
+        .caption(&caption, ("sans-serif", pt))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -150,12 +174,14 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     }
     let names: Vec<String> = groups.keys().cloned().collect();
     let gmax = groups.values().cloned().fold(0.0, f64::max).max(1e-9) * 1.15;
+    let caption = format!("{title}: {:.2} mW in all ({:.1}% of max)", r.power_mw, r.power_pct_of_max);
+    let pt = crate::heatmap::caption_size(&top, &caption, 30)?;
     let mut chart = ChartBuilder::on(&top)
-        .caption(format!("{title}: {:.2} mW in all ({:.1}% of max)", r.power_mw, r.power_pct_of_max), ("sans-serif", 20))
+        .caption(&caption, ("sans-serif", pt))
         .margin(15)
         .x_label_area_size(35)
         .y_label_area_size(55)
-        .build_cartesian_2d((0..names.len()).into_segmented(), 0f64..gmax)?;
+        .build_cartesian_2d(slots(names.len()), 0f64..gmax)?;
     chart
         .configure_mesh()
         .y_desc("mW by role")
@@ -167,7 +193,8 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
         .draw()?;
     chart.draw_series(names.iter().enumerate().map(|(i, n)| {
         let v = groups[n];
-        let mut bar = Rectangle::new([(SegmentValue::Exact(i), 0.0), (SegmentValue::Exact(i + 1), v)], colour(i).filled());
+        let (left, right) = slot(i, names.len());
+        let mut bar = Rectangle::new([(left, 0.0), (right, v)], colour(i).filled());
         bar.set_margin(0, 0, 8, 8);
         bar
     }))?;
@@ -191,8 +218,10 @@ fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     area.fill(&WHITE)?;
     let end = r.end_ps.max(1) as f64;
     let kinds: Vec<(String, bool)> = ["right", "down", "left", "up"].iter().flat_map(|p| [(p.to_string(), true), (p.to_string(), false)]).collect();
+    let caption = format!("{title}: where each core waits");
+    let pt = crate::heatmap::caption_size(area, &caption, 30)?;
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("{title}: where each core waits"), ("sans-serif", 20))
+        .caption(&caption, ("sans-serif", pt))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(55)
@@ -266,49 +295,51 @@ fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str
     if let Some(t) = tiles {
         // The tile map, like the paper's Figure 13: 4 bands x 12 stripes, black (no white pixels) to red (the most).
         let max = t.iter().copied().max().unwrap_or(0).max(1) as f64;
+        let caption = format!("{title}: white pixels per tile");
+        let pt = crate::heatmap::caption_size(&top, &caption, 30)?;
         let mut chart = ChartBuilder::on(&top)
-            .caption(format!("{title}: white pixels per tile"), ("sans-serif", 20))
+            .caption(&caption, ("sans-serif", pt))
             .margin(15)
             .x_label_area_size(30)
             .y_label_area_size(50)
-            .build_cartesian_2d(0u32..12, 0u32..4)?;
+            .build_cartesian_2d(slots(12), slots(4))?;
         chart
             .configure_mesh()
             .disable_mesh()
             .x_desc("stripe")
             .y_desc("band (top at the top)")
-            .x_label_formatter(&|x| format!("{}", x + 1))
-            .y_label_formatter(&|y| format!("{}", 4 - y))
+            .x_label_formatter(&|x| centre_label(x, |k| k + 1))
+            .y_label_formatter(&|y| centre_label(y, |k| 4 - k))
             .label_style(("sans-serif", 13))
             .draw()?;
         chart.draw_series(t.iter().enumerate().map(|(i, &v)| {
             let (band, k) = (i / 12, i % 12);
-            let y = 3 - band as u32;
-            Rectangle::new([(k as u32, y), (k as u32 + 1, y + 1)], crate::heatmap::colour(v as f64 / max).filled())
+            let (x0, x1) = slot(k, 12);
+            let (y0, y1) = slot(3 - band, 4);
+            Rectangle::new([(x0, y0), (x1, y1)], crate::heatmap::colour(v as f64 / max).filled())
         }))?;
     }
     // The stripe histogram, like Figure 11, the winner in yellow.
     let max = totals.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
     let caption = format!("{title}: white pixels per stripe; winner stripe {}", winner + 1);
+    let pt = crate::heatmap::caption_size(&bottom, &caption, 30)?;
     let mut chart = ChartBuilder::on(&bottom)
-        .caption(caption, ("sans-serif", 20))
+        .caption(&caption, ("sans-serif", pt))
         .margin(15)
         .x_label_area_size(35)
         .y_label_area_size(60)
-        .build_cartesian_2d((0u32..12).into_segmented(), 0f64..max)?;
+        .build_cartesian_2d(slots(totals.len()), 0f64..max)?;
     chart
         .configure_mesh()
         .x_desc("stripe")
         .y_desc("white pixels")
-        .x_label_formatter(&|x| match x {
-            SegmentValue::CenterOf(i) => format!("{}", i + 1),
-            _ => String::new(),
-        })
+        .x_label_formatter(&|x| centre_label(x, |k| k + 1))
         .label_style(("sans-serif", 13))
         .draw()?;
     chart.draw_series(totals.iter().enumerate().map(|(k, &v)| {
         let c = if k == winner { RGBColor(240, 190, 30) } else { RGBColor(120, 120, 130) };
-        let mut bar = Rectangle::new([(SegmentValue::Exact(k as u32), 0.0), (SegmentValue::Exact(k as u32 + 1), v as f64)], c.filled());
+        let (left, right) = slot(k, totals.len());
+        let mut bar = Rectangle::new([(left, 0.0), (right, v as f64)], c.filled());
         bar.set_margin(0, 0, 6, 6);
         bar
     }))?;
