@@ -220,35 +220,41 @@ fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     let kinds: Vec<(String, bool)> = ["right", "down", "left", "up"].iter().flat_map(|p| [(p.to_string(), true), (p.to_string(), false)]).collect();
     let caption = format!("{title}: where each core waits");
     let pt = crate::heatmap::caption_size(area, &caption, 30)?;
-    let mut chart = ChartBuilder::on(area)
-        .caption(&caption, ("sans-serif", pt))
+    let area = area.titled(&caption, ("sans-serif", pt))?;
+    // The legend gets its own column to the right, clear of the bars.
+    let (plot, side) = area.split_horizontally(area.dim_in_pixel().0 as i32 - LEGEND_WIDTH);
+    let mut chart = ChartBuilder::on(&plot)
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(55)
         .build_cartesian_2d(0u32..r.cores.len() as u32, 0f64..100f64)?;
     chart.configure_mesh().x_desc("core").y_desc("% of the run suspended").label_style(("sans-serif", 13)).draw()?;
+    let mut legend = vec![];
     for (k, (port, read)) in kinds.iter().enumerate() {
         let c = colour(k);
-        chart
-            .draw_series(r.cores.iter().enumerate().map(|(i, core)| {
-                let below: f64 = kinds[..k].iter().map(|(p, rd)| core.wait_by_port.get(p).map_or(0, |w| if *rd { w.read_ps } else { w.write_ps }) as f64).sum();
-                let this = core.wait_by_port.get(port).map_or(0, |w| if *read { w.read_ps } else { w.write_ps }) as f64;
-                Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + this) / end * 100.0)], c.filled())
-            }))?
-            .label(format!("{port} {}", if *read { "read" } else { "write" }))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
+        chart.draw_series(r.cores.iter().enumerate().map(|(i, core)| {
+            let below: f64 = kinds[..k].iter().map(|(p, rd)| core.wait_by_port.get(p).map_or(0, |w| if *rd { w.read_ps } else { w.write_ps }) as f64).sum();
+            let this = core.wait_by_port.get(port).map_or(0, |w| if *read { w.read_ps } else { w.write_ps }) as f64;
+            Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + this) / end * 100.0)], c.filled())
+        }))?;
+        legend.push((format!("{port} {}", if *read { "read" } else { "write" }), c));
     }
     let grey = RGBColor(200, 200, 200);
-    chart
-        .draw_series(r.cores.iter().enumerate().map(|(i, core)| {
-            let below = core.suspended_ps as f64;
-            Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + core.idle_ps as f64) / end * 100.0)], grey.filled())
-        }))?
-        .label("idle (waiting for code)")
-        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], grey.filled()));
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 12)).draw()?;
+    chart.draw_series(r.cores.iter().enumerate().map(|(i, core)| {
+        let below = core.suspended_ps as f64;
+        Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + core.idle_ps as f64) / end * 100.0)], grey.filled())
+    }))?;
+    legend.push(("idle (waiting for code)".to_string(), grey));
+    for (k, (label, c)) in legend.into_iter().enumerate() {
+        let y = 30 + 22 * k as i32;
+        side.draw(&Rectangle::new([(0, y), (12, y + 12)], c.filled()))?;
+        side.draw(&Text::new(label, (18, y), ("sans-serif", 13).into_font()))?;
+    }
     Ok(())
 }
+
+/// Pixels to the right of the ports chart for its legend.
+const LEGEND_WIDTH: i32 = 170;
 
 /// Draw `$draw(&area)` on a PNG and an SVG of `$size`; gives (PNG bytes, SVG text).
 macro_rules! render {
