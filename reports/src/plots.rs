@@ -136,14 +136,14 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
     }
     let x_max = (*used as u64 * w) as f64 / step_ps as f64 / 1e6;
     let caption = format!("{title}: activity over time");
-    let pt = crate::heatmap::caption_size(area, &caption, 30)?;
-    let mut chart = ChartBuilder::on(area)
-        .caption(&caption, ("sans-serif", pt))
+    let (plot, side) = titled_with_legend(area, &caption)?;
+    let mut chart = ChartBuilder::on(&plot)
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(0f64..x_max.max(1e-9), 0f64..100f64)?;
     chart.configure_mesh().x_desc("million steps").y_desc("active % (mean of the role's cores)").label_style(("sans-serif", 13)).draw()?;
+    let mut legend = vec![];
     for (i, (g, cores)) in groups.iter().enumerate() {
         let pts: Vec<(f64, f64)> = (0..*used)
             .map(|b| {
@@ -153,14 +153,32 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
             })
             .collect();
         let c = colour(i);
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
-            .label(format!("{g} ({})", cores.len()))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3)));
+        chart.draw_series(LineSeries::new(pts, c.stroke_width(2)))?;
+        legend.push((format!("{g} ({})", cores.len()), c));
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
+    draw_legend(&side, legend)
+}
+
+/// The area under `caption`, split into the chart and a legend column to its
+/// right, so no legend covers what is drawn.
+fn titled_with_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, caption: &str) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), DrawingAreaErrorKind<DB::ErrorType>> {
+    let pt = crate::heatmap::caption_size(area, caption, 30)?;
+    let area = area.titled(caption, ("sans-serif", pt))?;
+    Ok(area.split_horizontally(area.dim_in_pixel().0 as i32 - LEGEND_WIDTH))
+}
+
+/// One row per item: a colour swatch and its label.
+fn draw_legend<DB: DrawingBackend>(side: &DrawingArea<DB, Shift>, items: Vec<(String, RGBColor)>) -> DrawResult<DB> {
+    for (k, (label, c)) in items.into_iter().enumerate() {
+        let y = 30 + 22 * k as i32;
+        side.draw(&Rectangle::new([(0, y), (12, y + 12)], c.filled()))?;
+        side.draw(&Text::new(label, (18, y), ("sans-serif", 13).into_font()))?;
+    }
     Ok(())
 }
+
+/// Pixels to the right of a chart for its legend.
+const LEGEND_WIDTH: i32 = 170;
 
 fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport, roles: &[CoreRole]) -> DrawResult<DB> {
     crate::heatmap::register_font();
@@ -219,10 +237,7 @@ fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     let end = r.end_ps.max(1) as f64;
     let kinds: Vec<(String, bool)> = ["right", "down", "left", "up"].iter().flat_map(|p| [(p.to_string(), true), (p.to_string(), false)]).collect();
     let caption = format!("{title}: where each core waits");
-    let pt = crate::heatmap::caption_size(area, &caption, 30)?;
-    let area = area.titled(&caption, ("sans-serif", pt))?;
-    // The legend gets its own column to the right, clear of the bars.
-    let (plot, side) = area.split_horizontally(area.dim_in_pixel().0 as i32 - LEGEND_WIDTH);
+    let (plot, side) = titled_with_legend(area, &caption)?;
     let mut chart = ChartBuilder::on(&plot)
         .margin(15)
         .x_label_area_size(40)
@@ -245,16 +260,8 @@ fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
         Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + core.idle_ps as f64) / end * 100.0)], grey.filled())
     }))?;
     legend.push(("idle (waiting for code)".to_string(), grey));
-    for (k, (label, c)) in legend.into_iter().enumerate() {
-        let y = 30 + 22 * k as i32;
-        side.draw(&Rectangle::new([(0, y), (12, y + 12)], c.filled()))?;
-        side.draw(&Text::new(label, (18, y), ("sans-serif", 13).into_font()))?;
-    }
-    Ok(())
+    draw_legend(&side, legend)
 }
-
-/// Pixels to the right of the ports chart for its legend.
-const LEGEND_WIDTH: i32 = 170;
 
 /// Draw `$draw(&area)` on a PNG and an SVG of `$size`; gives (PNG bytes, SVG text).
 macro_rules! render {
