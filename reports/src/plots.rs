@@ -159,9 +159,12 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
     draw_legend(&side, legend)
 }
 
+/// A chart area and its legend column.
+type Split<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
+
 /// The area under `caption`, split into the chart and a legend column to its
 /// right, so no legend covers what is drawn.
-fn titled_with_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, caption: &str) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), DrawingAreaErrorKind<DB::ErrorType>> {
+fn titled_with_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, caption: &str) -> Result<Split<DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     let pt = crate::heatmap::caption_size(area, caption, 30)?;
     let area = area.titled(caption, ("sans-serif", pt))?;
     Ok(area.split_horizontally(area.dim_in_pixel().0 as i32 - LEGEND_WIDTH))
