@@ -14,7 +14,9 @@
 //! numbers, so an event is one 64-bit key, `time << 16 | target`, and the
 //! comparison one 64-bit compare. That holds times below [`HORIZON`]: the
 //! builder refuses a step limit past it, and the engine posts every event
-//! after the limit (which only ends the run) at the limit + 1 ps.
+//! after the limit (which only ends the run) at the limit + 1 ps. Targets
+//! fit the 16 bits: a profile has at most 4096 cores, and devices sit one to
+//! an outward port.
 //!
 //! The last event posted waits in a staging slot and enters the vector only
 //! when the next one is posted: a core that resumes often posts the earliest
