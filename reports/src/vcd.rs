@@ -51,10 +51,13 @@ impl<W: Write> Vcd<W> {
         Vcd { out, from, to, last: None, error }
     }
 
+    fn inside(&self, t: Picos) -> bool {
+        self.from <= t && t < self.to
+    }
+
+    /// Write one change at `t`, which [`Vcd::on_event`] has checked is inside
+    /// the window.
     fn change(&mut self, t: Picos, text: String) {
-        if t < self.from || t >= self.to {
-            return;
-        }
         let stamp = if self.last != Some(t.0) { format!("#{}\n", t.0) } else { String::new() };
         self.last = Some(t.0);
         if let Err(e) = writeln!(self.out, "{stamp}{text}") {
@@ -73,8 +76,11 @@ impl<W: Write> Vcd<W> {
 }
 
 impl<W: Write> Observer for Vcd<W> {
+    /// Events outside the window return before any text is made: a frame has
+    /// tens of millions of them.
     fn on_event(&mut self, event: &SimEvent) {
         match *event {
+            SimEvent::Suspend { time, .. } | SimEvent::Transfer { start: time, .. } if !self.inside(time) => {}
             SimEvent::Suspend { time, core, .. } => self.change(time, format!("1{}", code(2 * core.0 as usize))),
             SimEvent::Transfer { start, from, to, value, .. } => {
                 for e in [from, to] {
