@@ -19,9 +19,10 @@
 //! an outward port.
 //!
 //! The last event posted waits in a staging slot and enters the vector only
-//! when the next one is posted: a core that resumes often posts the earliest
-//! time of all, and then the pop takes it straight from the slot. Being the
-//! latest posted, it loses every tie with the vector.
+//! when the next one is posted: when it is the earliest of all (about one
+//! pop in eight on a stereo frame), the pop takes it straight from the slot
+//! and it is never inserted. Being the latest posted, it loses every tie
+//! with the vector.
 
 use s40_core::Picos;
 
