@@ -26,8 +26,6 @@ const SIGN: u32 = Word::SIGN;
 const P9: u32 = 0x200;
 /// `slot` value meaning "fetch the next word first".
 const FETCH: u8 = 4;
-/// Where each of slots 0–2 starts in a word.
-const SHIFT: [u32; 3] = [13, 8, 3];
 
 /// What a pending port read is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -396,7 +394,7 @@ impl Core {
         match Region::of(self.p) {
             Region::Ram(i) => {
                 if self.ram_decoded_ok & (1 << i) == 0 {
-                    self.ram_decoded[i] = decode(self.ram[i]);
+                    self.ram_decoded[i] = Bundle::slot_opcodes(self.ram[i]);
                     self.ram_decoded_ok |= 1 << i;
                 }
                 self.i = self.ram[i];
@@ -420,7 +418,7 @@ impl Core {
     #[inline(always)]
     fn set_i(&mut self, w: u32) {
         self.i = w;
-        self.decoded = decode(w);
+        self.decoded = Bundle::slot_opcodes(w);
     }
 
     /// Jump target for the address opcode in `slot` of the current word.
@@ -664,18 +662,6 @@ impl Core {
             self.t = sum19 >> 1;
         }
     }
-}
-
-/// The four slot opcodes of instruction word `w` (ISA.md §2).
-#[inline(always)]
-fn decode(w: u32) -> [Opcode; 4] {
-    let x = w ^ Word::XOR;
-    [
-        Opcode::ALL[((x >> SHIFT[0]) & 0x1F) as usize],
-        Opcode::ALL[((x >> SHIFT[1]) & 0x1F) as usize],
-        Opcode::ALL[((x >> SHIFT[2]) & 0x1F) as usize],
-        Opcode::ALL[((x & 7) << 2) as usize],
-    ]
 }
 
 #[cfg(test)]

@@ -113,18 +113,29 @@ impl Bundle {
     /// Decode a stored word. Never fails: see the module invariants.
     pub fn parse(word: Word) -> Bundle {
         let raw = word.get();
-        let x = raw ^ Word::XOR;
-        let mut ops = [Opcode::Nop; 4];
+        let mut ops = Bundle::slot_opcodes(raw);
         for slot in 0..3 {
-            let op = Opcode::ALL[((x >> field::SHIFT[slot]) & 0x1F) as usize];
-            ops[slot] = op;
-            if op.takes_address() {
+            if ops[slot].takes_address() {
+                ops[slot + 1..].fill(Opcode::Nop);
                 let field = raw & ((1 << field::WIDTH[slot]) - 1);
                 return Bundle { ops, len: slot as u8 + 1, field: field as u16 };
             }
         }
-        ops[3] = Opcode::ALL[((x & 0x7) << 2) as usize];
         Bundle { ops, len: 4, field: 0 }
+    }
+
+    /// The opcode each of the four slots of stored word `raw` (18 bits) would
+    /// hold, as the interpreter reads them: the slots after an address-taking
+    /// opcode come out as whatever their address bits spell, and never run.
+    #[inline(always)]
+    pub fn slot_opcodes(raw: u32) -> [Opcode; 4] {
+        let x = raw ^ Word::XOR;
+        [
+            Opcode::ALL[((x >> field::SHIFT[0]) & 0x1F) as usize],
+            Opcode::ALL[((x >> field::SHIFT[1]) & 0x1F) as usize],
+            Opcode::ALL[((x >> field::SHIFT[2]) & 0x1F) as usize],
+            Opcode::ALL[((x & 0x7) << 2) as usize],
+        ]
     }
 
     /// Encode to the stored word.
