@@ -46,7 +46,6 @@ pub(crate) struct Node {
     /// Local time: of the pending arrival while parked, else of the last opcode.
     pub(crate) now: Picos,
     pub(crate) links: [Link; 4],
-    pub(crate) past_limit: bool,
     pub(crate) io_written: u32,
     pub(crate) port_fetches: u64,
     pub(crate) words_in: [u64; 4],
@@ -170,7 +169,6 @@ impl Simulation {
                 }),
                 role: None,
                 source: None,
-                past_limit: false,
             })
             .collect();
         for c in b.cores {
@@ -248,17 +246,12 @@ impl Simulation {
         self.queue.push(time.min(self.limit + Picos(1)), target);
     }
 
-    /// The earliest pending event by (time, seq).
-    fn pop(&mut self) -> Option<(Picos, u32)> {
-        self.queue.pop()
-    }
-
     /// Run a core from its local time to its next port access and post it.
-    fn resume<O: Observer>(&mut self, c: usize, _obs: &mut O) -> Outcome {
+    fn resume(&mut self, c: usize) -> Outcome {
         let node = &mut self.nodes[c];
         match node.core.run(&self.costs, &mut node.now, self.limit, &mut node.counts) {
-            Step::Port(_) => {}
-            Step::Retired(_) => node.past_limit = true,
+            // Retired: past the limit; the event posted below ends the run.
+            Step::Port(_) | Step::Retired(_) => {}
             Step::Trap(trap) => {
                 let grid = self.profile.grid;
                 let node = &self.nodes[c];
@@ -281,14 +274,14 @@ impl Simulation {
         if !self.started {
             self.started = true;
             for c in 0..self.nodes.len() {
-                if let Outcome::Stop(e) = self.resume(c, obs) {
+                if let Outcome::Stop(e) = self.resume(c) {
                     return Err(*e);
                 }
             }
         }
         let ncores = self.nodes.len() as u32;
         let mut handled: u32 = 0;
-        while let Some((t, target)) = self.pop() {
+        while let Some((t, target)) = self.queue.pop() {
             handled = handled.wrapping_add(1);
             if handled % 4096 == 0 && self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                 self.post(t, target);
@@ -345,11 +338,11 @@ impl Simulation {
         match req {
             PortRequest::IoRead => {
                 let v = self.io_status(c);
-                self.complete(c, now, Some(v), obs)
+                self.complete(c, now, Some(v))
             }
             PortRequest::IoWrite(v) => {
                 self.nodes[c].io_written = v.get();
-                self.complete(c, now, None, obs)
+                self.complete(c, now, None)
             }
             PortRequest::Read { ports, .. } => {
                 if let Some((port, from)) = self.find_writer(c, ports) {
@@ -473,8 +466,8 @@ impl Simulation {
         let from = Endpoint::Core(CoreId(w as u16), p);
         self.deliver(from, r, p, value, start, done, obs);
         self.finish_write(w);
-        match self.resume(w, obs) {
-            Outcome::Done => self.resume(r, obs),
+        match self.resume(w) {
+            Outcome::Done => self.resume(r),
             stop => stop,
         }
     }
@@ -522,10 +515,7 @@ impl Simulation {
                 if let DeviceKind::Sink { interval } = dev.setup.kind {
                     dev.free_at = start + interval;
                 }
-                let to = Endpoint::Device(d);
-                self.fingerprint.transfer(done, from_end, to, value);
-                self.transfers += 1;
-                obs.on_event(&SimEvent::Transfer { start, done, from: from_end, to, value });
+                self.record(from_end, Endpoint::Device(d), value, start, done, obs);
             } else {
                 self.deliver(from_end, r, p, value, start, done, obs);
                 to_resume[resumes] = r;
@@ -536,7 +526,7 @@ impl Simulation {
             self.finish_write(from_code as usize);
         }
         for &c in &to_resume[..resumes] {
-            if let Outcome::Stop(e) = self.resume(c, obs) {
+            if let Outcome::Stop(e) = self.resume(c) {
                 return Outcome::Stop(e);
             }
         }
@@ -555,7 +545,12 @@ impl Simulation {
             Some(op) => node.counts[op.code() as usize] += 1,
             None => node.port_fetches += 1,
         }
-        let to = Endpoint::Core(CoreId(r as u16), p);
+        self.record(from, Endpoint::Core(CoreId(r as u16), p), value, start, done, obs);
+    }
+
+    /// Count a moved word, mix it into the fingerprint and tell the observer.
+    #[inline(always)]
+    fn record<O: Observer>(&mut self, from: Endpoint, to: Endpoint, value: Word, start: Picos, done: Picos, obs: &mut O) {
         self.fingerprint.transfer(done, from, to, value);
         self.transfers += 1;
         obs.on_event(&SimEvent::Transfer { start, done, from, to, value });
@@ -580,7 +575,7 @@ impl Simulation {
     }
 
     /// Finish an io access of `c` that needs no partner.
-    fn complete<O: Observer>(&mut self, c: usize, start: Picos, read: Option<Word>, obs: &mut O) -> Outcome {
+    fn complete(&mut self, c: usize, start: Picos, read: Option<Word>) -> Outcome {
         let done = start + Picos(self.profile.classes.memory.ps);
         let node = &mut self.nodes[c];
         node.wait = None;
@@ -592,7 +587,7 @@ impl Simulation {
         if let Some(op) = op {
             node.counts[op.code() as usize] += 1;
         }
-        self.resume(c, obs)
+        self.resume(c)
     }
 
     /// The io register of `c` as read now (ISA.md §1.3): for each port with a
