@@ -23,7 +23,7 @@ use crate::error::ScenarioError;
 use crate::gray::Gray;
 use crate::reference::{self, Cost};
 use crate::synthetic;
-use s40_engine::{ChipReport, NoObserver, Observer, SimError};
+use s40_engine::{ChipReport, NoObserver, Observer, SimError, Simulation};
 use s40_mapping::{load_placement, LoadedRun, ProgramSource};
 use s40_reports::group;
 use serde::Deserialize;
@@ -178,8 +178,6 @@ pub struct StereoScenario {
     pub camera_fps: Option<f64>,
     /// Steps of one cost sequence, fewest and most (see [`cost_steps`]).
     pub cost_steps: Option<(u64, u64)>,
-    /// Stops the run when set (Ctrl-C); see [`s40_engine::Simulation::set_interrupt`].
-    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     /// Obstacle avoidance, for scenarios of kind `oa`.
     pub oa: Option<OaParams>,
 }
@@ -282,7 +280,7 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
     let ptext = configure(&s.placement, &ptext, s.cost, (&left, &right), s.camera_fps, oa)?;
     let run = load_placement(&s.placement, &ptext, files)?;
     let cost_steps = cost_steps(s.cost, files);
-    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, placement: s.placement.clone(), paper: s.paper, camera_fps: s.camera_fps, cost_steps, interrupt: None, oa })
+    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, placement: s.placement.clone(), paper: s.paper, camera_fps: s.camera_fps, cost_steps, oa })
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
@@ -370,18 +368,20 @@ fn configure(file: &str, text: &str, cost: Cost, (left, right): (&Gray, &Gray), 
 }
 
 impl StereoScenario {
-    /// The chip, built and checked (what [`StereoScenario::run`] runs); a
-    /// caller can build first to refuse bad settings before writing output.
-    pub fn build(&self) -> Result<s40_engine::Simulation, ScenarioError> {
+    /// The chip, built and checked. A caller that writes output builds first
+    /// (so bad settings are refused before anything is written) and runs it
+    /// with [`StereoScenario::run_on`].
+    pub fn build(&self) -> Result<Simulation, ScenarioError> {
         self.run.builder.clone().build().map_err(|error| ScenarioError::Build { file: self.placement.clone(), error })
     }
 
-    /// Run one frame.
+    /// Build the chip and run one frame.
     pub fn run<O: Observer>(&self, obs: &mut O) -> Result<StereoResult, ScenarioError> {
-        let mut sim = self.build()?;
-        if let Some(flag) = &self.interrupt {
-            sim.set_interrupt(flag.clone());
-        }
+        Ok(self.run_on(self.build()?, obs))
+    }
+
+    /// Run one frame on `sim`, a chip from [`StereoScenario::build`].
+    pub fn run_on<O: Observer>(&self, mut sim: Simulation, obs: &mut O) -> StereoResult {
         let result = sim.run(obs);
         let report = sim.report();
         let (w, h) = (self.left.width, self.left.height);
@@ -400,7 +400,7 @@ impl StereoScenario {
             Some(_) => (Gray::new(w, h), Some(words.clone())),
             None => (reference::depth(&words.iter().map(|&v| v as u8).collect::<Vec<_>>(), w, h), None),
         };
-        Ok(StereoResult { report, depth, mismatches, outputs: words.len(), stop, oa_values })
+        StereoResult { report, depth, mismatches, outputs: words.len(), stop, oa_values }
     }
 
     /// Run one frame without observing events.

@@ -291,30 +291,28 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
 
 fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o: &RunOpts) -> Result<()> {
     let mut sc = stereo::load(name, text, base, o.data.as_deref(), files)?;
-    sc.interrupt = Some(interrupt_flag());
     if let Some(p) = &o.profile {
         sc.run.builder = sc.run.builder.clone().with_profile(load_profile(p)?);
     }
     if let Some(n) = o.step_limit {
         sc.run.builder = sc.run.builder.clone().step_limit(n);
     }
-    if o.report.is_some() {
-        sc.build()?;
-    }
+    // Built before any report file exists, so a refused setting writes nothing.
+    let mut sim = sc.build()?;
+    sim.set_interrupt(interrupt_flag());
+    let step = sim.profile().step_ps;
     tracing::info!(target: "s40::run", file = %name, "stereo frame start");
     let mut util = None;
     let r = match &o.report {
         Some(dir) => {
-            let grid = sc.run.builder.profile().grid;
-            let step = sc.run.builder.profile().step_ps;
-            let obs = start_report_obs(dir, o, step, core_names(grid, &sc.run.roles))?;
+            let obs = start_report_obs(dir, o, step, core_names(sim.grid(), &sc.run.roles))?;
             let mut obs = (Progress::new(step), obs);
-            let r = sc.run(&mut obs)?;
+            let r = sc.run_on(sim, &mut obs);
             util = Some(finish_report_obs(dir, obs.1)?);
             r
         }
-        None if o.verbose >= 3 => sc.run(&mut TraceEvents)?,
-        None => sc.run(&mut (Progress::new(sc.run.builder.profile().step_ps), NoObserver))?,
+        None if o.verbose >= 3 => sc.run_on(sim, &mut TraceEvents),
+        None => sc.run_on(sim, &mut (Progress::new(step), NoObserver)),
     };
     set_time(r.report.end_ps);
     tracing::info!(target: "s40::run", steps = r.report.steps, "stereo frame end");
