@@ -117,7 +117,7 @@ fn slot(k: usize, n: usize) -> (SegmentValue<usize>, SegmentValue<usize>) {
 }
 
 /// A slot's label at its centre, none at the edges.
-fn centre_label(v: &SegmentValue<usize>, label: impl Fn(usize) -> usize) -> String {
+fn centre_label<T: ToString>(v: &SegmentValue<usize>, label: impl Fn(usize) -> T) -> String {
     match v {
         SegmentValue::CenterOf(k) => label(*k).to_string(),
         _ => String::new(),
@@ -159,6 +159,14 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
     draw_legend(&side, legend)
 }
 
+/// A chart builder on `area` with `caption` on top, sized to fit.
+fn captioned<'a, DB: DrawingBackend>(area: &'a DrawingArea<DB, Shift>, caption: &str) -> Result<ChartBuilder<'a, 'static, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let pt = crate::heatmap::caption_size(area, caption, 30)?;
+    let mut b = ChartBuilder::on(area);
+    b.caption(caption, ("sans-serif", pt)).margin(15);
+    Ok(b)
+}
+
 /// A chart area and its legend column.
 type Split<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
 
@@ -196,20 +204,14 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     let names: Vec<String> = groups.keys().cloned().collect();
     let gmax = groups.values().cloned().fold(0.0, f64::max).max(1e-9) * 1.15;
     let caption = format!("{title}: {:.2} mW in all ({:.1}% of max)", r.power_mw, r.power_pct_of_max);
-    let pt = crate::heatmap::caption_size(&top, &caption, 30)?;
-    let mut chart = ChartBuilder::on(&top)
-        .caption(&caption, ("sans-serif", pt))
-        .margin(15)
+    let mut chart = captioned(&top, &caption)?
         .x_label_area_size(35)
         .y_label_area_size(55)
         .build_cartesian_2d(slots(names.len()), 0f64..gmax)?;
     chart
         .configure_mesh()
         .y_desc("mW by role")
-        .x_label_formatter(&|x| match x {
-            SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
-            _ => String::new(),
-        })
+        .x_label_formatter(&|x| centre_label(x, |i| names.get(i).cloned().unwrap_or_default()))
         .label_style(("sans-serif", 13))
         .draw()?;
     chart.draw_series(names.iter().enumerate().map(|(i, n)| {
@@ -312,10 +314,7 @@ fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str
         // The tile map, like the paper's Figure 13: 4 bands x 12 stripes, black (no white pixels) to red (the most).
         let max = t.iter().copied().max().unwrap_or(0).max(1) as f64;
         let caption = format!("{title}: white pixels per tile");
-        let pt = crate::heatmap::caption_size(&top, &caption, 30)?;
-        let mut chart = ChartBuilder::on(&top)
-            .caption(&caption, ("sans-serif", pt))
-            .margin(15)
+        let mut chart = captioned(&top, &caption)?
             .x_label_area_size(30)
             .y_label_area_size(50)
             .build_cartesian_2d(slots(12), slots(4))?;
@@ -338,10 +337,7 @@ fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str
     // The stripe histogram, like Figure 11, the winner in yellow.
     let max = totals.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
     let caption = format!("{title}: white pixels per stripe; winner stripe {}", winner + 1);
-    let pt = crate::heatmap::caption_size(&bottom, &caption, 30)?;
-    let mut chart = ChartBuilder::on(&bottom)
-        .caption(&caption, ("sans-serif", pt))
-        .margin(15)
+    let mut chart = captioned(&bottom, &caption)?
         .x_label_area_size(35)
         .y_label_area_size(60)
         .build_cartesian_2d(slots(totals.len()), 0f64..max)?;
