@@ -6,6 +6,7 @@
 //! | [`summary`] | `summary.md` / `summary.json`: figures beside the paper's, per-core and per-role rows |
 //! | [`heatmap`] | `heatmap.png` / `.svg`: the grid coloured by activity, arrows by words moved |
 //! | [`plots`] | `utilisation`, `power`, `ports` (PNG and SVG): activity over time, mW by role and core, waits by port |
+//! | `text` | the bundled font, captions shrunk to fit |
 //! | [`trace`] | `trace.json`: Chrome/Perfetto trace of a window of the run, written as it runs |
 //! | [`vcd`] | `trace.vcd`: core states and the words they read, for GTKWave |
 //! | [`write`] | atomic file writes (temporary file, then rename) |
@@ -17,6 +18,7 @@
 pub mod heatmap;
 pub mod plots;
 pub mod summary;
+mod text;
 pub mod trace;
 pub mod vcd;
 pub mod write;

@@ -127,7 +127,7 @@ fn centre_label<T: ToString>(v: &SegmentValue<usize>, label: impl Fn(usize) -> T
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> DrawResult<DB> {
-    crate::heatmap::register_font();
+    crate::text::register_font();
     area.fill(&WHITE)?;
     let (w, used, act) = util;
     let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
@@ -161,7 +161,7 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
 
 /// A chart builder on `area` with `caption` on top, sized to fit.
 fn captioned<'a, DB: DrawingBackend>(area: &'a DrawingArea<DB, Shift>, caption: &str) -> Result<ChartBuilder<'a, 'static, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
-    let pt = crate::heatmap::caption_size(area, caption, 30)?;
+    let pt = crate::text::caption_size(area, caption, 30)?;
     let mut b = ChartBuilder::on(area);
     b.caption(caption, ("sans-serif", pt)).margin(15);
     Ok(b)
@@ -173,7 +173,7 @@ type Split<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
 /// The area under `caption`, split into the chart and a legend column to its
 /// right, so no legend covers what is drawn.
 fn titled_with_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, caption: &str) -> Result<Split<DB>, DrawingAreaErrorKind<DB::ErrorType>> {
-    let pt = crate::heatmap::caption_size(area, caption, 30)?;
+    let pt = crate::text::caption_size(area, caption, 30)?;
     let area = area.titled(caption, ("sans-serif", pt))?;
     Ok(area.split_horizontally(area.dim_in_pixel().0 as i32 - LEGEND_WIDTH))
 }
@@ -192,7 +192,7 @@ fn draw_legend<DB: DrawingBackend>(side: &DrawingArea<DB, Shift>, items: Vec<(St
 const LEGEND_WIDTH: i32 = 170;
 
 fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport, roles: &[CoreRole]) -> DrawResult<DB> {
-    crate::heatmap::register_font();
+    crate::text::register_font();
     area.fill(&WHITE)?;
     let (top, bottom) = area.split_vertically(area.dim_in_pixel().1 / 2);
     let secs = r.seconds.max(1e-18);
@@ -237,7 +237,7 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
 }
 
 fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport) -> DrawResult<DB> {
-    crate::heatmap::register_font();
+    crate::text::register_font();
     area.fill(&WHITE)?;
     let end = r.end_ps.max(1) as f64;
     let kinds: Vec<(String, bool)> = ["right", "down", "left", "up"].iter().flat_map(|p| [(p.to_string(), true), (p.to_string(), false)]).collect();
@@ -304,7 +304,7 @@ pub fn ports(title: &str, r: &ChipReport) -> Result<(Vec<u8>, String), String> {
 }
 
 fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, tiles: Option<&[u32]>, totals: &[u32], winner: usize) -> DrawResult<DB> {
-    crate::heatmap::register_font();
+    crate::text::register_font();
     area.fill(&WHITE)?;
     let (top, bottom) = match tiles {
         Some(_) => area.split_vertically(area.dim_in_pixel().1 * 45 / 100),
