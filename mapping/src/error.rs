@@ -11,7 +11,7 @@ pub enum MapError {
     #[error(transparent)]
     Key(#[from] s40_engine::json::KeyError),
     /// A program file that could not be read.
-    #[error("{file}: `{key}`: cannot read {path}: {source}")]
+    #[error("{file}: `{key}`: cannot read {path}: {error}")]
     Read {
         /// The run file.
         file: String,
@@ -19,14 +19,14 @@ pub enum MapError {
         key: String,
         /// The program path.
         path: String,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// A program that did not assemble (every error, one per line).
-    #[error("{0}")]
+    #[error(transparent)]
     Asm(#[from] s40_asm::AsmErrors),
     /// The profile was refused.
-    #[error("{0}")]
+    #[error(transparent)]
     Profile(#[from] s40_engine::ProfileError),
     /// The chip builder refused the result.
     #[error("{file}: {error}")]

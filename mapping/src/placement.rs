@@ -371,7 +371,7 @@ pub fn load_placement(file: &str, text: &str, files: &dyn ProgramSource) -> Resu
         return Err(MapError::Asm(s40_asm::AsmErrors(errors)));
     }
     roles.sort_by_key(|r| r.core);
-    Ok(LoadedRun { builder, roles, relays, links: link_info })
+    Ok(LoadedRun { file: file.to_string(), builder, roles, relays, links: link_info })
 }
 
 /// The placement as a map of the grid: role names in cells, relays as `~`.

@@ -16,7 +16,7 @@
 
 use crate::error::MapError;
 use s40_asm::{assemble, Symbols};
-use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, DeviceKind, DeviceSetup, Picos, Side, SourceMap};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, DeviceKind, DeviceSetup, Picos, Side, Simulation, SourceMap};
 use s40_isa::Word;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -103,6 +103,8 @@ pub struct RoleInfo {
 /// A loaded run: the chip, ready to build, and what it was made from.
 #[derive(Debug)]
 pub struct LoadedRun {
+    /// The run or placement file it came from (errors name it).
+    pub file: String,
     /// The builder, every program assembled.
     pub builder: ChipBuilder,
     /// Every programmed core, by core id.
@@ -111,6 +113,13 @@ pub struct LoadedRun {
     pub relays: Vec<crate::placement::Relay>,
     /// Resolved links (placements only).
     pub links: Vec<crate::placement::LinkInfo>,
+}
+
+impl LoadedRun {
+    /// Build the chip; a refusal names the file.
+    pub fn build(&self) -> Result<Simulation, MapError> {
+        self.builder.clone().build().map_err(|error| MapError::Build { file: self.file.clone(), error })
+    }
 }
 
 pub(crate) fn schema<T: for<'de> Deserialize<'de>>(file: &str, text: &str) -> Result<T, MapError> {
@@ -122,11 +131,11 @@ pub(crate) fn load_profile(file: &str, name: &str, files: &dyn ProgramSource) ->
     if ChipProfile::builtin_names().any(|n| n == name) {
         return Ok(ChipProfile::builtin(name)?);
     }
-    let text = files.read(name).map_err(|source| MapError::Read {
+    let text = files.read(name).map_err(|error| MapError::Read {
         file: file.to_string(),
         key: "profile".into(),
         path: name.to_string(),
-        source,
+        error,
     })?;
     Ok(ChipProfile::from_json(name, &text)?)
 }
@@ -144,11 +153,11 @@ pub(crate) fn assemble_role(
     ports: BTreeMap<String, u16>,
     files: &dyn ProgramSource,
 ) -> Result<(CoreSetup, RoleInfo), MapError> {
-    let src = files.read(program).map_err(|source| MapError::Read {
+    let src = files.read(program).map_err(|error| MapError::Read {
         file: file.to_string(),
         key: key.to_string(),
         path: program.to_string(),
-        source,
+        error,
     })?;
     let symbols = Symbols { constants: constants.clone(), ports };
     let p = assemble(program, &src, &symbols)?;
@@ -226,5 +235,5 @@ pub fn load_run(file: &str, text: &str, files: &dyn ProgramSource) -> Result<Loa
         let kind = device_kind(file, &format!("devices[{i}]"), &d.fields)?;
         builder = builder.device(DeviceSetup { name: d.name.clone(), core: CoreId(d.core), side: d.side, kind });
     }
-    Ok(LoadedRun { builder, roles, relays: vec![], links: vec![] })
+    Ok(LoadedRun { file: file.to_string(), builder, roles, relays: vec![], links: vec![] })
 }

@@ -19,14 +19,6 @@ pub enum ScenarioError {
         message: String,
     },
     /// The placement was refused.
-    #[error("{0}")]
+    #[error(transparent)]
     Map(#[from] s40_mapping::MapError),
-    /// The chip builder refused the placement.
-    #[error("{file}: {error}")]
-    Build {
-        /// The placement file.
-        file: String,
-        /// Why.
-        error: s40_engine::BuildError,
-    },
 }

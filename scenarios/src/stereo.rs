@@ -170,8 +170,6 @@ pub struct StereoScenario {
     pub reference: Option<(Gray, u8)>,
     /// The chip.
     pub run: LoadedRun,
-    /// The placement file, as the scenario names it.
-    pub placement: String,
     /// The paper's figures.
     pub paper: Paper,
     /// Camera frame rate limit, if any.
@@ -280,7 +278,7 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
     let ptext = configure(&s.placement, &ptext, s.cost, (&left, &right), s.camera_fps, oa)?;
     let run = load_placement(&s.placement, &ptext, files)?;
     let cost_steps = cost_steps(s.cost, files);
-    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, placement: s.placement.clone(), paper: s.paper, camera_fps: s.camera_fps, cost_steps, oa })
+    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps, oa })
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
@@ -372,7 +370,7 @@ impl StereoScenario {
     /// (so bad settings are refused before anything is written) and runs it
     /// with [`StereoScenario::run_on`].
     pub fn build(&self) -> Result<Simulation, ScenarioError> {
-        self.run.builder.clone().build().map_err(|error| ScenarioError::Build { file: self.placement.clone(), error })
+        Ok(self.run.build()?)
     }
 
     /// Build the chip and run one frame.

@@ -96,6 +96,23 @@ fn deadlock_and_step_limit_have_their_own_exit_codes() {
     assert!(out.contains("stopped: step limit"), "{out}");
 }
 
+/// An error from a library below (assembler, file read) is printed once, not
+/// once more as its own cause.
+#[test]
+fn nested_errors_print_once() {
+    let d = temp_dir("nested");
+    write(&d, "p.fs", ": main frob");
+    let f = write(&d, "r.json", &run_file(r#"{ "core": 0, "role": "x", "program": "p.fs" }"#, ""));
+    let (_, _, err) = s40(&["run", &f]);
+    assert_eq!(err.matches("unknown word `frob`").count(), 1, "{err}");
+    let f = write(&d, "r2.json", r#"{ "version": 1, "profile": "nope.json", "cores": [] }"#);
+    let (_, _, err) = s40(&["run", &f]);
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+    let scenario = format!("{}/scenarios/stereo/sad-synthetic-wta.json", env!("CARGO_MANIFEST_DIR"));
+    let (_, _, err) = s40(&["run", &scenario, "--step-limit", "999999999999"]);
+    assert_eq!(err.matches("is past what one run can simulate").count(), 1, "{err}");
+}
+
 /// A step limit past the run's horizon is refused in one line before any
 /// report file is written, for a stereo scenario and for a run file.
 #[test]

@@ -4,7 +4,7 @@
 use crate::support::Mem;
 use proptest::prelude::*;
 use s40_engine::NoObserver;
-use s40_mapping::{load_placement, LoadedRun, MapError};
+use s40_mapping::{load_placement, LoadedRun};
 
 fn repo_files() -> Mem {
     let root = env!("CARGO_MANIFEST_DIR");
@@ -66,9 +66,9 @@ fn moving_roles_keeps_the_output_and_relays_cost_steps() {
 /// The one-line refusal for `text`.
 fn refusal(text: &str, files: &Mem) -> String {
     match load_placement("p.json", text, files) {
-        Ok(run) => match run.builder.build() {
+        Ok(run) => match run.build() {
             Ok(_) => panic!("accepted"),
-            Err(e) => MapError::Build { file: "p.json".into(), error: e }.to_string(),
+            Err(e) => e.to_string(),
         },
         Err(e) => e.to_string(),
     }

@@ -249,7 +249,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     if let Some(n) = o.step_limit {
         loaded.builder = loaded.builder.step_limit(n);
     }
-    let mut sim = loaded.builder.build().map_err(|error| s40_mapping::MapError::Build { file: name.clone(), error })?;
+    let mut sim = loaded.build()?;
     sim.set_interrupt(interrupt_flag());
     tracing::info!(target: "s40::run", file = %name, profile = %sim.profile().name, "start");
     let mut util = None;
@@ -363,7 +363,7 @@ fn check(path: &Path) -> Result<()> {
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let loaded = load_any(&name, &read(path)?, &Files { base })?;
     let profile = loaded.builder.profile().clone();
-    loaded.builder.clone().build().map_err(|error| s40_mapping::MapError::Build { file: name.clone(), error })?;
+    loaded.build()?;
     let mut s = format!(
         "{name}: valid; {} roles, {} relays on profile {}\n\n",
         loaded.roles.len() - loaded.relays.len(),

@@ -81,7 +81,7 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
         return Ok(Some(record(&r.report, out)));
     }
     let loaded = load_any(rel, &text, &files)?;
-    let mut sim = loaded.builder.build().map_err(|error| s40_mapping::MapError::Build { file: rel.into(), error })?;
+    let mut sim = loaded.build()?;
     let f = sim.run(&mut NoObserver)?;
     let out = checksum(f.sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())));
     Ok(Some(record(&sim.report(), out)))
