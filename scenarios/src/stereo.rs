@@ -612,10 +612,7 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "scenario  {} ({file})", s.name);
     let _ = writeln!(o, "frame     {w}x{h}, 16 disparities, 3x3 window, {}, profile {}", s.cost.name(), r.report.profile);
-    let status = match &r.stop {
-        None => "finished".to_string(),
-        Some(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("")),
-    };
+    let status = status(r);
     let _ = writeln!(o, "run       {status}; {} cores programmed, {} words moved", s.run.roles.len(), group(r.report.transfers));
     let _ = writeln!(
         o,
@@ -635,10 +632,7 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
         let _ = writeln!(o, "interior  {} of {} pixels differ from the shared reference map", group(d as u64), group(n as u64));
     }
     let _ = writeln!(o);
-    let _ = writeln!(o, "{:<28} {:>14} {:>14}", "", "s40", "paper");
-    for row in figure_rows(s, r) {
-        let _ = writeln!(o, "{:<28} {:>14} {:>14}", row.name, row.ours, row.paper.unwrap_or_else(|| "-".into()));
-    }
+    o += &table(figure_rows(s, r));
     let _ = writeln!(o, "\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.");
     o
 }
@@ -656,10 +650,7 @@ fn oa_summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
         oa.near,
         if oa.tiles { "4x12 tiles" } else { "winner only" }
     );
-    let status = match &r.stop {
-        None => "finished".to_string(),
-        Some(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("")),
-    };
+    let status = status(r);
     let _ = writeln!(o, "run       {status}; {} cores programmed", s.run.roles.len());
     let values = r.oa_values.clone().unwrap_or_default();
     let want = if oa.tiles { 49 } else { 1 };
@@ -682,9 +673,24 @@ fn oa_summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
             let _ = writeln!(o, "host      ignoring the top band: stripe {} of 12, heading {:+.3} ({:+.1}/12)", k + 1, hd, hd * 12.0);
         }
     }
-    let _ = writeln!(o, "\n{:<28} {:>14} {:>14}", "", "s40", "paper");
-    for row in oa_rows(s, r) {
-        let _ = writeln!(o, "{:<28} {:>14} {:>14}", row.name, row.ours, row.paper.unwrap_or_else(|| "-".into()));
+    let _ = writeln!(o);
+    o += &table(oa_rows(s, r));
+    o
+}
+
+/// "finished", or "stopped: " and the first line of why.
+fn status(r: &StereoResult) -> String {
+    match &r.stop {
+        None => "finished".to_string(),
+        Some(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("")),
+    }
+}
+
+/// The figures beside the paper's, one row a line under an `s40 paper` head.
+fn table(rows: Vec<s40_reports::FigureRow>) -> String {
+    let mut o = format!("{:<28} {:>14} {:>14}\n", "", "s40", "paper");
+    for row in rows {
+        o += &format!("{:<28} {:>14} {:>14}\n", row.name, row.ours, row.paper.unwrap_or_else(|| "-".into()));
     }
     o
 }
