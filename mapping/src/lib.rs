@@ -24,7 +24,7 @@ pub mod runfile;
 
 pub use error::MapError;
 pub use placement::{grid_map, load_placement, LinkInfo, Relay};
-pub use runfile::{load_run, LoadedRun, ProgramSource, RoleInfo};
+pub use runfile::{load_run, Folder, LoadedRun, ProgramSource, RoleInfo};
 
 /// Load a run file or a placement: a JSON object with `roles` is a placement.
 pub fn load_any(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {

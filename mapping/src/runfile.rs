@@ -87,6 +87,20 @@ pub trait ProgramSource {
     fn read(&self, path: &str) -> std::io::Result<String>;
 }
 
+/// Files read from a folder: paths in run files, placements and scenarios
+/// are relative to the file that names them.
+#[derive(Clone, Debug)]
+pub struct Folder {
+    /// The folder.
+    pub base: std::path::PathBuf,
+}
+
+impl ProgramSource for Folder {
+    fn read(&self, path: &str) -> std::io::Result<String> {
+        std::fs::read_to_string(self.base.join(path))
+    }
+}
+
 /// One programmed core, for summaries.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RoleInfo {

@@ -5,18 +5,9 @@
 //! `cargo bench -p s40-scenarios`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use s40_mapping::ProgramSource;
+use s40_mapping::Folder;
 use s40_scenarios::stereo;
-use std::path::{Path, PathBuf};
-
-/// Files relative to the scenario folder.
-struct Disk(PathBuf);
-
-impl ProgramSource for Disk {
-    fn read(&self, path: &str) -> std::io::Result<String> {
-        std::fs::read_to_string(self.0.join(path))
-    }
-}
+use std::path::Path;
 
 fn frame(c: &mut Criterion) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("stereo");
@@ -24,7 +15,7 @@ fn frame(c: &mut Criterion) {
     g.sample_size(10).measurement_time(std::time::Duration::from_secs(40));
     for name in ["sad-synthetic-wta.json", "sad-synthetic.json"] {
         let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let sc = stereo::load(name, &text, &dir, None, &Disk(dir.clone())).unwrap_or_else(|e| panic!("{e}"));
+        let sc = stereo::load(name, &text, &dir, None, &Folder { base: dir.clone() }).unwrap_or_else(|e| panic!("{e}"));
         g.bench_function(name.trim_end_matches(".json"), |b| b.iter(|| sc.run_plain().map(|r| r.report.steps).unwrap_or(0)));
     }
     g.finish();

@@ -10,7 +10,7 @@ use s40_engine::{ChipProfile, NoObserver, Observer, Picos, SimError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use s40_isa::{Opcode, PortSet, Word};
-use s40_mapping::{grid_map, load_any, ProgramSource};
+use s40_mapping::{grid_map, load_any, Folder, ProgramSource};
 use s40_reports::plots::Utilisation;
 use s40_scenarios::stereo;
 use std::io::Write;
@@ -27,19 +27,6 @@ impl std::fmt::Display for OutputError {
 }
 
 impl std::error::Error for OutputError {}
-
-/// Reads program files relative to the run file's folder.
-#[derive(Debug)]
-pub struct Files {
-    /// The folder.
-    pub base: PathBuf,
-}
-
-impl ProgramSource for Files {
-    fn read(&self, path: &str) -> std::io::Result<String> {
-        std::fs::read_to_string(self.base.join(path))
-    }
-}
 
 fn out(text: &str) -> Result<()> {
     let mut o = std::io::stdout().lock();
@@ -234,7 +221,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let (name, text, files, base): (String, String, Box<dyn ProgramSource>, PathBuf) = match file {
         Some(path) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-            (path.display().to_string(), read(path)?, Box::new(Files { base: base.clone() }), base)
+            (path.display().to_string(), read(path)?, Box::new(Folder { base: base.clone() }), base)
         }
         None if demo => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded), PathBuf::new()),
         None => (DEFAULT_NAME.to_string(), DEFAULT_SCENARIO.to_string(), Box::new(Embedded), PathBuf::new()),
@@ -361,7 +348,7 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
 fn check(path: &Path) -> Result<()> {
     let name = path.display().to_string();
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let loaded = load_any(&name, &read(path)?, &Files { base })?;
+    let loaded = load_any(&name, &read(path)?, &Folder { base })?;
     let profile = loaded.builder.profile().clone();
     loaded.build()?;
     let mut s = format!(

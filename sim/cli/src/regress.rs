@@ -6,10 +6,9 @@
 //! `s40 regress --bless`. Scenarios that need `../shared/data` are skipped,
 //! with a printed reason, when it is absent.
 
-use crate::commands::Files;
 use anyhow::{bail, Context, Result};
 use s40_engine::{ChipReport, NoObserver};
-use s40_mapping::load_any;
+use s40_mapping::{load_any, Folder};
 use s40_scenarios::stereo;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -57,7 +56,7 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
     let path = root.join(rel);
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let files = Files { base: base.clone() };
+    let files = Folder { base: base.clone() };
     if stereo::is_stereo(&text) {
         let sc = match stereo::load(rel, &text, &base, None, &files) {
             Ok(sc) => sc,
