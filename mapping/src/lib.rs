@@ -5,6 +5,7 @@
 //! | --- | --- |
 //! | [`runfile`] | the run file (`s40 run FILE`): cores, programs, devices listed directly |
 //! | [`placement`] | placement files: roles, symbolic links, devices, relay routing, the grid map |
+//! | [`files`] | bounded reads of input files (regular files, at most 64 MiB) |
 //! | [`error`] | [`MapError`]: every refusal names its file and key path |
 //!
 //! ```text
@@ -19,6 +20,7 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod error;
+pub mod files;
 pub mod placement;
 pub mod runfile;
 
@@ -26,14 +28,40 @@ pub use error::MapError;
 pub use placement::{grid_map, load_placement, LinkInfo, Relay};
 pub use runfile::{load_run, Folder, LoadedRun, ProgramSource, RoleInfo};
 
+/// What a JSON input file is, by its top-level keys.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileKind {
+    /// A scenario (it has `kind`); the scenario loader checks which.
+    Scenario,
+    /// A placement (it has `roles`).
+    Placement,
+    /// A run file (anything else; its schema says what is missing).
+    Run,
+}
+
+/// Tell a scenario, a placement and a run file apart. A file that is not a
+/// JSON object is refused here, with the line and column of the syntax
+/// error, before any schema is tried.
+pub fn file_kind(file: &str, text: &str) -> Result<FileKind, MapError> {
+    let o = s40_engine::json::object(file, text)?;
+    Ok(if o.contains_key("kind") {
+        FileKind::Scenario
+    } else if o.contains_key("roles") {
+        FileKind::Placement
+    } else {
+        FileKind::Run
+    })
+}
+
 /// Load a run file or a placement: a JSON object with `roles` is a placement.
 pub fn load_any(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
-    let is_placement = serde_json::from_str::<serde_json::Value>(text)
-        .map(|v| v.get("roles").is_some())
-        .unwrap_or(false);
-    if is_placement {
-        load_placement(file, text, files)
-    } else {
-        load_run(file, text, files)
+    match file_kind(file, text)? {
+        FileKind::Placement => load_placement(file, text, files),
+        FileKind::Run => load_run(file, text, files),
+        FileKind::Scenario => Err(MapError::Key(s40_engine::json::KeyError::new(
+            file,
+            "kind",
+            "this is a scenario; `s40 run` runs it (as a placement or run file it has no `roles` or `cores`)",
+        ))),
     }
 }

@@ -391,11 +391,7 @@ pub fn grid_map(profile: &ChipProfile, run: &LoadedRun) -> String {
             let Some(id) = grid.at(x, y) else { continue };
             let cell = match run.roles.iter().find(|r| r.core == id) {
                 Some(_) if run.relays.iter().any(|rel| rel.core == id) => format!("~{id}"),
-                Some(r) => {
-                    let mut n = r.role.clone();
-                    n.truncate(width - 2);
-                    n
-                }
+                Some(r) => r.role.chars().take(width - 2).collect(),
                 None => ".".into(),
             };
             s.push_str(&format!("{cell:<width$}"));

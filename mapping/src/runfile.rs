@@ -97,7 +97,7 @@ pub struct Folder {
 
 impl ProgramSource for Folder {
     fn read(&self, path: &str) -> std::io::Result<String> {
-        std::fs::read_to_string(self.base.join(path))
+        crate::files::read_text(&self.base.join(path))
     }
 }
 
@@ -189,9 +189,14 @@ pub(crate) fn assemble_role(
 pub(crate) fn device_kind(file: &str, key: &str, d: &DeviceFields) -> Result<DeviceKind, MapError> {
     let invalid = |k: String, message: String| MapError::Key(s40_engine::json::KeyError::new(file, k, message));
     let bits = d.bits_per_word.unwrap_or(18);
+    if !(1..=1024).contains(&bits) {
+        return Err(invalid(format!("{key}.bits-per-word"), format!("{bits}: a word takes 1 to 1024 bits on the wire")));
+    }
+    // A rate too slow for the u64 ps clock saturates: the source gives its
+    // first word, then none within any run (the engine's sums saturate too).
     let interval = match d.rate_bps {
         None => Picos::ZERO,
-        Some(r) if r > 0.0 && r.is_finite() => Picos((bits as f64 / r * 1e12).round() as u64),
+        Some(r) if r > 0.0 && r.is_finite() => Picos((bits as f64 / r * 1e12).round().min(u64::MAX as f64) as u64),
         Some(r) => return Err(invalid(format!("{key}.rate-bps"), format!("{r} is not a positive rate"))),
     };
     Ok(match d.kind {

@@ -1,9 +1,10 @@
 //! [`Gray`]: an 8-bit grey image, read from PGM or PNG and written as both.
 //!
-//! Colour PNGs are turned grey with ITU-R 601 luma, L = (299 R + 587 G +
-//! 114 B) / 1000 rounded down, the conversion the shared Tsukuba PGMs were
-//! made with (Pillow's `convert('L')`), so a PNG and its PGM give the same
-//! pixels.
+//! Colour PNGs are turned grey with ITU-R 601 luma in Pillow's fixed point,
+//! L = (19595 R + 38470 G + 7471 B + 2^15) >> 16 (`convert('L')`), the
+//! conversion the shared Tsukuba and Adirondack PGMs were made with, so a PNG
+//! and its PGM give the same pixels (every pixel of both pairs, checked
+//! against the files when `../shared/data` is present).
 
 use crate::error::ScenarioError;
 use std::path::Path;
@@ -33,7 +34,7 @@ impl Gray {
     /// Read a PGM or PNG file.
     pub fn read(path: &Path) -> Result<Gray, ScenarioError> {
         let err = |message: String| ScenarioError::Image { path: path.display().to_string(), message };
-        let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
+        let bytes = s40_mapping::files::read_bytes(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let img = image::load_from_memory(&bytes).map_err(|e| err(format!("not a PGM or PNG image: {e}")))?;
         let (width, height) = (img.width() as usize, img.height() as usize);
         let pixels = match img {
@@ -41,7 +42,7 @@ impl Gray {
             other => other
                 .to_rgb8()
                 .pixels()
-                .map(|p| ((299 * p[0] as u32 + 587 * p[1] as u32 + 114 * p[2] as u32) / 1000) as u8)
+                .map(|p| luma(p[0], p[1], p[2]))
                 .collect(),
         };
         Ok(Gray { width, height, pixels })
@@ -62,5 +63,24 @@ impl Gray {
             let _ = img.write_to(&mut out, image::ImageFormat::Png);
         }
         out.into_inner()
+    }
+}
+
+/// ITU-R 601 luma as Pillow computes it (`ImagingConvert`, `L24 >> 16`).
+pub fn luma(r: u8, g: u8, b: u8) -> u8 {
+    ((19595 * r as u32 + 38470 * g as u32 + 7471 * b as u32 + 0x8000) >> 16) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn luma_matches_pillow() {
+        // Values Pillow's convert('L') gives for these RGB pixels.
+        assert_eq!(super::luma(255, 255, 255), 255);
+        assert_eq!(super::luma(0, 0, 0), 0);
+        assert_eq!(super::luma(255, 0, 0), 76);
+        assert_eq!(super::luma(0, 255, 0), 150);
+        assert_eq!(super::luma(0, 0, 255), 29);
+        assert_eq!(super::luma(10, 20, 30), 18);
     }
 }

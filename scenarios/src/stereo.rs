@@ -202,25 +202,32 @@ fn invalid(file: &str, key: &str, message: String) -> ScenarioError {
     ScenarioError::Key(s40_engine::json::KeyError::new(file, key, message))
 }
 
-/// True when `text` is a stereo or obstacle-avoidance scenario file.
-pub fn is_stereo(text: &str) -> bool {
-    let kind = serde_json::from_str::<Value>(text).ok().and_then(|v| v.get("kind").cloned());
-    kind == Some(Value::from("stereo")) || kind == Some(Value::from("oa"))
-}
-
 /// Load scenario `file` (text `text`); images are read from disk relative to
 /// `base` (or `data_dir` for file inputs), programs and the placement through
 /// `files`.
 pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files: &dyn ProgramSource) -> Result<StereoScenario, ScenarioError> {
+    // The kind first: the schema's complaints only make sense for a known one.
+    match s40_engine::json::object(file, text)?.get("kind") {
+        Some(Value::String(k)) if k == "stereo" || k == "oa" => {}
+        Some(other) => return Err(invalid(file, "kind", format!("{other} is not a scenario kind (\"stereo\" and \"oa\" are)"))),
+        None => return Err(invalid(file, "kind", "missing: a scenario says its kind (\"stereo\" or \"oa\")".into())),
+    }
     let s: ScenarioFile = s40_engine::json::parse(file, text)?;
     if s.version != 1 {
         return Err(invalid(file, "version", format!("version {} is not supported (1 is)", s.version)));
     }
     let oa = match s.kind.as_str() {
-        "stereo" => None,
         "oa" => Some(s.oa.unwrap_or_default()),
-        other => return Err(invalid(file, "kind", format!("`{other}` is not a scenario kind (stereo and oa are)"))),
+        _ => None,
     };
+    if let Some(fps) = s.camera_fps {
+        if !(fps > 0.0 && fps <= 1e6) {
+            return Err(invalid(file, "camera-fps", format!("{fps}: a camera rate is above 0 and at most 1,000,000 frames a second")));
+        }
+    }
+    if let Input::Files { scale: 0, .. } = &s.input {
+        return Err(invalid(file, "input.files.scale", "0: the ground truth's scale is 1 or more (disparity x scale)".into()));
+    }
     let (left, right, truth, mask, reference) = match &s.input {
         Input::Synthetic { width, height, scene } => {
             if *width > 4096 || *height > 4096 {

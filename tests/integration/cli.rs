@@ -172,7 +172,7 @@ fn regress_fails_on_a_changed_step_count_and_passes_after_bless() {
     let text = std::fs::read_to_string(&sq).unwrap().replace("drop drop a", "drop drop dup drop a");
     std::fs::write(&sq, text).unwrap();
     let (code, out, err) = s40(&["regress", "--root", &dir, "--only", "demo"]);
-    assert_eq!(code, 2, "{out}{err}");
+    assert_eq!(code, 6, "a change has its own exit code: {out}{err}");
     assert!(out.contains("scenarios/demo/run.json") && out.contains("steps"), "{out}");
     assert!(err.contains("expectation(s) changed"), "{err}");
     let (code, _, _) = s40(&["regress", "--root", &dir, "--only", "demo", "--bless"]);

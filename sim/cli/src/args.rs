@@ -80,6 +80,10 @@ pub enum Command {
         /// Print only the words, one hex word a line (what `s40 disasm` reads).
         #[arg(long)]
         words: bool,
+        /// Put a `.` before every `+` or `+*` that follows an opcode changing
+        /// S or T in the same word (the F18A timing hazard; warned about otherwise).
+        #[arg(long)]
+        fix_hazards: bool,
     },
     /// Disassemble hex words (whitespace-separated) into source the assembler reads back.
     Disasm {

@@ -5,18 +5,19 @@ use crate::embedded::{Embedded, DEFAULT_NAME, DEFAULT_SCENARIO, DEMO_NAME, DEMO_
 use crate::logging::{set_time, TraceEvents};
 use crate::summary;
 use anyhow::{bail, Context, Result};
-use s40_asm::{assemble, disassemble, Symbols};
-use s40_engine::{ChipProfile, NoObserver, Observer, Picos, SimError};
+use s40_asm::{assemble_with, disassemble, parse_number, AsmOptions, Symbols};
+use s40_engine::{ChipProfile, DeviceKind, NoObserver, Observer, Picos, SimError};
+use s40_isa::{Opcode, PortSet, Word};
+use s40_mapping::{file_kind, grid_map, load_any, FileKind, Folder, ProgramSource};
+use s40_reports::plots::Utilisation;
+use s40_reports::write::{ReportDir, TempFile};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use s40_isa::{Opcode, PortSet, Word};
-use s40_mapping::{grid_map, load_any, Folder, ProgramSource};
-use s40_reports::plots::Utilisation;
 use s40_scenarios::stereo;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Writing to stdout failed (exit code 1, not bad input).
+/// Writing output (stdout or a report file) failed: exit code 1, not bad input.
 #[derive(Debug)]
 pub struct OutputError(pub std::io::Error);
 
@@ -28,9 +29,24 @@ impl std::fmt::Display for OutputError {
 
 impl std::error::Error for OutputError {}
 
-fn out(text: &str) -> Result<()> {
+/// The output differs from what it must be (the reference, a golden):
+/// exit code 6.
+#[derive(Debug)]
+pub struct Mismatch(pub String);
+
+impl std::fmt::Display for Mismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Mismatch {}
+
+/// Print `text` on stdout; a failed write (a full disk, a closed pipe) is an
+/// [`OutputError`], never a panic.
+pub fn out(text: &str) -> Result<()> {
     let mut o = std::io::stdout().lock();
-    o.write_all(text.as_bytes()).and_then(|_| o.flush()).map_err(|e| OutputError(e).into())
+    o.write_all(text.as_bytes()).and_then(|_| o.flush()).map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("stdout: {e}"))).into())
 }
 
 /// Run the parsed command.
@@ -40,7 +56,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, report, trace: (trace_from, trace_to) };
             run(file.as_deref(), demo, &opts)
         }
-        Command::Asm { file, constants, ports, words } => asm(&file, &constants, &ports, words),
+        Command::Asm { file, constants, ports, words, fix_hazards } => asm(&file, &constants, &ports, words, fix_hazards),
         Command::Disasm { file } => disasm(&file),
         Command::Check { file } => check(&file),
         Command::Regress { bless, root, only } => crate::regress::regress(&root, bless, only.as_deref()),
@@ -49,7 +65,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
 }
 
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+    s40_mapping::files::read_text(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
 /// Options of `s40 run`.
@@ -64,22 +80,10 @@ struct RunOpts {
     trace: (u64, u64),
 }
 
-/// The trace writer for a report directory: streams into a temporary file
-/// that [`finish_trace`] renames.
+/// The trace writers of a report folder, streaming into temporary files
+/// that [`finish_report_obs`] renames (and that vanish if the run fails).
 type Trace = s40_reports::trace::ChromeTrace<std::io::BufWriter<std::fs::File>>;
-
-fn start_trace(dir: &Path, o: &RunOpts, step_ps: u64, names: Vec<String>) -> Result<Trace> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let f = std::fs::File::create(dir.join(".trace.json.tmp")).map_err(OutputError)?;
-    let (a, b) = o.trace;
-    Ok(s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(f), Picos(a * step_ps), Picos(b * step_ps), &names))
-}
-
-fn finish_trace(dir: &Path, t: Trace) -> Result<()> {
-    t.finish().map_err(OutputError)?;
-    std::fs::rename(dir.join(".trace.json.tmp"), dir.join("trace.json")).map_err(OutputError)?;
-    Ok(())
-}
+type Vcd = s40_reports::vcd::Vcd<std::io::BufWriter<std::fs::File>>;
 
 fn core_names(grid: s40_engine::Grid, roles: &[s40_mapping::RoleInfo]) -> Vec<String> {
     grid.ids()
@@ -90,7 +94,9 @@ fn core_names(grid: s40_engine::Grid, roles: &[s40_mapping::RoleInfo]) -> Vec<St
         .collect()
 }
 
-/// Set when Ctrl-C is pressed; the handler is installed on first use.
+/// Set on Ctrl-C (SIGINT), SIGTERM or SIGHUP; the handler is installed on
+/// first use. The engine looks at it often enough to stop within
+/// milliseconds, whatever the cores are doing.
 fn interrupt_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
@@ -148,27 +154,37 @@ impl Drop for Progress {
 
 /// The report observers: Perfetto trace, VCD, utilisation bins.
 type ReportObs = (Trace, (Vcd, Utilisation));
-type Vcd = s40_reports::vcd::Vcd<std::io::BufWriter<std::fs::File>>;
 
-fn start_report_obs(dir: &Path, o: &RunOpts, step_ps: u64, names: Vec<String>) -> Result<ReportObs> {
-    let t = start_trace(dir, o, step_ps, names.clone())?;
-    let f = std::fs::File::create(dir.join(".trace.vcd.tmp")).map_err(OutputError)?;
-    let (a, b) = o.trace;
-    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(f), Picos(a * step_ps), Picos(b * step_ps), &names);
-    Ok((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))))
+/// The files the trace observers stream into.
+#[derive(Debug)]
+struct Streams {
+    json: TempFile,
+    vcd: TempFile,
 }
 
-fn finish_report_obs(dir: &Path, obs: ReportObs) -> Result<Utilisation> {
+fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, names: Vec<String>) -> Result<(ReportObs, Streams)> {
+    let json = dir.temp("trace.json").map_err(OutputError)?;
+    let vcd = dir.temp("trace.vcd").map_err(OutputError)?;
+    let (a, b) = o.trace;
+    let (from, to) = (Picos(a.saturating_mul(step_ps)), Picos(b.saturating_mul(step_ps)));
+    let t = s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(json.handle().map_err(OutputError)?), from, to, &names);
+    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(OutputError)?), from, to, &names);
+    Ok(((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))), Streams { json, vcd }))
+}
+
+fn finish_report_obs(obs: ReportObs, streams: Streams) -> Result<Utilisation> {
     let (t, (v, u)) = obs;
-    finish_trace(dir, t)?;
-    v.finish().map_err(OutputError)?;
-    std::fs::rename(dir.join(".trace.vcd.tmp"), dir.join("trace.vcd")).map_err(OutputError)?;
+    let named = |name: &str, e: std::io::Error| OutputError(std::io::Error::new(e.kind(), format!("{name}: {e}")));
+    t.finish().map_err(|e| named("trace.json", e))?;
+    v.finish().map_err(|e| named("trace.vcd", e))?;
+    streams.json.commit().map_err(OutputError)?;
+    streams.vcd.commit().map_err(OutputError)?;
     Ok(u)
 }
 
 /// Write summary.md/.json and the heatmaps.
 fn write_report(
-    dir: &Path,
+    dir: &ReportDir,
     title: &str,
     figures: &[s40_reports::FigureRow],
     r: &s40_engine::ChipReport,
@@ -181,12 +197,12 @@ fn write_report(
         .map(|x| s40_reports::summary::CoreRole { core: x.core.0, role: x.role.clone(), program: x.program.clone() })
         .collect();
     let relays: Vec<s40_engine::CoreId> = relays.iter().map(|x| x.core).collect();
-    write_atomic(dir, "summary.md", s40_reports::summary::markdown(title, figures, r, &roles).as_bytes())?;
-    write_atomic(dir, "summary.json", s40_reports::summary::json(title, figures, r, &roles).as_bytes())?;
+    write_file(dir, "summary.md", s40_reports::summary::markdown(title, figures, r, &roles).as_bytes())?;
+    write_file(dir, "summary.json", s40_reports::summary::json(title, figures, r, &roles).as_bytes())?;
     let png = s40_reports::heatmap::png(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
-    write_atomic(dir, "heatmap.png", &png)?;
+    write_file(dir, "heatmap.png", &png)?;
     let svg = s40_reports::heatmap::svg(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
-    write_atomic(dir, "heatmap.svg", svg.as_bytes())?;
+    write_file(dir, "heatmap.svg", svg.as_bytes())?;
     let plot = |e: String| anyhow::anyhow!("plot: {e}");
     let mut plots = vec![
         ("power", s40_reports::plots::power(title, r, &roles).map_err(plot)?),
@@ -197,8 +213,8 @@ fn write_report(
         plots.push(("utilisation", s40_reports::plots::utilisation(title, r.step_ps, &u, &roles).map_err(plot)?));
     }
     for (name, (png, svg)) in plots {
-        write_atomic(dir, &format!("{name}.png"), &png)?;
-        write_atomic(dir, &format!("{name}.svg"), svg.as_bytes())?;
+        write_file(dir, &format!("{name}.png"), &png)?;
+        write_file(dir, &format!("{name}.svg"), svg.as_bytes())?;
     }
     Ok(())
 }
@@ -211,13 +227,28 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
     })
 }
 
-/// Write a report file atomically (see [`s40_reports::write::atomic`]).
-fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<()> {
-    s40_reports::write::atomic(dir, name, bytes)
-        .map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", dir.join(name).display()))).into())
+/// Write a report file atomically; the error names the path.
+fn write_file(dir: &ReportDir, name: &str, bytes: &[u8]) -> Result<()> {
+    dir.write(name, bytes).map_err(|e| OutputError(e).into())
+}
+
+/// Take the report folder, if one was asked for. Done after the chip is
+/// built, so refused input writes nothing.
+fn claim_report(o: &RunOpts) -> Result<Option<ReportDir>> {
+    o.report.as_deref().map(|d| ReportDir::claim(d).map_err(|e| OutputError(e).into())).transpose()
+}
+
+/// Check the trace window before anything runs.
+fn check_trace_window(o: &RunOpts) -> Result<()> {
+    let (a, b) = o.trace;
+    if a >= b {
+        bail!("--trace-from {a} is not before --trace-to {b}: the trace window would be empty");
+    }
+    Ok(())
 }
 
 fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
+    check_trace_window(o)?;
     let (name, text, files, base): (String, String, Box<dyn ProgramSource>, PathBuf) = match file {
         Some(path) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -226,26 +257,33 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         None if demo => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded), PathBuf::new()),
         None => (DEFAULT_NAME.to_string(), DEFAULT_SCENARIO.to_string(), Box::new(Embedded), PathBuf::new()),
     };
-    if stereo::is_stereo(&text) {
+    if file_kind(&name, &text)? == FileKind::Scenario {
         return run_stereo(&name, &text, &base, files.as_ref(), o);
     }
     let mut loaded = load_any(&name, &text, files.as_ref())?;
     if let Some(p) = &o.profile {
-        loaded.builder = loaded.builder.with_profile(load_profile(p)?);
+        loaded.builder = loaded.builder.with_profile(load_profile(p)?).map_err(|error| s40_mapping::MapError::Build { file: name.clone(), error })?;
     }
     if let Some(n) = o.step_limit {
         loaded.builder = loaded.builder.step_limit(n);
     }
     let mut sim = loaded.build()?;
+    if let Some(d) = loaded.builder.devices().iter().find(|d| matches!(&d.kind, DeviceKind::Source { words, .. } if words.is_empty())) {
+        bail!(
+            "{name}: device `{}` is a source with no words, so nothing would run; a scenario fills this placement's inputs: run a scenario file that names it",
+            d.name
+        );
+    }
     sim.set_interrupt(interrupt_flag());
+    let report_dir = claim_report(o)?;
     tracing::info!(target: "s40::run", file = %name, profile = %sim.profile().name, "start");
     let mut util = None;
-    let result = match &o.report {
+    let result = match &report_dir {
         Some(dir) => {
-            let obs = start_report_obs(dir, o, sim.profile().step_ps, core_names(sim.grid(), &loaded.roles))?;
+            let (obs, streams) = start_report_obs(dir, o, sim.profile().step_ps, core_names(sim.grid(), &loaded.roles))?;
             let mut obs = (Progress::new(sim.profile().step_ps), obs);
             let r = sim.run(&mut obs);
-            util = Some(finish_report_obs(dir, obs.1)?);
+            util = Some(finish_report_obs(obs.1, streams)?);
             r
         }
         None if o.verbose >= 3 => sim.run(&mut TraceEvents),
@@ -262,13 +300,12 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         Err(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("error")),
     };
     let text = if o.json {
-        let sinks = result.as_ref().map(|f| f.sinks.clone()).unwrap_or_default();
-        summary::json(&name, &status, &report, &sinks)?
+        summary::json(&name, &status, &report, &sim.sinks())?
     } else {
         summary::text(&name, &status, &report, &loaded.roles, &loaded.relays, result.as_ref().ok())
     };
-    if let Some(dir) = &o.report {
-        write_atomic(dir, "summary.txt", text.as_bytes())?;
+    if let Some(dir) = &report_dir {
+        write_file(dir, "summary.txt", text.as_bytes())?;
         let title = if status == "finished" { name.clone() } else { format!("{name}, {status}") };
         write_report(dir, &title, &[], &report, sim.grid(), (&loaded.roles, &loaded.relays), util)?;
     }
@@ -279,23 +316,25 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
 fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o: &RunOpts) -> Result<()> {
     let mut sc = stereo::load(name, text, base, o.data.as_deref(), files)?;
     if let Some(p) = &o.profile {
-        sc.run.builder = sc.run.builder.clone().with_profile(load_profile(p)?);
+        let file = sc.run.file.clone();
+        sc.run.builder = sc.run.builder.clone().with_profile(load_profile(p)?).map_err(|error| s40_mapping::MapError::Build { file, error })?;
     }
     if let Some(n) = o.step_limit {
         sc.run.builder = sc.run.builder.clone().step_limit(n);
     }
-    // Built before any report file exists, so a refused setting writes nothing.
+    // Built before the report folder is taken, so a refused setting writes nothing.
     let mut sim = sc.build()?;
     sim.set_interrupt(interrupt_flag());
+    let report_dir = claim_report(o)?;
     let step = sim.profile().step_ps;
     tracing::info!(target: "s40::run", file = %name, "stereo frame start");
     let mut util = None;
-    let r = match &o.report {
+    let r = match &report_dir {
         Some(dir) => {
-            let obs = start_report_obs(dir, o, step, core_names(sim.grid(), &sc.run.roles))?;
+            let (obs, streams) = start_report_obs(dir, o, step, core_names(sim.grid(), &sc.run.roles))?;
             let mut obs = (Progress::new(step), obs);
             let r = sc.run_on(sim, &mut obs);
-            util = Some(finish_report_obs(dir, obs.1)?);
+            util = Some(finish_report_obs(obs.1, streams)?);
             r
         }
         None if o.verbose >= 3 => sc.run_on(sim, &mut TraceEvents),
@@ -312,7 +351,7 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
     } else {
         stereo::summary(name, &sc, &r)
     };
-    if let Some(dir) = &o.report {
+    if let Some(dir) = &report_dir {
         match &r.oa_values {
             Some(v) if !v.is_empty() => {
                 let tiles = (v.len() == 49).then(|| &v[..48]);
@@ -322,17 +361,17 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
                 };
                 let winner = *v.last().unwrap_or(&0) as usize;
                 let (png, svg) = s40_reports::plots::obstacles(&sc.name, tiles, &totals, winner).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-                write_atomic(dir, "obstacles.png", &png)?;
-                write_atomic(dir, "obstacles.svg", svg.as_bytes())?;
+                write_file(dir, "obstacles.png", &png)?;
+                write_file(dir, "obstacles.svg", svg.as_bytes())?;
             }
             Some(_) => {}
             None => {
                 let scaled = s40_scenarios::Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
-                write_atomic(dir, "depth.pgm", &scaled.pgm())?;
-                write_atomic(dir, "depth.png", &scaled.png())?;
+                write_file(dir, "depth.pgm", &scaled.pgm())?;
+                write_file(dir, "depth.png", &scaled.png())?;
             }
         }
-        write_atomic(dir, "summary.txt", stereo::summary(name, &sc, &r).as_bytes())?;
+        write_file(dir, "summary.txt", stereo::summary(name, &sc, &r).as_bytes())?;
         let partial = matches!(r.stop, Some(SimError::Interrupted { .. }));
         let title = format!("{} ({name}){}", sc.name, if partial { ", PARTIAL: interrupted" } else { "" });
         write_report(dir, &title, &stereo::figure_rows(&sc, &r), &r.report, sc.run.builder.profile().grid, (&sc.run.roles, &sc.run.relays), util)?;
@@ -340,7 +379,7 @@ fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o:
     out(&text)?;
     match r.stop {
         Some(e) => Err(e.into()),
-        None if r.mismatches > 0 => anyhow::bail!("the depth map differs from the reference in {} words", r.mismatches),
+        None if r.mismatches > 0 => Err(Mismatch(format!("the depth map differs from the reference in {} words", r.mismatches)).into()),
         None => Ok(()),
     }
 }
@@ -381,28 +420,23 @@ fn pairs<'a>(items: &'a [String], what: &str) -> Result<Vec<(&'a str, &'a str)>>
         .collect()
 }
 
-fn parse_int(s: &str) -> Option<i64> {
-    match s.strip_prefix("0x") {
-        Some(h) => i64::from_str_radix(h, 16).ok(),
-        None => s.parse().ok(),
-    }
-}
-
-fn asm(file: &Path, constants: &[String], ports: &[String], words: bool) -> Result<()> {
+fn asm(file: &Path, constants: &[String], ports: &[String], words: bool, fix_hazards: bool) -> Result<()> {
     let src = read(file)?;
     let mut symbols = Symbols::default();
     for (k, v) in pairs(constants, "const")? {
-        let n = parse_int(v).with_context(|| format!("--const {k}={v}: `{v}` is not a number"))?;
+        let n = parse_number(v).with_context(|| format!("--const {k}={v}: `{v}` is not a number"))?;
         symbols.constants.insert(k.to_string(), n);
     }
     for (k, v) in pairs(ports, "port")? {
         let addr = PortSet::from_name(v)
             .map(PortSet::addr)
-            .or_else(|| parse_int(v).map(|n| n as u16))
-            .with_context(|| format!("--port {k}={v}: `{v}` is not a port name or address"))?;
+            .or_else(|| parse_number(v).and_then(|n| u16::try_from(n).ok()).filter(|&a| a <= 0x3FF))
+            .with_context(|| format!("--port {k}={v}: `{v}` is not a port name or an address 0 to 0x3FF"))?;
         symbols.ports.insert(k.to_string(), addr);
     }
-    let p = assemble(&file.display().to_string(), &src, &symbols)?;
+    let p = assemble_with(&file.display().to_string(), &src, &symbols, &AsmOptions { fix_hazards })?;
+    let warnings: String = p.warnings().iter().map(|w| format!("warning: {w}\n")).collect();
+    let _ = std::io::stderr().write_all(warnings.as_bytes());
     if words {
         let text: String = p.image().iter().map(|w| format!("{:05X}\n", w.get())).collect();
         out(&text)

@@ -21,6 +21,7 @@ pub mod regress;
 pub mod summary;
 
 use s40_engine::SimError;
+use std::io::Write;
 use std::process::ExitCode;
 
 /// Exit code: success.
@@ -35,7 +36,11 @@ pub const EXIT_DEADLOCK: u8 = 3;
 pub const EXIT_STEP_LIMIT: u8 = 4;
 /// Exit code: a core trapped (undefined I/O address, ROM write).
 pub const EXIT_TRAP: u8 = 5;
-/// Exit code: interrupted by Ctrl-C (the summary printed is partial).
+/// Exit code: the output differs from the reference (a depth map) or from
+/// the goldens (`s40 regress`).
+pub const EXIT_MISMATCH: u8 = 6;
+/// Exit code: interrupted by Ctrl-C, SIGTERM or SIGHUP (the summary printed
+/// is partial).
 pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// The exit code for an error.
@@ -47,6 +52,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         Some(SimError::Interrupted { .. }) => EXIT_INTERRUPTED,
         Some(_) => EXIT_FAILURE,
         None if e.downcast_ref::<commands::OutputError>().is_some() => EXIT_FAILURE,
+        None if e.downcast_ref::<commands::Mismatch>().is_some() => EXIT_MISMATCH,
         None => EXIT_BAD_INPUT,
     }
 }
@@ -58,7 +64,8 @@ pub fn main() -> ExitCode {
     match commands::dispatch(args) {
         Ok(()) => ExitCode::from(EXIT_OK),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // No panic when stderr is closed or full.
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
             ExitCode::from(exit_code(&e))
         }
     }

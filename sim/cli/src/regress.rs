@@ -6,6 +6,7 @@
 //! `s40 regress --bless`. Scenarios that need `../shared/data` are skipped,
 //! with a printed reason, when it is absent.
 
+use crate::commands::{out, Mismatch};
 use anyhow::{bail, Context, Result};
 use s40_engine::{ChipReport, NoObserver};
 use s40_mapping::{load_any, Folder};
@@ -54,24 +55,24 @@ fn record(r: &ChipReport, output: String) -> Value {
 /// Run one scenario file and return its record, or `None` when its data is absent.
 fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
     let path = root.join(rel);
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = s40_mapping::files::read_text(&path).with_context(|| format!("cannot read {}", path.display()))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let files = Folder { base: base.clone() };
-    if stereo::is_stereo(&text) {
+    if s40_mapping::file_kind(rel, &text)? == s40_mapping::FileKind::Scenario {
         let sc = match stereo::load(rel, &text, &base, None, &files) {
             Ok(sc) => sc,
             Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => {
-                println!("{rel}: SKIPPED, {path} is not present (needs ../shared/data)");
+                out(&format!("{rel}: SKIPPED, {path} is not present (needs ../shared/data)\n"))?;
                 return Ok(None);
             }
             Err(e) => return Err(e.into()),
         };
         let r = sc.run_plain()?;
         if let Some(e) = r.stop {
-            bail!("{rel}: {e}");
+            return Err(anyhow::Error::new(e).context(rel.to_string()));
         }
         if r.mismatches > 0 {
-            bail!("{rel}: depth map differs from the reference in {} words", r.mismatches);
+            return Err(Mismatch(format!("{rel}: depth map differs from the reference in {} words", r.mismatches)).into());
         }
         let out = match &r.oa_values {
             Some(v) => checksum(v.iter().copied()),
@@ -99,7 +100,7 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
     for rel in SCENARIOS.into_iter().filter(|s| only.is_none_or(|o| s.contains(o))) {
         let t = std::time::Instant::now();
         let Some(now) = run_one(root, rel)? else { continue };
-        println!("{rel}: {} steps ({:.1} s)", now["steps"], t.elapsed().as_secs_f64());
+        out(&format!("{rel}: {} steps ({:.1} s)\n", now["steps"], t.elapsed().as_secs_f64()))?;
         match goldens.get(rel) {
             Some(want) if !bless => {
                 for key in ["steps", "ops", "fingerprint", "output", "core-ops"] {
@@ -119,17 +120,19 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
     if bless {
         let text = serde_json::to_string_pretty(&Value::Object(goldens))? + "\n";
         s40_reports::write::atomic(golden_path.parent().unwrap_or(root), "goldens.json", text.as_bytes())?;
-        println!("recorded {}", golden_path.display());
+        out(&format!("recorded {}\n", golden_path.display()))?;
         return Ok(());
     }
     if changes.is_empty() {
-        println!("no changes");
+        out("no changes\n")?;
         Ok(())
     } else {
-        println!("\n{:<48} {:<12} {:>20}    now", "scenario", "field", "golden");
+        let mut table = format!("\n{:<48} {:<12} {:>20}    now\n", "scenario", "field", "golden");
         for c in &changes {
-            println!("{c}");
+            table.push_str(c);
+            table.push('\n');
         }
-        bail!("{} expectation(s) changed; `s40 regress --bless` records the new values if they are intended", changes.len())
+        out(&table)?;
+        Err(Mismatch(format!("{} expectation(s) changed; `s40 regress --bless` records the new values if they are intended", changes.len())).into())
     }
 }

@@ -3,10 +3,10 @@
 
 use crate::error::BuildError;
 use crate::grid::{CoreId, Side};
-use crate::profile::ChipProfile;
+use crate::profile::{limits, ChipProfile};
 use crate::queue::HORIZON;
 use crate::sim::Simulation;
-use s40_core::Picos;
+use s40_core::{CostTable, Picos};
 use s40_isa::Word;
 
 /// Source line of each slot of each RAM word, for reports that point at code.
@@ -87,13 +87,15 @@ pub struct ChipBuilder {
     pub(crate) cores: Vec<CoreSetup>,
     pub(crate) devices: Vec<DeviceSetup>,
     pub(crate) step_limit: u64,
+    /// Opcode costs that replace the profile's on single cores.
+    pub(crate) core_costs: Vec<(CoreId, CostTable)>,
 }
 
 impl ChipBuilder {
     /// A chip of `profile` with no programs; cores without one wait for code
     /// on all ports, as after reset. The step limit defaults to 10^10 steps.
     pub fn new(profile: ChipProfile) -> ChipBuilder {
-        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000 }
+        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000, core_costs: vec![] }
     }
 
     /// Put a program on a core.
@@ -108,14 +110,39 @@ impl ChipBuilder {
         self
     }
 
+    /// The devices attached so far.
+    pub fn devices(&self) -> &[DeviceSetup] {
+        &self.devices
+    }
+
     /// The profile the chip will have.
     pub fn profile(&self) -> &ChipProfile {
         &self.profile
     }
 
-    /// Use `profile` instead of the one given to [`ChipBuilder::new`].
-    pub fn with_profile(mut self, profile: ChipProfile) -> ChipBuilder {
+    /// Use `profile` instead of the one given to [`ChipBuilder::new`]. It
+    /// must have the same grid: the programs were assembled for their cores'
+    /// positions and the links routed on that grid.
+    pub fn with_profile(mut self, profile: ChipProfile) -> Result<ChipBuilder, BuildError> {
+        let placed = self.profile.grid;
+        if profile.grid != placed {
+            return Err(BuildError::GridChanged {
+                profile: profile.name,
+                new: format!("{}x{}", profile.grid.columns, profile.grid.rows),
+                placed: format!("{}x{}", placed.columns, placed.rows),
+            });
+        }
         self.profile = profile;
+        Ok(self)
+    }
+
+    /// Charge the opcodes of `core` from `costs` instead of the profile's
+    /// class costs (a chip whose cores differ, or a timing perturbation).
+    /// Port transfers keep the profile's memory-class cost. Every time must
+    /// be 1 ps to [`limits::MAX_PS`](crate::profile::limits::MAX_PS), every
+    /// energy at most [`limits::MAX_FJ`](crate::profile::limits::MAX_FJ).
+    pub fn core_costs(mut self, core: CoreId, costs: CostTable) -> ChipBuilder {
+        self.core_costs.push((core, costs));
         self
     }
 
@@ -128,6 +155,18 @@ impl ChipBuilder {
 
     /// Check everything and make the simulation.
     pub fn build(self) -> Result<Simulation, BuildError> {
+        self.profile.check(&self.profile.name)?;
+        for (core, costs) in &self.core_costs {
+            if !self.profile.grid.contains(*core) {
+                return Err(BuildError::CostsOutsideGrid { core: *core, cores: self.profile.grid.len() });
+            }
+            let bad_time = costs.time.iter().any(|t| !(1..=limits::MAX_PS).contains(&t.0));
+            if bad_time || costs.energy.iter().any(|e| e.0 > limits::MAX_FJ) {
+                let key = format!("core {core} costs");
+                let message = format!("times must be 1 to {} ps and energies at most {} fJ", limits::MAX_PS, limits::MAX_FJ);
+                return Err(crate::profile::ProfileError::Key(crate::json::KeyError::new(&self.profile.name, key, message)).into());
+            }
+        }
         let max_steps = (HORIZON.0 - 2) / self.profile.step_ps.max(1);
         if self.step_limit > max_steps {
             return Err(BuildError::StepLimitPastHorizon { steps: self.step_limit, max_steps });

@@ -9,6 +9,28 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[non_exhaustive]
 pub enum BuildError {
+    /// The profile has a value no chip can have.
+    #[error(transparent)]
+    Profile(#[from] crate::profile::ProfileError),
+    /// A profile swapped in for a placed chip has another grid: the cores
+    /// and port addresses were worked out for the first.
+    #[error("profile `{profile}` has a {new} grid, but the programs were placed and routed on {placed}; use a profile with the same grid")]
+    GridChanged {
+        /// The profile swapped in.
+        profile: String,
+        /// Its grid, "10x4".
+        new: String,
+        /// The grid the chip was placed on.
+        placed: String,
+    },
+    /// A per-core cost table for a core the grid does not have.
+    #[error("a cost table is given for core {core}, outside the grid (cores 0..{cores})")]
+    CostsOutsideGrid {
+        /// The core.
+        core: CoreId,
+        /// Cores in the grid.
+        cores: usize,
+    },
     /// A program placed on a core the grid does not have.
     #[error("role `{role}`: core {core} is outside the grid (cores 0..{cores})")]
     CoreOutsideGrid {

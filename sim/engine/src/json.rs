@@ -5,9 +5,11 @@
 use serde::de::DeserializeOwned;
 use thiserror::Error;
 
-/// A refusal that names its file and key: "file: `key`: message".
+/// A refusal that names its file and key: "file: `key`: message", or
+/// "file: message" when the text is not JSON at all (the message then says
+/// the line and column).
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("{file}: `{key}`: {message}")]
+#[error("{file}: {}{message}", if key.is_empty() { String::new() } else { format!("`{key}`: ") })]
 pub struct KeyError {
     /// The file.
     pub file: String,
@@ -25,7 +27,24 @@ impl KeyError {
 }
 
 /// Parse `text` (named `file`) as `T`; a schema failure names its key path.
+/// Nothing but whitespace may follow the JSON value.
 pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, KeyError> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| KeyError::new(file, e.path().to_string(), e.inner().to_string()))
+    let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| match e.inner().is_syntax() || e.inner().is_eof() {
+        true => KeyError::new(file, "", format!("not valid JSON: {}", e.inner())),
+        // A missing field of the top-level object has the path ".".
+        false => KeyError::new(file, Some(e.path().to_string()).filter(|p| p != ".").unwrap_or_default(), e.inner().to_string()),
+    })?;
+    de.end().map_err(|e| KeyError::new(file, "", format!("not one JSON value: {e}")))?;
+    Ok(value)
+}
+
+/// The JSON object `text` is, for looking at a field before the schema is
+/// known; a syntax error names its line and column.
+pub fn object(file: &str, text: &str) -> Result<serde_json::Map<String, serde_json::Value>, KeyError> {
+    match serde_json::from_str::<serde_json::Value>(text) {
+        Ok(serde_json::Value::Object(m)) => Ok(m),
+        Ok(_) => Err(KeyError::new(file, "", "expected a JSON object { ... }")),
+        Err(e) => Err(KeyError::new(file, "", format!("not valid JSON: {e}"))),
+    }
 }

@@ -78,7 +78,7 @@ pub struct ChipProfile {
 }
 
 /// Why a profile was refused.
-#[derive(Debug, Error)]
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[non_exhaustive]
 pub enum ProfileError {
     /// Not valid JSON for the schema, or a value the chip cannot have.
@@ -87,6 +87,21 @@ pub enum ProfileError {
     /// No built-in profile of that name.
     #[error("no built-in profile `{0}` (built in: s40c18, s40c18-db001)")]
     UnknownBuiltin(String),
+}
+
+/// The bounds a profile's values must keep. They are far beyond any real
+/// chip, and chosen so that no sum a run makes can overflow: every time stays
+/// below the 2^48 ps horizon plus one opcode, and energies are summed in
+/// 128 bits.
+pub mod limits {
+    /// Longest step or opcode, ps (1 ms).
+    pub const MAX_PS: u64 = 1_000_000_000;
+    /// Most energy an opcode may cost, fJ (1 µJ).
+    pub const MAX_FJ: u64 = 1_000_000_000;
+    /// Highest chip power, mW (1 MW).
+    pub const MAX_MW: f64 = 1e9;
+    /// Highest leakage of a suspended core, nW (1 kW).
+    pub const MAX_NW: f64 = 1e12;
 }
 
 const BUILTIN: [(&str, &str); 2] = [
@@ -121,7 +136,10 @@ impl ChipProfile {
         Ok(p)
     }
 
-    fn check(&self, file: &str) -> Result<(), ProfileError> {
+    /// Check every value against what a chip can have (see [`limits`]);
+    /// `file` names the profile in errors. [`ChipBuilder::build`](crate::ChipBuilder::build)
+    /// checks its profile the same way, however it was made.
+    pub fn check(&self, file: &str) -> Result<(), ProfileError> {
         let bad = |key: &str, message: String| ProfileError::Key(crate::json::KeyError::new(file, key, message));
         if self.version != 1 {
             return Err(bad("version", format!("version {} is not supported (1 is)", self.version)));
@@ -142,14 +160,24 @@ impl ChipProfile {
                 return Err(bad(&format!("serdes-cores[{i}]"), format!("core {id} is outside the grid")));
             }
         }
-        if self.step_ps == 0 {
-            return Err(bad("step-ps", "must be above 0".into()));
+        if !(1..=limits::MAX_PS).contains(&self.step_ps) {
+            return Err(bad("step-ps", format!("{} ps: a step is 1 to {} ps", self.step_ps, limits::MAX_PS)));
         }
-        if !self.max_power_mw.is_finite() || self.max_power_mw <= 0.0 {
-            return Err(bad("max-power-mw", "must be above 0".into()));
+        for class in Class::ALL {
+            let c = self.class(class);
+            let key = format!("classes.{}", class.name());
+            if !(1..=limits::MAX_PS).contains(&c.ps) {
+                return Err(bad(&format!("{key}.ps"), format!("{} ps: an opcode takes 1 to {} ps", c.ps, limits::MAX_PS)));
+            }
+            if c.fj > limits::MAX_FJ {
+                return Err(bad(&format!("{key}.fj"), format!("{} fJ: an opcode costs 0 to {} fJ", c.fj, limits::MAX_FJ)));
+            }
         }
-        if !self.suspended_nw.is_finite() || self.suspended_nw < 0.0 {
-            return Err(bad("suspended-nw", "must be 0 or more".into()));
+        if !self.max_power_mw.is_finite() || self.max_power_mw <= 0.0 || self.max_power_mw > limits::MAX_MW {
+            return Err(bad("max-power-mw", format!("{} mW: must be above 0 and at most {} mW", self.max_power_mw, limits::MAX_MW)));
+        }
+        if !self.suspended_nw.is_finite() || self.suspended_nw < 0.0 || self.suspended_nw > limits::MAX_NW {
+            return Err(bad("suspended-nw", format!("{} nW: must be 0 to {} nW", self.suspended_nw, limits::MAX_NW)));
         }
         Ok(())
     }

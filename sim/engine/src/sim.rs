@@ -90,7 +90,7 @@ impl Device {
     fn ready_at(&self) -> Option<Picos> {
         match &self.setup.kind {
             DeviceKind::Source { words, interval, start } => {
-                (self.next < words.len()).then(|| Picos(start.0 + interval.0 * self.next as u64))
+                (self.next < words.len()).then(|| Picos(start.0.saturating_add(interval.0.saturating_mul(self.next as u64))))
             }
             DeviceKind::Sink { .. } => Some(self.free_at),
         }
@@ -126,7 +126,8 @@ pub struct Finished {
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub(crate) profile: ChipProfile,
-    pub(crate) costs: CostTable,
+    /// Opcode costs, by core.
+    pub(crate) costs: Vec<CostTable>,
     pub(crate) nodes: Vec<Node>,
     pub(crate) devices: Vec<Device>,
     /// Pending events, by target: a core id, or `ncores` + a device index.
@@ -138,7 +139,19 @@ pub struct Simulation {
     pub(crate) transfers: u64,
     started: bool,
     interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// Simulated ps a core runs between looks at the interrupt flag.
+    slice: Picos,
+    /// A core saw the interrupt flag mid-computation and posted its
+    /// continuation; the run stops after the event being handled.
+    preempted: bool,
+    /// Where a run stopped on its step limit: reports end there.
+    pub(crate) stopped_at: Option<Picos>,
 }
+
+/// Opcodes a computing core runs between looks at the interrupt flag (at the
+/// cheapest opcode's cost): a few milliseconds of wall time, so Ctrl-C stops
+/// a core that never touches a port as quickly as one that does.
+const SLICE_OPS: u64 = 1 << 20;
 
 /// What handling an arrival decided.
 enum Outcome {
@@ -188,8 +201,13 @@ impl Simulation {
             })
             .collect();
         let step = b.profile.step_ps;
+        let mut costs = vec![b.profile.cost_table(); nodes.len()];
+        for (core, table) in b.core_costs {
+            costs[core.0 as usize] = table;
+        }
+        let cheapest = costs.iter().flat_map(|t| t.time.iter()).map(|t| t.0).filter(|&t| t > 0).min().unwrap_or(1);
         Simulation {
-            costs: b.profile.cost_table(),
+            costs,
             profile: b.profile,
             nodes,
             devices,
@@ -201,11 +219,16 @@ impl Simulation {
             transfers: 0,
             started: false,
             interrupt: None,
+            slice: Picos(SLICE_OPS * cheapest),
+            preempted: false,
+            stopped_at: None,
         }
     }
 
     /// Stop [`Simulation::run`] with [`SimError::Interrupted`] once `flag` is
-    /// set (checked every 4096 events). Not set by default.
+    /// set (checked every 4096 events, and every 2^20 opcodes of a core that
+    /// computes without touching a port). Not set by default. An interrupted
+    /// run can be continued by calling [`Simulation::run`] again.
     pub fn set_interrupt(&mut self, flag: std::sync::Arc<std::sync::atomic::AtomicBool>) {
         self.interrupt = Some(flag);
     }
@@ -246,11 +269,39 @@ impl Simulation {
         self.queue.push(time.min(self.limit + Picos(1)), target);
     }
 
+    /// Words the sinks have taken so far.
+    pub fn sinks(&self) -> Vec<SinkLog> {
+        self.devices
+            .iter()
+            .filter(|d| !d.is_source())
+            .map(|d| SinkLog { name: d.setup.name.clone(), words: d.log.clone() })
+            .collect()
+    }
+
     /// Run a core from its local time to its next port access and post it.
+    /// With an interrupt flag, the core runs in slices and looks at the flag
+    /// after each; once it is set, the core posts its continuation instead
+    /// (handled by [`Simulation::arrive`] as a core with nothing pending).
     fn resume(&mut self, c: usize) -> Outcome {
         let node = &mut self.nodes[c];
-        match node.core.run(&self.costs, &mut node.now, self.limit, &mut node.counts) {
-            // Retired: past the limit; the event posted below ends the run.
+        let step = loop {
+            let until = match &self.interrupt {
+                Some(_) => self.limit.min(node.now + self.slice),
+                None => self.limit,
+            };
+            match node.core.run(&self.costs[c], &mut node.now, until, &mut node.counts) {
+                Step::Retired(_) if node.now <= self.limit => {
+                    if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                        self.preempted = true;
+                        break Step::Retired(s40_isa::Opcode::Nop);
+                    }
+                }
+                step => break step,
+            }
+        };
+        match step {
+            // Retired: past the limit (the event posted below ends the run),
+            // or preempted (the event continues the core).
             Step::Port(_) | Step::Retired(_) => {}
             Step::Trap(trap) => {
                 let grid = self.profile.grid;
@@ -279,6 +330,9 @@ impl Simulation {
                 }
             }
         }
+        if std::mem::take(&mut self.preempted) {
+            return Err(SimError::Interrupted { time: self.end_time().max(self.now) });
+        }
         let ncores = self.nodes.len() as u32;
         let mut handled: u32 = 0;
         while let Some((t, target)) = self.queue.pop() {
@@ -289,6 +343,7 @@ impl Simulation {
             }
             if t > self.limit {
                 self.now = self.limit;
+                self.stopped_at = Some(self.limit);
                 return Err(SimError::StepLimit { steps: self.step_limit, time: self.limit });
             }
             self.now = t;
@@ -300,6 +355,9 @@ impl Simulation {
             if let Outcome::Stop(e) = outcome {
                 return Err(*e);
             }
+            if std::mem::take(&mut self.preempted) {
+                return Err(SimError::Interrupted { time: self.end_time().max(self.now) });
+            }
         }
         self.finish()
     }
@@ -307,7 +365,8 @@ impl Simulation {
     /// Handle core `c` arriving at its pending request at `self.now`.
     fn arrive<O: Observer>(&mut self, c: usize, obs: &mut O) -> Outcome {
         let Some(req) = self.nodes[c].core.pending() else {
-            return Outcome::Done;
+            // A continuation: the core was preempted while computing.
+            return self.resume(c);
         };
         let now = self.now;
         self.nodes[c].wait = Some(Wait { since: now, req });
@@ -513,7 +572,7 @@ impl Simulation {
                 let dev = &mut self.devices[d];
                 dev.log.push((done, value));
                 if let DeviceKind::Sink { interval } = dev.setup.kind {
-                    dev.free_at = start + interval;
+                    dev.free_at = Picos(start.0.saturating_add(interval.0));
                 }
                 self.record(from_end, Endpoint::Device(d), value, start, done, obs);
             } else {
@@ -679,12 +738,7 @@ impl Simulation {
         if let Some(report) = deadlock {
             return Err(SimError::Deadlock(report));
         }
-        let sinks = self
-            .devices
-            .iter()
-            .filter(|d| !d.is_source())
-            .map(|d| SinkLog { name: d.setup.name.clone(), words: d.log.clone() })
-            .collect();
+        let sinks = self.sinks();
         let undelivered = self
             .devices
             .iter()

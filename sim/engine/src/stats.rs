@@ -5,7 +5,9 @@
 //! memory-class cost per instruction word fetched from a port. Suspended time
 //! is booked to the port (and direction) a core waited on; waiting for code on
 //! several ports at once (an idle core) is booked as idle. For every core,
-//! active + suspended + idle = the run's end time.
+//! active + suspended + idle = the run's end time (but after a step-limit
+//! stop, where reports end at the limit and the opcode that crossed it may
+//! reach past it).
 
 use crate::grid::CoreId;
 use crate::sim::Simulation;
@@ -112,18 +114,20 @@ pub struct ChipReport {
 impl ChipReport {
     pub(crate) fn of(sim: &Simulation) -> ChipReport {
         let p = &sim.profile;
-        let end = sim.end_time().max(sim.now).0;
-        let costs = &sim.costs;
+        let end = sim.stopped_at.unwrap_or_else(|| sim.end_time().max(sim.now)).0;
         let mem = p.classes.memory;
         let mut cores = vec![];
         for (i, n) in sim.nodes.iter().enumerate() {
             let id = CoreId(i as u16);
             let (x, y) = p.grid.pos(id);
+            let costs = &sim.costs[i];
             let ops: u64 = n.counts.iter().sum();
-            let active: u64 = n.counts.iter().enumerate().map(|(c, k)| k * costs.time[c].0).sum::<u64>()
-                + n.port_fetches * mem.ps;
-            let active_fj: u64 = n.counts.iter().enumerate().map(|(c, k)| k * costs.energy[c].0).sum::<u64>()
-                + n.port_fetches * mem.fj;
+            // 128-bit sums: counts times costs cannot wrap, whatever the profile.
+            let sum = |each: &dyn Fn(usize) -> u64, fetch: u64| -> u128 {
+                (0..32).map(|c| n.counts[c] as u128 * each(c) as u128).sum::<u128>() + n.port_fetches as u128 * fetch as u128
+            };
+            let active = u64::try_from(sum(&|c| costs.time[c].0, mem.ps)).unwrap_or(u64::MAX);
+            let active_fj = sum(&|c| costs.energy[c].0, mem.fj);
             let suspended: u64 = n.suspended.iter().map(|[r, w]| r + w).sum();
             let parked = end.saturating_sub(active);
             let energy_j = active_fj as f64 * 1e-15 + parked as f64 * 1e-12 * p.suspended_nw * 1e-9;
@@ -155,7 +159,7 @@ impl ChipReport {
                 idle_ps: n.idle,
                 wait_by_port,
                 words_by_port,
-                activity: if end == 0 { 0.0 } else { active as f64 / end as f64 },
+                activity: if end == 0 { 0.0 } else { (active as f64 / end as f64).min(1.0) },
                 energy_j,
             });
         }
