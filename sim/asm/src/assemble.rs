@@ -1,11 +1,14 @@
 //! The packer: tokens to words, following the packing rules in the crate docs.
 
-use crate::error::{AsmError, AsmErrorKind, AsmErrors};
+use crate::error::{AsmError, AsmErrorKind, AsmErrors, Value};
 use crate::lex::{tokens, Token};
+use crate::number::{is_number, parse_number, FIELD, ORG, TARGET, ZEROS};
 use crate::program::{Program, WordKind, RAM_WORDS};
+use crate::warning::{carry_hazard, AsmWarning, AsmWarningKind};
 use s40_isa::addr::{incr, IO_REG};
 use s40_isa::{Bundle, Opcode, PortSet, Word};
 use std::collections::BTreeMap;
+use std::ops::RangeInclusive;
 
 /// Names the caller supplies: constants and symbolic ports (a port name
 /// mapped to its address for this core's position). Both assemble as literals.
@@ -17,10 +20,26 @@ pub struct Symbols {
     pub ports: BTreeMap<String, u16>,
 }
 
-/// Assemble `src` (named `file` in errors). Returns every error found, in
-/// source order, or the program.
+/// How to assemble, beyond the source and its symbols.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AsmOptions {
+    /// Put a `.` before each `+` or `+*` of the carry timing hazard
+    /// ([`crate::warning`]), which then gives no warning. Off by default: the
+    /// words are exactly as written, and [`Program::warnings`] lists each
+    /// hazard. `{ … }` words are never changed, only warned about.
+    pub fix_hazards: bool,
+}
+
+/// Assemble `src` (named `file` in errors) with the default [`AsmOptions`].
+/// Returns every error found, in source order, or the program.
 pub fn assemble(file: &str, src: &str, symbols: &Symbols) -> Result<Program, AsmErrors> {
-    let mut asm = Asm::new(file, symbols);
+    assemble_with(file, src, symbols, &AsmOptions::default())
+}
+
+/// Assemble `src` (named `file` in errors) with `options`. Returns every
+/// error found, in source order, or the program (with its warnings).
+pub fn assemble_with(file: &str, src: &str, symbols: &Symbols, options: &AsmOptions) -> Result<Program, AsmErrors> {
+    let mut asm = Asm::new(file, symbols, *options);
     for name in symbols.constants.keys().chain(symbols.ports.keys()) {
         if is_reserved(name) {
             asm.errors.push(AsmError { file: file.to_string(), at: None, kind: AsmErrorKind::ReservedName(name.clone()) });
@@ -80,7 +99,9 @@ enum Target {
 struct Asm<'s> {
     file: String,
     symbols: &'s Symbols,
+    options: AsmOptions,
     errors: Vec<AsmError>,
+    warnings: Vec<AsmWarning>,
     words: Vec<Option<Word>>,
     kinds: Vec<Option<WordKind>>,
     lines: Vec<Option<u32>>,
@@ -94,23 +115,6 @@ struct Asm<'s> {
     last_call: Option<usize>,
     /// Names a `needs` asked for and the caller did not give (already reported).
     missing: Vec<String>,
-}
-
-fn parse_number(text: &str) -> Option<i64> {
-    let (neg, body) = match text.strip_prefix('-') {
-        Some(rest) => (true, rest),
-        None => (false, text),
-    };
-    let v = if let Some(hex) = body.strip_prefix("0x").or_else(|| body.strip_prefix("0X")) {
-        i64::from_str_radix(hex, 16).ok()?
-    } else if let Some(bin) = body.strip_prefix("0b") {
-        i64::from_str_radix(bin, 2).ok()?
-    } else if !body.is_empty() && body.bytes().all(|b| b.is_ascii_digit()) {
-        body.parse().ok()?
-    } else {
-        return None;
-    };
-    Some(if neg { -v } else { v })
 }
 
 /// Words of the dialect itself, which caller symbols may not reuse.
@@ -133,11 +137,13 @@ fn port_addr(name: &str) -> Option<u16> {
 }
 
 impl<'s> Asm<'s> {
-    fn new(file: &str, symbols: &'s Symbols) -> Asm<'s> {
+    fn new(file: &str, symbols: &'s Symbols, options: AsmOptions) -> Asm<'s> {
         Asm {
             file: file.to_string(),
             symbols,
+            options,
             errors: vec![],
+            warnings: vec![],
             words: vec![],
             kinds: vec![],
             lines: vec![],
@@ -155,6 +161,48 @@ impl<'s> Asm<'s> {
 
     fn error(&mut self, at: (u32, u32), kind: AsmErrorKind) {
         self.errors.push(AsmError { file: self.file.clone(), at: Some(at), kind });
+    }
+
+    fn warn(&mut self, at: (u32, u32), addr: usize, slot: usize, kind: AsmWarningKind) {
+        self.warnings.push(AsmWarning { file: self.file.clone(), at, addr, slot, kind });
+    }
+
+    /// `v` when it lies in `range`; else an error `kind(value)` at `at`. A
+    /// `v` of `None` (a number beyond `i64`) lies in no range.
+    fn in_range(
+        &mut self,
+        v: Option<i64>,
+        range: &RangeInclusive<i64>,
+        value: Value,
+        at: (u32, u32),
+        kind: fn(Value) -> AsmErrorKind,
+    ) -> Option<i64> {
+        match v {
+            Some(v) if range.contains(&v) => Some(v),
+            _ => {
+                self.error(at, kind(value));
+                None
+            }
+        }
+    }
+
+    /// `v` as an 18-bit word (a literal, a data word or an `[if]` test); else
+    /// an error naming `value` at `at`.
+    fn word(&mut self, v: Option<i64>, value: Value, at: (u32, u32)) -> Option<Word> {
+        let w = v.and_then(Word::from_i64);
+        if w.is_none() {
+            self.error(at, AsmErrorKind::NumberTooWide(value));
+        }
+        w
+    }
+
+    /// The number `text` spells, or the caller's constant it names: its value
+    /// (`None` beyond `i64`) and how an error names it.
+    fn number_or_constant(&self, text: &str) -> Option<(Option<i64>, Value)> {
+        if is_number(text) {
+            return Some((parse_number(text), Value::Number(text.to_string())));
+        }
+        self.symbols.constants.get(text).map(|&v| (Some(v), Value::Named(text.to_string(), v)))
     }
 
     fn put(&mut self, addr: usize, w: Word, kind: WordKind, line: u32) {
@@ -252,10 +300,16 @@ impl<'s> Asm<'s> {
         self.settle();
     }
 
-    fn number_literal(&mut self, v: i64, t: &Token<'_>) {
-        match Word::from_i64(v) {
-            Some(w) => self.literal(Lit::Value(w), t.line),
-            None => self.error((t.line, t.col), AsmErrorKind::NumberTooWide(t.text.to_string())),
+    /// Before `op` from `t` goes into the open word: warn of a carry hazard
+    /// there, or with `fix_hazards` put a `.` in front of it.
+    fn guard_carry(&mut self, op: Opcode, t: &Token<'_>) {
+        let Some(cur) = &self.cur else { return };
+        let (addr, slot) = (cur.addr, cur.ops.len());
+        let Some(kind) = cur.ops.last().and_then(|&prev| carry_hazard(prev, op, slot)) else { return };
+        if self.options.fix_hazards {
+            self.op(Opcode::Nop, t.line);
+        } else {
+            self.warn((t.line, t.col), addr, slot, kind);
         }
     }
 
@@ -283,7 +337,7 @@ impl<'s> Asm<'s> {
                     }
                     None if slot == 0 => {
                         let addr = cur.addr;
-                        self.error(at, AsmErrorKind::TargetOutOfRange(*dest));
+                        self.error(at, AsmErrorKind::TargetOutOfRange(Value::Number(format!("0x{dest:X}"))));
                         return (addr, None);
                     }
                     None => self.close(),
@@ -313,33 +367,40 @@ impl<'s> Asm<'s> {
         }
     }
 
-    /// The label, port, constant or number a directive argument names.
-    fn resolve(&self, text: &str) -> Option<Target> {
-        if let Some(v) = parse_number(text) {
-            return Some(Target::Known(v as u32));
+    /// The target a `jump` or `call` argument names: a label, or a number,
+    /// port or constant, which must be a 10-bit address.
+    fn resolve(&self, text: &str) -> Result<Target, AsmErrorKind> {
+        let named = |v: i64| (Some(v), Value::Named(text.to_string(), v));
+        let (v, value) = if is_number(text) {
+            (parse_number(text), Value::Number(text.to_string()))
+        } else if let Some(a) = port_addr(text).or_else(|| self.symbols.ports.get(text).copied()) {
+            named(i64::from(a))
+        } else if let Some(&v) = self.symbols.constants.get(text) {
+            named(v)
+        } else {
+            return Ok(match self.labels.get(text) {
+                Some(&a) => Target::Known(a as u32),
+                None => Target::Label(text.to_string()),
+            });
+        };
+        match v {
+            Some(v) if TARGET.contains(&v) => Ok(Target::Known(v as u32)),
+            _ => Err(AsmErrorKind::TargetOutOfRange(value)),
         }
-        if let Some(a) = port_addr(text).or_else(|| self.symbols.ports.get(text).copied()) {
-            return Some(Target::Known(a as u32));
-        }
-        if let Some(&v) = self.symbols.constants.get(text) {
-            return Some(Target::Known(v as u32));
-        }
-        Some(match self.labels.get(text) {
-            Some(&a) => Target::Known(a as u32),
-            None => Target::Label(text.to_string()),
-        })
     }
 
-    /// The value of a conditional-assembly test: a number or a constant.
+    /// The value of a conditional-assembly test: a number or a constant that
+    /// fits 18 bits.
     fn condition(&mut self, arg: Option<&Token<'_>>, t: &Token<'_>) -> bool {
         let Some(arg) = arg else {
             self.error((t.line, t.col), AsmErrorKind::MissingArgument(t.text.to_string()));
             return false;
         };
-        match parse_number(arg.text).or_else(|| self.symbols.constants.get(arg.text).copied()) {
-            Some(v) => v != 0,
+        let at = (arg.line, arg.col);
+        match self.number_or_constant(arg.text) {
+            Some((v, value)) => self.word(v, value, at).is_some_and(|w| w != Word::ZERO),
             None => {
-                self.error((arg.line, arg.col), AsmErrorKind::NotGiven(arg.text.to_string()));
+                self.error(at, AsmErrorKind::NotGiven(arg.text.to_string()));
                 false
             }
         }
@@ -381,17 +442,17 @@ impl<'s> Asm<'s> {
                 _ if !active => continue,
                 _ => {}
             }
-            if let Some(v) = parse_number(t.text) {
+            if is_number(t.text) {
+                let w = self.word(parse_number(t.text), Value::Number(t.text.to_string()), at);
                 if next.is_some_and(|n| n.text == ",") {
                     i += 1;
                     self.boundary();
-                    match Word::from_i64(v) {
-                        Some(w) => self.put(self.lc, w, WordKind::Data, t.line),
-                        None => self.error(at, AsmErrorKind::NumberTooWide(t.text.to_string())),
+                    if let Some(w) = w {
+                        self.put(self.lc, w, WordKind::Data, t.line);
                     }
                     self.lc += 1;
-                } else {
-                    self.number_literal(v, t);
+                } else if let Some(w) = w {
+                    self.literal(Lit::Value(w), t.line);
                 }
                 continue;
             }
@@ -511,7 +572,7 @@ impl<'s> Asm<'s> {
     }
 
     fn directive(&mut self, t: &Token<'_>, arg: &Token<'_>) {
-        let at = (t.line, t.col);
+        let arg_at = (arg.line, arg.col);
         match t.text {
             ":" => {
                 self.boundary();
@@ -521,62 +582,80 @@ impl<'s> Asm<'s> {
             }
             "org" => {
                 self.boundary();
-                match parse_number(arg.text) {
-                    Some(n) if (0..RAM_WORDS as i64).contains(&n) => self.lc = n as usize,
-                    Some(n) => self.error((arg.line, arg.col), AsmErrorKind::OrgOutOfRange(n)),
-                    None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
+                if !is_number(arg.text) {
+                    self.error(arg_at, AsmErrorKind::UnknownWord(arg.text.to_string()));
+                    return;
+                }
+                let value = Value::Number(arg.text.to_string());
+                if let Some(n) = self.in_range(parse_number(arg.text), &ORG, value, arg_at, AsmErrorKind::OrgOutOfRange) {
+                    self.lc = n as usize;
                 }
             }
             "zeros" => {
                 self.boundary();
-                let n = parse_number(arg.text).or_else(|| self.symbols.constants.get(arg.text).copied());
-                match n {
-                    Some(n) if (0..=RAM_WORDS as i64).contains(&n) => {
-                        for _ in 0..n {
-                            self.put(self.lc, Word::ZERO, WordKind::Data, arg.line);
-                            self.lc += 1;
-                        }
-                    }
-                    Some(n) => self.error((arg.line, arg.col), AsmErrorKind::OrgOutOfRange(n)),
-                    None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
+                let Some((v, value)) = self.number_or_constant(arg.text) else {
+                    self.error(arg_at, AsmErrorKind::UnknownWord(arg.text.to_string()));
+                    return;
+                };
+                let n = self.in_range(v, &ZEROS, value, arg_at, AsmErrorKind::ZerosOutOfRange).unwrap_or(0);
+                for _ in 0..n {
+                    self.put(self.lc, Word::ZERO, WordKind::Data, arg.line);
+                    self.lc += 1;
                 }
             }
             "needs" => {
                 let given = self.symbols.constants.contains_key(arg.text) || self.symbols.ports.contains_key(arg.text);
                 if !given {
-                    self.error((arg.line, arg.col), AsmErrorKind::NotGiven(arg.text.to_string()));
+                    self.error(arg_at, AsmErrorKind::NotGiven(arg.text.to_string()));
                     self.missing.push(arg.text.to_string());
                 }
             }
             "'" => match self.labels.get(arg.text) {
                 Some(&a) => self.literal(Lit::Value(Word::masked(a as u32)), t.line),
-                None => self.literal(Lit::Label(arg.text.to_string(), (arg.line, arg.col)), t.line),
+                None => self.literal(Lit::Label(arg.text.to_string(), arg_at), t.line),
             },
             _ => {
                 let op = if t.text == "jump" { Opcode::Jump } else { Opcode::Call };
                 match self.resolve(arg.text) {
-                    Some(Target::Known(d)) if d > 0x3FF => self.error(at, AsmErrorKind::TargetOutOfRange(d)),
-                    Some(target) => self.call(op, target, arg),
-                    None => self.error((arg.line, arg.col), AsmErrorKind::UnknownWord(arg.text.to_string())),
+                    Ok(target) => self.call(op, target, arg),
+                    Err(kind) => self.error(arg_at, kind),
                 }
             }
         }
     }
 
-    /// `{ op op … [field] }`: one word exactly as written.
+    /// `{ op op … [field] }`: one word exactly as written; its carry hazards
+    /// are warned about, never fixed.
     fn raw_word(&mut self, t: &Token<'_>, body: &[Token<'_>]) {
         self.boundary();
         let mut ops = vec![];
+        let mut op_at = vec![];
         let mut field = 0;
         for x in body {
-            match (Opcode::from_name(x.text), parse_number(x.text)) {
-                (Some(op), _) => ops.push(op),
-                (None, Some(v)) if ops.last().is_some_and(|o| o.takes_address()) => field = v as u32,
-                _ => self.error((x.line, x.col), AsmErrorKind::UnknownWord(x.text.to_string())),
+            let at = (x.line, x.col);
+            match Opcode::from_name(x.text) {
+                Some(op) => {
+                    ops.push(op);
+                    op_at.push(at);
+                }
+                None if is_number(x.text) && ops.last().is_some_and(|o| o.takes_address()) => {
+                    let value = Value::Number(x.text.to_string());
+                    if let Some(v) = self.in_range(parse_number(x.text), &FIELD, value, at, AsmErrorKind::FieldOutOfRange) {
+                        field = v as u32;
+                    }
+                }
+                None => self.error(at, AsmErrorKind::UnknownWord(x.text.to_string())),
             }
         }
         match Bundle::new(&ops, field) {
-            Ok(b) => self.put(self.lc, b.emit(), WordKind::Code, t.line),
+            Ok(b) => {
+                self.put(self.lc, b.emit(), WordKind::Code, t.line);
+                for slot in 1..ops.len() {
+                    if let Some(kind) = carry_hazard(ops[slot - 1], ops[slot], slot) {
+                        self.warn(op_at[slot], self.lc, slot, kind);
+                    }
+                }
+            }
             Err(e) => self.error((t.line, t.col), AsmErrorKind::Encode(e)),
         }
         self.lc += 1;
@@ -587,6 +666,7 @@ impl<'s> Asm<'s> {
             if op.takes_address() {
                 self.error((t.line, t.col), AsmErrorKind::UnknownWord(name.to_string()));
             } else {
+                self.guard_carry(op, t);
                 self.op(op, t.line);
             }
             return;
@@ -596,7 +676,9 @@ impl<'s> Asm<'s> {
             return;
         }
         if let Some(&v) = self.symbols.constants.get(name) {
-            self.number_literal(v, t);
+            if let Some(w) = self.word(Some(v), Value::Named(name.to_string(), v), (t.line, t.col)) {
+                self.literal(Lit::Value(w), t.line);
+            }
             return;
         }
         let target = match self.labels.get(name) {
@@ -626,7 +708,7 @@ impl<'s> Asm<'s> {
                 (None, None) => continue,
             };
             let Some(field) = Bundle::field_for(f.slot, dest, f.p_next) else {
-                self.error(f.at, AsmErrorKind::TargetOutOfRange(dest));
+                self.error(f.at, AsmErrorKind::TargetOutOfRange(Value::Number(format!("0x{dest:X}"))));
                 continue;
             };
             let old = Bundle::parse(self.words[f.addr].unwrap_or(Word::ZERO));
@@ -652,6 +734,7 @@ impl<'s> Asm<'s> {
             return Err(AsmErrors(self.errors));
         }
         let entry = self.labels.get("main").copied().unwrap_or(0);
+        self.warnings.sort_by_key(|w| w.at);
         Ok(Program {
             name: self.file,
             words: self.words,
@@ -661,6 +744,7 @@ impl<'s> Asm<'s> {
             entry,
             labels: self.labels,
             source: src.to_string(),
+            warnings: self.warnings,
         })
     }
 }

@@ -1,5 +1,5 @@
 //! Words back to text: every word as a `{ … }` bundle, which
-//! [`crate::assemble`] reads back to the same word.
+//! [`crate::assemble()`] reads back to the same word.
 
 use s40_isa::{Bundle, Word};
 use std::fmt::Write as _;

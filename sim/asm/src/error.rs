@@ -10,9 +10,9 @@ pub enum AsmErrorKind {
     /// A token that is no opcode, label, constant, port or directive.
     #[error("unknown word `{0}`")]
     UnknownWord(String),
-    /// A number outside −2^17 ..= 2^18 − 1.
-    #[error("number {0} does not fit 18 bits")]
-    NumberTooWide(String),
+    /// A literal, data word or `[if]` value outside −2^17 ..= 2^18 − 1.
+    #[error("number {0} does not fit 18 bits (-0x20000..=0x3FFFF)")]
+    NumberTooWide(Value),
     /// The program needs more RAM than a core has.
     #[error("needs {needs} words, a core has {budget}")]
     OverBudget {
@@ -24,9 +24,10 @@ pub enum AsmErrorKind {
     /// A label defined twice.
     #[error("label `{0}` is defined twice")]
     DuplicateLabel(String),
-    /// A jump target that no field can reach.
-    #[error("jump target 0x{0:X} does not fit the 10-bit address field")]
-    TargetOutOfRange(u32),
+    /// A jump or call target outside the 10-bit address field, or one no
+    /// field can reach from where the jump sits.
+    #[error("jump target {0} does not fit the 10-bit address field (0..=0x3FF)")]
+    TargetOutOfRange(Value),
     /// A control word without its opening partner.
     #[error("`{word}` without a matching `{expected}`")]
     Unmatched {
@@ -45,8 +46,14 @@ pub enum AsmErrorKind {
     #[error("`{0}` needs an argument")]
     MissingArgument(String),
     /// `org` outside RAM.
-    #[error("org {0} is outside RAM (0..64)")]
-    OrgOutOfRange(i64),
+    #[error("org {0} is outside RAM (0..=63)")]
+    OrgOutOfRange(Value),
+    /// A `zeros` count larger than RAM, or negative.
+    #[error("zeros {0} is outside 0..=64 (the words of RAM)")]
+    ZerosOutOfRange(Value),
+    /// The address field of a `{ … }` word outside the 13 bits a slot-0 jump leaves.
+    #[error("address field {0} is outside 0..=0x1FFF")]
+    FieldOutOfRange(Value),
     /// A `{ … }` word the encoding cannot hold.
     #[error("{0}")]
     Encode(s40_isa::EncodeError),
@@ -62,6 +69,25 @@ pub enum AsmErrorKind {
     /// Two things placed at one address.
     #[error("address {0} is written twice")]
     Overlap(usize),
+}
+
+/// A number an error names: as the source spells it, or a caller's constant
+/// (or port) with its value.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Value {
+    /// A number in the source, as written (it may not fit an `i64`).
+    Number(String),
+    /// A name the caller gave, and its value.
+    Named(String, i64),
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Number(text) => f.write_str(text),
+            Value::Named(name, v) => write!(f, "`{name}` = {v}"),
+        }
+    }
 }
 
 /// One error with its place.
@@ -84,18 +110,27 @@ impl fmt::Display for AsmError {
     }
 }
 
-/// Every error of one assembly, in source order.
+/// Errors [`AsmErrors`] prints one a line; the rest it only counts.
+pub const ERRORS_SHOWN: usize = 20;
+
+/// Every error of one assembly, in source order. It prints the first
+/// [`ERRORS_SHOWN`], one a line, then `... and N more errors` for the rest;
+/// the vector keeps them all.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
 pub struct AsmErrors(pub Vec<AsmError>);
 
 impl fmt::Display for AsmErrors {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, e) in self.0.iter().enumerate() {
+        for (i, e) in self.0.iter().take(ERRORS_SHOWN).enumerate() {
             if i > 0 {
                 f.write_str("\n")?;
             }
             write!(f, "{e}")?;
         }
-        Ok(())
+        match self.0.len().saturating_sub(ERRORS_SHOWN) {
+            0 => Ok(()),
+            1 => f.write_str("\n... and 1 more error"),
+            more => write!(f, "\n... and {more} more errors"),
+        }
     }
 }

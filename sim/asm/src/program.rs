@@ -1,5 +1,7 @@
-//! [`Program`]: an assembled RAM image with its source map, and its listing.
+//! [`Program`]: an assembled RAM image with its source map, its warnings and
+//! its listing.
 
+use crate::warning::{AsmWarning, AsmWarningKind};
 use s40_isa::{Bundle, Word};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -37,6 +39,8 @@ pub struct Program {
     pub labels: BTreeMap<String, u16>,
     /// The source text (for listings and wait-site reports).
     pub source: String,
+    /// What assembled but may not run as written, in source order.
+    pub(crate) warnings: Vec<AsmWarning>,
 }
 
 /// Reset content of RAM (`call 0x0A9`, ISA.md §1), used for gaps.
@@ -68,7 +72,27 @@ impl Program {
         self.source.lines().nth(line as usize - 1).unwrap_or("").trim()
     }
 
-    /// The listing: address, word in hex, decoded slots, source line; then the size.
+    /// Every warning, in source order: what assembled but may not run as
+    /// written (today the carry timing hazard, [`crate::warning`]).
+    pub fn warnings(&self) -> &[AsmWarning] {
+        &self.warnings
+    }
+
+    /// The note the listing puts after the word at `addr`: its hazards, if any.
+    fn hazard_note(&self, addr: usize) -> Option<String> {
+        let hazards: Vec<String> = self
+            .warnings
+            .iter()
+            .filter(|w| w.addr == addr)
+            .map(|w| match &w.kind {
+                AsmWarningKind::CarryHazard { op, after } => format!("`{op}` after `{after}` in slot {}", w.slot),
+            })
+            .collect();
+        (!hazards.is_empty()).then(|| format!("! hazard: {}", hazards.join(", ")))
+    }
+
+    /// The listing: address, word in hex, decoded slots, source line, and
+    /// `! hazard: …` after a word with a carry hazard; then the size.
     pub fn listing(&self) -> String {
         let mut out = String::new();
         let _ = writeln!(out, "addr  word   {:<28} line  source", "decoded");
@@ -86,8 +110,11 @@ impl Program {
                 _ => (String::new(), ""),
             };
             last_line = line;
-            let row = format!("{addr:02X}    {:05X}  {decoded:<28} {num:>4}  {src}", w.get());
-            let _ = writeln!(out, "{}", row.trim_end());
+            let mut row = format!("{addr:02X}    {:05X}  {decoded:<28} {num:>4}  {src}", w.get()).trim_end().to_string();
+            if let Some(note) = self.hazard_note(addr) {
+                row = format!("{row}  {note}");
+            }
+            let _ = writeln!(out, "{row}");
         }
         let _ = writeln!(out, "{}: {} of {RAM_WORDS} words, entry 0x{:02X}", self.name, self.size(), self.entry);
         out
