@@ -407,6 +407,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_grid_map_cuts_long_names_at_characters() {
+        let run = LoadedRun {
+            file: "p.json".into(),
+            builder: ChipBuilder::new(ChipProfile::default_profile()),
+            roles: vec![crate::RoleInfo { core: CoreId(0), role: "左カメラ入力左カメラ入力".into(), program: "p.fs".into(), words: 1 }],
+            relays: vec![],
+            links: vec![],
+        };
+        let map = grid_map(&ChipProfile::default_profile(), &run);
+        assert!(map.contains("y0    左カメラ入力左カメラ  ."), "{map}");
+    }
+
+    #[test]
     fn route_avoids_taken_cores() {
         let g = Grid { columns: 4, rows: 3 };
         let mut free = vec![true; 12];

@@ -180,3 +180,108 @@ fn regress_fails_on_a_changed_step_count_and_passes_after_bless() {
     let (code, out, _) = s40(&["regress", "--root", &dir, "--only", "demo"]);
     assert_eq!(code, 0, "{out}");
 }
+
+/// SIGINT and SIGTERM stop a run whose core computes without touching a
+/// port, within a fraction of a second, with the partial report written and
+/// no temporary file left.
+#[test]
+fn signals_stop_a_computing_run_cleanly() {
+    let d = temp_dir("signals");
+    write(&d, "spin.fs", ": main begin again");
+    let f = write(&d, "spin.json", r#"{ "version": 1, "step-limit": 10000000000, "cores": [ { "core": 0, "role": "spin", "program": "spin.fs" } ] }"#);
+    for signal in ["INT", "TERM"] {
+        let rep = d.join(format!("rep-{signal}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_s40"))
+            .args(["run", &f, "--report", &rep.display().to_string()])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        let sent = std::time::Instant::now();
+        let ok = Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().unwrap();
+        assert!(ok.success());
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            assert!(sent.elapsed() < std::time::Duration::from_secs(5), "SIG{signal}: still running after 5 s");
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        };
+        assert!(sent.elapsed() < std::time::Duration::from_secs(1), "SIG{signal}: took {:?}", sent.elapsed());
+        assert_eq!(status.code(), Some(130), "SIG{signal}");
+        let out = child.wait_with_output().unwrap();
+        assert!(String::from_utf8_lossy(&out.stdout).contains("stopped: interrupted (partial)"));
+        let names: Vec<String> = std::fs::read_dir(&rep).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        assert!(names.iter().all(|n| !n.ends_with(".tmp") && !n.starts_with(".s40")), "SIG{signal}: {names:?}");
+        assert!(names.contains(&"trace.json".to_string()) && names.contains(&"summary.md".to_string()), "{names:?}");
+    }
+}
+
+/// A failed write of the output is exit code 1 with a message, never a panic.
+#[test]
+fn output_errors_exit_1_without_a_panic() {
+    let full = std::fs::File::create("/dev/full").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).arg("isa").stdout(full).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write output: stdout: No space left on device"), "{err}");
+    // A reader that has gone: the write fails with a broken pipe.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_s40"))
+        .args(["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "demo"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("Broken pipe") && !err.contains("panicked"), "{err}");
+    // Errors to a full stderr are dropped, not a panic.
+    let full = std::fs::File::create("/dev/full").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(["run", "/nonexistent.json"]).stderr(full).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn asm_numbers_ranges_and_hazard_warnings() {
+    let d = temp_dir("asm-hardening");
+    let f = write(&d, "c.fs", "needs n\n: main n !b");
+    let (code, out, _) = s40(&["asm", &f, "--const", "n=-0x5", "--words"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("3FFFB"), "-0x5 is 18-bit 0x3FFFB: {out}");
+    bad(&["asm", &f, "--port", "in=99999", "--const", "n=1"], "--port in=99999: `99999` is not a port name or an address 0 to 0x3FF");
+    let f = write(&d, "j.fs", ": main jump 4294967296");
+    bad(&["asm", &f], "j.fs:1:13: jump target 4294967296");
+    // `+` right after `@p` in one word: warned on stderr, fixed on request.
+    let f = write(&d, "h.fs", ": main 5 + !b");
+    let (code, out, err) = s40(&["asm", &f]);
+    assert_eq!(code, 0);
+    assert!(err.starts_with("warning: ") && err.contains("F18A timing hazard"), "{err}");
+    assert!(out.contains("hazard"), "the listing marks the word: {out}");
+    let (code, _, err) = s40(&["asm", &f, "--fix-hazards"]);
+    assert_eq!((code, err.as_str()), (0, ""));
+}
+
+/// `run --json` lists what the sinks got even when the run stopped.
+#[test]
+fn json_sinks_survive_a_deadlock() {
+    let d = temp_dir("json-sinks");
+    write(&d, "fwd.fs", ": main in b! out a! @b ! @b !");
+    write(&d, "read.fs", ": main in b! @b");
+    let f = write(
+        &d,
+        "r.json",
+        &run_file(
+            r#"{ "core": 0, "role": "fwd", "program": "fwd.fs", "ports": { "in": "west", "out": "south" } },
+               { "core": 1, "role": "a", "program": "read.fs", "ports": { "in": "east" } },
+               { "core": 2, "role": "b", "program": "read.fs", "ports": { "in": "west" } }"#,
+            r#"{ "name": "src", "kind": "source", "core": 0, "side": "west", "words": [7] }, { "name": "out", "kind": "sink", "core": 0, "side": "south" }"#,
+        ),
+    );
+    let (code, out, err) = s40(&["run", &f, "--json"]);
+    assert_eq!(code, 3, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["sinks"][0]["words"].as_array().map(Vec::len), Some(1), "{out}");
+}

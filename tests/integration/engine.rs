@@ -210,3 +210,101 @@ fn same_inputs_same_event_stream() {
     assert_eq!(a.report(), b.report());
 }
 
+
+const SPIN: &str = r#"{ "version": 1, "step-limit": 10000000000, "cores": [ { "core": 0, "role": "spin", "program": "s.fs" } ] }"#;
+
+/// A core that computes without touching a port posts no events, yet the
+/// interrupt flag stops it within milliseconds, and the run can go on after.
+#[test]
+fn an_interrupt_stops_a_core_that_never_touches_a_port() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let mut sim = build(SPIN, &[("s.fs", ": main begin again")]);
+    let flag = std::sync::Arc::new(AtomicBool::new(false));
+    sim.set_interrupt(flag.clone());
+    let setter = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        flag.store(true, Ordering::Relaxed);
+        std::time::Instant::now()
+    });
+    let err = sim.run(&mut s40_engine::NoObserver).unwrap_err();
+    let stopped = std::time::Instant::now();
+    let set = setter.join().unwrap();
+    assert!(matches!(err, SimError::Interrupted { time } if time > Picos::ZERO), "{err}");
+    assert!(stopped.duration_since(set) < std::time::Duration::from_millis(500), "stopped {:?} after the flag", stopped.duration_since(set));
+    let ops = sim.report().ops;
+    assert!(ops > 0);
+    // The continuation is queued: the core goes on where it stopped.
+    let mut sim2 = sim.clone();
+    let flag = std::sync::Arc::new(AtomicBool::new(true));
+    sim2.set_interrupt(flag);
+    assert!(matches!(sim2.run(&mut s40_engine::NoObserver), Err(SimError::Interrupted { .. })));
+    assert!(sim2.report().ops > ops, "the continued run retired more opcodes");
+}
+
+/// Slicing a computing core to look at the flag changes nothing it computes.
+#[test]
+fn an_unset_interrupt_flag_changes_nothing() {
+    let prog = [("s.fs", ": main 0 begin 1 + dup -if drop ; then again")];
+    let limited = SPIN.replace("10000000000", "5000000");
+    let mut plain = build(&limited, &prog);
+    let a = plain.run(&mut s40_engine::NoObserver);
+    let mut flagged = build(&limited, &prog);
+    flagged.set_interrupt(std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)));
+    let b = flagged.run(&mut s40_engine::NoObserver);
+    assert_eq!(a, b);
+    assert_eq!(plain.report(), flagged.report());
+}
+
+/// A rate so slow its interval passes the clock gives one word, then none:
+/// the sums saturate instead of wrapping round to "all at once".
+#[test]
+fn an_absurdly_slow_source_saturates_instead_of_wrapping() {
+    let run_json = r#"{ "version": 1, "step-limit": 100000,
+  "cores": [ { "core": 0, "role": "r", "program": "r.fs", "ports": { "in": "west", "out": "south" } } ],
+  "devices": [ { "name": "slow", "kind": "source", "core": 0, "side": "west", "rate-bps": 1e-300, "words": [1, 2, 3] },
+               { "name": "out", "kind": "sink", "core": 0, "side": "south" } ] }"#;
+    let mut sim = build(run_json, &[("r.fs", ": main in b! out a! begin @b ! again")]);
+    let (r, ev) = run(&mut sim);
+    assert!(matches!(r, Err(SimError::StepLimit { steps: 100_000, .. })), "{r:?}");
+    assert_eq!(ev.transfers().len(), 2, "word 0 in and out, then nothing");
+    assert_eq!(sim.sinks()[0].words.len(), 1);
+}
+
+/// A run stopped by its step limit reports the limit as its end, the same
+/// number the error gives.
+#[test]
+fn a_step_limit_stop_reports_the_limit() {
+    let mut sim = build(&SPIN.replace("10000000000", "1000"), &[("s.fs", ": main begin again")]);
+    let (r, _) = run(&mut sim);
+    assert_eq!(r.unwrap_err(), SimError::StepLimit { steps: 1000, time: Picos(1_600_000) });
+    let rep = sim.report();
+    assert_eq!((rep.steps, rep.end_ps), (1000, 1_600_000));
+    assert!(rep.cores[0].activity <= 1.0);
+}
+
+/// Profiles whose costs would hang or overflow a run are refused at build,
+/// however the profile was made.
+#[test]
+fn the_builder_refuses_zero_and_absurd_costs() {
+    let mut p = s40_engine::ChipProfile::default_profile();
+    p.classes.alu.ps = 0;
+    let e = s40_engine::ChipBuilder::new(p).build().unwrap_err().to_string();
+    assert!(e.contains("`classes.alu.ps`: 0 ps"), "{e}");
+    let mut p = s40_engine::ChipProfile::default_profile();
+    p.classes.unext.fj = 1 << 63;
+    let e = s40_engine::ChipBuilder::new(p).build().unwrap_err().to_string();
+    assert!(e.contains("`classes.unext.fj`"), "{e}");
+    let zero = s40_engine::CostTable::from_classes([Picos(0); 4], [s40_engine::Femtojoules(0); 4]);
+    let e = s40_engine::ChipBuilder::new(s40_engine::ChipProfile::default_profile()).core_costs(CoreId(3), zero).build().unwrap_err().to_string();
+    assert!(e.contains("core 3 costs"), "{e}");
+}
+
+/// Another grid under a placed chip is refused: its programs were assembled
+/// for the first grid's port parity.
+#[test]
+fn a_profile_with_another_grid_is_refused() {
+    let mut p = s40_engine::ChipProfile::default_profile();
+    p.grid = s40_engine::Grid { columns: 10, rows: 4 };
+    let e = s40_engine::ChipBuilder::new(s40_engine::ChipProfile::default_profile()).with_profile(p).unwrap_err().to_string();
+    assert!(e.contains("has a 10x4 grid, but the programs were placed and routed on 8x5"), "{e}");
+}

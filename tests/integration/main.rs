@@ -3,6 +3,7 @@
 mod cli;
 mod demo;
 mod engine;
+mod jitter;
 mod placement;
 mod reports;
 mod stereo;

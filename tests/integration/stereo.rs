@@ -196,3 +196,16 @@ fn tsukuba_obstacle_values_match_the_reference() {
         assert_eq!(st.stripe + 1, 1, "{name}");
     }
 }
+
+/// A PNG and the PGM of the same image give the same pixels (Pillow's luma),
+/// so a scenario reading either gives the same run.
+#[test]
+fn png_and_pgm_of_one_image_are_the_same_pixels() {
+    let Some(data) = shared_data() else { return };
+    for name in ["tsukuba_l", "tsukuba_r", "adirondack_l", "adirondack_r"] {
+        let pgm = s40_scenarios::Gray::read(&data.join(format!("{name}.pgm"))).unwrap();
+        let png = s40_scenarios::Gray::read(&data.join(format!("{name}.png"))).unwrap();
+        let differ = pgm.pixels.iter().zip(&png.pixels).filter(|(a, b)| a != b).count();
+        assert_eq!((png.width, png.height, differ), (pgm.width, pgm.height, 0), "{name}");
+    }
+}

@@ -302,7 +302,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let text = if o.json {
         summary::json(&name, &status, &report, &sim.sinks())?
     } else {
-        summary::text(&name, &status, &report, &loaded.roles, &loaded.relays, result.as_ref().ok())
+        summary::text(&name, &status, &report, (&loaded.roles, &loaded.relays), &sim.sinks(), result.as_ref().ok())
     };
     if let Some(dir) = &report_dir {
         write_file(dir, "summary.txt", text.as_bytes())?;

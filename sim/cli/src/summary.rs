@@ -26,8 +26,9 @@ pub fn joules(j: f64) -> String {
     }
 }
 
-/// The text summary.
-pub fn text(name: &str, status: &str, r: &ChipReport, roles: &[RoleInfo], relays: &[Relay], fin: Option<&Finished>) -> String {
+/// The text summary: `sinks` are what the sinks got (whether or not the run
+/// finished), `fin` what only a finished run knows.
+pub fn text(name: &str, status: &str, r: &ChipReport, (roles, relays): (&[RoleInfo], &[Relay]), sinks: &[SinkLog], fin: Option<&Finished>) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "run      {name}");
     let _ = writeln!(s, "profile  {} (step {:.1} ns)", r.profile, r.step_ps as f64 / 1000.0);
@@ -68,10 +69,10 @@ pub fn text(name: &str, status: &str, r: &ChipReport, roles: &[RoleInfo], relays
             if r.energy_j > 0.0 { energy / r.energy_j * 100.0 } else { 0.0 }
         );
     }
+    for sink in sinks {
+        let _ = writeln!(s, "\n{}", sink_line(sink, r));
+    }
     if let Some(f) = fin {
-        for sink in &f.sinks {
-            let _ = writeln!(s, "\n{}", sink_line(sink, r));
-        }
         for (name, left) in &f.undelivered {
             let _ = writeln!(s, "source `{name}`: {left} words never read");
         }

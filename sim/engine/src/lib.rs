@@ -46,7 +46,15 @@
 //! multiport read served by several writers at once takes the first of
 //! right, down, left, up. Nothing reads the wall clock or a random source, so
 //! the same inputs give the same event stream, the same [`Fingerprint`], the
-//! same counts and the same output bytes.
+//! same counts and the same output bytes. An interrupt flag
+//! ([`Simulation::set_interrupt`]) makes a computing core look at it every
+//! 2^20 opcodes; until it is set, that changes no event and no count.
+//!
+//! What depends on timing, and so on the profile's costs: only what reads
+//! time-dependent state, a multiport read or write with more than one live
+//! partner, and `io` status. Point-to-point rendezvous give the same words
+//! whatever the costs (the shipped programs use nothing else; the jitter
+//! test in `tests/integration/jitter.rs` holds them to it).
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod build;
@@ -64,6 +72,6 @@ pub use error::{BlockedCore, BuildError, DeadlockReport, SimError};
 pub use event::{Endpoint, Fingerprint, NoObserver, Observer, SimEvent};
 pub use grid::{CoreId, Grid, Side};
 pub use profile::{ChipProfile, ProfileError};
-pub use s40_core::{Femtojoules, Picos};
+pub use s40_core::{CostTable, Femtojoules, Picos};
 pub use sim::{Finished, SinkLog, Simulation};
 pub use stats::{ChipReport, CoreReport, DeviceReport};
