@@ -25,8 +25,8 @@ pub mod placement;
 pub mod runfile;
 
 pub use error::MapError;
-pub use placement::{grid_map, load_placement, LinkInfo, Relay};
-pub use runfile::{load_run, Folder, LoadedRun, ProgramSource, RoleInfo};
+pub use placement::{grid_map, load_placement, LinkInfo, Placement, Relay};
+pub use runfile::{load_run, Folder, LoadedRun, ProgramSource, Relative, RoleInfo};
 
 /// What a JSON input file is, by its top-level keys.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -29,16 +29,20 @@
 use crate::error::MapError;
 use crate::runfile::{assemble_role, device_kind, DeviceFields, LoadedRun, ProgramSource};
 use s40_engine::{ChipBuilder, ChipProfile, CoreId, DeviceSetup, Grid, Side};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 
-#[derive(Debug, Deserialize)]
+/// A placement, parsed and typed: what a scenario configures before the
+/// chip is built (constants, device streams and rates, overrides by key
+/// path), so that no code edits JSON text. [`Placement::load`] routes its
+/// links, assembles its programs and gives the [`LoadedRun`].
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
-struct PlacementFile {
+pub struct Placement {
     version: u32,
     #[serde(default = "default_profile")]
     profile: String,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     step_limit: Option<u64>,
     #[serde(default = "default_relay")]
     relay_program: String,
@@ -55,10 +59,12 @@ fn default_relay() -> String {
     "../../programs/relay.fs".into()
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 struct RoleEntry {
     core: u16,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    kind: Option<String>,
     program: String,
     #[serde(default)]
     ports: BTreeMap<String, PortSpec>,
@@ -66,30 +72,123 @@ struct RoleEntry {
     constants: BTreeMap<String, i64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(untagged)]
 enum PortSpec {
     Peer(String),
     Directed(Directed),
 }
 
-#[derive(Debug, Deserialize)]
+impl PortSpec {
+    /// The role or device at the other end, whichever way words go.
+    fn peer(&self) -> Option<&str> {
+        match self {
+            PortSpec::Peer(p) => Some(p),
+            PortSpec::Directed(Directed { to: Some(p), from: None }) | PortSpec::Directed(Directed { to: None, from: Some(p) }) => Some(p),
+            PortSpec::Directed(_) => None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct Directed {
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     to: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     from: Option<String>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 struct DeviceEntry {
     role: String,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     side: Option<Side>,
     #[serde(flatten)]
     fields: DeviceFields,
+}
+
+impl Placement {
+    /// Parse placement `file` (text `text`); errors name the key path.
+    pub fn parse(file: &str, text: &str) -> Result<Placement, MapError> {
+        crate::runfile::schema(file, text)
+    }
+
+    /// Role names, in order.
+    pub fn roles(&self) -> impl Iterator<Item = &str> {
+        self.roles.keys().map(String::as_str)
+    }
+
+    /// The roles whose `kind` is `kind`, in name order.
+    pub fn roles_of_kind<'a>(&'a self, kind: &'a str) -> impl Iterator<Item = &'a str> + 'a {
+        self.roles.iter().filter(move |(_, r)| r.kind.as_deref() == Some(kind)).map(|(n, _)| n.as_str())
+    }
+
+    /// The role or device that `role`'s port `port` names, whether the link
+    /// is plain or directed (and so however it is routed).
+    pub fn peer(&self, role: &str, port: &str) -> Option<&str> {
+        self.roles.get(role)?.ports.get(port)?.peer()
+    }
+
+    /// True when the placement has a device named `name`.
+    pub fn has_device(&self, name: &str) -> bool {
+        self.devices.contains_key(name)
+    }
+
+    /// Set constant `name` of `role`; refused (naming the key) for a role
+    /// the placement does not have.
+    pub fn set_constant(&mut self, file: &str, role: &str, name: &str, value: i64) -> Result<(), MapError> {
+        let r = self.roles.get_mut(role).ok_or_else(|| key_err(file, format!("roles.{role}"), "no such role".into()))?;
+        r.constants.insert(name.to_string(), value);
+        Ok(())
+    }
+
+    /// Give source device `name` its words and, if any, its bit rate.
+    pub fn set_source(&mut self, file: &str, name: &str, words: Vec<i64>, rate_bps: Option<f64>) -> Result<(), MapError> {
+        let d = self.device_mut(file, name)?;
+        d.fields.words = words;
+        if rate_bps.is_some() {
+            d.fields.rate_bps = rate_bps;
+        }
+        Ok(())
+    }
+
+    /// Set device `name`'s bit rate and bits per word.
+    pub fn set_rate(&mut self, file: &str, name: &str, rate_bps: f64, bits_per_word: u32) -> Result<(), MapError> {
+        let d = self.device_mut(file, name)?;
+        d.fields.rate_bps = Some(rate_bps);
+        d.fields.bits_per_word = Some(bits_per_word);
+        Ok(())
+    }
+
+    fn device_mut(&mut self, file: &str, name: &str) -> Result<&mut DeviceEntry, MapError> {
+        self.devices.get_mut(name).ok_or_else(|| key_err(file, format!("devices.{name}"), "no such device".into()))
+    }
+
+    /// Set the value at key path `path` (dots between keys, as errors name
+    /// them: `roles.pe3.core`) and check the result against the schema.
+    /// `file` names the placement in errors.
+    pub fn set_key(&mut self, file: &str, path: &str, value: serde_json::Value) -> Result<(), MapError> {
+        let mut v = serde_json::to_value(&*self).map_err(|e| key_err(file, path.to_string(), e.to_string()))?;
+        let mut at = &mut v;
+        for key in path.split('.') {
+            at = match at {
+                serde_json::Value::Object(o) => o.entry(key).or_insert(serde_json::Value::Null),
+                _ => return Err(key_err(file, path.to_string(), format!("`{key}` is inside a value that is not an object"))),
+            };
+        }
+        *at = value;
+        *self = serde_path_to_error::deserialize(v).map_err(|e| key_err(file, e.path().to_string(), format!("{} (after setting `{path}`)", e.inner())))?;
+        Ok(())
+    }
+
+    /// Route the links, attach the devices and assemble every role and relay
+    /// for its position. Program paths are read through `files`, relative to
+    /// the placement `file`.
+    pub fn load(&self, file: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
+        load_parsed(file, self, files)
+    }
 }
 
 /// Which way words go on a link, as one end declared it.
@@ -169,7 +268,10 @@ fn route(grid: Grid, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId>>
 /// Parse a placement named `file` and build its chip; programs are read
 /// through `files` relative to the placement.
 pub fn load_placement(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
-    let p: PlacementFile = crate::runfile::schema(file, text)?;
+    Placement::parse(file, text)?.load(file, files)
+}
+
+fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
     if p.version != 1 {
         return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", p.version)));
     }

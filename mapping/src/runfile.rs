@@ -61,19 +61,19 @@ struct DeviceEntry {
 }
 
 /// What a device is and does, as run files and placements write it.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub(crate) struct DeviceFields {
     kind: DeviceKindEntry,
-    #[serde(default)]
-    rate_bps: Option<f64>,
-    #[serde(default)]
-    bits_per_word: Option<u32>,
-    #[serde(default)]
-    words: Vec<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) rate_bps: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) bits_per_word: Option<u32>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) words: Vec<i64>,
 }
 
-#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Deserialize, serde::Serialize, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 enum DeviceKindEntry {
     Source,
@@ -98,6 +98,37 @@ pub struct Folder {
 impl ProgramSource for Folder {
     fn read(&self, path: &str) -> std::io::Result<String> {
         crate::files::read_text(&self.base.join(path))
+    }
+}
+
+/// Files named relative to another file: a placement named by a scenario
+/// reads its programs relative to the placement, not the scenario.
+#[derive(Clone, Copy)]
+pub struct Relative<'a> {
+    files: &'a dyn ProgramSource,
+    dir: &'a str,
+}
+
+impl std::fmt::Debug for Relative<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Relative({:?})", self.dir)
+    }
+}
+
+impl<'a> Relative<'a> {
+    /// Paths relative to the folder of `file` (itself a path `files` reads).
+    pub fn to(files: &'a dyn ProgramSource, file: &'a str) -> Relative<'a> {
+        Relative { files, dir: file.rsplit_once('/').map_or("", |(d, _)| d) }
+    }
+}
+
+impl ProgramSource for Relative<'_> {
+    fn read(&self, path: &str) -> std::io::Result<String> {
+        if self.dir.is_empty() || path.starts_with('/') {
+            self.files.read(path)
+        } else {
+            self.files.read(&format!("{}/{path}", self.dir))
+        }
     }
 }
 

@@ -15,16 +15,17 @@
 //! replaced on the command line). `camera-fps`, when given, limits each camera
 //! to W·H·8 bits × fps; without it the cameras keep up with the chip.
 //!
-//! The placement's ring segments (roles running `ring.fs`, found by walking
-//! each camera core's `head` … `tail` chain) get `len`/`rounds` that split the
-//! image width over the segments, and the PEs (`pe.fs`) get `sq` for the cost.
+//! The placement's ring segments (roles of kind `ring`, found by walking each
+//! `camera-in` role's `head` … `tail` chain) get `len`/`rounds` that split the
+//! image width over the segments, and the PEs (kind `pe`) get `sq` for the
+//! cost. The placement's program paths are relative to the placement file.
 
 use crate::error::ScenarioError;
 use crate::gray::Gray;
 use crate::reference::{self, Cost};
 use crate::synthetic;
 use s40_engine::{ChipReport, NoObserver, Observer, SimError, Simulation};
-use s40_mapping::{load_placement, LoadedRun, ProgramSource};
+use s40_mapping::{LoadedRun, Placement, ProgramSource, Relative};
 use s40_reports::group;
 use serde::Deserialize;
 use serde_json::Value;
@@ -282,26 +283,33 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
         ));
     }
     let ptext = files.read(&s.placement).map_err(|e| invalid(file, "placement", format!("cannot read {}: {e}", s.placement)))?;
-    let ptext = configure(&s.placement, &ptext, s.cost, (&left, &right), s.camera_fps, oa)?;
-    let run = load_placement(&s.placement, &ptext, files)?;
+    let mut placement = Placement::parse(&s.placement, &ptext)?;
+    configure(&s.placement, &mut placement, s.cost, (&left, &right), s.camera_fps, oa)?;
+    // The placement's program paths are relative to the placement file.
+    let run = placement.load(&s.placement, &Relative::to(files, &s.placement))?;
     let cost_steps = cost_steps(s.cost, files);
     Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps, oa })
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
-fn configure(file: &str, text: &str, cost: Cost, (left, right): (&Gray, &Gray), fps: Option<f64>, oa: Option<OaParams>) -> Result<String, ScenarioError> {
+/// Roles are found by their `kind`: `camera-in` (two, each heading a row
+/// ring of `ring` segments, walked from its `head` port along each
+/// segment's `out` port, however those links are routed), `pe`, and for
+/// obstacle avoidance `white`, `obavoid` and `min-stripe`.
+fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right): (&Gray, &Gray), fps: Option<f64>, oa: Option<OaParams>) -> Result<(), ScenarioError> {
     let width = left.width;
-    let mut v: Value = serde_json::from_str(text).map_err(|e| invalid(file, "", e.to_string()))?;
-    let roles = v.get("roles").and_then(Value::as_object).cloned().unwrap_or_default();
-    let program = |r: &str| roles.get(r).and_then(|x| x.get("program")).and_then(Value::as_str).unwrap_or("").to_string();
-    let port = |r: &str, p: &str| roles.get(r).and_then(|x| x.get("ports")).and_then(|x| x.get(p)).and_then(Value::as_str).map(str::to_string);
+    let cams: Vec<String> = p.roles_of_kind("camera-in").map(str::to_string).collect();
+    if cams.len() != 2 {
+        return Err(invalid(file, "roles", format!("the stereo scenario needs two roles of kind `camera-in` (one a camera), found {}", cams.len())));
+    }
+    let nroles = p.roles().count();
     let mut lens: Vec<(String, usize)> = vec![];
-    for cam in roles.keys().filter(|r| program(r).ends_with("camin.fs")) {
-        let mut ring = vec![];
-        let mut at = port(cam, "head");
-        while let Some(seg) = at.filter(|s| s != cam && ring.len() < roles.len()) {
-            ring.push(seg.clone());
-            at = port(&seg, "out");
+    for cam in &cams {
+        let mut ring: Vec<String> = vec![];
+        let mut at = p.peer(cam, "head");
+        while let Some(seg) = at.filter(|s| s != cam && ring.len() < nroles) {
+            ring.push(seg.to_string());
+            at = p.peer(seg, "out");
         }
         let n = ring.len();
         if n == 0 || width > n * RING_WORDS || width < n {
@@ -311,65 +319,38 @@ fn configure(file: &str, text: &str, cost: Cost, (left, right): (&Gray, &Gray), 
                 format!("an image {width} pixels wide does not fit the row ring of {n} segments: it holds {} to {} pixels", n, n * RING_WORDS),
             ));
         }
-        for (k, seg) in ring.iter().enumerate() {
-            lens.push((seg.clone(), width / n + usize::from(k < width % n)));
+        for (k, seg) in ring.into_iter().enumerate() {
+            lens.push((seg, width / n + usize::from(k < width % n)));
         }
     }
-    let roles = v.get_mut("roles").and_then(Value::as_object_mut).ok_or_else(|| invalid(file, "roles", "missing".into()))?;
     for (seg, len) in lens {
-        if let Some(c) = roles.get_mut(&seg).and_then(|r| r.as_object_mut()) {
-            c.insert("constants".into(), serde_json::json!({ "len": len, "rounds": len - 1 }));
-        }
+        p.set_constant(file, &seg, "len", len as i64)?;
+        p.set_constant(file, &seg, "rounds", len as i64 - 1)?;
     }
-    for r in roles.values_mut() {
-        let program = r.get("program").and_then(Value::as_str).unwrap_or("").to_string();
-        let set = |r: &mut Value, k: &str, v: i64| {
-            if let Some(c) = r.as_object_mut().map(|o| o.entry("constants").or_insert_with(|| serde_json::json!({}))) {
-                if let Some(c) = c.as_object_mut() {
-                    c.insert(k.into(), v.into());
-                }
-            }
-        };
-        if program.ends_with("/pe.fs") {
-            set(r, "sq", cost.pe_constant());
-        }
-        if let Some(oa) = oa {
-            if program.ends_with("/white.fs") {
-                set(r, "near", oa.near as i64);
-            }
-            if program.ends_with("/obavoid.fs") {
-                set(r, "rows", (left.height / 4) as i64 - 1);
-                set(r, "tail", width as i64 - 373);
-            }
-            if program.ends_with("/minstripe.fs") {
-                set(r, "tiles", oa.tiles as i64);
-            }
-        }
+    let set_all = |p: &mut Placement, kind: &str, name: &str, value: i64| -> Result<(), ScenarioError> {
+        let roles: Vec<String> = p.roles_of_kind(kind).map(str::to_string).collect();
+        roles.iter().try_for_each(|r| p.set_constant(file, r, name, value)).map_err(Into::into)
+    };
+    set_all(p, "pe", "sq", cost.pe_constant())?;
+    if let Some(oa) = oa {
+        set_all(p, "white", "near", oa.near as i64)?;
+        set_all(p, "obavoid", "rows", (left.height / 4) as i64 - 1)?;
+        set_all(p, "obavoid", "tail", width as i64 - 373)?;
+        set_all(p, "min-stripe", "tiles", oa.tiles as i64)?;
     }
     let rate = fps.map(|f| (left.width * left.height) as f64 * 8.0 * f);
-    let devices = v.get_mut("devices").and_then(Value::as_object_mut).ok_or_else(|| invalid(file, "devices", "missing".into()))?;
     for (name, img) in [("left-camera", left), ("right-camera", right)] {
-        let d = devices.get_mut(name).and_then(Value::as_object_mut).ok_or_else(|| invalid(file, &format!("devices.{name}"), "the stereo scenario needs this camera".into()))?;
-        d.insert("words".into(), img.pixels.iter().map(|&p| Value::from(p)).collect());
-        if let Some(r) = rate {
-            d.insert("rate-bps".into(), r.into());
+        if !p.has_device(name) {
+            return Err(invalid(file, &format!("devices.{name}"), "the stereo scenario needs this camera".into()));
         }
+        p.set_source(file, name, img.pixels.iter().map(|&v| v as i64).collect(), rate)?;
     }
     match oa {
-        None if !devices.contains_key("depth") => {
-            return Err(invalid(file, "devices.depth", "the stereo scenario needs this sink".into()));
-        }
-        Some(oa) => {
-            let uart = devices
-                .get_mut("uart")
-                .and_then(Value::as_object_mut)
-                .ok_or_else(|| invalid(file, "devices.uart", "the obstacle-avoidance scenario needs this sink".into()))?;
-            uart.insert("rate-bps".into(), oa.uart_bps.into());
-            uart.insert("bits-per-word".into(), 10.into());
-        }
-        None => {}
+        None if !p.has_device("depth") => Err(invalid(file, "devices.depth", "the stereo scenario needs this sink".into())),
+        Some(_) if !p.has_device("uart") => Err(invalid(file, "devices.uart", "the obstacle-avoidance scenario needs this sink".into())),
+        Some(oa) => Ok(p.set_rate(file, "uart", oa.uart_bps, 10)?),
+        None => Ok(()),
     }
-    Ok(v.to_string())
 }
 
 impl StereoScenario {

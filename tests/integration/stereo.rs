@@ -209,3 +209,41 @@ fn png_and_pgm_of_one_image_are_the_same_pixels() {
         assert_eq!((png.width, png.height, differ), (pgm.width, pgm.height, 0), "{name}");
     }
 }
+
+/// Ring segments joined through relays: the ring lengths follow the ring
+/// however its links are routed, and the depth map stays bit-exact.
+#[test]
+fn a_routed_ring_link_keeps_the_depth_map_exact() {
+    let mut files = files();
+    let text = files.0["placement-wta.json"].clone();
+    let mut p = s40_mapping::Placement::parse("placement-wta.json", &text).unwrap();
+    let edits = [
+        ("roles.lring3.core", serde_json::json!(4)),
+        ("roles.lring2.ports.out", serde_json::json!({ "to": "lring3" })),
+        ("roles.lring3.ports.in", serde_json::json!({ "from": "lring2" })),
+        ("roles.lring3.ports.out", serde_json::json!({ "to": "lring4" })),
+        ("roles.lring4.ports.in", serde_json::json!({ "from": "lring3" })),
+    ];
+    for (key, value) in edits {
+        p.set_key("placement-wta.json", key, value).unwrap();
+    }
+    files.0.insert("placement-routed.json".into(), serde_json::to_string(&p).unwrap());
+    let text = r#"{ "version": 1, "kind": "stereo", "name": "t", "placement": "placement-routed.json", "cost": "sad",
+                   "input": { "synthetic": { "width": 48, "height": 12 } } }"#;
+    let s = stereo::load("t.json", text, Path::new("."), None, &files).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.run.relays.len(), 1 + 2, "the placement's own relay and the two new ones");
+    let r = s.run_plain().unwrap();
+    assert!(r.stop.is_none(), "{:?}", r.stop);
+    assert_eq!((r.outputs, r.mismatches), (48 * 12, 0));
+}
+
+/// A key-path override is checked against the schema like the file itself.
+#[test]
+fn a_key_path_override_is_schema_checked() {
+    let text = files().0["placement-wta.json"].clone();
+    let mut p = s40_mapping::Placement::parse("placement-wta.json", &text).unwrap();
+    let e = p.set_key("placement-wta.json", "roles.pe3.core", serde_json::json!("three")).unwrap_err().to_string();
+    assert!(e.contains("`roles.pe3.core`: invalid type: string \"three\""), "{e}");
+    let e = p.set_key("placement-wta.json", "roles.pe3.colour", serde_json::json!(1)).unwrap_err().to_string();
+    assert!(e.contains("unknown field `colour`"), "{e}");
+}
