@@ -3,6 +3,7 @@
 //!
 //! | module | owns |
 //! | --- | --- |
+//! | [`run_summary`] | [`run_summary::Summary`]: what a run prints (text, and JSON through serde) |
 //! | [`summary`] | `summary.md` / `summary.json`: figures beside the paper's, per-core and per-role rows |
 //! | [`heatmap`] | `heatmap.png` / `.svg`: the grid coloured by activity, arrows by words moved |
 //! | [`plots`] | `utilisation`, `power`, `ports` (PNG and SVG): activity over time, mW by role and core, waits by port |
@@ -17,6 +18,7 @@
 
 pub mod heatmap;
 pub mod plots;
+pub mod run_summary;
 pub mod summary;
 mod text;
 pub mod trace;

@@ -6,7 +6,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use s40_mapping::Folder;
-use s40_scenarios::stereo;
+use s40_scenarios::{Experiment, Inputs, Kinds};
 use std::path::Path;
 
 fn frame(c: &mut Criterion) {
@@ -15,8 +15,9 @@ fn frame(c: &mut Criterion) {
     g.sample_size(10).measurement_time(std::time::Duration::from_secs(40));
     for name in ["sad-synthetic-wta.json", "sad-synthetic.json"] {
         let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let sc = stereo::load(name, &text, &dir, None, &Folder { base: dir.clone() }).unwrap_or_else(|e| panic!("{e}"));
-        g.bench_function(name.trim_end_matches(".json"), |b| b.iter(|| sc.run_plain().map(|r| r.report.steps).unwrap_or(0)));
+        let files = Folder { base: dir.clone() };
+        let exp = Experiment::load(name, &text, Inputs { files: &files, base: &dir, data: None }, &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+        g.bench_function(name.trim_end_matches(".json"), |b| b.iter(|| exp.run().map(|m| m.report.steps).unwrap_or(0)));
     }
     g.finish();
 }

@@ -5,6 +5,7 @@
 //! | [`gray`] | [`Gray`] images: PGM/PNG in and out (the `image` crate) |
 //! | [`synthetic`] | stereo pairs made in code, with their true disparity |
 //! | [`reference`] | the chip's stereo computation in plain Rust, bit for bit |
+//! | [`experiment`] | [`Experiment`]: every kind of run, load → build → run → measure; the [`Scenario`] trait |
 //! | [`stereo`] | the stereo scenario: placement, cameras, run, depth map, figures |
 //! | [`error`] | [`ScenarioError`] |
 //!
@@ -18,10 +19,12 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod error;
+pub mod experiment;
 pub mod gray;
 pub mod reference;
 pub mod stereo;
 pub mod synthetic;
 
 pub use error::ScenarioError;
+pub use experiment::{Experiment, Inputs, Kinds, Measured, PlainRun, Scenario};
 pub use gray::Gray;

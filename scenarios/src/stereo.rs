@@ -24,7 +24,9 @@ use crate::error::ScenarioError;
 use crate::gray::Gray;
 use crate::reference::{self, Cost};
 use crate::synthetic;
-use s40_engine::{ChipReport, NoObserver, Observer, SimError, Simulation};
+use crate::experiment::status;
+use s40_engine::{ChipReport, Finished, NoObserver, Observer, SimError, Simulation};
+use s40_reports::run_summary::Summary;
 use s40_mapping::{LoadedRun, Placement, ProgramSource, Relative};
 use s40_reports::group;
 use serde::Deserialize;
@@ -369,6 +371,11 @@ impl StereoScenario {
     /// Run one frame on `sim`, a chip from [`StereoScenario::build`].
     pub fn run_on<O: Observer>(&self, mut sim: Simulation, obs: &mut O) -> StereoResult {
         let result = sim.run(obs);
+        self.result_of(&sim, result)
+    }
+
+    /// What the frame that ended with `result` on `sim` gave, against the reference.
+    pub fn result_of(&self, sim: &Simulation, result: Result<Finished, SimError>) -> StereoResult {
         let report = sim.report();
         let (w, h) = (self.left.width, self.left.height);
         let sink = if self.oa.is_some() { "uart" } else { "depth" };
@@ -590,95 +597,85 @@ fn oa_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::FigureRow> 
     rows
 }
 
-/// The text summary: the frame, exactness, accuracy, and the figures beside the paper's.
-pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
+/// The summary: the frame, exactness, accuracy, and the figures beside the paper's.
+pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
     if s.oa.is_some() {
         return oa_summary(file, s, r);
     }
-    use std::fmt::Write as _;
     let (w, h) = (s.left.width, s.left.height);
-    let mut o = String::new();
-    let _ = writeln!(o, "scenario  {} ({file})", s.name);
-    let _ = writeln!(o, "frame     {w}x{h}, 16 disparities, 3x3 window, {}, profile {}", s.cost.name(), r.report.profile);
-    let status = status(r);
-    let _ = writeln!(o, "run       {status}; {} cores programmed, {} words moved", s.run.roles.len(), group(r.report.transfers));
-    let _ = writeln!(
-        o,
-        "exact     {} of {} depth words equal the reference ({})",
-        group((r.outputs.min(w * h) - r.mismatches.min(r.outputs)) as u64),
-        group((w * h) as u64),
-        if r.mismatches == 0 && r.outputs == w * h { "bit-exact" } else { "MISMATCH" }
-    );
-    if let Some((all, masked)) = accuracy(s, &r.depth) {
-        let _ = write!(o, "accuracy  bad pixels (|d - truth| > 1): {:.2}% of {} known", pct(all.0, all.1), group(all.1 as u64));
-        if let Some(m) = masked {
-            let _ = write!(o, ", {:.2}% of {} non-occluded", pct(m.0, m.1), group(m.1 as u64));
+    let mut o = Summary::default();
+    o.line("scenario", format!("{} ({file})", s.name));
+    o.line("frame", format!("{w}x{h}, 16 disparities, 3x3 window, {}, profile {}", s.cost.name(), r.report.profile));
+    o.line("run", format!("{}; {} cores programmed, {} words moved", status(r.stop.as_ref()), s.run.roles.len(), group(r.report.transfers)));
+    if r.stop.is_some() {
+        o.line("exact", "not applicable: the frame did not finish");
+    } else {
+        o.line(
+            "exact",
+            format!(
+                "{} of {} depth words equal the reference ({})",
+                group((r.outputs.min(w * h) - r.mismatches.min(r.outputs)) as u64),
+                group((w * h) as u64),
+                if r.mismatches == 0 && r.outputs == w * h { "bit-exact" } else { "MISMATCH" }
+            ),
+        );
+        if let Some((all, masked)) = accuracy(s, &r.depth) {
+            let mut line = format!("bad pixels (|d - truth| > 1): {:.2}% of {} known", pct(all.0, all.1), group(all.1 as u64));
+            if let Some(m) = masked {
+                line += &format!(", {:.2}% of {} non-occluded", pct(m.0, m.1), group(m.1 as u64));
+            }
+            o.line("accuracy", line);
         }
-        let _ = writeln!(o);
+        if let Some((d, n)) = interior_vs_reference(s, &r.depth) {
+            o.line("interior", format!("{} of {} pixels differ from the shared reference map", group(d as u64), group(n as u64)));
+        }
     }
-    if let Some((d, n)) = interior_vs_reference(s, &r.depth) {
-        let _ = writeln!(o, "interior  {} of {} pixels differ from the shared reference map", group(d as u64), group(n as u64));
-    }
-    let _ = writeln!(o);
-    o += &table(figure_rows(s, r));
-    let _ = writeln!(o, "\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.");
+    o.figures = figure_rows(s, r);
+    o.blocks.push("\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.\n".into());
     o
 }
 
-fn oa_summary(file: &str, s: &StereoScenario, r: &StereoResult) -> String {
-    use std::fmt::Write as _;
+fn oa_summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
     let (w, h) = (s.left.width, s.left.height);
     let oa = s.oa.unwrap_or_default();
-    let mut o = String::new();
-    let _ = writeln!(o, "scenario  {} ({file})", s.name);
-    let _ = writeln!(
-        o,
-        "frame     {w}x{h}, {} depth, obstacle avoidance: 12 stripes, white = disparity >= {}, {}",
-        s.cost.name(),
-        oa.near,
-        if oa.tiles { "4x12 tiles" } else { "winner only" }
+    let mut o = Summary::default();
+    o.line("scenario", format!("{} ({file})", s.name));
+    o.line(
+        "frame",
+        format!(
+            "{w}x{h}, {} depth, obstacle avoidance: 12 stripes, white = disparity >= {}, {}",
+            s.cost.name(),
+            oa.near,
+            if oa.tiles { "4x12 tiles" } else { "winner only" }
+        ),
     );
-    let status = status(r);
-    let _ = writeln!(o, "run       {status}; {} cores programmed", s.run.roles.len());
+    o.line("run", format!("{}; {} cores programmed", status(r.stop.as_ref()), s.run.roles.len()));
     let values = r.oa_values.clone().unwrap_or_default();
     let want = if oa.tiles { 49 } else { 1 };
-    let _ = writeln!(
-        o,
-        "exact     {} of {want} UART values equal the reference ({})",
-        values.len() - r.mismatches.min(values.len()),
-        if r.mismatches == 0 && values.len() == want { "bit-exact" } else { "MISMATCH" }
-    );
+    if r.stop.is_some() {
+        o.line("exact", "not applicable: the run did not finish");
+    } else {
+        o.line(
+            "exact",
+            format!(
+                "{} of {want} UART values equal the reference ({})",
+                values.len() - r.mismatches.min(values.len()),
+                if r.mismatches == 0 && values.len() == want { "bit-exact" } else { "MISMATCH" }
+            ),
+        );
+    }
     if oa.tiles && values.len() == 49 {
-        let _ = writeln!(o, "tiles     white pixels per tile, top band first:");
+        o.line("tiles", "white pixels per tile, top band first:");
         for band in values[..48].chunks(12) {
-            let cells: Vec<String> = band.iter().map(|v| format!("{v:>5}")).collect();
-            let _ = writeln!(o, "          {}", cells.join(""));
+            o.line("", band.iter().map(|v| format!("{v:>5}")).collect::<String>());
         }
     }
     if let Some(st) = steering(s, &values) {
-        let _ = writeln!(o, "steer     winner stripe {} of 12: heading {:+.3} of the field of view ({:+.1}/12)", st.stripe + 1, st.heading, st.heading * 12.0);
+        o.line("steer", format!("winner stripe {} of 12: heading {:+.3} of the field of view ({:+.1}/12)", st.stripe + 1, st.heading, st.heading * 12.0));
         if let Some((k, hd)) = st.lower {
-            let _ = writeln!(o, "host      ignoring the top band: stripe {} of 12, heading {:+.3} ({:+.1}/12)", k + 1, hd, hd * 12.0);
+            o.line("host", format!("ignoring the top band: stripe {} of 12, heading {:+.3} ({:+.1}/12)", k + 1, hd, hd * 12.0));
         }
     }
-    let _ = writeln!(o);
-    o += &table(oa_rows(s, r));
-    o
-}
-
-/// "finished", or "stopped: " and the first line of why.
-fn status(r: &StereoResult) -> String {
-    match &r.stop {
-        None => "finished".to_string(),
-        Some(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("")),
-    }
-}
-
-/// The figures beside the paper's, one row a line under an `s40 paper` head.
-fn table(rows: Vec<s40_reports::FigureRow>) -> String {
-    let mut o = format!("{:<28} {:>14} {:>14}\n", "", "s40", "paper");
-    for row in rows {
-        o += &format!("{:<28} {:>14} {:>14}\n", row.name, row.ours, row.paper.unwrap_or_else(|| "-".into()));
-    }
+    o.figures = oa_rows(s, r);
     o
 }

@@ -35,3 +35,85 @@ fn demo_outputs_running_sums_of_squares() {
     assert_eq!(got, expect);
     assert!(f.undelivered.is_empty());
 }
+
+/// The demo pipeline as a scenario kind of its own, added by implementing
+/// one trait: its file names the run file and how many numbers to square,
+/// and it measures its sums against the running sums of squares.
+#[derive(Debug)]
+struct Pipeline {
+    numbers: u64,
+    chip: s40_mapping::LoadedRun,
+}
+
+#[derive(serde::Deserialize)]
+struct PipelineFile {
+    run: String,
+    numbers: u64,
+}
+
+impl s40_scenarios::Scenario for Pipeline {
+    fn kind() -> &'static str {
+        "pipeline"
+    }
+
+    fn load(file: &str, text: &str, inputs: s40_scenarios::Inputs<'_>) -> Result<Pipeline, s40_scenarios::ScenarioError> {
+        let f: PipelineFile = s40_engine::json::parse(file, text)?;
+        let run_text = inputs.files.read(&f.run).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&run_text).unwrap();
+        v["devices"][0]["words"] = (1..=f.numbers).collect::<Vec<u64>>().into();
+        let chip = s40_mapping::load_run(&f.run, &v.to_string(), &s40_mapping::Relative::to(inputs.files, &f.run))?;
+        Ok(Pipeline { numbers: f.numbers, chip })
+    }
+
+    fn title(&self) -> String {
+        format!("squares of 1..{}", self.numbers)
+    }
+
+    fn chip(&self) -> &s40_mapping::LoadedRun {
+        &self.chip
+    }
+
+    fn chip_mut(&mut self) -> &mut s40_mapping::LoadedRun {
+        &mut self.chip
+    }
+
+    fn measure(&self, file: &str, sim: &Simulation, result: Result<s40_engine::Finished, s40_engine::SimError>) -> s40_scenarios::Measured {
+        let output: Vec<u32> = sim.sinks()[0].words.iter().map(|(_, w)| w.get()).collect();
+        let expect: Vec<u32> = (1..=self.numbers)
+            .scan(0u64, |sum, x| {
+                *sum = (*sum + x * x) % (1 << 18);
+                Some(*sum as u32)
+            })
+            .collect();
+        let mut summary = s40_reports::run_summary::Summary::default();
+        summary.line("pipeline", format!("{} ({file})", self.title()));
+        summary.line("sums", format!("{} of {} as expected", output.iter().zip(&expect).filter(|(a, b)| a == b).count(), expect.len()));
+        s40_scenarios::Measured {
+            report: sim.report(),
+            stop: result.err(),
+            mismatch: (output != expect).then(|| "the sums differ from the running sums of squares".to_string()),
+            figures: vec![],
+            summary,
+            json: serde_json::json!({ "sums": output }),
+            output,
+            files: vec![],
+        }
+    }
+}
+
+#[test]
+fn a_new_scenario_kind_is_one_trait() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let files = s40_mapping::Folder { base: root.join("scenarios/demo") };
+    let inputs = s40_scenarios::Inputs { files: &files, base: &root.join("scenarios/demo"), data: None };
+    let kinds = s40_scenarios::Kinds::builtin().with::<Pipeline>();
+    let text = r#"{ "kind": "pipeline", "run": "run.json", "numbers": 40 }"#;
+    let exp = s40_scenarios::Experiment::load("squares.json", text, inputs, &kinds).unwrap_or_else(|e| panic!("{e}"));
+    let m = exp.run().unwrap();
+    assert!(m.stop.is_none() && m.mismatch.is_none(), "{:?} {:?}", m.stop, m.mismatch);
+    assert_eq!(m.output.len(), 40);
+    assert!(m.summary.text().starts_with("pipeline  squares of 1..40 (squares.json)\nsums      40 of 40 as expected\n"), "{}", m.summary.text());
+    // Without the kind registered, the file is refused, naming the kinds known.
+    let e = s40_scenarios::Experiment::load("squares.json", text, inputs, &s40_scenarios::Kinds::builtin()).unwrap_err().to_string();
+    assert_eq!(e, r#"squares.json: `kind`: "pipeline" is not a scenario kind ("stereo", "oa" are)"#);
+}

@@ -3,17 +3,16 @@
 use crate::args::{Cli, Command};
 use crate::embedded::{Embedded, DEFAULT_NAME, DEFAULT_SCENARIO, DEMO_NAME, DEMO_RUN};
 use crate::logging::{set_time, TraceEvents};
-use crate::summary;
 use anyhow::{bail, Context, Result};
 use s40_asm::{assemble_with, disassemble, parse_number, AsmOptions, Symbols};
-use s40_engine::{ChipProfile, DeviceKind, NoObserver, Observer, Picos, SimError};
+use s40_engine::{ChipProfile, DeviceKind, NoObserver, Observer, Picos};
 use s40_isa::{Opcode, PortSet, Word};
-use s40_mapping::{file_kind, grid_map, load_any, FileKind, Folder, ProgramSource};
+use s40_mapping::{grid_map, Folder, ProgramSource};
+use s40_scenarios::{Experiment, Inputs, Kinds};
 use s40_reports::plots::Utilisation;
 use s40_reports::write::{ReportDir, TempFile};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use s40_scenarios::stereo;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -247,163 +246,113 @@ fn check_trace_window(o: &RunOpts) -> Result<()> {
     Ok(())
 }
 
-fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
-    check_trace_window(o)?;
-    let (name, text, files, base): (String, String, Box<dyn ProgramSource>, PathBuf) = match file {
+/// The file `s40 run` or `s40 check` was given (or the built-in one), read.
+struct Input {
+    name: String,
+    text: String,
+    files: Box<dyn ProgramSource>,
+    base: PathBuf,
+}
+
+fn input(file: Option<&Path>, demo: bool) -> Result<Input> {
+    Ok(match file {
         Some(path) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-            (path.display().to_string(), read(path)?, Box::new(Folder { base: base.clone() }), base)
+            Input { name: path.display().to_string(), text: read(path)?, files: Box::new(Folder { base: base.clone() }), base }
         }
-        None if demo => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded), PathBuf::new()),
-        None => (DEFAULT_NAME.to_string(), DEFAULT_SCENARIO.to_string(), Box::new(Embedded), PathBuf::new()),
-    };
-    if file_kind(&name, &text)? == FileKind::Scenario {
-        return run_stereo(&name, &text, &base, files.as_ref(), o);
-    }
-    let mut loaded = load_any(&name, &text, files.as_ref())?;
+        None if demo => Input { name: DEMO_NAME.to_string(), text: DEMO_RUN.to_string(), files: Box::new(Embedded), base: PathBuf::new() },
+        None => Input { name: DEFAULT_NAME.to_string(), text: DEFAULT_SCENARIO.to_string(), files: Box::new(Embedded), base: PathBuf::new() },
+    })
+}
+
+fn load(i: &Input, data: Option<&Path>) -> Result<Experiment> {
+    let inputs = Inputs { files: i.files.as_ref(), base: &i.base, data };
+    Ok(Experiment::load(&i.name, &i.text, inputs, &Kinds::builtin())?)
+}
+
+fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
+    check_trace_window(o)?;
+    let i = input(file, demo)?;
+    let mut exp = load(&i, o.data.as_deref())?;
     if let Some(p) = &o.profile {
-        loaded.builder = loaded.builder.with_profile(load_profile(p)?).map_err(|error| s40_mapping::MapError::Build { file: name.clone(), error })?;
+        exp.set_profile(load_profile(p)?)?;
     }
     if let Some(n) = o.step_limit {
-        loaded.builder = loaded.builder.step_limit(n);
+        exp.set_step_limit(n);
     }
-    let mut sim = loaded.build()?;
-    if let Some(d) = loaded.builder.devices().iter().find(|d| matches!(&d.kind, DeviceKind::Source { words, .. } if words.is_empty())) {
+    // Built before the report folder is taken, so refused input writes nothing.
+    let mut sim = exp.build()?;
+    let chip = exp.scenario.chip();
+    if let Some(d) = chip.builder.devices().iter().find(|d| matches!(&d.kind, DeviceKind::Source { words, .. } if words.is_empty())) {
         bail!(
-            "{name}: device `{}` is a source with no words, so nothing would run; a scenario fills this placement's inputs: run a scenario file that names it",
+            "{}: device `{}` is a source with no words, so nothing would run; a scenario fills this placement's inputs: run a scenario file that names it",
+            i.name,
             d.name
         );
     }
     sim.set_interrupt(interrupt_flag());
     let report_dir = claim_report(o)?;
-    tracing::info!(target: "s40::run", file = %name, profile = %sim.profile().name, "start");
-    let mut util = None;
-    let result = match &report_dir {
-        Some(dir) => {
-            let (obs, streams) = start_report_obs(dir, o, sim.profile().step_ps, core_names(sim.grid(), &loaded.roles))?;
-            let mut obs = (Progress::new(sim.profile().step_ps), obs);
-            let r = sim.run(&mut obs);
-            util = Some(finish_report_obs(obs.1, streams)?);
-            r
-        }
-        None if o.verbose >= 3 => sim.run(&mut TraceEvents),
-        None => sim.run(&mut (Progress::new(sim.profile().step_ps), NoObserver)),
-    };
-    let report = sim.report();
-    set_time(report.end_ps);
-    tracing::info!(target: "s40::run", steps = report.steps, fingerprint = %report.fingerprint, "end");
-    let status = match &result {
-        Ok(_) => "finished".to_string(),
-        Err(SimError::Deadlock(_)) => "stopped: deadlock".to_string(),
-        Err(SimError::StepLimit { .. }) => "stopped: step limit".to_string(),
-        Err(SimError::Interrupted { .. }) => "stopped: interrupted (partial)".to_string(),
-        Err(e) => format!("stopped: {}", e.to_string().lines().next().unwrap_or("error")),
-    };
-    let text = if o.json {
-        summary::json(&name, &status, &report, &sim.sinks())?
-    } else {
-        summary::text(&name, &status, &report, (&loaded.roles, &loaded.relays), &sim.sinks(), result.as_ref().ok())
-    };
-    if let Some(dir) = &report_dir {
-        write_file(dir, "summary.txt", text.as_bytes())?;
-        let title = if status == "finished" { name.clone() } else { format!("{name}, {status}") };
-        write_report(dir, &title, &[], &report, sim.grid(), (&loaded.roles, &loaded.relays), util)?;
-    }
-    out(&text)?;
-    result.map(|_| ()).map_err(Into::into)
-}
-
-fn run_stereo(name: &str, text: &str, base: &Path, files: &dyn ProgramSource, o: &RunOpts) -> Result<()> {
-    let mut sc = stereo::load(name, text, base, o.data.as_deref(), files)?;
-    if let Some(p) = &o.profile {
-        let file = sc.run.file.clone();
-        sc.run.builder = sc.run.builder.clone().with_profile(load_profile(p)?).map_err(|error| s40_mapping::MapError::Build { file, error })?;
-    }
-    if let Some(n) = o.step_limit {
-        sc.run.builder = sc.run.builder.clone().step_limit(n);
-    }
-    // Built before the report folder is taken, so a refused setting writes nothing.
-    let mut sim = sc.build()?;
-    sim.set_interrupt(interrupt_flag());
-    let report_dir = claim_report(o)?;
     let step = sim.profile().step_ps;
-    tracing::info!(target: "s40::run", file = %name, "stereo frame start");
+    let grid = sim.grid();
+    tracing::info!(target: "s40::run", file = %i.name, profile = %sim.profile().name, "start");
     let mut util = None;
-    let r = match &report_dir {
+    let m = match &report_dir {
         Some(dir) => {
-            let (obs, streams) = start_report_obs(dir, o, step, core_names(sim.grid(), &sc.run.roles))?;
+            let (obs, streams) = start_report_obs(dir, o, step, core_names(grid, &chip.roles))?;
             let mut obs = (Progress::new(step), obs);
-            let r = sc.run_on(sim, &mut obs);
+            let m = exp.run_on(sim, &mut obs);
             util = Some(finish_report_obs(obs.1, streams)?);
-            r
+            m
         }
-        None if o.verbose >= 3 => sc.run_on(sim, &mut TraceEvents),
-        None => sc.run_on(sim, &mut (Progress::new(step), NoObserver)),
+        None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents),
+        None => exp.run_on(sim, &mut (Progress::new(step), NoObserver)),
     };
-    set_time(r.report.end_ps);
-    tracing::info!(target: "s40::run", steps = r.report.steps, "stereo frame end");
-    let text = if o.json {
-        let (w, h) = (sc.left.width, sc.left.height);
-        serde_json::to_string_pretty(&serde_json::json!({
-            "scenario": name, "name": sc.name, "figures": r.figures(w, h), "paper": sc.paper,
-            "bit-exact": r.mismatches == 0 && r.outputs == w * h, "report": r.report,
-        }))? + "\n"
-    } else {
-        stereo::summary(name, &sc, &r)
-    };
+    set_time(m.report.end_ps);
+    tracing::info!(target: "s40::run", steps = m.report.steps, fingerprint = %m.report.fingerprint, "end");
+    let text = m.summary.text();
     if let Some(dir) = &report_dir {
-        match &r.oa_values {
-            Some(v) if !v.is_empty() => {
-                let tiles = (v.len() == 49).then(|| &v[..48]);
-                let totals: Vec<u32> = match tiles {
-                    Some(t) => (0..12).map(|k| (0..4).map(|b| t[12 * b + k]).sum()).collect(),
-                    None => vec![0; 12],
-                };
-                let winner = *v.last().unwrap_or(&0) as usize;
-                let (png, svg) = s40_reports::plots::obstacles(&sc.name, tiles, &totals, winner).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-                write_file(dir, "obstacles.png", &png)?;
-                write_file(dir, "obstacles.svg", svg.as_bytes())?;
-            }
-            Some(_) => {}
-            None => {
-                let scaled = s40_scenarios::Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
-                write_file(dir, "depth.pgm", &scaled.pgm())?;
-                write_file(dir, "depth.png", &scaled.png())?;
-            }
+        for (name, bytes) in &m.files {
+            write_file(dir, name, bytes)?;
         }
-        write_file(dir, "summary.txt", stereo::summary(name, &sc, &r).as_bytes())?;
-        let partial = matches!(r.stop, Some(SimError::Interrupted { .. }));
-        let title = format!("{} ({name}){}", sc.name, if partial { ", PARTIAL: interrupted" } else { "" });
-        write_report(dir, &title, &stereo::figure_rows(&sc, &r), &r.report, sc.run.builder.profile().grid, (&sc.run.roles, &sc.run.relays), util)?;
+        write_file(dir, "summary.txt", text.as_bytes())?;
+        let status = s40_scenarios::experiment::status(m.stop.as_ref());
+        let title = match (&m.stop, exp.scenario.title()) {
+            (None, t) if t == i.name => t,
+            (None, t) => format!("{t} ({})", i.name),
+            (Some(_), t) if t == i.name => format!("{t}, {status}"),
+            (Some(_), t) => format!("{t} ({}), {status}", i.name),
+        };
+        write_report(dir, &title, &m.figures, &m.report, grid, (&chip.roles, &chip.relays), util)?;
     }
-    out(&text)?;
-    match r.stop {
-        Some(e) => Err(e.into()),
-        None if r.mismatches > 0 => Err(Mismatch(format!("the depth map differs from the reference in {} words", r.mismatches)).into()),
-        None => Ok(()),
+    out(&if o.json { serde_json::to_string_pretty(&m.json)? + "\n" } else { text })?;
+    match (m.stop, m.mismatch) {
+        (Some(e), _) => Err(e.into()),
+        (None, Some(why)) => Err(Mismatch(why).into()),
+        (None, None) => Ok(()),
     }
 }
 
 fn check(path: &Path) -> Result<()> {
-    let name = path.display().to_string();
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let loaded = load_any(&name, &read(path)?, &Folder { base })?;
-    let profile = loaded.builder.profile().clone();
-    loaded.build()?;
+    let i = input(Some(path), false)?;
+    let exp = load(&i, None)?;
+    exp.build()?;
+    let chip = exp.scenario.chip();
+    let profile = chip.builder.profile().clone();
     let mut s = format!(
-        "{name}: valid; {} roles, {} relays on profile {}\n\n",
-        loaded.roles.len() - loaded.relays.len(),
-        loaded.relays.len(),
+        "{}: valid; {} roles, {} relays on profile {}\n\n",
+        i.name,
+        chip.roles.len() - chip.relays.len(),
+        chip.relays.len(),
         profile.name
     );
-    s.push_str(&grid_map(&profile, &loaded));
+    s.push_str(&grid_map(&profile, chip));
     s.push_str("\nroles:\n");
-    for r in &loaded.roles {
+    for r in &chip.roles {
         s.push_str(&format!("  {:<24} core {:<3} {} ({} words)\n", r.role, r.core.0, r.program, r.words));
     }
-    if !loaded.links.is_empty() {
+    if !chip.links.is_empty() {
         s.push_str("links:\n");
-        for l in &loaded.links {
+        for l in &chip.links {
             let cores: Vec<String> = l.path.iter().map(|c| c.0.to_string()).collect();
             let relays = l.path.len().saturating_sub(2);
             s.push_str(&format!("  {:<36} cores {}{}\n", l.name, cores.join(" > "), if relays > 0 { format!(" ({relays} relays)") } else { String::new() }));

@@ -4,7 +4,6 @@
 //! | --- | --- |
 //! | [`args`] | clap definitions (raw arguments, no loading) |
 //! | [`commands`] | each subcommand: load, check, run, print |
-//! | [`summary`] | the text summary of a run |
 //! | [`regress`] | `s40 regress`: pinned expectations of every scenario |
 //! | [`logging`] | tracing setup, log lines stamped with simulation time |
 //! | [`embedded`] | the demo built into the binary |
@@ -18,7 +17,6 @@ pub mod commands;
 pub mod embedded;
 pub mod logging;
 pub mod regress;
-pub mod summary;
 
 use s40_engine::SimError;
 use std::io::Write;

@@ -8,9 +8,9 @@
 
 use crate::commands::{out, Mismatch};
 use anyhow::{bail, Context, Result};
-use s40_engine::{ChipReport, NoObserver};
-use s40_mapping::{load_any, Folder};
-use s40_scenarios::stereo;
+use s40_engine::ChipReport;
+use s40_mapping::Folder;
+use s40_scenarios::{Experiment, Inputs, Kinds};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -58,33 +58,23 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
     let text = s40_mapping::files::read_text(&path).with_context(|| format!("cannot read {}", path.display()))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let files = Folder { base: base.clone() };
-    if s40_mapping::file_kind(rel, &text)? == s40_mapping::FileKind::Scenario {
-        let sc = match stereo::load(rel, &text, &base, None, &files) {
-            Ok(sc) => sc,
-            Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => {
-                out(&format!("{rel}: SKIPPED, {path} is not present (needs ../shared/data)\n"))?;
-                return Ok(None);
-            }
-            Err(e) => return Err(e.into()),
-        };
-        let r = sc.run_plain()?;
-        if let Some(e) = r.stop {
-            return Err(anyhow::Error::new(e).context(rel.to_string()));
+    let inputs = Inputs { files: &files, base: &base, data: None };
+    let exp = match Experiment::load(rel, &text, inputs, &Kinds::builtin()) {
+        Ok(exp) => exp,
+        Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => {
+            out(&format!("{rel}: SKIPPED, {path} is not present (needs ../shared/data)\n"))?;
+            return Ok(None);
         }
-        if r.mismatches > 0 {
-            return Err(Mismatch(format!("{rel}: depth map differs from the reference in {} words", r.mismatches)).into());
-        }
-        let out = match &r.oa_values {
-            Some(v) => checksum(v.iter().copied()),
-            None => checksum(r.depth.pixels.iter().map(|&p| p as u32)),
-        };
-        return Ok(Some(record(&r.report, out)));
+        Err(e) => return Err(e.into()),
+    };
+    let m = exp.run()?;
+    if let Some(e) = m.stop {
+        return Err(anyhow::Error::new(e).context(rel.to_string()));
     }
-    let loaded = load_any(rel, &text, &files)?;
-    let mut sim = loaded.build()?;
-    let f = sim.run(&mut NoObserver)?;
-    let out = checksum(f.sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())));
-    Ok(Some(record(&sim.report(), out)))
+    if let Some(why) = m.mismatch {
+        return Err(Mismatch(format!("{rel}: {why}")).into());
+    }
+    Ok(Some(record(&m.report, checksum(m.output.into_iter()))))
 }
 
 /// Run the regression (only scenarios whose path contains `only`, if given);
