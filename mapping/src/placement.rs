@@ -27,7 +27,7 @@
 //! `side` it names.
 
 use crate::error::MapError;
-use crate::runfile::{assemble_role, device_kind, DeviceFields, LoadedRun, ProgramSource};
+use crate::runfile::{assemble_role, device_kind, DeviceFields, DeviceKindEntry, LoadedRun, ProgramSource};
 use s40_engine::{ChipBuilder, ChipProfile, CoreId, DeviceSetup, Grid, Side};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, VecDeque};
@@ -105,8 +105,19 @@ struct DeviceEntry {
     role: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     side: Option<Side>,
-    #[serde(flatten)]
-    fields: DeviceFields,
+    kind: DeviceKindEntry,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rate_bps: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bits_per_word: Option<u32>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    words: Vec<i64>,
+}
+
+impl DeviceEntry {
+    fn fields(&self) -> DeviceFields<'_> {
+        DeviceFields { kind: self.kind, rate_bps: self.rate_bps, bits_per_word: self.bits_per_word, words: &self.words }
+    }
 }
 
 impl Placement {
@@ -131,9 +142,10 @@ impl Placement {
         self.roles.get(role)?.ports.get(port)?.peer()
     }
 
-    /// True when the placement has a device named `name`.
-    pub fn has_device(&self, name: &str) -> bool {
-        self.devices.contains_key(name)
+    /// Whether device `name` is a source (`Some(true)`), a sink
+    /// (`Some(false)`), or absent (`None`).
+    pub fn device_is_source(&self, name: &str) -> Option<bool> {
+        self.devices.get(name).map(|d| d.kind == DeviceKindEntry::Source)
     }
 
     /// Set constant `name` of `role`; refused (naming the key) for a role
@@ -147,9 +159,9 @@ impl Placement {
     /// Give source device `name` its words and, if any, its bit rate.
     pub fn set_source(&mut self, file: &str, name: &str, words: Vec<i64>, rate_bps: Option<f64>) -> Result<(), MapError> {
         let d = self.device_mut(file, name)?;
-        d.fields.words = words;
+        d.words = words;
         if rate_bps.is_some() {
-            d.fields.rate_bps = rate_bps;
+            d.rate_bps = rate_bps;
         }
         Ok(())
     }
@@ -157,8 +169,8 @@ impl Placement {
     /// Set device `name`'s bit rate and bits per word.
     pub fn set_rate(&mut self, file: &str, name: &str, rate_bps: f64, bits_per_word: u32) -> Result<(), MapError> {
         let d = self.device_mut(file, name)?;
-        d.fields.rate_bps = Some(rate_bps);
-        d.fields.bits_per_word = Some(bits_per_word);
+        d.rate_bps = Some(rate_bps);
+        d.bits_per_word = Some(bits_per_word);
         Ok(())
     }
 
@@ -437,7 +449,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         for (r, port, _) in device_ports.iter().filter(|(_, _, dev)| dev == dname) {
             addr.insert((r.clone(), port.clone()), grid.port_of(core, side).addr());
         }
-        let kind = device_kind(file, &key, &d.fields)?;
+        let kind = device_kind(file, &key, d.fields())?;
         builder = builder.device(DeviceSetup { name: dname.clone(), core, side, kind });
     }
     for (dname, d) in &p.devices {

@@ -56,26 +56,29 @@ struct DeviceEntry {
     name: String,
     core: u16,
     side: Side,
-    #[serde(flatten)]
-    fields: DeviceFields,
+    kind: DeviceKindEntry,
+    #[serde(default)]
+    rate_bps: Option<f64>,
+    #[serde(default)]
+    bits_per_word: Option<u32>,
+    #[serde(default)]
+    words: Vec<i64>,
 }
 
-/// What a device is and does, as run files and placements write it.
-#[derive(Clone, Debug, Deserialize, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub(crate) struct DeviceFields {
-    kind: DeviceKindEntry,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+/// What a device is and does, as run files and placements write it (each
+/// entry has these keys beside its own, not flattened, so errors keep their
+/// key paths).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DeviceFields<'a> {
+    pub(crate) kind: DeviceKindEntry,
     pub(crate) rate_bps: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) bits_per_word: Option<u32>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub(crate) words: Vec<i64>,
+    pub(crate) words: &'a [i64],
 }
 
 #[derive(Debug, Deserialize, serde::Serialize, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
-enum DeviceKindEntry {
+pub(crate) enum DeviceKindEntry {
     Source,
     Sink,
 }
@@ -180,9 +183,20 @@ pub(crate) fn load_profile(file: &str, name: &str, files: &dyn ProgramSource) ->
         file: file.to_string(),
         key: "profile".into(),
         path: name.to_string(),
-        error,
+        error: not_a_profile(error),
     })?;
     Ok(ChipProfile::from_json(name, &text)?)
+}
+
+/// A profile file that is not there may be a misspelt built-in: say which exist.
+pub fn not_a_profile(e: std::io::Error) -> std::io::Error {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => {
+            let names: Vec<&str> = ChipProfile::builtin_names().collect();
+            std::io::Error::new(e.kind(), format!("{e}, and no built-in profile has that name (built in: {})", names.join(", ")))
+        }
+        _ => e,
+    }
 }
 
 /// Read and assemble `program` for role `role` on `core` with its constants
@@ -217,7 +231,7 @@ pub(crate) fn assemble_role(
 }
 
 /// The engine's device from its file form; `key` names it in errors.
-pub(crate) fn device_kind(file: &str, key: &str, d: &DeviceFields) -> Result<DeviceKind, MapError> {
+pub(crate) fn device_kind(file: &str, key: &str, d: DeviceFields<'_>) -> Result<DeviceKind, MapError> {
     let invalid = |k: String, message: String| MapError::Key(s40_engine::json::KeyError::new(file, k, message));
     let bits = d.bits_per_word.unwrap_or(18);
     if !(1..=1024).contains(&bits) {
@@ -282,7 +296,8 @@ pub fn load_run(file: &str, text: &str, files: &dyn ProgramSource) -> Result<Loa
         return Err(MapError::Asm(s40_asm::AsmErrors(errors)));
     }
     for (i, d) in run.devices.iter().enumerate() {
-        let kind = device_kind(file, &format!("devices[{i}]"), &d.fields)?;
+        let fields = DeviceFields { kind: d.kind, rate_bps: d.rate_bps, bits_per_word: d.bits_per_word, words: &d.words };
+        let kind = device_kind(file, &format!("devices[{i}]"), fields)?;
         builder = builder.device(DeviceSetup { name: d.name.clone(), core: CoreId(d.core), side: d.side, kind });
     }
     Ok(LoadedRun { file: file.to_string(), builder, roles, relays: vec![], links: vec![] })

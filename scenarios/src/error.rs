@@ -11,12 +11,14 @@ pub enum ScenarioError {
     #[error(transparent)]
     Key(#[from] s40_engine::json::KeyError),
     /// An image that could not be read or decoded.
-    #[error("{path}: {message}")]
+    #[error("{}{path}: {message}", at.as_ref().map(|(f, k)| format!("{f}: `{k}`: ")).unwrap_or_default())]
     Image {
         /// The image file.
         path: String,
         /// What went wrong.
         message: String,
+        /// The scenario file and key that name the image, when known.
+        at: Option<(String, String)>,
     },
     /// The placement was refused.
     #[error(transparent)]

@@ -33,7 +33,7 @@ impl Gray {
 
     /// Read a PGM or PNG file.
     pub fn read(path: &Path) -> Result<Gray, ScenarioError> {
-        let err = |message: String| ScenarioError::Image { path: path.display().to_string(), message };
+        let err = |message: String| ScenarioError::Image { path: path.display().to_string(), message, at: None };
         let bytes = s40_mapping::files::read_bytes(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let img = image::load_from_memory(&bytes).map_err(|e| err(format!("not a PGM or PNG image: {e}")))?;
         let (width, height) = (img.width() as usize, img.height() as usize);

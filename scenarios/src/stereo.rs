@@ -224,8 +224,9 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
         _ => None,
     };
     if let Some(fps) = s.camera_fps {
-        if !(fps > 0.0 && fps <= 1e6) {
-            return Err(invalid(file, "camera-fps", format!("{fps}: a camera rate is above 0 and at most 1,000,000 frames a second")));
+        // A frame must arrive within the 2^48 ps (281 s) a run can simulate.
+        if !(fps >= 1.0 / 281.0 && fps <= 1e6) {
+            return Err(invalid(file, "camera-fps", format!("{fps}: a camera rate is 1/281 (a frame within the 281 s a run can simulate) to 1,000,000 frames a second")));
         }
     }
     if let Input::Files { scale: 0, .. } = &s.input {
@@ -245,13 +246,18 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
             (scene.left, scene.right, Some((scene.disparity, 1)), None, None)
         }
         Input::Files { dir, left, right, ground_truth, scale, mask, reference } => {
-            let dir: PathBuf = data_dir.map(Path::to_path_buf).unwrap_or_else(|| base.join(dir));
-            let read = |name: &str| Gray::read(&dir.join(name));
-            let l = read(left)?;
-            let r = read(right)?;
-            let gt = ground_truth.as_deref().map(read).transpose()?.map(|g| (g, *scale));
-            let m = mask.as_deref().map(read).transpose()?;
-            let rf = reference.as_deref().map(read).transpose()?.map(|g| (g, *scale));
+            let dir: PathBuf = data_dir.map(Path::to_path_buf).unwrap_or_else(|| if dir == "." { base.to_path_buf() } else { base.join(dir) });
+            let read = |key: &str, name: &str| {
+                Gray::read(&dir.join(name)).map_err(|e| match e {
+                    ScenarioError::Image { path, message, .. } => ScenarioError::Image { path, message, at: Some((file.to_string(), format!("input.files.{key}"))) },
+                    other => other,
+                })
+            };
+            let l = read("left", left)?;
+            let r = read("right", right)?;
+            let gt = ground_truth.as_deref().map(|n| read("ground-truth", n)).transpose()?.map(|g| (g, *scale));
+            let m = mask.as_deref().map(|n| read("mask", n)).transpose()?;
+            let rf = reference.as_deref().map(|n| read("reference", n)).transpose()?.map(|g| (g, *scale));
             for (name, img) in [("ground-truth", gt.as_ref().map(|g| &g.0)), ("mask", m.as_ref()), ("reference", rf.as_ref().map(|g| &g.0))] {
                 if let Some(img) = img {
                     if (img.width, img.height) != (l.width, l.height) {
@@ -342,14 +348,18 @@ fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right): (&Gray, &
     }
     let rate = fps.map(|f| (left.width * left.height) as f64 * 8.0 * f);
     for (name, img) in [("left-camera", left), ("right-camera", right)] {
-        if !p.has_device(name) {
-            return Err(invalid(file, &format!("devices.{name}"), "the stereo scenario needs this camera".into()));
+        match p.device_is_source(name) {
+            Some(true) => {}
+            Some(false) => return Err(invalid(file, &format!("devices.{name}.kind"), "a camera is a source, not a sink".into())),
+            None => return Err(invalid(file, &format!("devices.{name}"), "the stereo scenario needs this camera".into())),
         }
         p.set_source(file, name, img.pixels.iter().map(|&v| v as i64).collect(), rate)?;
     }
     match oa {
-        None if !p.has_device("depth") => Err(invalid(file, "devices.depth", "the stereo scenario needs this sink".into())),
-        Some(_) if !p.has_device("uart") => Err(invalid(file, "devices.uart", "the obstacle-avoidance scenario needs this sink".into())),
+        None if p.device_is_source("depth").is_none() => Err(invalid(file, "devices.depth", "the stereo scenario needs this sink".into())),
+        Some(_) if p.device_is_source("uart").is_none() => Err(invalid(file, "devices.uart", "the obstacle-avoidance scenario needs this sink".into())),
+        None if p.device_is_source("depth") == Some(true) => Err(invalid(file, "devices.depth.kind", "the depth map's device is a sink, not a source".into())),
+        Some(_) if p.device_is_source("uart") == Some(true) => Err(invalid(file, "devices.uart.kind", "the UART to the host is a sink, not a source".into())),
         Some(oa) => Ok(p.set_rate(file, "uart", oa.uart_bps, 10)?),
         None => Ok(()),
     }

@@ -222,7 +222,8 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
     Ok(if ChipProfile::builtin_names().any(|n| n == p) {
         ChipProfile::builtin(p)?
     } else {
-        ChipProfile::from_json(p, &read(Path::new(p))?)?
+        let text = s40_mapping::files::read_text(Path::new(p)).map_err(s40_mapping::not_a_profile).with_context(|| format!("--profile: cannot read {p}"))?;
+        ChipProfile::from_json(p, &text)?
     })
 }
 

@@ -26,9 +26,16 @@ impl KeyError {
     }
 }
 
-/// Parse `text` (named `file`) as `T`; a schema failure names its key path.
-/// Nothing but whitespace may follow the JSON value.
+/// Parse `text` (named `file`) as `T`, a JSON object; a schema failure names
+/// its key path. Nothing but whitespace may follow the object.
 pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, KeyError> {
+    // Every file s40 reads is an object; serde would take an array for a struct.
+    if !text.trim_start().starts_with('{') {
+        return Err(match serde_json::from_str::<serde::de::IgnoredAny>(text) {
+            Err(e) => KeyError::new(file, "", format!("not valid JSON: {e}")),
+            Ok(_) => KeyError::new(file, "", "expected a JSON object { ... }"),
+        });
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
     let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| match e.inner().is_syntax() || e.inner().is_eof() {
         true => KeyError::new(file, "", format!("not valid JSON: {}", e.inner())),
