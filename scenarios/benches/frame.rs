@@ -1,6 +1,7 @@
 //! One full 384x288 SAD frame of the synthetic scene, simulated: the wall
 //! time the stereo targets speak of, for the chain-winner mapping and for the
-//! paper's mapping. Loading and the reference are outside the timed loop.
+//! paper's mapping. Loading and the reference are outside the timed loop;
+//! `load_sad_frame` times loading and building the default frame alone.
 //!
 //! `cargo bench -p s40-scenarios`
 
@@ -20,6 +21,17 @@ fn frame(c: &mut Criterion) {
         g.bench_function(name.trim_end_matches(".json"), |b| b.iter(|| exp.run().map(|m| m.report.steps).unwrap_or(0)));
     }
     g.finish();
+    // Loading the default frame: scenario, scene, placement typed and
+    // configured, programs assembled, the chip built.
+    let name = "sad-synthetic.json";
+    let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let files = Folder { base: dir.clone() };
+    c.bench_function("load_sad_frame", |b| {
+        b.iter(|| {
+            let exp = Experiment::load(name, &text, Inputs { files: &files, base: &dir, data: None }, &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+            exp.build().map(|s| s.transfers()).unwrap_or(0)
+        })
+    });
 }
 
 criterion_group!(benches, frame);

@@ -37,6 +37,9 @@ impl Gray {
         let bytes = s40_mapping::files::read_bytes(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let img = image::load_from_memory(&bytes).map_err(|e| err(format!("not a PGM or PNG image: {e}")))?;
         let (width, height) = (img.width() as usize, img.height() as usize);
+        if width == 0 || height == 0 {
+            return Err(err(format!("{width}x{height}: an image has at least one pixel each way")));
+        }
         let pixels = match img {
             image::DynamicImage::ImageLuma8(g) => g.into_raw(),
             other => other
@@ -73,6 +76,15 @@ pub fn luma(r: u8, g: u8, b: u8) -> u8 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn an_empty_image_is_refused() {
+        let dir = std::env::temp_dir().join(format!("s40-gray-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("e.pgm"), "P15\n0").unwrap();
+        let e = super::Gray::read(&dir.join("e.pgm")).unwrap_err().to_string();
+        assert!(e.contains("5x0: an image has at least one pixel"), "{e}");
+    }
+
     #[test]
     fn luma_matches_pillow() {
         // Values Pillow's convert('L') gives for these RGB pixels.

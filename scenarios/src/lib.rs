@@ -10,11 +10,14 @@
 //! | [`error`] | [`ScenarioError`] |
 //!
 //! ```text
-//!   scenario.json ─► StereoScenario ─► images (synthetic or files) ─► camera words
-//!                        │ placement.json (constants set for the image width and cost)
-//!                        ▼
-//!                  Simulation::run ─► depth sink ─► depth map ══ reference::depth (bit-exact)
-//!                        └─► ChipReport ─► figures beside the paper's Tables 1 and 2
+//!   scenario.json ─► Experiment::load ─► kind ─► StereoScenario (stereo, oa) | your Scenario
+//!   placement.json / run.json ───────────────► PlainRun
+//!        │ stereo: images (synthetic or files) ─► camera words; Placement typed:
+//!        │   ring lengths, PE cost, constants, device rates set by role kind
+//!        ▼
+//!   Experiment::build ─► Simulation ─run(observers)─► Scenario::measure ─► Measured
+//!        depth sink ─► depth map ══ reference::depth (bit-exact)       │ figures beside the paper's
+//!                                                                       ▼ Summary (rendered by s40-reports)
 //! ```
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
