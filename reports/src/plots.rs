@@ -11,6 +11,7 @@ use plotters::coord::ranged1d::SegmentedCoord;
 use plotters::coord::types::RangedCoordusize;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use s40_engine::{ChipReport, Endpoint, Observer, Picos, SimEvent};
 use std::collections::BTreeMap;
 
@@ -363,4 +364,129 @@ fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str
 pub fn obstacles(title: &str, tiles: Option<&[u32]>, totals: &[u32], winner: usize) -> Result<(Vec<u8>, String), String> {
     let h = if tiles.is_some() { 800u32 } else { 450 };
     render!((1000u32, h), |a: &DrawingArea<_, Shift>| draw_obstacles(a, title, tiles, totals, winner))
+}
+
+/// One run of a sweep on the steps-energy plane.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepPoint {
+    /// What the point is labelled with (the run's axis values).
+    pub label: String,
+    /// Energy of the run, mJ.
+    pub mj: f64,
+    /// Steps of the run.
+    pub steps: u64,
+}
+
+/// The runs on the Pareto front of (energy, steps), both minimised: no other
+/// run is at least as good in both and better in one. Indices, by energy.
+pub fn pareto_front(points: &[SweepPoint]) -> Vec<usize> {
+    let mut front: Vec<usize> = (0..points.len())
+        .filter(|&i| {
+            let p = &points[i];
+            !points.iter().any(|q| q.mj <= p.mj && q.steps <= p.steps && (q.mj < p.mj || q.steps < p.steps))
+        })
+        .collect();
+    front.sort_by(|&a, &b| points[a].mj.total_cmp(&points[b].mj).then(points[a].steps.cmp(&points[b].steps)));
+    front
+}
+
+fn draw_pareto<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, points: &[SweepPoint]) -> DrawResult<DB> {
+    crate::text::register_font();
+    area.fill(&WHITE)?;
+    let front = pareto_front(points);
+    let (x0, x1) = points.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.mj), b.max(p.mj)));
+    let (y0, y1) = points.iter().fold((u64::MAX, 0), |(a, b), p| (a.min(p.steps), b.max(p.steps)));
+    let pad_x = ((x1 - x0) * 0.12).max(x1.abs() * 0.05).max(1e-6);
+    let pad_y = (((y1 - y0) as f64) * 0.12).max(y1 as f64 * 0.05).max(1.0);
+    let caption = format!("{title}: steps against energy, {} runs, Pareto front in red", points.len());
+    let mut chart = captioned(area, &caption)?
+        .x_label_area_size(40)
+        .y_label_area_size(90)
+        .build_cartesian_2d((x0 - pad_x)..(x1 + pad_x), (y0 as f64 - pad_y).max(0.0)..(y1 as f64 + pad_y))?;
+    chart
+        .configure_mesh()
+        .x_desc("energy per run (mJ)")
+        .y_desc("steps per run")
+        .y_label_formatter(&|v| crate::group(*v as u64))
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    let red = RGBColor(200, 40, 40);
+    chart.draw_series(LineSeries::new(front.iter().map(|&i| (points[i].mj, points[i].steps as f64)), red.stroke_width(2)))?;
+    for (i, p) in points.iter().enumerate() {
+        let on = front.contains(&i);
+        let c = if on { red } else { RGBColor(70, 90, 160) };
+        chart.draw_series(std::iter::once(Circle::new((p.mj, p.steps as f64), 5, c.filled())))?;
+        // Labels of points on the right run leftwards, so none leaves the chart.
+        let right = p.mj > x0 + (x1 - x0) * 0.55;
+        let anchor = if right { HPos::Right } else { HPos::Left };
+        let style = ("sans-serif", 12).into_font().color(&BLACK).pos(Pos::new(anchor, VPos::Center));
+        let label = if right { format!("{}  ", p.label) } else { format!("  {}", p.label) };
+        chart.draw_series(std::iter::once(Text::new(label, (p.mj, p.steps as f64), style)))?;
+    }
+    Ok(())
+}
+
+/// Steps against energy for every run of a sweep, the Pareto front marked
+/// and every point labelled.
+pub fn pareto(title: &str, points: &[SweepPoint]) -> Result<(Vec<u8>, String), String> {
+    if points.is_empty() {
+        return Err("no run gave figures to plot".into());
+    }
+    render!((1100u32, 700u32), |a: &DrawingArea<_, Shift>| draw_pareto(a, title, points))
+}
+
+fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, figure: &str, bars: &[(String, f64)]) -> DrawResult<DB> {
+    crate::text::register_font();
+    area.fill(&WHITE)?;
+    let max = bars.iter().map(|(_, v)| *v).fold(0.0, f64::max).max(1e-9) * 1.15;
+    let mut chart = captioned(area, title)?
+        .x_label_area_size(40)
+        .y_label_area_size(90)
+        .build_cartesian_2d(slots(bars.len()), 0f64..max)?;
+    chart
+        .configure_mesh()
+        .y_desc(figure)
+        .y_label_formatter(&|v| figure_value(*v))
+        .x_label_formatter(&|x| centre_label(x, |i| bars.get(i).map(|b| b.0.clone()).unwrap_or_default()))
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    chart.draw_series(bars.iter().enumerate().map(|(i, (_, v))| {
+        let (left, right) = slot(i, bars.len());
+        let mut bar = Rectangle::new([(left, 0.0), (right, *v)], colour(i).filled());
+        bar.set_margin(0, 0, 10, 10);
+        bar
+    }))?;
+    let above = ("sans-serif", 13).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Bottom));
+    chart.draw_series(bars.iter().enumerate().map(|(i, (_, v))| Text::new(figure_value(*v), (SegmentValue::CenterOf(i), *v), above.clone())))?;
+    Ok(())
+}
+
+/// A figure for a label: thousands grouped from 1,000 up, else four significant digits.
+fn figure_value(v: f64) -> String {
+    if v.abs() >= 1000.0 {
+        crate::group(v.round() as u64)
+    } else if v == 0.0 {
+        "0".into()
+    } else {
+        let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+/// One axis of a sweep: the mean of `figure` over the runs at each of the
+/// axis's values.
+pub fn sweep_axis(title: &str, figure: &str, bars: &[(String, f64)]) -> Result<(Vec<u8>, String), String> {
+    render!((900u32, 500u32), |a: &DrawingArea<_, Shift>| draw_axis(a, title, figure, bars))
+}
+
+#[cfg(test)]
+mod sweep_tests {
+    use super::*;
+
+    #[test]
+    fn the_front_keeps_only_undominated_runs() {
+        let p = |label: &str, mj: f64, steps: u64| SweepPoint { label: label.into(), mj, steps };
+        let pts = [p("a", 1.0, 100), p("b", 2.0, 50), p("c", 2.0, 120), p("d", 3.0, 40), p("e", 1.5, 100)];
+        assert_eq!(pareto_front(&pts), [0, 1, 3]);
+    }
 }

@@ -17,7 +17,7 @@ fn frame(c: &mut Criterion) {
     for name in ["sad-synthetic-wta.json", "sad-synthetic.json"] {
         let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         let files = Folder { base: dir.clone() };
-        let exp = Experiment::load(name, &text, Inputs { files: &files, base: &dir, data: None }, &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+        let exp = Experiment::load(name, &text, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
         g.bench_function(name.trim_end_matches(".json"), |b| b.iter(|| exp.run().map(|m| m.report.steps).unwrap_or(0)));
     }
     g.finish();
@@ -28,7 +28,7 @@ fn frame(c: &mut Criterion) {
     let files = Folder { base: dir.clone() };
     c.bench_function("load_sad_frame", |b| {
         b.iter(|| {
-            let exp = Experiment::load(name, &text, Inputs { files: &files, base: &dir, data: None }, &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+            let exp = Experiment::load(name, &text, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
             exp.build().map(|s| s.transfers()).unwrap_or(0)
         })
     });

@@ -30,6 +30,7 @@ use s40_engine::{ChipProfile, Finished, Observer, SimError, Simulation, SinkLog}
 use s40_mapping::{file_kind, load_any, FileKind, LoadedRun, ProgramSource};
 use s40_reports::run_summary::{self, Summary, TableRole};
 use s40_reports::FigureRow;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Where a scenario's files come from.
@@ -41,6 +42,16 @@ pub struct Inputs<'a> {
     pub base: &'a Path,
     /// A folder that replaces the scenario's image folder (`--data`).
     pub data: Option<&'a Path>,
+    /// Values to set in the placement by key path before it is loaded
+    /// (`roles.pe3.core`), as a sweep's axes give them.
+    pub placement_keys: &'a [(String, serde_json::Value)],
+}
+
+impl<'a> Inputs<'a> {
+    /// Files relative to `base`, no image folder, no placement keys.
+    pub fn new(files: &'a dyn ProgramSource, base: &'a Path) -> Inputs<'a> {
+        Inputs { files, base, data: None, placement_keys: &[] }
+    }
 }
 
 impl std::fmt::Debug for Inputs<'_> {
@@ -93,6 +104,49 @@ pub struct Measured {
     pub output: Vec<u32>,
     /// Extra report files, by name (a depth map, an obstacle chart).
     pub files: Vec<(String, Vec<u8>)>,
+    /// Figures of this kind beyond the chip's, as numbers for tables
+    /// (`bad_pct`, `bit_exact`, `oa_winner`, ...).
+    pub extra: BTreeMap<String, serde_json::Value>,
+}
+
+/// The numbers every run gives, for tables: units in the names.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Metrics {
+    /// Steps of the run (a frame, for stereo).
+    pub steps: u64,
+    /// Runs a second at the chip's speed (frames per second).
+    pub fps: f64,
+    /// Average power, mW.
+    pub mw: f64,
+    /// Average power, % of the profile's maximum.
+    pub pct_of_max: f64,
+    /// Energy of the run, mJ.
+    pub mj_per_frame: f64,
+    /// Words moved.
+    pub words_moved: u64,
+    /// Relay cores the mapper placed.
+    pub relays: usize,
+    /// The relays' share of the chip's energy, %.
+    pub relay_tax_pct: f64,
+}
+
+impl Metrics {
+    /// The numbers of `m`, a run of `chip`.
+    pub fn of(chip: &LoadedRun, m: &Measured) -> Metrics {
+        let r = &m.report;
+        // Plus 0: an empty sum of floats is -0.
+        let relay_j: f64 = chip.relays.iter().map(|x| r.cores[x.core.0 as usize].energy_j).sum::<f64>() + 0.0;
+        Metrics {
+            steps: r.steps,
+            fps: if r.seconds > 0.0 { 1.0 / r.seconds } else { 0.0 },
+            mw: r.power_mw,
+            pct_of_max: r.power_pct_of_max,
+            mj_per_frame: r.energy_j * 1e3,
+            words_moved: r.transfers,
+            relays: chip.relays.len(),
+            relay_tax_pct: if r.energy_j > 0.0 { relay_j / r.energy_j * 100.0 } else { 0.0 },
+        }
+    }
 }
 
 type Loader = fn(&str, &str, Inputs<'_>) -> Result<Box<dyn Scenario>, ScenarioError>;
@@ -149,7 +203,7 @@ impl Experiment {
                 })?;
                 loader(file, text, inputs)?
             }
-            FileKind::Placement | FileKind::Run => Box::new(PlainRun { chip: load_any(file, text, inputs.files)? }),
+            FileKind::Placement | FileKind::Run => Box::new(PlainRun::load(file, text, inputs)?),
         };
         Ok(Experiment { file: file.to_string(), scenario })
     }
@@ -224,7 +278,18 @@ impl Scenario for PlainRun {
     }
 
     fn load(file: &str, text: &str, inputs: Inputs<'_>) -> Result<PlainRun, ScenarioError> {
-        Ok(PlainRun { chip: load_any(file, text, inputs.files)? })
+        if inputs.placement_keys.is_empty() {
+            return Ok(PlainRun { chip: load_any(file, text, inputs.files)? });
+        }
+        if file_kind(file, text)? != FileKind::Placement {
+            let key = &inputs.placement_keys[0].0;
+            return Err(ScenarioError::Key(s40_engine::json::KeyError::new(file, key.as_str(), "a run file has no placement to set this in")));
+        }
+        let mut p = s40_mapping::Placement::parse(file, text)?;
+        for (key, value) in inputs.placement_keys {
+            p.set_key(file, key, value.clone())?;
+        }
+        Ok(PlainRun { chip: p.load(file, inputs.files)? })
     }
 
     fn title(&self) -> String {
@@ -252,7 +317,7 @@ impl Scenario for PlainRun {
         summary.blocks.push(run_summary::core_table(&report, &table_roles(&self.chip), &sinks, &undelivered));
         let json = run_summary::run_json(file, &status, &report, &sinks);
         let output = sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())).collect();
-        Measured { report, stop, mismatch: None, figures: vec![], summary, json, output, files: vec![] }
+        Measured { report, stop, mismatch: None, figures: vec![], summary, json, output, files: vec![], extra: BTreeMap::new() }
     }
 }
 
@@ -262,7 +327,7 @@ impl Scenario for StereoScenario {
     }
 
     fn load(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoScenario, ScenarioError> {
-        stereo::load(file, text, inputs.base, inputs.data, inputs.files)
+        stereo::load_inputs(file, text, inputs)
     }
 
     fn title(&self) -> String {
@@ -312,7 +377,28 @@ impl Scenario for StereoScenario {
             Some(_) => format!("the obstacle-avoidance values differ from the reference in {} words", r.mismatches),
             None => format!("the depth map differs from the reference in {} words", r.mismatches),
         });
+        let mut extra = BTreeMap::new();
+        let exact = r.stop.is_none() && r.mismatches == 0;
+        extra.insert("bit_exact".to_string(), exact.into());
+        match &r.oa_values {
+            Some(v) => {
+                if let Some(st) = stereo::steering(self, v) {
+                    extra.insert("oa_winner_stripe".to_string(), (st.stripe + 1).into());
+                    extra.insert("oa_heading".to_string(), st.heading.into());
+                }
+            }
+            None if r.stop.is_none() => {
+                if let Some(((bad, n), masked)) = stereo::accuracy(self, &r.depth) {
+                    extra.insert("bad_pct".to_string(), (bad as f64 * 100.0 / n.max(1) as f64).into());
+                    if let Some((b, m)) = masked {
+                        extra.insert("bad_nonocc_pct".to_string(), (b as f64 * 100.0 / m.max(1) as f64).into());
+                    }
+                }
+            }
+            None => {}
+        }
         Measured {
+            extra,
             figures: stereo::figure_rows(self, &r),
             summary: stereo::summary(file, self, &r),
             json,

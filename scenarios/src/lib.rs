@@ -7,6 +7,7 @@
 //! | [`reference`] | the chip's stereo computation in plain Rust, bit for bit |
 //! | [`experiment`] | [`Experiment`]: every kind of run, load → build → run → measure; the [`Scenario`] trait |
 //! | [`stereo`] | the stereo scenario: placement, cameras, run, depth map, figures |
+//! | [`sweep`] | sweeps: runs over axes, rows, tables and plots, shards |
 //! | [`error`] | [`ScenarioError`] |
 //!
 //! ```text
@@ -26,8 +27,9 @@ pub mod experiment;
 pub mod gray;
 pub mod reference;
 pub mod stereo;
+pub mod sweep;
 pub mod synthetic;
 
 pub use error::ScenarioError;
-pub use experiment::{Experiment, Inputs, Kinds, Measured, PlainRun, Scenario};
+pub use experiment::{Experiment, Inputs, Kinds, Measured, Metrics, PlainRun, Scenario};
 pub use gray::Gray;

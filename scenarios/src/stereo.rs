@@ -24,7 +24,7 @@ use crate::error::ScenarioError;
 use crate::gray::Gray;
 use crate::reference::{self, Cost};
 use crate::synthetic;
-use crate::experiment::status;
+use crate::experiment::{status, Inputs};
 use s40_engine::{ChipReport, Finished, NoObserver, Observer, SimError, Simulation};
 use s40_reports::run_summary::Summary;
 use s40_mapping::{LoadedRun, Placement, ProgramSource, Relative};
@@ -209,6 +209,12 @@ fn invalid(file: &str, key: &str, message: String) -> ScenarioError {
 /// `base` (or `data_dir` for file inputs), programs and the placement through
 /// `files`.
 pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files: &dyn ProgramSource) -> Result<StereoScenario, ScenarioError> {
+    load_inputs(file, text, Inputs { files, base, data: data_dir, placement_keys: &[] })
+}
+
+/// [`load`], with the placement's keys set from `inputs` before it is configured.
+pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoScenario, ScenarioError> {
+    let Inputs { files, base, data: data_dir, placement_keys } = inputs;
     // The kind first: the schema's complaints only make sense for a known one.
     match s40_engine::json::object(file, text)?.get("kind") {
         Some(Value::String(k)) if k == "stereo" || k == "oa" => {}
@@ -292,6 +298,9 @@ pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files:
     }
     let ptext = files.read(&s.placement).map_err(|e| invalid(file, "placement", format!("cannot read {}: {e}", s.placement)))?;
     let mut placement = Placement::parse(&s.placement, &ptext)?;
+    for (key, value) in placement_keys {
+        placement.set_key(&s.placement, key, value.clone())?;
+    }
     configure(&s.placement, &mut placement, s.cost, (&left, &right), s.camera_fps, oa)?;
     // The placement's program paths are relative to the placement file.
     let run = placement.load(&s.placement, &Relative::to(files, &s.placement))?;

@@ -9,3 +9,4 @@ mod placement;
 mod reports;
 mod stereo;
 mod support;
+mod sweep;

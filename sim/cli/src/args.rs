@@ -111,4 +111,61 @@ pub enum Command {
     },
     /// Print the opcode table.
     Isa,
+    /// Run a sweep: every combination of its axes (placements, profiles, rates,
+    /// scenes, keys), in parallel, into one table and plots; `sweep merge` joins shards.
+    #[command(
+        args_conflicts_with_subcommands = true,
+        after_help = "Examples:\n  s40 sweep scenarios/sweeps/mappings.json --out sweep/\n  s40 sweep S.json --out part0 --shard 0/2\n  s40 sweep merge part0 part1 --out sweep/\n  s40 sweep S.json --out sweep/ --slurm --shards 4 --wait"
+    )]
+    Sweep {
+        /// `merge`, or nothing to run a sweep file.
+        #[command(subcommand)]
+        merge: Option<SweepCommand>,
+        /// The sweep file.
+        spec: Option<PathBuf>,
+        /// The results folder (sweep.jsonl, sweep.csv, sweep.md, plots).
+        #[arg(long, default_value = "sweep")]
+        out: PathBuf,
+        /// Runs at once (default: every core).
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        /// Start over instead of skipping the runs already in the folder.
+        #[arg(long)]
+        fresh: bool,
+        /// Keep each run's full report folder too (OUT/runs/ID).
+        #[arg(long)]
+        report_each: bool,
+        /// Run only slice I of N (default from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Submit the sweep to Slurm as a job array, one task a shard.
+        #[arg(long)]
+        slurm: bool,
+        /// Shards (array tasks) for --slurm.
+        #[arg(long, default_value_t = 4)]
+        shards: usize,
+        /// Slurm partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Slurm time limit per task (e.g. 00:10:00).
+        #[arg(long)]
+        time: Option<String>,
+        /// With --slurm: wait for the array to end, then merge the shards into OUT.
+        #[arg(long)]
+        wait: bool,
+    },
+}
+
+/// `s40 sweep` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Join the rows of shard folders of one sweep into one table.
+    Merge {
+        /// The shard folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the joined table goes.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }

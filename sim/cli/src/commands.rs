@@ -1,6 +1,6 @@
 //! The subcommands: load, check, run, print.
 
-use crate::args::{Cli, Command};
+use crate::args::{Cli, Command, SweepCommand};
 use crate::embedded::{Embedded, DEFAULT_NAME, DEFAULT_SCENARIO, DEMO_NAME, DEMO_RUN};
 use crate::logging::{set_time, TraceEvents};
 use anyhow::{bail, Context, Result};
@@ -8,7 +8,7 @@ use s40_asm::{assemble_with, disassemble, parse_number, AsmOptions, Symbols};
 use s40_engine::{ChipProfile, DeviceKind, NoObserver, Observer, Picos};
 use s40_isa::{Opcode, PortSet, Word};
 use s40_mapping::{grid_map, Folder, ProgramSource};
-use s40_scenarios::{Experiment, Inputs, Kinds};
+use s40_scenarios::{Experiment, Inputs, Kinds, Measured};
 use s40_reports::plots::Utilisation;
 use s40_reports::write::{ReportDir, TempFile};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -60,6 +60,12 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Check { file } => check(&file),
         Command::Regress { bless, root, only } => crate::regress::regress(&root, bless, only.as_deref()),
         Command::Isa => out(&isa_table()),
+        Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => crate::sweep::merge(&dirs, &out),
+        Command::Sweep { merge: None, spec, out, jobs, fresh, report_each, shard, slurm, shards, partition, time, wait } => {
+            let Some(spec) = spec else { bail!("s40 sweep: give a sweep file, or `s40 sweep merge DIR... --out DIR`") };
+            let slurm = slurm.then_some(crate::sweep::SlurmOpts { shards, partition, time, wait });
+            crate::sweep::sweep(&spec, &crate::sweep::SweepOpts { out, jobs, fresh, report_each, shard, slurm })
+        }
     }
 }
 
@@ -96,7 +102,7 @@ fn core_names(grid: s40_engine::Grid, roles: &[s40_mapping::RoleInfo]) -> Vec<St
 /// Set on Ctrl-C (SIGINT), SIGTERM or SIGHUP; the handler is installed on
 /// first use. The engine looks at it often enough to stop within
 /// milliseconds, whatever the cores are doing.
-fn interrupt_flag() -> Arc<AtomicBool> {
+pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));
@@ -228,7 +234,7 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
 }
 
 /// Write a report file atomically; the error names the path.
-fn write_file(dir: &ReportDir, name: &str, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_file(dir: &ReportDir, name: &str, bytes: &[u8]) -> Result<()> {
     dir.write(name, bytes).map_err(|e| OutputError(e).into())
 }
 
@@ -267,7 +273,7 @@ fn input(file: Option<&Path>, demo: bool) -> Result<Input> {
 }
 
 fn load(i: &Input, data: Option<&Path>) -> Result<Experiment> {
-    let inputs = Inputs { files: i.files.as_ref(), base: &i.base, data };
+    let inputs = Inputs { data, ..Inputs::new(i.files.as_ref(), &i.base) };
     Ok(Experiment::load(&i.name, &i.text, inputs, &Kinds::builtin())?)
 }
 
@@ -312,18 +318,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     tracing::info!(target: "s40::run", steps = m.report.steps, fingerprint = %m.report.fingerprint, "end");
     let text = m.summary.text();
     if let Some(dir) = &report_dir {
-        for (name, bytes) in &m.files {
-            write_file(dir, name, bytes)?;
-        }
-        write_file(dir, "summary.txt", text.as_bytes())?;
-        let status = s40_scenarios::experiment::status(m.stop.as_ref());
-        let title = match (&m.stop, exp.scenario.title()) {
-            (None, t) if t == i.name => t,
-            (None, t) => format!("{t} ({})", i.name),
-            (Some(_), t) if t == i.name => format!("{t}, {status}"),
-            (Some(_), t) => format!("{t} ({}), {status}", i.name),
-        };
-        write_report(dir, &title, &m.figures, &m.report, grid, (&chip.roles, &chip.relays), util)?;
+        write_outputs(dir, &exp, &m, util)?;
     }
     out(&if o.json { serde_json::to_string_pretty(&m.json)? + "\n" } else { text })?;
     match (m.stop, m.mismatch) {
@@ -331,6 +326,31 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         (None, Some(why)) => Err(Mismatch(why).into()),
         (None, None) => Ok(()),
     }
+}
+
+/// A run's report folder without traces (what `s40 sweep --report-each`
+/// keeps of every run).
+pub(crate) fn write_run_report(path: &Path, exp: &Experiment, m: &Measured) -> Result<()> {
+    let dir = ReportDir::claim(path).map_err(OutputError)?;
+    write_outputs(&dir, exp, m, None)
+}
+
+/// Everything a report folder gets from a measured run: the kind's own
+/// files, the summary, the figures, the pictures.
+fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<Utilisation>) -> Result<()> {
+    for (name, bytes) in &m.files {
+        write_file(dir, name, bytes)?;
+    }
+    write_file(dir, "summary.txt", m.summary.text().as_bytes())?;
+    let status = s40_scenarios::experiment::status(m.stop.as_ref());
+    let title = match (&m.stop, exp.scenario.title()) {
+        (None, t) if t == exp.file => t,
+        (None, t) => format!("{t} ({})", exp.file),
+        (Some(_), t) if t == exp.file => format!("{t}, {status}"),
+        (Some(_), t) => format!("{t} ({}), {status}", exp.file),
+    };
+    let chip = exp.scenario.chip();
+    write_report(dir, &title, &m.figures, &m.report, chip.builder.profile().grid, (&chip.roles, &chip.relays), util)
 }
 
 fn check(path: &Path) -> Result<()> {

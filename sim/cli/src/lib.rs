@@ -5,6 +5,7 @@
 //! | [`args`] | clap definitions (raw arguments, no loading) |
 //! | [`commands`] | each subcommand: load, check, run, print |
 //! | [`regress`] | `s40 regress`: pinned expectations of every scenario |
+//! | [`sweep`] | `s40 sweep`: runs, shards, Slurm job arrays, `merge` |
 //! | [`logging`] | tracing setup, log lines stamped with simulation time |
 //! | [`embedded`] | the demo built into the binary |
 //!
@@ -17,6 +18,7 @@ pub mod commands;
 pub mod embedded;
 pub mod logging;
 pub mod regress;
+pub mod sweep;
 
 use s40_engine::SimError;
 use std::io::Write;
@@ -37,6 +39,8 @@ pub const EXIT_TRAP: u8 = 5;
 /// Exit code: the output differs from the reference (a depth map) or from
 /// the goldens (`s40 regress`).
 pub const EXIT_MISMATCH: u8 = 6;
+/// Exit code: a sweep finished, but some of its runs failed (their rows say why).
+pub const EXIT_RUNS_FAILED: u8 = 7;
 /// Exit code: interrupted by Ctrl-C, SIGTERM or SIGHUP (the summary printed
 /// is partial).
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -51,6 +55,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         Some(_) => EXIT_FAILURE,
         None if e.downcast_ref::<commands::OutputError>().is_some() => EXIT_FAILURE,
         None if e.downcast_ref::<commands::Mismatch>().is_some() => EXIT_MISMATCH,
+        None if e.downcast_ref::<sweep::RunsFailed>().is_some() => EXIT_RUNS_FAILED,
         None => EXIT_BAD_INPUT,
     }
 }

@@ -58,7 +58,7 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
     let text = s40_mapping::files::read_text(&path).with_context(|| format!("cannot read {}", path.display()))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let files = Folder { base: base.clone() };
-    let inputs = Inputs { files: &files, base: &base, data: None };
+    let inputs = Inputs::new(&files, &base);
     let exp = match Experiment::load(rel, &text, inputs, &Kinds::builtin()) {
         Ok(exp) => exp,
         Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => {

@@ -1,0 +1,272 @@
+//! `s40 sweep`: run a sweep file's runs (all, a shard, or as a Slurm job
+//! array), append each row as it finishes, and write the tables and plots;
+//! `s40 sweep merge` joins shard folders. The sweep itself (axes, runs,
+//! rows, tables) is `s40_scenarios::sweep`.
+
+use crate::commands::{interrupt_flag, out, write_file, OutputError};
+use anyhow::{bail, Context, Result};
+use s40_reports::write::ReportDir;
+use s40_scenarios::sweep::{read_rows, write_tables, Meta, Row, RunSpec, Sweep};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Some runs of a finished sweep failed: their rows say why.
+#[derive(Debug)]
+pub struct RunsFailed(pub String);
+
+impl std::fmt::Display for RunsFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for RunsFailed {}
+
+/// Options of `s40 sweep SPEC`.
+#[derive(Debug)]
+pub struct SweepOpts {
+    /// The results folder.
+    pub out: PathBuf,
+    /// Runs at once.
+    pub jobs: Option<usize>,
+    /// Start over.
+    pub fresh: bool,
+    /// Keep each run's report folder.
+    pub report_each: bool,
+    /// `I/N`.
+    pub shard: Option<String>,
+    /// Slurm: submit, shards, partition, time, wait.
+    pub slurm: Option<SlurmOpts>,
+}
+
+/// How to submit to Slurm.
+#[derive(Debug)]
+pub struct SlurmOpts {
+    /// Array tasks.
+    pub shards: usize,
+    /// Partition.
+    pub partition: Option<String>,
+    /// Time limit a task.
+    pub time: Option<String>,
+    /// Wait and merge.
+    pub wait: bool,
+}
+
+fn parse_shard(text: &str) -> Result<[usize; 2]> {
+    let bad = || anyhow::anyhow!("--shard {text}: expected I/N with 0 <= I < N, e.g. 0/4");
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok([i, n])
+}
+
+/// The shard asked for: `--shard`, else Slurm's array task, else all.
+fn shard(o: &SweepOpts) -> Result<[usize; 2]> {
+    if let Some(s) = &o.shard {
+        return parse_shard(s);
+    }
+    match (std::env::var("SLURM_ARRAY_TASK_ID"), std::env::var("SLURM_ARRAY_TASK_COUNT")) {
+        (Ok(i), Ok(n)) => parse_shard(&format!("{i}/{n}")).context("from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT"),
+        _ => Ok([0, 1]),
+    }
+}
+
+fn load(spec: &Path) -> Result<Sweep> {
+    let text = s40_mapping::files::read_text(spec).with_context(|| format!("cannot read {}", spec.display()))?;
+    Ok(Sweep::load(spec, &text)?)
+}
+
+/// `s40 sweep SPEC`.
+pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
+    let sw = load(spec)?;
+    if let Some(s) = &o.slurm {
+        return submit(spec, &sw, o, s);
+    }
+    let [i, n] = shard(o)?;
+    let meta = Meta::of(&sw, [i, n]);
+    let dir = ReportDir::claim(&o.out).map_err(OutputError)?;
+    let jsonl_path = o.out.join("sweep.jsonl");
+    let meta_path = o.out.join("sweep.meta.json");
+    let mut done: Vec<Row> = vec![];
+    if !o.fresh {
+        if let Ok(text) = std::fs::read_to_string(&meta_path) {
+            let old: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a sweep's meta file", meta_path.display()))?;
+            if old.hash != meta.hash || old.shard != meta.shard {
+                bail!(
+                    "{} holds rows of another sweep or shard (sweep {}, shard {}/{}); use --fresh to start over or choose another --out",
+                    o.out.display(),
+                    old.hash,
+                    old.shard[0],
+                    old.shard[1]
+                );
+            }
+            done = read_rows(&std::fs::read_to_string(&jsonl_path).unwrap_or_default()).into_iter().filter(|r| r.status != "interrupted").collect();
+        }
+    }
+    write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    // The rows kept, rewritten whole, then every new one appended as it ends.
+    let kept: String = done.iter().map(|r| serde_json::to_string(r).unwrap_or_default() + "\n").collect();
+    write_file(&dir, "sweep.jsonl", kept.as_bytes())?;
+    let todo: Vec<&RunSpec> = sw.shard(i, n).into_iter().filter(|r| !done.iter().any(|d| d.id == r.id)).collect();
+    let jobs = o.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
+    let bar = progress(todo.len() as u64, done.len());
+    let jsonl = Mutex::new(std::fs::OpenOptions::new().append(true).open(&jsonl_path).map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", jsonl_path.display()))))?);
+    let write_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
+    let flag = interrupt_flag();
+    let report_each = o.report_each.then(|| o.out.join("runs"));
+    let on_row = |r: &Row| {
+        if r.status != "interrupted" {
+            let line = serde_json::to_string(r).unwrap_or_default() + "\n";
+            let mut f = jsonl.lock().unwrap_or_else(|e| e.into_inner());
+            if let Err(e) = f.write_all(line.as_bytes()).and_then(|_| f.flush()) {
+                write_error.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(e);
+            }
+        }
+        bar.inc(1);
+        bar.set_message(format!("{} {}", r.id, r.status));
+    };
+    let keep = |r: &RunSpec, exp: &s40_scenarios::Experiment, m: &s40_scenarios::Measured| {
+        if let Some(root) = &report_each {
+            if let Err(e) = crate::commands::write_run_report(&root.join(&r.id), exp, m) {
+                write_error.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(std::io::Error::other(e.to_string()));
+            }
+        }
+    };
+    let keep: Option<&s40_scenarios::sweep::Keep<'_>> = if report_each.is_some() { Some(&keep) } else { None };
+    let new = sw.execute(&todo, jobs, Some(&flag), &on_row, keep);
+    bar.finish_and_clear();
+    if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(OutputError(e).into());
+    }
+    let interrupted = flag.load(std::sync::atomic::Ordering::Relaxed);
+    let mut rows = done;
+    rows.extend(new.into_iter().filter(|r| r.status != "interrupted"));
+    finish(&dir, &sw.file, &meta, &rows, interrupted)
+}
+
+/// Write the tables and plots of `rows`, print where they are, and say
+/// whether every run succeeded.
+fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: bool) -> Result<()> {
+    for (name, bytes) in write_tables(title, meta, rows).map_err(|e| anyhow::anyhow!("sweep tables: {e}"))? {
+        write_file(dir, &name, &bytes)?;
+    }
+    let total = (0..meta.runs.len()).filter(|k| k % meta.shard[1] == meta.shard[0]).count();
+    let failed: Vec<&Row> = rows.iter().filter(|r| r.status != "ok").collect();
+    let mut text = format!(
+        "sweep {} ({}), shard {}/{}: {} of {} runs done, {} ok, {} failed\n",
+        meta.hash,
+        title,
+        meta.shard[0],
+        meta.shard[1],
+        rows.len(),
+        total,
+        rows.len() - failed.len(),
+        failed.len()
+    );
+    for r in &failed {
+        text += &format!("  {} {:<11} {}\n", r.id, r.status, r.error.as_deref().unwrap_or(""));
+    }
+    text += &format!("results in {}: sweep.csv, sweep.jsonl, sweep.md, pareto.png, axis-*.png\n", dir.path().display());
+    out(&text)?;
+    if interrupted {
+        return Err(s40_engine::SimError::Interrupted { time: s40_engine::Picos::ZERO }.into());
+    }
+    if !failed.is_empty() {
+        return Err(RunsFailed(format!("{} of {} runs failed; their rows in sweep.md say why", failed.len(), rows.len())).into());
+    }
+    Ok(())
+}
+
+fn progress(len: u64, skipped: usize) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} runs, {per_sec}, ETA {eta} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    if skipped > 0 {
+        bar.println(format!("{skipped} runs already in the folder: skipped (--fresh runs them again)"));
+    }
+    bar
+}
+
+/// `s40 sweep merge DIR... --out OUT`.
+pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<()> {
+    let mut metas: Vec<Meta> = vec![];
+    let mut rows: Vec<Row> = vec![];
+    for d in dirs {
+        let path = d.join("sweep.meta.json");
+        let text = std::fs::read_to_string(&path).with_context(|| format!("{}: not a sweep folder (no sweep.meta.json)", d.display()))?;
+        let meta: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a sweep's meta file", path.display()))?;
+        if let Some(first) = metas.first() {
+            if meta.hash != first.hash {
+                bail!("{} holds sweep {} but {} holds sweep {}: shards of different sweeps do not merge", d.display(), meta.hash, dirs[0].display(), first.hash);
+            }
+        }
+        let text = std::fs::read_to_string(d.join("sweep.jsonl")).with_context(|| format!("cannot read {}", d.join("sweep.jsonl").display()))?;
+        for r in read_rows(&text) {
+            if !rows.iter().any(|x| x.id == r.id) {
+                rows.push(r);
+            }
+        }
+        metas.push(meta);
+    }
+    let Some(first) = metas.first() else { bail!("no shard folders to merge") };
+    let meta = Meta { shard: [0, 1], ..first.clone() };
+    let dir = ReportDir::claim(out_dir).map_err(OutputError)?;
+    write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    let title = meta.sweep.clone();
+    finish(&dir, &title, &meta, &rows, false)
+}
+
+/// Write the job-array script, submit it, and with `--wait` merge the shards.
+fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
+    let shards = s.shards.clamp(1, sw.runs.len().max(1));
+    std::fs::create_dir_all(&o.out).with_context(|| format!("cannot create {}", o.out.display()))?;
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let exe = std::env::current_exe().context("cannot find the s40 binary")?;
+    // Tasks run in this folder (--chdir), so the paths stay as given and
+    // every shard names the sweep as a local run does.
+    let out_abs = abs(&o.out);
+    let mut script = format!(
+        "#!/bin/sh\n#SBATCH --job-name=s40-sweep\n#SBATCH --array=0-{}\n#SBATCH --output={}/slurm-%A_%a.out\n#SBATCH --chdir={}\n",
+        shards - 1,
+        out_abs.display(),
+        abs(Path::new(".")).display()
+    );
+    if let Some(p) = &s.partition {
+        script += &format!("#SBATCH --partition={p}\n");
+    }
+    if let Some(t) = &s.time {
+        script += &format!("#SBATCH --time={t}\n");
+    }
+    script += &format!(
+        "# Sweep {} ({} runs) in {shards} shards; each task takes its shard from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.\nexec '{}' sweep '{}' --out '{}/shard-'\"$SLURM_ARRAY_TASK_ID\"{}{}\n",
+        sw.hash,
+        sw.runs.len(),
+        exe.display(),
+        spec.display(),
+        o.out.display(),
+        o.jobs.map(|j| format!(" -j {j}")).unwrap_or_default(),
+        if o.fresh { " --fresh" } else { "" }
+    );
+    let script_path = o.out.join("sweep.sbatch");
+    std::fs::write(&script_path, &script).map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", script_path.display()))))?;
+    let mut cmd = std::process::Command::new("sbatch");
+    cmd.arg("--parsable");
+    if s.wait {
+        cmd.arg("--wait");
+    }
+    let result = cmd.arg(&script_path).output().context("cannot run sbatch (is Slurm installed and on the PATH?)")?;
+    let job = String::from_utf8_lossy(&result.stdout).trim().to_string();
+    if !result.status.success() && job.is_empty() {
+        bail!("sbatch refused {}: {}", script_path.display(), String::from_utf8_lossy(&result.stderr).trim());
+    }
+    out(&format!("submitted job array {job}: {shards} tasks, script {}\n", script_path.display()))?;
+    if !s.wait {
+        out(&format!("when it ends: s40 sweep merge {}/shard-* --out {}\n", o.out.display(), o.out.display()))?;
+        return Ok(());
+    }
+    let dirs: Vec<PathBuf> = (0..shards).map(|k| o.out.join(format!("shard-{k}"))).collect();
+    merge(&dirs, &o.out)
+}

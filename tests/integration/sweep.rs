@@ -1,0 +1,165 @@
+//! `s40 sweep`: a sweep's table from real runs, shards merged into the same
+//! table, resuming, failed runs as rows, bad sweep files refused, and a job
+//! array on a real Slurm (skipped, saying so, where none runs; `.ci/run`
+//! starts one and sets `S40_REQUIRE_SLURM=1` so that there it must run).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn s40(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).current_dir(cwd).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+/// A scratch folder with the scenarios and programs beside it, as in the repository.
+fn tree(name: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = std::env::temp_dir().join(format!("s40-sweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    for sub in ["scenarios/stereo", "scenarios/demo", "programs", "programs/stereo", "programs/demo"] {
+        std::fs::create_dir_all(d.join(sub)).unwrap();
+        for e in std::fs::read_dir(root.join(sub)).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_file() {
+                std::fs::copy(e.path(), d.join(sub).join(e.file_name())).unwrap();
+            }
+        }
+    }
+    std::fs::create_dir_all(d.join("scenarios/sweeps")).unwrap();
+    d
+}
+
+const SPEC: &str = r#"{ "version": 1, "base": "../stereo/sad-synthetic.json",
+  "axes": { "placement": "../stereo/placement*.json",
+            "profile": ["s40c18", "s40c18-db001"],
+            "scene": [{ "synthetic": { "width": 48, "height": 12 } }] } }"#;
+
+fn spec(d: &Path, name: &str, text: &str) -> String {
+    std::fs::write(d.join("scenarios/sweeps").join(name), text).unwrap();
+    format!("scenarios/sweeps/{name}")
+}
+
+/// The CSV without its last column (wall seconds, which differ run to run).
+fn table(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("sweep.csv")).unwrap().lines().map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string()).collect()
+}
+
+#[test]
+fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
+    let d = tree("local");
+    let f = spec(&d, "s.json", SPEC);
+    let (code, out, err) = s40(&["sweep", &f, "--out", "all", "-j", "2"], &d);
+    assert_eq!(code, 7, "placement-oa.json is no SAD placement: its two runs fail, the sweep goes on: {out}{err}");
+    let rows = table(&d.join("all"));
+    assert_eq!(rows.len(), 1 + 6, "{rows:#?}");
+    assert!(rows[0].starts_with("id,placement,profile,scene,status,error,steps,fps,mw,pct_of_max,mj_per_frame,words_moved,relays,relay_tax_pct"), "{}", rows[0]);
+    let ok: Vec<&String> = rows.iter().filter(|r| r.contains(",ok,")).collect();
+    assert_eq!(ok.len(), 4, "{rows:#?}");
+    assert!(ok.iter().all(|r| r.contains(",true")), "every ok run is bit-exact: {ok:#?}");
+    assert_eq!(rows.iter().filter(|r| r.contains("placement-oa.json") && r.contains(",error,")).count(), 2, "{rows:#?}");
+    for name in ["sweep.jsonl", "sweep.md", "pareto.png", "pareto.svg", "axis-placement.png", "axis-profile.svg", "sweep.meta.json"] {
+        assert!(d.join("all").join(name).is_file(), "{name}");
+    }
+    assert!(!d.join("all/axis-scene.png").exists(), "one value: no axis chart");
+    // Two shards, merged: the same table.
+    for i in 0..2 {
+        let (code, _, _) = s40(&["sweep", &f, "--out", &format!("part{i}"), "--shard", &format!("{i}/2")], &d);
+        assert_eq!(code, 7);
+    }
+    let (code, out, err) = s40(&["sweep", "merge", "part0", "part1", "--out", "merged"], &d);
+    assert_eq!(code, 7, "{out}{err}");
+    assert_eq!(table(&d.join("merged")), rows);
+    let md = |p: &str| std::fs::read_to_string(d.join(p).join("sweep.md")).unwrap().lines().take(3).collect::<Vec<_>>().join("\n");
+    assert_eq!(md("merged"), md("all"), "the same head: sweep file and hash");
+    // Again: every row is there, nothing runs; the table stays.
+    let (_, out, _) = s40(&["sweep", &f, "--out", "all"], &d);
+    assert!(out.contains("6 of 6 runs done"), "{out}");
+    assert_eq!(table(&d.join("all")), rows);
+    // A folder of another sweep is refused unless --fresh.
+    let g = spec(&d, "t.json", &SPEC.replace("\"width\": 48", "\"width\": 50"));
+    let (code, _, err) = s40(&["sweep", &g, "--out", "all"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("holds rows of another sweep"), "{err}");
+}
+
+#[test]
+fn a_torn_row_is_run_again() {
+    let d = tree("torn");
+    let f = spec(&d, "s.json", &SPEC.replace("../stereo/placement*.json", "../stereo/placement-wta.json"));
+    let (code, _, err) = s40(&["sweep", &f, "--out", "o"], &d);
+    assert_eq!(code, 0, "{err}");
+    let jsonl = d.join("o/sweep.jsonl");
+    let text = std::fs::read_to_string(&jsonl).unwrap();
+    let first = text.lines().next().unwrap();
+    // A crash mid-write leaves half a line: it is dropped and its run done again.
+    std::fs::write(&jsonl, format!("{first}\n{}", &text.lines().nth(1).unwrap()[..20])).unwrap();
+    let (code, out, _) = s40(&["sweep", &f, "--out", "o"], &d);
+    assert_eq!(code, 0);
+    assert!(out.contains("2 of 2 runs done, 2 ok"), "{out}");
+    assert_eq!(std::fs::read_to_string(&jsonl).unwrap().lines().count(), 2);
+}
+
+#[test]
+fn bad_sweeps_are_refused_in_one_line() {
+    let d = tree("bad");
+    let cases: [(&str, &str, &str); 7] = [
+        ("axis.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "colour": [1] } }"#, "`axes.colour`: unknown axis `colour`"),
+        ("empty.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": [] } }"#, "`axes.profile`: an axis needs at least one value"),
+        ("missing.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "placement": ["nope.json"] } }"#, "`axes.placement[0]`: no such file"),
+        ("glob.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "placement": "../none*.json" } }"#, "matches no file"),
+        ("base.json", r#"{ "version": 1, "base": "../nope.json" }"#, "`base`: no such file"),
+        ("both.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": ["s40c18"] }, "runs": [{}] }"#, "give `axes` or `runs`, not both"),
+        ("syntax.json", r#"{ "version": 1, "base": "#, "not valid JSON"),
+    ];
+    for (name, text, needle) in cases {
+        let f = spec(&d, name, text);
+        let (code, out, err) = s40(&["sweep", &f, "--out", "o"], &d);
+        assert_eq!((code, out.as_str()), (2, ""), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(err.contains(needle) && err.contains(name), "{name}: `{needle}` not in {err}");
+        assert!(!d.join("o").exists(), "{name}: nothing written");
+    }
+    let f = spec(&d, "ok.json", r#"{ "version": 1, "base": "../demo/run.json" }"#);
+    let (code, _, err) = s40(&["sweep", &f, "--shard", "3/3"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--shard 3/3"), "{err}");
+    for i in 0..2 {
+        let spec_text = format!(r#"{{ "version": 1, "base": "../demo/run.json", "axes": {{ "profile": ["s40c18"{}] }} }}"#, if i == 1 { r#", "s40c18-db001""# } else { "" });
+        let f = spec(&d, &format!("m{i}.json"), &spec_text);
+        let (code, _, err) = s40(&["sweep", &f, "--out", &format!("m{i}")], &d);
+        assert_eq!(code, 0, "{err}");
+    }
+    let (code, _, err) = s40(&["sweep", "merge", "m0", "m1", "--out", "mm"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("shards of different sweeps do not merge"), "{err}");
+    assert!(!d.join("mm").exists());
+}
+
+/// Slurm answers when `sinfo` lists a node that can take jobs.
+fn slurm_up() -> bool {
+    Command::new("sinfo").args(["-h", "-o", "%T"]).output().is_ok_and(|o| {
+        let s = String::from_utf8_lossy(&o.stdout);
+        o.status.success() && ["idle", "mixed", "allocated"].iter().any(|st| s.contains(st))
+    })
+}
+
+#[test]
+fn a_slurm_job_array_gives_the_local_table() {
+    if !slurm_up() {
+        assert!(std::env::var_os("S40_REQUIRE_SLURM").is_none(), "S40_REQUIRE_SLURM is set but Slurm is not up (.ci/slurm-up.sh starts it)");
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), "SKIPPED: no Slurm cluster answers `sinfo` here; .ci/slurm-up.sh starts one");
+        return;
+    }
+    let d = tree("slurm");
+    let f = spec(&d, "s.json", &SPEC.replace("\"scene\"", "\"camera-fps\": [200, 300], \"scene\""));
+    let (code, out, err) = s40(&["sweep", &f, "--out", "local"], &d);
+    assert_eq!(code, 7, "{out}{err}");
+    let (code, out, err) = s40(&["sweep", &f, "--out", "array", "--slurm", "--shards", "4", "--wait"], &d);
+    assert_eq!(code, 7, "the same failed runs: {out}{err}");
+    assert!(out.contains("submitted job array") && out.contains("4 tasks"), "{out}");
+    for k in 0..4 {
+        assert!(d.join(format!("array/shard-{k}/sweep.jsonl")).is_file(), "shard {k}");
+    }
+    assert_eq!(table(&d.join("array")), table(&d.join("local")));
+}
