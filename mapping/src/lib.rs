@@ -26,7 +26,7 @@ pub mod runfile;
 
 pub use error::MapError;
 pub use placement::{grid_map, load_placement, LinkInfo, Placement, Relay};
-pub use runfile::{load_run, not_a_profile, Folder, LoadedRun, ProgramSource, Relative, RoleInfo};
+pub use runfile::{load_profile, load_run, not_a_profile, Folder, LoadedRun, ProgramSource, Relative, RoleInfo};
 
 /// What a JSON input file is, by its top-level keys.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

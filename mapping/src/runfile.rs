@@ -174,8 +174,9 @@ pub(crate) fn schema<T: for<'de> Deserialize<'de>>(file: &str, text: &str) -> Re
     Ok(s40_engine::json::parse(file, text)?)
 }
 
-/// A built-in profile by name, or a profile file read through `files`.
-pub(crate) fn load_profile(file: &str, name: &str, files: &dyn ProgramSource) -> Result<ChipProfile, MapError> {
+/// A built-in profile by name, or a profile file read through `files`;
+/// `file` (the file that names it) is named in errors.
+pub fn load_profile(file: &str, name: &str, files: &dyn ProgramSource) -> Result<ChipProfile, MapError> {
     if ChipProfile::builtin_names().any(|n| n == name) {
         return Ok(ChipProfile::builtin(name)?);
     }

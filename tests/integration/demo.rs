@@ -97,6 +97,7 @@ impl s40_scenarios::Scenario for Pipeline {
             json: serde_json::json!({ "sums": output }),
             output,
             files: vec![],
+            extra: Default::default(),
         }
     }
 }
@@ -105,7 +106,8 @@ impl s40_scenarios::Scenario for Pipeline {
 fn a_new_scenario_kind_is_one_trait() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let files = s40_mapping::Folder { base: root.join("scenarios/demo") };
-    let inputs = s40_scenarios::Inputs { files: &files, base: &root.join("scenarios/demo"), data: None };
+    let base = root.join("scenarios/demo");
+    let inputs = s40_scenarios::Inputs::new(&files, &base);
     let kinds = s40_scenarios::Kinds::builtin().with::<Pipeline>();
     let text = r#"{ "kind": "pipeline", "run": "run.json", "numbers": 40 }"#;
     let exp = s40_scenarios::Experiment::load("squares.json", text, inputs, &kinds).unwrap_or_else(|e| panic!("{e}"));
