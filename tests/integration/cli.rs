@@ -174,6 +174,7 @@ fn regress_fails_on_a_changed_step_count_and_passes_after_bless() {
     let (code, out, err) = s40(&["regress", "--root", &dir, "--only", "demo"]);
     assert_eq!(code, 6, "a change has its own exit code: {out}{err}");
     assert!(out.contains("scenarios/demo/run.json") && out.contains("steps"), "{out}");
+    assert!(out.contains("core-ops     core 1 +100\n"), "the square core, and only it, ran 100 more opcodes (one a number; `dup drop` took a slot a nop had): {out}");
     assert!(err.contains("expectation(s) changed"), "{err}");
     let (code, _, _) = s40(&["regress", "--root", &dir, "--only", "demo", "--bless"]);
     assert_eq!(code, 0);
@@ -284,4 +285,9 @@ fn json_sinks_survive_a_deadlock() {
     assert_eq!(code, 3, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["sinks"][0]["words"].as_array().map(Vec::len), Some(1), "{out}");
+}
+
+#[test]
+fn a_trace_window_needs_a_report() {
+    bad(&["run", "--demo", "--trace-to", "100"], "--trace-from and --trace-to need --report DIR");
 }

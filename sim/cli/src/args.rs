@@ -50,12 +50,12 @@ pub enum Command {
         /// (and for stereo the depth map, depth.pgm/.png, disparity x16).
         #[arg(long, value_name = "DIR")]
         report: Option<PathBuf>,
-        /// First step of the trace window (default 0).
-        #[arg(long, default_value_t = 0)]
-        trace_from: u64,
-        /// End of the trace window, in steps (default 20000; traces of whole frames are gigabytes).
-        #[arg(long, default_value_t = 20_000)]
-        trace_to: u64,
+        /// First step of the trace window (default 0; needs --report).
+        #[arg(long)]
+        trace_from: Option<u64>,
+        /// End of the trace window, in steps (default 20000; traces of whole frames are gigabytes; needs --report).
+        #[arg(long)]
+        trace_to: Option<u64>,
         /// Print the report as JSON instead of text.
         #[arg(long)]
         json: bool,

@@ -52,7 +52,13 @@ pub fn out(text: &str) -> Result<()> {
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { file, demo, data, report, trace_from, trace_to, json, profile, step_limit } => {
-            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, report, trace: (trace_from, trace_to) };
+            let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
+            let traced = trace_from.is_some() || trace_to.is_some();
+            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, report, trace };
+            check_trace_window(&opts)?;
+            if traced && opts.report.is_none() {
+                bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
+            }
             run(file.as_deref(), demo, &opts)
         }
         Command::Asm { file, constants, ports, words, fix_hazards } => asm(&file, &constants, &ports, words, fix_hazards),
@@ -278,7 +284,6 @@ fn load(i: &Input, data: Option<&Path>) -> Result<Experiment> {
 }
 
 fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
-    check_trace_window(o)?;
     let i = input(file, demo)?;
     let mut exp = load(&i, o.data.as_deref())?;
     if let Some(p) = &o.profile {

@@ -4,7 +4,8 @@
 //! file: steps, opcodes, event fingerprint, a checksum of the output words
 //! and the opcodes of every core. They are recorded from real runs with
 //! `s40 regress --bless`. Scenarios that need `../shared/data` are skipped,
-//! with a printed reason, when it is absent.
+//! with a printed reason, when it is absent. A change of the per-core counts
+//! names the cores and by how much each moved.
 
 use crate::commands::{out, Mismatch};
 use anyhow::{bail, Context, Result};
@@ -15,7 +16,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 16] = [
+pub const SCENARIOS: [&str; 18] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -28,6 +29,8 @@ pub const SCENARIOS: [&str; 16] = [
     "scenarios/stereo/sad-synthetic-wta-27fps.json",
     "scenarios/stereo/sad-tsukuba.json",
     "scenarios/stereo/ssd-tsukuba.json",
+    "scenarios/stereo/sad-tsukuba-wta.json",
+    "scenarios/stereo/ssd-tsukuba-wta.json",
     "scenarios/stereo/oa-stripes-synthetic.json",
     "scenarios/stereo/oa-tiles-synthetic.json",
     "scenarios/stereo/oa-stripes-tsukuba.json",
@@ -77,6 +80,19 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
     Ok(Some(record(&m.report, checksum(m.output.into_iter()))))
 }
 
+/// Which cores' opcode counts moved, and by how much: "core 1 +2, core 5 -4".
+fn core_changes(want: Option<&Value>, now: Option<&Value>) -> String {
+    let counts = |v: Option<&Value>| -> Vec<i64> { v.and_then(Value::as_array).map(|a| a.iter().map(|x| x.as_i64().unwrap_or(0)).collect()).unwrap_or_default() };
+    let (a, b) = (counts(want), counts(now));
+    let moved: Vec<String> = (0..a.len().max(b.len()))
+        .filter_map(|c| {
+            let (x, y) = (a.get(c).copied().unwrap_or(0), b.get(c).copied().unwrap_or(0));
+            (x != y).then(|| format!("core {c} {:+}", y - x))
+        })
+        .collect();
+    moved.join(", ")
+}
+
 /// Run the regression (only scenarios whose path contains `only`, if given);
 /// with `bless`, record their goldens instead of comparing.
 pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
@@ -95,8 +111,12 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
             Some(want) if !bless => {
                 for key in ["steps", "ops", "fingerprint", "output", "core-ops"] {
                     if want.get(key) != now.get(key) {
-                        let show = |v: Option<&Value>| v.map(|v| if key == "core-ops" { "(40 counts)".into() } else { v.to_string() }).unwrap_or("-".into());
-                        changes.push(format!("{rel:<48} {key:<12} {:>20} -> {}", show(want.get(key)), show(now.get(key))));
+                        if key == "core-ops" {
+                            changes.push(format!("{rel:<48} {key:<12} {}", core_changes(want.get(key), now.get(key))));
+                        } else {
+                            let show = |v: Option<&Value>| v.map(Value::to_string).unwrap_or("-".into());
+                            changes.push(format!("{rel:<48} {key:<12} {:>20} -> {}", show(want.get(key)), show(now.get(key))));
+                        }
                     }
                 }
             }
