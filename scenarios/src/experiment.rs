@@ -373,13 +373,19 @@ impl Scenario for StereoScenario {
                 r.depth.pixels.iter().map(|&p| p as u32).collect()
             }
         };
-        let mismatch = (r.stop.is_none() && r.mismatches > 0).then(|| match self.oa {
-            Some(_) => format!("the obstacle-avoidance values differ from the reference in {} words", r.mismatches),
-            None => format!("the depth map differs from the reference in {} words", r.mismatches),
-        });
+        let interior = if r.stop.is_none() && self.oa.is_none() { stereo::interior_vs_reference(self, &r.depth) } else { None };
+        let mismatch = match (r.stop.is_none() && r.mismatches > 0, interior) {
+            (true, _) => Some(match self.oa {
+                Some(_) => format!("the obstacle-avoidance values differ from the reference in {} words", r.mismatches),
+                None => format!("the depth map differs from the reference in {} words", r.mismatches),
+            }),
+            (false, Some((d, n))) if d > 0 => Some(format!("the depth map's interior differs from the shared reference map in {d} of {n} pixels")),
+            _ => None,
+        };
         let mut extra = BTreeMap::new();
-        let exact = r.stop.is_none() && r.mismatches == 0;
-        extra.insert("bit_exact".to_string(), exact.into());
+        if r.stop.is_none() {
+            extra.insert("bit_exact".to_string(), (r.mismatches == 0).into());
+        }
         match &r.oa_values {
             Some(v) => {
                 if let Some(st) = stereo::steering(self, v) {

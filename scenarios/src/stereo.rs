@@ -564,7 +564,8 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
     row("sustained (MOPs)", format!("{:.2}", f.mops), p.mops.map(|x| format!("{x}")));
     row("GOPs/W", format!("{:.2}", f.gops_per_w), p.gops_per_w.map(|x| format!("{x}")));
     row("MPDS", format!("{:.2}", f.mpds), p.mpds.map(|x| format!("{x}")));
-    row("steps per pixel", format!("{:.1}", f.steps_per_pixel), p.steps.map(|x| format!("{:.1}", x as f64 / (w * h) as f64)));
+    // The paper's frames are Tsukuba's 384x288, whatever this frame is.
+    row("steps per pixel", format!("{:.1}", f.steps_per_pixel), p.steps.map(|x| format!("{:.1}", x as f64 / (384.0 * 288.0))));
     row("ns per pixel", format!("{:.1}", f.ns_per_pixel), p.ns_per_pixel.map(|x| format!("{x} (hw)")));
     if let Some((lo, hi)) = s.cost_steps {
         let label = if s.cost == Cost::Sad { "abs. difference (steps)" } else { "sq. difference (steps)" };

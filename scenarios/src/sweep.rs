@@ -42,11 +42,46 @@ struct SpecFile {
     version: u32,
     base: String,
     #[serde(default)]
-    axes: serde_json::Map<String, Value>,
+    axes: Ordered,
     #[serde(default)]
     runs: Vec<BTreeMap<String, Value>>,
     #[serde(default)]
     step_limit: Option<u64>,
+}
+
+/// A JSON object's entries in the order the file writes them (the axes'
+/// product runs in that order).
+#[derive(Debug, Default)]
+struct Ordered(Vec<(String, Value)>);
+
+impl<'de> Deserialize<'de> for Ordered {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Ordered, D::Error> {
+        struct Entries;
+        impl<'de> serde::de::Visitor<'de> for Entries {
+            type Value = Ordered;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an object of axes, { \"name\": [values] }")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Ordered, A::Error> {
+                let mut out = vec![];
+                while let Some(e) = m.next_entry::<String, Value>()? {
+                    out.push(e);
+                }
+                Ok(Ordered(out))
+            }
+        }
+        d.deserialize_map(Entries)
+    }
+}
+
+/// The scenario key a named axis sets.
+fn scenario_key(axis: &str) -> Option<&str> {
+    match axis {
+        "camera-fps" => Some("camera-fps"),
+        "scene" => Some("input"),
+        "placement" => Some("placement"),
+        other => other.strip_prefix("scenario."),
+    }
 }
 
 /// What a sweep hands each finished run to, beside its row (to keep its
@@ -110,9 +145,12 @@ impl Sweep {
             return Err(key_err(&file, "base", format!("no such file: {}", base.display())));
         }
         let mut axes: Vec<(String, Vec<Value>)> = vec![];
-        for (name, values) in &spec.axes {
+        for (name, values) in &spec.axes.0 {
             let key = format!("axes.{name}");
             check_axis(&file, &key, name)?;
+            if let Some((other, _)) = axes.iter().find(|(o, _)| scenario_key(o).is_some() && scenario_key(o) == scenario_key(name)) {
+                return Err(key_err(&file, key, format!("sets the same key as `axes.{other}`")));
+            }
             let values = match values {
                 Value::String(pattern) if name == "placement" || name == "profile" => glob(&file, &key, &dir, pattern)?,
                 Value::Array(v) if v.is_empty() => return Err(key_err(&file, key, "an axis needs at least one value")),
@@ -140,11 +178,7 @@ impl Sweep {
             }
         };
         let names: Vec<String> = if axes.is_empty() {
-            let mut n: Vec<String> = settings.iter().flat_map(|s| s.keys().cloned()).collect();
-            n.dedup();
-            n.sort();
-            n.dedup();
-            n
+            settings.iter().flat_map(|s| s.keys().cloned()).collect::<std::collections::BTreeSet<_>>().into_iter().collect()
         } else {
             axes.iter().map(|(n, _)| n.clone()).collect()
         };
@@ -165,8 +199,14 @@ impl Sweep {
         self.runs.iter().enumerate().filter(|(k, _)| k % n.max(1) == i).map(|(_, r)| r).collect()
     }
 
-    /// The experiment one run builds.
-    fn experiment(&self, r: &RunSpec) -> Result<Experiment, String> {
+    /// A digest of every file run `r` reads (its base after the overrides,
+    /// placement, programs, profile): a row is reused only while it matches.
+    pub fn digest(&self, r: &RunSpec) -> String {
+        self.experiment(r).map(|(_, d)| d).unwrap_or_else(|e| hash(&e))
+    }
+
+    /// The experiment one run builds, and the digest of what it read.
+    fn experiment(&self, r: &RunSpec) -> Result<(Experiment, String), String> {
         let mut base = self.base.clone();
         let mut scenario_keys: Vec<(String, Value)> = vec![];
         let mut placement_keys: Vec<(String, Value)> = vec![];
@@ -204,17 +244,20 @@ impl Sweep {
             text = v.to_string();
         }
         let folder = base.parent().map(Path::to_path_buf).unwrap_or_default();
-        let files = Folder { base: folder.clone() };
+        let files = Recording { files: Folder { base: folder.clone() }, read: Mutex::new(text.clone()) };
         let inputs = Inputs { placement_keys: &placement_keys, ..Inputs::new(&files, &folder) };
         let mut exp = Experiment::load(&name, &text, inputs, &Kinds::builtin()).map_err(|e| e.to_string())?;
         if let Some(p) = profile {
-            let profile = s40_mapping::load_profile(&self.file, &p, &Folder { base: self.dir.clone() }).map_err(|e| e.to_string())?;
+            let profiles = Recording { files: Folder { base: self.dir.clone() }, read: Mutex::new(String::new()) };
+            let profile = s40_mapping::load_profile(&self.file, &p, &profiles).map_err(|e| e.to_string())?;
+            files.note(&p, &profiles.read.into_inner().unwrap_or_else(|e| e.into_inner()));
             exp.set_profile(profile).map_err(|e| e.to_string())?;
         }
         if let Some(n) = self.step_limit {
             exp.set_step_limit(n);
         }
-        Ok(exp)
+        let digest = hash(&files.read.into_inner().unwrap_or_else(|e| e.into_inner()));
+        Ok((exp, digest))
     }
 
     /// Run `r` and measure it into a row; a run that cannot be loaded or
@@ -222,9 +265,15 @@ impl Sweep {
     pub fn run_one(&self, r: &RunSpec, interrupt: Option<&Arc<AtomicBool>>, keep: Option<&Keep<'_>>) -> Row {
         let t = std::time::Instant::now();
         let mut row = Row { id: r.id.clone(), settings: r.settings.clone(), status: "ok".into(), ..Row::default() };
-        let built = self.experiment(r).and_then(|exp| exp.build().map(|sim| (exp, sim)).map_err(|e| e.to_string()));
+        let built = self.experiment(r).and_then(|(exp, digest)| {
+            row.inputs = digest;
+            exp.build().map(|sim| (exp, sim)).map_err(|e| e.to_string())
+        });
         match built {
             Err(e) => {
+                if row.inputs.is_empty() {
+                    row.inputs = hash(&e);
+                }
                 row.status = "error".into();
                 row.error = Some(first_line(&e));
             }
@@ -278,6 +327,29 @@ impl Sweep {
         let mut rows = rows.into_inner().unwrap_or_else(|e| e.into_inner());
         rows.sort_by_key(|(k, _)| *k);
         rows.into_iter().map(|(_, r)| r).collect()
+    }
+}
+
+/// Files read through it, and everything they said, for a digest of a run's inputs.
+struct Recording {
+    files: Folder,
+    read: Mutex<String>,
+}
+
+impl Recording {
+    fn note(&self, path: &str, text: &str) {
+        let mut r = self.read.lock().unwrap_or_else(|e| e.into_inner());
+        r.push_str(path);
+        r.push('\0');
+        r.push_str(text);
+    }
+}
+
+impl s40_mapping::ProgramSource for Recording {
+    fn read(&self, path: &str) -> std::io::Result<String> {
+        let text = self.files.read(path)?;
+        self.note(path, &text);
+        Ok(text)
     }
 }
 
@@ -406,6 +478,9 @@ pub struct Row {
     pub id: String,
     /// Its settings, axis by axis.
     pub settings: BTreeMap<String, Value>,
+    /// A digest of the files the run read ([`Sweep::digest`]).
+    #[serde(default)]
+    pub inputs: String,
     /// `ok`, `error` (not loaded or built), `deadlock`, `step-limit`, `trap`,
     /// `interrupted`, `mismatch`.
     pub status: String,
@@ -501,7 +576,16 @@ pub fn write_tables(title: &str, meta: &Meta, rows: &[Row]) -> Result<Vec<(Strin
     }
     files.push(("sweep.csv".to_string(), w.into_inner().map_err(|e| e.to_string())?));
     let ok = rows.iter().filter(|r| r.status == "ok").count();
-    let mut md = format!("# {title}\n\n{} runs, {ok} ok; sweep {}\n\n| {} |\n|{}\n", rows.len(), meta.hash, head.join(" | "), " --- |".repeat(head.len()));
+    let shard = (0..meta.runs.len()).filter(|k| k % meta.shard[1] == meta.shard[0]).count();
+    let missing = if rows.len() < shard { format!(" ({} of its runs are not here)", shard - rows.len()) } else { String::new() };
+    let mut md = format!(
+        "# {title}\n\n{} runs, {ok} ok; sweep {}, {}{missing}\n\n| {} |\n|{}\n",
+        rows.len(),
+        meta.hash,
+        if meta.shard[1] == 1 { format!("{} runs in all", meta.runs.len()) } else { format!("shard {} of {}", meta.shard[0], meta.shard[1]) },
+        head.join(" | "),
+        " --- |".repeat(head.len())
+    );
     for r in &table(&meta.axes, &rows, true).1 {
         md += &format!("| {} |\n", r.iter().map(|c| rounded(c).replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
     }
@@ -518,8 +602,7 @@ pub fn write_tables(title: &str, meta: &Meta, rows: &[Row]) -> Result<Vec<(Strin
     }
     for axis in &meta.axes {
         let mut values: Vec<String> = vec![];
-        for r in &measured {
-            let c = r.settings.get(axis).map(cell).unwrap_or_default();
+        for c in measured.iter().filter_map(|r| r.settings.get(axis).map(cell)) {
             if !values.contains(&c) {
                 values.push(c);
             }

@@ -291,3 +291,8 @@ fn json_sinks_survive_a_deadlock() {
 fn a_trace_window_needs_a_report() {
     bad(&["run", "--demo", "--trace-to", "100"], "--trace-from and --trace-to need --report DIR");
 }
+
+#[test]
+fn regress_refuses_a_filter_that_matches_nothing() {
+    bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "nosuchthing"], "--only nosuchthing: no scenario's path contains it");
+}

@@ -163,3 +163,36 @@ fn a_slurm_job_array_gives_the_local_table() {
     }
     assert_eq!(table(&d.join("array")), table(&d.join("local")));
 }
+
+/// The axes run in the order written, and a row is reused only while the
+/// files its run reads are unchanged.
+#[test]
+fn axes_keep_their_order_and_changed_inputs_run_again() {
+    let d = tree("order");
+    let text = r#"{ "version": 1, "base": "../stereo/sad-synthetic-wta.json",
+      "axes": { "scene": [{ "synthetic": { "width": 48, "height": 12 } }, { "synthetic": { "width": 36, "height": 12 } }],
+                "profile": ["s40c18", "s40c18-db001"] } }"#;
+    let f = spec(&d, "o.json", text);
+    let (code, _, err) = s40(&["sweep", &f, "--out", "o"], &d);
+    assert_eq!(code, 0, "{err}");
+    let rows = table(&d.join("o"));
+    assert!(rows[0].starts_with("id,scene,profile,"), "{}", rows[0]);
+    assert!(rows[1].contains("\"width\"\":48") && rows[1].contains(",s40c18,") && rows[2].contains(",s40c18-db001,"), "the first axis runs slowest: {rows:#?}");
+    // The base changes from SAD to SSD: every run is done again, with SSD's steps.
+    let base = d.join("scenarios/stereo/sad-synthetic-wta.json");
+    std::fs::write(&base, std::fs::read_to_string(&base).unwrap().replace("\"cost\": \"sad\"", "\"cost\": \"ssd\"")).unwrap();
+    let (code, out, err) = s40(&["sweep", &f, "--out", "o"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("4 of 4 runs done, 4 ok"), "{out}");
+    let again = table(&d.join("o"));
+    assert_ne!(again[1], rows[1], "SSD takes other steps than SAD");
+    // Two axes that set one key are refused.
+    let f = spec(&d, "dup.json", r#"{ "version": 1, "base": "../stereo/sad-synthetic-wta.json", "axes": { "camera-fps": [25], "scenario.camera-fps": [30] } }"#);
+    let (code, _, err) = s40(&["sweep", &f, "--out", "dup"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`axes.scenario.camera-fps`: sets the same key as `axes.camera-fps`"), "{err}");
+    // `check` says what a sweep file is.
+    let (code, _, err) = s40(&["check", "scenarios/sweeps/o.json"], &d);
+    assert_eq!(code, 2);
+    assert!(err.contains("a sweep file; `s40 sweep"), "{err}");
+}

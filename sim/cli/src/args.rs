@@ -18,7 +18,9 @@ Examples:
 Exit codes:
   0 success   1 internal or output failure   2 bad input
   3 deadlock  4 step limit reached           5 a core trapped
-  130 interrupted (Ctrl-C; the summary is partial)";
+  6 the output differs from the reference or the goldens
+  7 a sweep ran, but some of its runs failed
+  130 interrupted (Ctrl-C, SIGTERM; the summary is partial)";
 
 /// s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip.
 #[derive(Debug, Parser)]
@@ -90,11 +92,14 @@ pub enum Command {
         /// The file of hex words.
         file: PathBuf,
     },
-    /// Check a placement or run file and print the grid map, roles, links and relays.
-    #[command(after_help = "Example:\n  s40 check scenarios/demo/placement.json")]
+    /// Check a placement, run file or scenario and print the grid map, roles, links and relays.
+    #[command(after_help = "Examples:\n  s40 check scenarios/demo/placement.json\n  s40 check scenarios/stereo/sad-tsukuba.json --data ../shared/data/stereo")]
     Check {
-        /// The placement or run file.
+        /// The placement, run file or scenario.
         file: PathBuf,
+        /// Folder of a stereo scenario's image files (replaces the scenario's `dir`).
+        #[arg(long)]
+        data: Option<PathBuf>,
     },
     /// Run every scenario with pinned expectations (scenarios/goldens.json) and report changes.
     #[command(after_help = "Examples:\n  s40 regress\n  s40 regress --bless    record the current values")]

@@ -63,7 +63,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::Asm { file, constants, ports, words, fix_hazards } => asm(&file, &constants, &ports, words, fix_hazards),
         Command::Disasm { file } => disasm(&file),
-        Command::Check { file } => check(&file),
+        Command::Check { file, data } => check(&file, data.as_deref()),
         Command::Regress { bless, root, only } => crate::regress::regress(&root, bless, only.as_deref()),
         Command::Isa => out(&isa_table()),
         Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => crate::sweep::merge(&dirs, &out),
@@ -358,9 +358,12 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<U
     write_report(dir, &title, &m.figures, &m.report, chip.builder.profile().grid, (&chip.roles, &chip.relays), util)
 }
 
-fn check(path: &Path) -> Result<()> {
+fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     let i = input(Some(path), false)?;
-    let exp = load(&i, None)?;
+    if s40_engine::json::object(&i.name, &i.text).is_ok_and(|o| o.contains_key("base")) {
+        bail!("{}: a sweep file; `s40 sweep {}` runs it (`s40 check` takes its base and placements)", i.name, i.name);
+    }
+    let exp = load(&i, data)?;
     exp.build()?;
     let chip = exp.scenario.chip();
     let profile = chip.builder.profile().clone();

@@ -56,6 +56,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         None if e.downcast_ref::<commands::OutputError>().is_some() => EXIT_FAILURE,
         None if e.downcast_ref::<commands::Mismatch>().is_some() => EXIT_MISMATCH,
         None if e.downcast_ref::<sweep::RunsFailed>().is_some() => EXIT_RUNS_FAILED,
+        None if e.downcast_ref::<sweep::Interrupted>().is_some() => EXIT_INTERRUPTED,
         None => EXIT_BAD_INPUT,
     }
 }

@@ -103,7 +103,11 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
         Err(e) => bail!("cannot read {}: {e} (record it with `s40 regress --bless`)", golden_path.display()),
     };
     let mut changes = vec![];
-    for rel in SCENARIOS.into_iter().filter(|s| only.is_none_or(|o| s.contains(o))) {
+    let chosen: Vec<&str> = SCENARIOS.into_iter().filter(|s| only.is_none_or(|o| s.contains(o))).collect();
+    if chosen.is_empty() {
+        bail!("--only {}: no scenario's path contains it (see `s40 regress` for the list)", only.unwrap_or(""));
+    }
+    for rel in chosen {
         let t = std::time::Instant::now();
         let Some(now) = run_one(root, rel)? else { continue };
         out(&format!("{rel}: {} steps ({:.1} s)\n", now["steps"], t.elapsed().as_secs_f64()))?;

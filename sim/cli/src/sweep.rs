@@ -23,6 +23,18 @@ impl std::fmt::Display for RunsFailed {
 
 impl std::error::Error for RunsFailed {}
 
+/// A sweep stopped by Ctrl-C or SIGTERM: exit code 130.
+#[derive(Debug)]
+pub struct Interrupted(pub String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
 /// Options of `s40 sweep SPEC`.
 #[derive(Debug)]
 pub struct SweepOpts {
@@ -107,10 +119,16 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
         }
     }
     write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    // A row is reused only while the files its run reads are unchanged.
+    let shard_runs = sw.shard(i, n);
+    done.retain(|d| shard_runs.iter().any(|r| r.id == d.id && d.inputs == sw.digest(r)));
+    let todo: Vec<&RunSpec> = shard_runs.into_iter().filter(|r| !done.iter().any(|d| d.id == r.id)).collect();
+    if o.report_each && !done.is_empty() {
+        out(&format!("{} runs already in {} are not run again, so --report-each writes no report for them (--fresh runs them)\n", done.len(), o.out.display()))?;
+    }
     // The rows kept, rewritten whole, then every new one appended as it ends.
     let kept: String = done.iter().map(|r| serde_json::to_string(r).unwrap_or_default() + "\n").collect();
     write_file(&dir, "sweep.jsonl", kept.as_bytes())?;
-    let todo: Vec<&RunSpec> = sw.shard(i, n).into_iter().filter(|r| !done.iter().any(|d| d.id == r.id)).collect();
     let jobs = o.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
     let bar = progress(todo.len() as u64, done.len());
     let jsonl = Mutex::new(std::fs::OpenOptions::new().append(true).open(&jsonl_path).map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", jsonl_path.display()))))?);
@@ -172,7 +190,7 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
     text += &format!("results in {}: sweep.csv, sweep.jsonl, sweep.md, pareto.png, axis-*.png\n", dir.path().display());
     out(&text)?;
     if interrupted {
-        return Err(s40_engine::SimError::Interrupted { time: s40_engine::Picos::ZERO }.into());
+        return Err(Interrupted(format!("interrupted: {} of {total} runs done; run the sweep again to go on", rows.len())).into());
     }
     if !failed.is_empty() {
         return Err(RunsFailed(format!("{} of {} runs failed; their rows in sweep.md say why", failed.len(), rows.len())).into());
