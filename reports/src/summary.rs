@@ -26,11 +26,21 @@ pub fn group_of(role: &str) -> String {
     role.trim_end_matches(|c: char| c.is_ascii_digit()).to_string()
 }
 
-/// The Markdown summary.
-pub fn markdown(title: &str, figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
+/// The Markdown summary; `facts` are the summary's labelled lines (what
+/// ran, how exact it was), listed under the head when there are any.
+pub fn markdown(title: &str, facts: &[(String, String)], figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {title}\n");
     let _ = writeln!(s, "Profile `{}`, {} steps of {} ps, {:.3} mW average ({:.2}% of max), fingerprint `{}`.\n", r.profile, r.steps, r.step_ps, r.power_mw, r.power_pct_of_max, r.fingerprint);
+    for (label, text) in facts {
+        let _ = match label.is_empty() {
+            true => writeln!(s, "  `{text}`"),
+            false => writeln!(s, "- **{label}**: {text}"),
+        };
+    }
+    if !facts.is_empty() {
+        let _ = writeln!(s);
+    }
     if !figures.is_empty() {
         let _ = writeln!(s, "| figure | s40 | paper |\n| --- | ---: | ---: |");
         for f in figures {
@@ -71,8 +81,23 @@ pub fn markdown(title: &str, figures: &[FigureRow], r: &ChipReport, roles: &[Cor
     s
 }
 
-/// The JSON summary: figures, the chip's counters, and the roles.
-pub fn json(title: &str, figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
-    let v = serde_json::json!({ "title": title, "figures": figures, "report": r, "roles": roles });
+/// The JSON summary: the labelled lines (continuations joined to the line
+/// above), the kind's figures as numbers (`extra`), the figures beside the
+/// paper's, the chip's counters, and the roles.
+pub fn json(title: &str, facts: &[(String, String)], extra: &serde_json::Value, figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
+    let mut lines = serde_json::Map::new();
+    let mut last = String::new();
+    for (label, text) in facts {
+        if label.is_empty() {
+            if let Some(serde_json::Value::String(v)) = lines.get_mut(&last) {
+                v.push('\n');
+                v.push_str(text);
+            }
+        } else {
+            lines.insert(label.clone(), text.clone().into());
+            last = label.clone();
+        }
+    }
+    let v = serde_json::json!({ "title": title, "summary": lines, "extra": extra, "figures": figures, "report": r, "roles": roles });
     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
 }

@@ -27,7 +27,7 @@ fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRo
 #[test]
 fn summary_markdown_golden() {
     let (r, _, roles, _, _) = relay_run();
-    let md = summary::markdown("placement-relays.json", &[], &r, &roles);
+    let md = summary::markdown("placement-relays.json", &[], &[], &r, &roles);
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/summary-relays.md");
     if std::env::var_os("S40_BLESS").is_some() {
         std::fs::write(&path, &md).unwrap();

@@ -196,9 +196,7 @@ fn finish_report_obs(obs: ReportObs, streams: Streams) -> Result<Utilisation> {
 /// Write summary.md/.json and the heatmaps.
 fn write_report(
     dir: &ReportDir,
-    title: &str,
-    figures: &[s40_reports::FigureRow],
-    r: &s40_engine::ChipReport,
+    (title, m): (&str, &Measured),
     grid: s40_engine::Grid,
     (roles, relays): (&[s40_mapping::RoleInfo], &[s40_mapping::Relay]),
     util: Option<Utilisation>,
@@ -208,8 +206,11 @@ fn write_report(
         .map(|x| s40_reports::summary::CoreRole { core: x.core.0, role: x.role.clone(), program: x.program.clone() })
         .collect();
     let relays: Vec<s40_engine::CoreId> = relays.iter().map(|x| x.core).collect();
-    write_file(dir, "summary.md", s40_reports::summary::markdown(title, figures, r, &roles).as_bytes())?;
-    write_file(dir, "summary.json", s40_reports::summary::json(title, figures, r, &roles).as_bytes())?;
+    let (figures, r) = (&m.figures, &m.report);
+    let facts = &m.summary.lines;
+    let extra = serde_json::to_value(&m.extra)?;
+    write_file(dir, "summary.md", s40_reports::summary::markdown(title, facts, figures, r, &roles).as_bytes())?;
+    write_file(dir, "summary.json", s40_reports::summary::json(title, facts, &extra, figures, r, &roles).as_bytes())?;
     let png = s40_reports::heatmap::png(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     write_file(dir, "heatmap.png", &png)?;
     let svg = s40_reports::heatmap::svg(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
@@ -355,7 +356,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<U
         (Some(_), t) => format!("{t} ({}), {status}", exp.file),
     };
     let chip = exp.scenario.chip();
-    write_report(dir, &title, &m.figures, &m.report, chip.builder.profile().grid, (&chip.roles, &chip.relays), util)
+    write_report(dir, (&title, m), chip.builder.profile().grid, (&chip.roles, &chip.relays), util)
 }
 
 fn check(path: &Path, data: Option<&Path>) -> Result<()> {
