@@ -385,7 +385,9 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
         for l in &chip.links {
             let cores: Vec<String> = l.path.iter().map(|c| c.0.to_string()).collect();
             let relays = l.path.len().saturating_sub(2);
-            s.push_str(&format!("  {:<36} cores {}{}\n", l.name, cores.join(" > "), if relays > 0 { format!(" ({relays} relays)") } else { String::new() }));
+            // `>` only where the link says which way words go.
+            let sep = if l.name.contains(" -> ") { " > " } else { " - " };
+            s.push_str(&format!("  {:<36} cores {}{}\n", l.name, cores.join(sep), if relays > 0 { format!(" ({relays} relays)") } else { String::new() }));
         }
     }
     out(&s)
