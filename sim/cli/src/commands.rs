@@ -369,10 +369,10 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     let chip = exp.scenario.chip();
     let profile = chip.builder.profile().clone();
     let mut s = format!(
-        "{}: valid; {} roles, {} relays on profile {}\n\n",
+        "{}: valid; {}, {} on profile {}\n\n",
         i.name,
-        chip.roles.len() - chip.relays.len(),
-        chip.relays.len(),
+        plural(chip.roles.len() - chip.relays.len(), "role"),
+        plural(chip.relays.len(), "relay"),
         profile.name
     );
     s.push_str(&grid_map(&profile, chip));
@@ -391,6 +391,11 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
         }
     }
     out(&s)
+}
+
+/// "1 relay", "2 relays".
+pub(crate) fn plural(n: usize, what: &str) -> String {
+    format!("{n} {what}{}", if n == 1 { "" } else { "s" })
 }
 
 /// Parse `NAME=VALUE` pairs.

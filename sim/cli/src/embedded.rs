@@ -6,11 +6,11 @@
 use s40_mapping::ProgramSource;
 
 /// Name the default scenario is reported under.
-pub const DEFAULT_NAME: &str = "scenarios/stereo/sad-synthetic.json (built in)";
+pub const DEFAULT_NAME: &str = "built-in scenarios/stereo/sad-synthetic.json";
 /// The default scenario.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../../scenarios/stereo/sad-synthetic.json");
 /// Name the demo's run file is reported under.
-pub const DEMO_NAME: &str = "scenarios/demo/run.json (built in)";
+pub const DEMO_NAME: &str = "built-in scenarios/demo/run.json";
 /// The demo's run file.
 pub const DEMO_RUN: &str = include_str!("../../../scenarios/demo/run.json");
 

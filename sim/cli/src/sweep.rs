@@ -93,6 +93,12 @@ fn load(spec: &Path) -> Result<Sweep> {
 
 /// `s40 sweep SPEC`.
 pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
+    if o.jobs == Some(0) {
+        bail!("-j 0: a sweep runs at least one run at a time");
+    }
+    if o.slurm.as_ref().is_some_and(|s| s.shards == 0) {
+        bail!("--shards 0: a job array has at least one task");
+    }
     let sw = load(spec)?;
     if let Some(s) = &o.slurm {
         return submit(spec, &sw, o, s);
@@ -280,7 +286,7 @@ fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
     if !result.status.success() && job.is_empty() {
         bail!("sbatch refused {}: {}", script_path.display(), String::from_utf8_lossy(&result.stderr).trim());
     }
-    out(&format!("submitted job array {job}: {shards} tasks, script {}\n", script_path.display()))?;
+    out(&format!("submitted job array {job}: {}, script {}\n", crate::commands::plural(shards, "task"), script_path.display()))?;
     if !s.wait {
         out(&format!("when it ends: s40 sweep merge {}/shard-* --out {}\n", o.out.display(), o.out.display()))?;
         return Ok(());
