@@ -10,10 +10,16 @@
 //! | `text` | the bundled font, captions shrunk to fit |
 //! | [`trace`] | `trace.json`: Chrome/Perfetto trace of a window of the run, written as it runs |
 //! | [`vcd`] | `trace.vcd`: core states and the words they read, for GTKWave |
-//! | [`write`] | atomic file writes (temporary file, then rename) |
+//! | [`write`](mod@write) | atomic file writes (temporary file, then rename) |
 //!
 //! Reports read the engine's [`s40_engine::ChipReport`] and event stream;
 //! they never look inside the engine.
+//!
+//! ```text
+//!   Simulation ─SimEvent─► trace::ChromeTrace, vcd::Vcd, plots::Utilisation   (observers, during the run)
+//!   ChipReport + FigureRow + run_summary::Summary ─► summary.md/.json, heatmap, power, ports, utilisation
+//!   sweep rows ─► plots::pareto, plots::sweep_axis                      write::ReportDir: one run's folder, atomic files
+//! ```
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod heatmap;

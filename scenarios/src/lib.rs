@@ -4,7 +4,7 @@
 //! | --- | --- |
 //! | [`gray`] | [`Gray`] images: PGM/PNG in and out (the `image` crate) |
 //! | [`synthetic`] | stereo pairs made in code, with their true disparity |
-//! | [`reference`] | the chip's stereo computation in plain Rust, bit for bit |
+//! | [`reference`](mod@reference) | the chip's stereo computation in plain Rust, bit for bit |
 //! | [`experiment`] | [`Experiment`]: every kind of run, load → build → run → measure; the [`Scenario`] trait |
 //! | [`stereo`] | the stereo scenario: placement, cameras, run, depth map, figures |
 //! | [`sweep`] | sweeps: runs over axes, rows, tables and plots, shards |

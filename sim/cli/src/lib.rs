@@ -11,6 +11,13 @@
 //!
 //! Errors are `anyhow` here and only here; [`exit_code`] maps the library
 //! errors inside them to the documented exit codes.
+//!
+//! ```text
+//!   args (clap) ─► commands::dispatch ─► s40_scenarios::Experiment: load ─► build ─► run (observers) ─► Measured
+//!                        │                                                                           │
+//!                        ├─ sweep: s40_scenarios::sweep (runs, rows, tables) ◄────────────────────────┤
+//!                        └─ prints Measured.summary (rendered by s40-reports), writes the report folder ◄┘
+//! ```
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod args;
