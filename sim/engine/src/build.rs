@@ -139,8 +139,8 @@ impl ChipBuilder {
     /// Charge the opcodes of `core` from `costs` instead of the profile's
     /// class costs (a chip whose cores differ, or a timing perturbation).
     /// Port transfers keep the profile's memory-class cost. Every time must
-    /// be 1 ps to [`limits::MAX_PS`](crate::profile::limits::MAX_PS), every
-    /// energy at most [`limits::MAX_FJ`](crate::profile::limits::MAX_FJ).
+    /// be 1 ps to [`limits::MAX_PS`], every
+    /// energy at most [`limits::MAX_FJ`].
     pub fn core_costs(mut self, core: CoreId, costs: CostTable) -> ChipBuilder {
         self.core_costs.push((core, costs));
         self

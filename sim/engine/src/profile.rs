@@ -13,7 +13,7 @@
 //!   yardstick of every scenario, are in these steps.
 //! * `s40c18-db001`: DB001's class timings and 4.5 mW active power.
 //!
-//! Choices marked [U] in ISA.md §6, made here and kept in the profile: the
+//! Choices marked \[U\] in ISA.md §6, made here and kept in the profile: the
 //! grid is 8 columns × 5 rows (ids 0–39 row by row from the lower left), all
 //! 22 edge cores may carry devices, and the SerDes cores are 1 and 31 (both
 //! on the edge in this layout, as in the paper's numbering).
