@@ -113,6 +113,9 @@ pub enum Command {
         /// Only scenarios whose path contains this text.
         #[arg(long)]
         only: Option<String>,
+        /// Scenarios at once (default: every core).
+        #[arg(short, long)]
+        jobs: Option<usize>,
     },
     /// Print the opcode table.
     Isa,

@@ -64,7 +64,10 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Asm { file, constants, ports, words, fix_hazards } => asm(&file, &constants, &ports, words, fix_hazards),
         Command::Disasm { file } => disasm(&file),
         Command::Check { file, data } => check(&file, data.as_deref()),
-        Command::Regress { bless, root, only } => crate::regress::regress(&root, bless, only.as_deref()),
+        Command::Regress { bless, root, only, jobs } => {
+            let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+            crate::regress::regress(&root, bless, only.as_deref(), jobs)
+        }
         Command::Isa => out(&isa_table()),
         Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => crate::sweep::merge(&dirs, &out),
         Command::Sweep { merge: None, spec, out, jobs, fresh, report_each, shard, slurm, shards, partition, time, wait } => {

@@ -95,7 +95,7 @@ fn core_changes(want: Option<&Value>, now: Option<&Value>) -> String {
 
 /// Run the regression (only scenarios whose path contains `only`, if given);
 /// with `bless`, record their goldens instead of comparing.
-pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
+pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize) -> Result<()> {
     let golden_path: PathBuf = root.join("scenarios/goldens.json");
     let mut goldens: serde_json::Map<String, Value> = match std::fs::read_to_string(&golden_path) {
         Ok(t) => serde_json::from_str(&t).with_context(|| format!("{}: not valid JSON", golden_path.display()))?,
@@ -107,10 +107,25 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>) -> Result<()> {
     if chosen.is_empty() {
         bail!("--only {}: no scenario's path contains it (see `s40 regress` for the list)", only.unwrap_or(""));
     }
-    for rel in chosen {
-        let t = std::time::Instant::now();
-        let Some(now) = run_one(root, rel)? else { continue };
-        out(&format!("{rel}: {} steps ({:.1} s)\n", now["steps"], t.elapsed().as_secs_f64()))?;
+    // `jobs` scenarios at once; their results are reported in list order.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: std::sync::Mutex<Vec<Option<(Result<Option<Value>>, f64)>>> = std::sync::Mutex::new((0..chosen.len()).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.clamp(1, chosen.len()) {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(rel) = chosen.get(k) else { break };
+                let t = std::time::Instant::now();
+                let r = run_one(root, rel);
+                results.lock().unwrap_or_else(|e| e.into_inner())[k] = Some((r, t.elapsed().as_secs_f64()));
+            });
+        }
+    });
+    let results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    for (rel, result) in chosen.iter().copied().zip(results) {
+        let Some((result, secs)) = result else { continue };
+        let Some(now) = result? else { continue };
+        out(&format!("{rel}: {} steps ({secs:.1} s)\n", now["steps"]))?;
         match goldens.get(rel) {
             Some(want) if !bless => {
                 for key in ["steps", "ops", "fingerprint", "output", "core-ops"] {
