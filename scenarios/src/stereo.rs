@@ -231,7 +231,7 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
     };
     if let Some(fps) = s.camera_fps {
         // A frame must arrive within the 2^48 ps (281 s) a run can simulate.
-        if !(fps >= 1.0 / 281.0 && fps <= 1e6) {
+        if !(1.0 / 281.0..=1e6).contains(&fps) {
             return Err(invalid(file, "camera-fps", format!("{fps}: a camera rate is 1/281 (a frame within the 281 s a run can simulate) to 1,000,000 frames a second")));
         }
     }

@@ -462,7 +462,7 @@ pub fn label(settings: &BTreeMap<String, Value>) -> String {
 /// A table cell for people: numbers to four significant digits.
 fn rounded(c: &str) -> String {
     match c.parse::<f64>() {
-        Ok(x) if x == 0.0 => "0".into(),
+        Ok(0.0) => "0".into(),
         Ok(x) if c.contains('.') && x.is_finite() => {
             let digits = (3 - x.abs().max(1e-9).log10().floor() as i32).clamp(0, 6) as usize;
             format!("{x:.digits$}")

@@ -154,7 +154,7 @@ impl Observer for Progress {
     #[inline]
     fn on_event(&mut self, event: &s40_engine::SimEvent) {
         self.events += 1;
-        if self.events % (1 << 18) == 0 {
+        if self.events.is_multiple_of(1 << 18) {
             self.show(event);
         }
     }

@@ -93,6 +93,9 @@ fn core_changes(want: Option<&Value>, now: Option<&Value>) -> String {
     moved.join(", ")
 }
 
+/// A scenario's record (or `None` when skipped) and its wall seconds, once it has run.
+type Finished = Option<(Result<Option<Value>>, f64)>;
+
 /// Run the regression (only scenarios whose path contains `only`, if given);
 /// with `bless`, record their goldens instead of comparing.
 pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize) -> Result<()> {
@@ -109,7 +112,7 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize) -> Res
     }
     // `jobs` scenarios at once; their results are reported in list order.
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: std::sync::Mutex<Vec<Option<(Result<Option<Value>>, f64)>>> = std::sync::Mutex::new((0..chosen.len()).map(|_| None).collect());
+    let results: std::sync::Mutex<Vec<Finished>> = std::sync::Mutex::new((0..chosen.len()).map(|_| None).collect());
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, chosen.len()) {
             s.spawn(|| loop {

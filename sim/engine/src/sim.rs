@@ -337,7 +337,7 @@ impl Simulation {
         let mut handled: u32 = 0;
         while let Some((t, target)) = self.queue.pop() {
             handled = handled.wrapping_add(1);
-            if handled % 4096 == 0 && self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+            if handled.is_multiple_of(4096) && self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                 self.post(t, target);
                 return Err(SimError::Interrupted { time: self.now });
             }
