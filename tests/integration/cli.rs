@@ -296,3 +296,31 @@ fn a_trace_window_needs_a_report() {
 fn regress_refuses_a_filter_that_matches_nothing() {
     bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "nosuchthing"], "--only nosuchthing: no scenario's path contains it");
 }
+
+/// A report folder is one run's: a second run asking for it while the first
+/// writes is refused, naming the folder, and leaves the first run's files alone.
+#[test]
+fn a_report_folder_another_run_holds_is_refused() {
+    let d = temp_dir("lock");
+    write(&d, "spin.fs", ": main begin again");
+    let f = write(&d, "spin.json", r#"{ "version": 1, "step-limit": 10000000000, "cores": [ { "core": 0, "role": "spin", "program": "spin.fs" } ] }"#);
+    let rep = d.join("rep").display().to_string();
+    let mut first = Command::new(env!("CARGO_BIN_EXE_s40"))
+        .args(["run", &f, "--report", &rep])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = d.join("rep").join(".s40-report.lock");
+    let t = std::time::Instant::now();
+    while !lock.exists() && t.elapsed() < std::time::Duration::from_secs(10) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let (code, out, err) = s40(&["run", &f, "--report", &rep]);
+    let _ = Command::new("kill").args(["-INT", &first.id().to_string()]).status();
+    let status = first.wait().unwrap();
+    assert_eq!(code, 1, "{err}");
+    assert!(out.is_empty() && err.contains("another s40 run is writing a report into this folder") && err.contains(&rep), "{err}");
+    assert_eq!(status.code(), Some(130), "the first run was stopped, not disturbed");
+    assert!(d.join("rep/trace.json").is_file() && !lock.exists());
+}
