@@ -8,6 +8,8 @@ fuzz="$(cd "$(dirname "$0")" && pwd)"
 cd "$fuzz"
 export RUSTC_BOOTSTRAP=1
 sanitizer="${SANITIZER:-address}"
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
 passed=0
 failed=0
 for dir in regressions/*/; do
@@ -17,13 +19,13 @@ for dir in regressions/*/; do
     [ "${#inputs[@]}" -gt 0 ] || continue
     nice -n 19 cargo fuzz build -a -s "$sanitizer" "$target" || { echo "$target: build failed"; failed=$((failed + 1)); continue; }
     for input in "${inputs[@]}"; do
-        if nice -n 19 cargo fuzz run -a -s "$sanitizer" "$target" "$input" -- -runs=1 > "/tmp/s40-regression.log" 2>&1; then
+        if nice -n 19 cargo fuzz run -a -s "$sanitizer" "$target" "$input" -- -runs=1 > "$log" 2>&1; then
             echo "ok     $input"
             passed=$((passed + 1))
         else
             echo "CRASH  $input"
-            grep -m1 -E "panicked at|ERROR: libFuzzer|ERROR: AddressSanitizer" /tmp/s40-regression.log | sed 's/^/       /'
-            grep -m1 -A1 "panicked at" /tmp/s40-regression.log | tail -1 | sed 's/^/       /'
+            grep -m1 -E "panicked at|ERROR: libFuzzer|ERROR: AddressSanitizer" "$log" | sed 's/^/       /'
+            grep -m1 -A1 "panicked at" "$log" | tail -1 | sed 's/^/       /'
             failed=$((failed + 1))
         fi
     done
