@@ -16,36 +16,29 @@ use std::sync::Arc;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Writing output (stdout or a report file) failed: exit code 1, not bad input.
-#[derive(Debug)]
-pub struct OutputError(pub std::io::Error);
-
-impl std::fmt::Display for OutputError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "cannot write output: {}", self.0)
-    }
+/// How a command failed beyond bad input and the engine's own stops; each
+/// has its exit code ([`crate::exit_code`]).
+#[derive(Debug, thiserror::Error)]
+pub enum Failure {
+    /// Writing output (stdout or a report file) failed: exit code 1.
+    #[error("cannot write output: {0}")]
+    Output(std::io::Error),
+    /// The output differs from what it must be (the reference, a golden): exit code 6.
+    #[error("{0}")]
+    Mismatch(String),
+    /// A sweep ran, but some of its runs failed (their rows say why): exit code 7.
+    #[error("{0}")]
+    RunsFailed(String),
+    /// A sweep was stopped by Ctrl-C or SIGTERM: exit code 130.
+    #[error("{0}")]
+    Interrupted(String),
 }
-
-impl std::error::Error for OutputError {}
-
-/// The output differs from what it must be (the reference, a golden):
-/// exit code 6.
-#[derive(Debug)]
-pub struct Mismatch(pub String);
-
-impl std::fmt::Display for Mismatch {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Mismatch {}
 
 /// Print `text` on stdout; a failed write (a full disk, a closed pipe) is an
-/// [`OutputError`], never a panic.
+/// [`Failure::Output`], never a panic.
 pub fn out(text: &str) -> Result<()> {
     let mut o = std::io::stdout().lock();
-    o.write_all(text.as_bytes()).and_then(|_| o.flush()).map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("stdout: {e}"))).into())
+    o.write_all(text.as_bytes()).and_then(|_| o.flush()).map_err(|e| Failure::Output(std::io::Error::new(e.kind(), format!("stdout: {e}"))).into())
 }
 
 /// Run the parsed command.
@@ -177,22 +170,22 @@ struct Streams {
 }
 
 fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, names: Vec<String>) -> Result<(ReportObs, Streams)> {
-    let json = dir.temp("trace.json").map_err(OutputError)?;
-    let vcd = dir.temp("trace.vcd").map_err(OutputError)?;
+    let json = dir.temp("trace.json").map_err(Failure::Output)?;
+    let vcd = dir.temp("trace.vcd").map_err(Failure::Output)?;
     let (a, b) = o.trace;
     let (from, to) = (Picos(a.saturating_mul(step_ps)), Picos(b.saturating_mul(step_ps)));
-    let t = s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(json.handle().map_err(OutputError)?), from, to, &names);
-    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(OutputError)?), from, to, &names);
+    let t = s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(json.handle().map_err(Failure::Output)?), from, to, &names);
+    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(Failure::Output)?), from, to, &names);
     Ok(((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))), Streams { json, vcd }))
 }
 
 fn finish_report_obs(obs: ReportObs, streams: Streams) -> Result<Utilisation> {
     let (t, (v, u)) = obs;
-    let named = |name: &str, e: std::io::Error| OutputError(std::io::Error::new(e.kind(), format!("{name}: {e}")));
+    let named = |name: &str, e: std::io::Error| Failure::Output(std::io::Error::new(e.kind(), format!("{name}: {e}")));
     t.finish().map_err(|e| named("trace.json", e))?;
     v.finish().map_err(|e| named("trace.vcd", e))?;
-    streams.json.commit().map_err(OutputError)?;
-    streams.vcd.commit().map_err(OutputError)?;
+    streams.json.commit().map_err(Failure::Output)?;
+    streams.vcd.commit().map_err(Failure::Output)?;
     Ok(u)
 }
 
@@ -245,13 +238,13 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
 
 /// Write a report file atomically; the error names the path.
 pub(crate) fn write_file(dir: &ReportDir, name: &str, bytes: &[u8]) -> Result<()> {
-    dir.write(name, bytes).map_err(|e| OutputError(e).into())
+    dir.write(name, bytes).map_err(|e| Failure::Output(e).into())
 }
 
 /// Take the report folder, if one was asked for. Done after the chip is
 /// built, so refused input writes nothing.
 fn claim_report(o: &RunOpts) -> Result<Option<ReportDir>> {
-    o.report.as_deref().map(|d| ReportDir::claim(d).map_err(|e| OutputError(e).into())).transpose()
+    o.report.as_deref().map(|d| ReportDir::claim(d).map_err(|e| Failure::Output(e).into())).transpose()
 }
 
 /// Check the trace window before anything runs.
@@ -332,7 +325,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     out(&if o.json { serde_json::to_string_pretty(&m.json)? + "\n" } else { text })?;
     match (m.stop, m.mismatch) {
         (Some(e), _) => Err(e.into()),
-        (None, Some(why)) => Err(Mismatch(why).into()),
+        (None, Some(why)) => Err(Failure::Mismatch(why).into()),
         (None, None) => Ok(()),
     }
 }
@@ -340,7 +333,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
 /// A run's report folder without traces (what `s40 sweep --report-each`
 /// keeps of every run).
 pub(crate) fn write_run_report(path: &Path, exp: &Experiment, m: &Measured) -> Result<()> {
-    let dir = ReportDir::claim(path).map_err(OutputError)?;
+    let dir = ReportDir::claim(path).map_err(Failure::Output)?;
     write_outputs(&dir, exp, m, None)
 }
 

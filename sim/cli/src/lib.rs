@@ -60,11 +60,13 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         Some(SimError::Trap { .. }) => EXIT_TRAP,
         Some(SimError::Interrupted { .. }) => EXIT_INTERRUPTED,
         Some(_) => EXIT_FAILURE,
-        None if e.downcast_ref::<commands::OutputError>().is_some() => EXIT_FAILURE,
-        None if e.downcast_ref::<commands::Mismatch>().is_some() => EXIT_MISMATCH,
-        None if e.downcast_ref::<sweep::RunsFailed>().is_some() => EXIT_RUNS_FAILED,
-        None if e.downcast_ref::<sweep::Interrupted>().is_some() => EXIT_INTERRUPTED,
-        None => EXIT_BAD_INPUT,
+        None => match e.downcast_ref::<commands::Failure>() {
+            Some(commands::Failure::Output(_)) => EXIT_FAILURE,
+            Some(commands::Failure::Mismatch(_)) => EXIT_MISMATCH,
+            Some(commands::Failure::RunsFailed(_)) => EXIT_RUNS_FAILED,
+            Some(commands::Failure::Interrupted(_)) => EXIT_INTERRUPTED,
+            None => EXIT_BAD_INPUT,
+        },
     }
 }
 

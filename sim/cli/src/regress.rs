@@ -7,7 +7,7 @@
 //! with a printed reason, when it is absent. A change of the per-core counts
 //! names the cores and by how much each moved.
 
-use crate::commands::{out, Mismatch};
+use crate::commands::{out, Failure};
 use anyhow::{bail, Context, Result};
 use s40_engine::ChipReport;
 use s40_mapping::Folder;
@@ -75,7 +75,7 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
         return Err(anyhow::Error::new(e).context(rel.to_string()));
     }
     if let Some(why) = m.mismatch {
-        return Err(Mismatch(format!("{rel}: {why}")).into());
+        return Err(Failure::Mismatch(format!("{rel}: {why}")).into());
     }
     Ok(Some(record(&m.report, checksum(m.output.into_iter()))))
 }
@@ -165,6 +165,6 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize) -> Res
             table.push('\n');
         }
         out(&table)?;
-        Err(Mismatch(format!("{} expectation(s) changed; `s40 regress --bless` records the new values if they are intended", changes.len())).into())
+        Err(Failure::Mismatch(format!("{} expectation(s) changed; `s40 regress --bless` records the new values if they are intended", changes.len())).into())
     }
 }

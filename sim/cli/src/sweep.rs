@@ -3,37 +3,13 @@
 //! `s40 sweep merge` joins shard folders. The sweep itself (axes, runs,
 //! rows, tables) is `s40_scenarios::sweep`.
 
-use crate::commands::{interrupt_flag, out, write_file, OutputError};
+use crate::commands::{interrupt_flag, out, write_file, Failure};
 use anyhow::{bail, Context, Result};
 use s40_reports::write::ReportDir;
 use s40_scenarios::sweep::{read_rows, write_tables, Meta, Row, RunSpec, Sweep};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-
-/// Some runs of a finished sweep failed: their rows say why.
-#[derive(Debug)]
-pub struct RunsFailed(pub String);
-
-impl std::fmt::Display for RunsFailed {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for RunsFailed {}
-
-/// A sweep stopped by Ctrl-C or SIGTERM: exit code 130.
-#[derive(Debug)]
-pub struct Interrupted(pub String);
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Interrupted {}
 
 /// Options of `s40 sweep SPEC`.
 #[derive(Debug)]
@@ -105,7 +81,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     }
     let [i, n] = shard(o)?;
     let meta = Meta::of(&sw, [i, n]);
-    let dir = ReportDir::claim(&o.out).map_err(OutputError)?;
+    let dir = ReportDir::claim(&o.out).map_err(Failure::Output)?;
     let jsonl_path = o.out.join("sweep.jsonl");
     let meta_path = o.out.join("sweep.meta.json");
     let mut done: Vec<Row> = vec![];
@@ -137,7 +113,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     write_file(&dir, "sweep.jsonl", kept.as_bytes())?;
     let jobs = o.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
     let bar = progress(todo.len() as u64, done.len());
-    let jsonl = Mutex::new(std::fs::OpenOptions::new().append(true).open(&jsonl_path).map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", jsonl_path.display()))))?);
+    let jsonl = Mutex::new(std::fs::OpenOptions::new().append(true).open(&jsonl_path).map_err(|e| Failure::Output(std::io::Error::new(e.kind(), format!("{}: {e}", jsonl_path.display()))))?);
     let write_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let flag = interrupt_flag();
     let report_each = o.report_each.then(|| o.out.join("runs"));
@@ -163,7 +139,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     let new = sw.execute(&todo, jobs, Some(&flag), &on_row, keep);
     bar.finish_and_clear();
     if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        return Err(OutputError(e).into());
+        return Err(Failure::Output(e).into());
     }
     let interrupted = flag.load(std::sync::atomic::Ordering::Relaxed);
     let mut rows = done;
@@ -196,10 +172,10 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
     text += &format!("results in {}: sweep.csv, sweep.jsonl, sweep.md, pareto.png, axis-*.png\n", dir.path().display());
     out(&text)?;
     if interrupted {
-        return Err(Interrupted(format!("interrupted: {} of {total} runs done; run the sweep again to go on", rows.len())).into());
+        return Err(Failure::Interrupted(format!("interrupted: {} of {total} runs done; run the sweep again to go on", rows.len())).into());
     }
     if !failed.is_empty() {
-        return Err(RunsFailed(format!("{} of {} runs failed; their rows in sweep.md say why", failed.len(), rows.len())).into());
+        return Err(Failure::RunsFailed(format!("{} of {} runs failed; their rows in sweep.md say why", failed.len(), rows.len())).into());
     }
     Ok(())
 }
@@ -237,7 +213,7 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<()> {
     }
     let Some(first) = metas.first() else { bail!("no shard folders to merge") };
     let meta = Meta { shard: [0, 1], ..first.clone() };
-    let dir = ReportDir::claim(out_dir).map_err(OutputError)?;
+    let dir = ReportDir::claim(out_dir).map_err(Failure::Output)?;
     write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     let title = meta.sweep.clone();
     finish(&dir, &title, &meta, &rows, false)
@@ -275,7 +251,7 @@ fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
         if o.fresh { " --fresh" } else { "" }
     );
     let script_path = o.out.join("sweep.sbatch");
-    std::fs::write(&script_path, &script).map_err(|e| OutputError(std::io::Error::new(e.kind(), format!("{}: {e}", script_path.display()))))?;
+    std::fs::write(&script_path, &script).map_err(|e| Failure::Output(std::io::Error::new(e.kind(), format!("{}: {e}", script_path.display()))))?;
     let mut cmd = std::process::Command::new("sbatch");
     cmd.arg("--parsable");
     if s.wait {
