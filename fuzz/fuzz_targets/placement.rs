@@ -1,19 +1,20 @@
 //! Fuzz target `placement`: arbitrary bytes as a placement, loaded (through
-//! `load_any`, which must pick the placement loader) with the repository's
+//! `load_any`, which must pick the placement loader for an object with
+//! `roles` and no `kind`) with the repository's
 //! programs and small profiles in memory, mapped, built, and run (with a small
 //! step limit) twice to the same result.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use s40_fuzz::{run_twice, MemFiles};
-use s40_mapping::{grid_map, load_any, load_placement};
+use s40_mapping::{grid_map, load_any, load_placement, FileKind};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let files = MemFiles::repo();
     let direct = load_placement("placement.json", text, &files);
-    let is_placement = serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| v.get("roles").is_some());
-    if is_placement {
+    // An object with `roles` and no `kind` is a placement; one with `kind` is a scenario.
+    if s40_mapping::file_kind("placement.json", text).is_ok_and(|k| k == FileKind::Placement) {
         let any = load_any("placement.json", text, &files);
         assert_eq!(any.as_ref().map(|r| &r.roles).map_err(|e| e.to_string()), direct.as_ref().map(|r| &r.roles).map_err(|e| e.to_string()));
     }
