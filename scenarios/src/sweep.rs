@@ -116,6 +116,8 @@ pub struct Sweep {
     /// A hash of every run's id.
     pub hash: String,
     step_limit: Option<u64>,
+    /// What the base file is, read once (or why it could not be told).
+    base_kind: Result<FileKind, String>,
 }
 
 /// FNV-1a, 64 bits, as 12 hex digits: short ids that stay put.
@@ -191,7 +193,10 @@ impl Sweep {
             return Err(key_err(&file, "axes", format!("two runs have the same settings ({})", label(&r.settings))));
         }
         let hash = hash(&(spec.base.clone() + &runs.iter().map(|r| r.id.as_str()).collect::<Vec<_>>().join(",")));
-        Ok(Sweep { file, dir, base, axes: names, runs, hash, step_limit: spec.step_limit })
+        let base_kind = s40_mapping::files::read_text(&base)
+            .map_err(|e| e.to_string())
+            .and_then(|text| file_kind(&base.display().to_string(), &text).map_err(|e| e.to_string()));
+        Ok(Sweep { file, dir, base, axes: names, runs, hash, step_limit: spec.step_limit, base_kind })
     }
 
     /// The runs of shard `i` of `n` (every n-th, from the i-th).
@@ -215,8 +220,7 @@ impl Sweep {
             match name.as_str() {
                 "placement" => {
                     let p = self.dir.join(v.as_str().unwrap_or_default());
-                    let text = s40_mapping::files::read_text(&self.base).map_err(|e| e.to_string())?;
-                    match file_kind(&self.base.display().to_string(), &text).map_err(|e| e.to_string())? {
+                    match self.base_kind.clone()? {
                         FileKind::Scenario => scenario_keys.push(("placement".into(), absolute(&p).display().to_string().into())),
                         _ => base = p,
                     }
