@@ -5,6 +5,7 @@
 //! | --- | --- |
 //! | [`runfile`] | the run file (`s40 run FILE`): cores, programs, devices listed directly |
 //! | [`placement`] | placement files: roles, symbolic links, devices, relay routing, the grid map |
+//! | [`place`] | placement search: the problem a placement poses, the proxy cost, simulated annealing |
 //! | [`files`] | bounded reads of input files (regular files, at most 64 MiB) |
 //! | [`error`] | [`MapError`]: every refusal names its file and key path |
 //!
@@ -21,6 +22,7 @@
 
 pub mod error;
 pub mod files;
+pub mod place;
 pub mod placement;
 pub mod runfile;
 

@@ -62,13 +62,15 @@ fn default_relay() -> String {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 struct RoleEntry {
-    core: u16,
+    /// The role's core; `None` for a free role, whose core `s40 place` chooses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    core: Option<u16>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     kind: Option<String>,
     program: String,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     ports: BTreeMap<String, PortSpec>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     constants: BTreeMap<String, i64>,
 }
 
@@ -124,6 +126,54 @@ impl Placement {
     /// Parse placement `file` (text `text`); errors name the key path.
     pub fn parse(file: &str, text: &str) -> Result<Placement, MapError> {
         crate::runfile::schema(file, text)
+    }
+
+    /// The profile it names (a built-in name or a file relative to it).
+    pub fn profile_name(&self) -> &str {
+        &self.profile
+    }
+
+    /// The core `role` is on; `None` when it is free (or not a role).
+    pub fn core_of(&self, role: &str) -> Option<u16> {
+        self.roles.get(role)?.core
+    }
+
+    /// Put `role` on `core` (no effect for a role the placement lacks).
+    pub fn set_core(&mut self, role: &str, core: u16) {
+        if let Some(r) = self.roles.get_mut(role) {
+            r.core = Some(core);
+        }
+    }
+
+    /// Free the roles `names` (all roles for `["all"]`): the search chooses
+    /// their cores. Refused, naming it, for a role the placement lacks.
+    pub fn free_roles(&mut self, file: &str, names: &[String]) -> Result<(), MapError> {
+        if names.iter().any(|n| n == "all") {
+            self.roles.values_mut().for_each(|r| r.core = None);
+            return Ok(());
+        }
+        for n in names {
+            let r = self.roles.get_mut(n).ok_or_else(|| key_err(file, format!("roles.{n}"), "no such role".into()))?;
+            r.core = None;
+        }
+        Ok(())
+    }
+
+    /// The side device `name` names, if it names one.
+    pub fn device_side(&self, name: &str) -> Option<Side> {
+        self.devices.get(name)?.side
+    }
+
+    /// Rewrite every file path it holds (programs, the relay program, a
+    /// profile file) with `f`, to write it into another folder.
+    pub fn rebase(&mut self, f: &dyn Fn(&str) -> String) {
+        for r in self.roles.values_mut() {
+            r.program = f(&r.program);
+        }
+        self.relay_program = f(&self.relay_program);
+        if !ChipProfile::builtin_names().any(|n| n == self.profile) {
+            self.profile = f(&self.profile);
+        }
     }
 
     /// Role names, in order.
@@ -213,9 +263,9 @@ enum Dir {
 
 /// One end of a role-to-role link.
 #[derive(Clone, Debug)]
-struct End {
-    role: String,
-    port: String,
+pub(crate) struct End {
+    pub(crate) role: String,
+    pub(crate) port: String,
     dir: Dir,
 }
 
@@ -235,11 +285,13 @@ pub struct Relay {
 pub struct LinkInfo {
     /// "a.out -> b.in" (or "a.x -- b.y" when undirected).
     pub name: String,
+    /// Its roles: writer and reader (or the name-ordered pair, undirected).
+    pub ends: (String, String),
     /// The cores it passes, from one end to the other.
     pub path: Vec<CoreId>,
 }
 
-fn key_err(file: &str, key: String, message: String) -> MapError {
+pub(crate) fn key_err(file: &str, key: String, message: String) -> MapError {
     MapError::Key(s40_engine::json::KeyError::new(file, key, message))
 }
 
@@ -277,36 +329,15 @@ fn route(grid: Grid, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId>>
     None
 }
 
-/// Parse a placement named `file` and build its chip; programs are read
-/// through `files` relative to the placement.
-pub fn load_placement(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
-    Placement::parse(file, text)?.load(file, files)
-}
-
-fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
-    if p.version != 1 {
-        return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", p.version)));
-    }
-    let profile = crate::runfile::load_profile(file, &p.profile, files)?;
-    let grid = profile.grid;
-
-    // Roles on cores.
-    let mut owner: Vec<Option<String>> = vec![None; grid.len()];
-    for (name, r) in &p.roles {
-        let id = CoreId(r.core);
-        if !grid.contains(id) {
-            return Err(key_err(file, format!("roles.{name}.core"), format!("core {} is outside the {}-core grid", r.core, grid.len())));
-        }
-        if let Some(other) = &owner[r.core as usize] {
-            return Err(key_err(file, format!("roles.{name}.core"), format!("core {} is already taken by role `{other}`", r.core)));
-        }
+/// The links between roles (keyed by the name-ordered pair, with every end
+/// that names the other) and the device ports (role, port, device), each
+/// end checked against the other.
+pub(crate) fn resolve_ports(file: &str, p: &Placement) -> Result<(Links, Vec<(String, String, String)>), MapError> {
+    for name in p.roles.keys() {
         if p.devices.contains_key(name) {
             return Err(key_err(file, format!("roles.{name}"), format!("`{name}` names both a role and a device")));
         }
-        owner[r.core as usize] = Some(name.clone());
     }
-
-    // Symbolic ports: links between roles, and device ports.
     let mut links: BTreeMap<(String, String), Vec<End>> = BTreeMap::new();
     let mut device_ports: Vec<(String, String, String)> = vec![];
     for (name, r) in &p.roles {
@@ -352,6 +383,58 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         }
     }
 
+    Ok((links, device_ports))
+}
+
+/// Role-to-role links by name-ordered pair: the ends that name each other.
+pub(crate) type Links = BTreeMap<(String, String), Vec<End>>;
+
+/// Which end of a link writes: `Some(role)` when an end says which way words
+/// go, `None` for a plain link. Refused when both ends say they write.
+pub(crate) fn writer_of<'a>(file: &str, a: &'a str, b: &'a str, ends: &[End]) -> Result<Option<&'a str>, MapError> {
+    let writes = |role: &str| ends.iter().any(|e| (e.role == role && e.dir == Dir::Out) || (e.role != role && e.dir == Dir::In));
+    match (writes(a), writes(b)) {
+        (true, true) => {
+            let e = &ends[0];
+            Err(key_err(file, format!("roles.{}.ports.{}", e.role, e.port), format!("`{a}` and `{b}` both say they write this link")))
+        }
+        (true, false) => Ok(Some(a)),
+        (false, true) => Ok(Some(b)),
+        (false, false) => Ok(None),
+    }
+}
+
+/// Parse a placement named `file` and build its chip; programs are read
+/// through `files` relative to the placement.
+pub fn load_placement(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
+    Placement::parse(file, text)?.load(file, files)
+}
+
+fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
+    if p.version != 1 {
+        return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", p.version)));
+    }
+    let profile = crate::runfile::load_profile(file, &p.profile, files)?;
+    let grid = profile.grid;
+
+    // Roles on cores.
+    let mut owner: Vec<Option<String>> = vec![None; grid.len()];
+    let mut core_of: BTreeMap<&str, CoreId> = BTreeMap::new();
+    for (name, r) in &p.roles {
+        let Some(core) = r.core else {
+            return Err(key_err(file, format!("roles.{name}.core"), "missing: give the role a core, or let `s40 place` choose one".into()));
+        };
+        if !grid.contains(CoreId(core)) {
+            return Err(key_err(file, format!("roles.{name}.core"), format!("core {core} is outside the {}-core grid", grid.len())));
+        }
+        if let Some(other) = &owner[core as usize] {
+            return Err(key_err(file, format!("roles.{name}.core"), format!("core {core} is already taken by role `{other}`")));
+        }
+        owner[core as usize] = Some(name.clone());
+        core_of.insert(name, CoreId(core));
+    }
+    let (links, device_ports) = resolve_ports(file, p)?;
+
     let mut free: Vec<bool> = owner.iter().map(Option::is_none).collect();
     let mut addr: BTreeMap<(String, String), u16> = BTreeMap::new();
     let mut used: HashMap<(CoreId, Side), String> = HashMap::new();
@@ -365,15 +448,10 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         }
     };
     for ((a, b), ends) in &links {
-        let (ra, rb) = (&p.roles[a], &p.roles[b]);
-        let (ca, cb) = (CoreId(ra.core), CoreId(rb.core));
-        let writes = |role: &str| ends.iter().any(|e| (e.role == role && e.dir == Dir::Out) || (e.role != role && e.dir == Dir::In));
-        let (writer, reader) = if writes(b) && !writes(a) { (b, a) } else { (a, b) };
-        let directed = writes(a) || writes(b);
-        if writes(a) && writes(b) {
-            let e = &ends[0];
-            return Err(key_err(file, format!("roles.{}.ports.{}", e.role, e.port), format!("`{a}` and `{b}` both say they write this link")));
-        }
+        let (ca, cb) = (core_of[a.as_str()], core_of[b.as_str()]);
+        let w = writer_of(file, a, b, ends)?;
+        let (writer, reader) = if w == Some(b.as_str()) { (b, a) } else { (a, b) };
+        let directed = w.is_some();
         let end_of = |role: &str| ends.iter().find(|e| e.role == role).map(|e| e.port.clone()).unwrap_or_default();
         let (wc, rc) = if writer == a { (ca, cb) } else { (cb, ca) };
         let name = format!("{writer}.{} {} {reader}.{}", end_of(writer), if directed { "->" } else { "--" }, end_of(reader));
@@ -416,7 +494,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
             relays.push(Relay { core, role: format!("relay:{writer}.{}#{k}", end_of(writer)), link: name.clone() });
             relay_ports.push((core, input, output));
         }
-        link_info.push(LinkInfo { name, path });
+        link_info.push(LinkInfo { name, ends: (writer.clone(), reader.clone()), path });
     }
 
     // Devices: a free outward side of their role's core.
@@ -426,10 +504,10 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     }
     for (dname, d) in &p.devices {
         let key = format!("devices.{dname}");
-        let Some(role) = p.roles.get(&d.role) else {
+        if !p.roles.contains_key(&d.role) {
             return Err(key_err(file, format!("{key}.role"), format!("unknown role `{}`", d.role)));
-        };
-        let core = CoreId(role.core);
+        }
+        let core = core_of[d.role.as_str()];
         if !grid.is_edge(core) {
             return Err(key_err(file, key, format!("role `{}` sits on core {}, an inner core; devices attach to edge cores", d.role, grid.label(core))));
         }
@@ -463,7 +541,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     let mut errors = vec![];
     for (name, r) in &p.roles {
         let ports = r.ports.keys().filter_map(|port| addr.get(&(name.clone(), port.clone())).map(|&a| (port.clone(), a))).collect();
-        match assemble_role(file, &format!("roles.{name}.program"), name, CoreId(r.core), &r.program, &r.constants, ports, files) {
+        match assemble_role(file, &format!("roles.{name}.program"), name, core_of[name.as_str()], &r.program, &r.constants, ports, files) {
             Ok((setup, info)) => {
                 builder = builder.core(setup);
                 roles.push(info);

@@ -396,8 +396,9 @@ fn draw_pareto<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, p
     let front = pareto_front(points);
     let (x0, x1) = points.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.mj), b.max(p.mj)));
     let (y0, y1) = points.iter().fold((u64::MAX, 0), |(a, b), p| (a.min(p.steps), b.max(p.steps)));
-    let pad_x = ((x1 - x0) * 0.12).max(x1.abs() * 0.05).max(1e-6);
-    let pad_y = (((y1 - y0) as f64) * 0.12).max(y1 as f64 * 0.05).max(1.0);
+    // Padding from the spread, so close points stay apart; a small floor for one point.
+    let pad_x = ((x1 - x0) * 0.12).max(x1.abs() * 0.002).max(1e-6);
+    let pad_y = (((y1 - y0) as f64) * 0.12).max(y1 as f64 * 0.002).max(1.0);
     let caption = format!("{title}: steps against energy, {} runs, Pareto front in red", points.len());
     let mut chart = captioned(area, &caption)?
         .x_label_area_size(40)
@@ -413,14 +414,22 @@ fn draw_pareto<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, p
     let red = RGBColor(200, 40, 40);
     chart.draw_series(LineSeries::new(front.iter().map(|&i| (points[i].mj, points[i].steps as f64)), red.stroke_width(2)))?;
     for (i, p) in points.iter().enumerate() {
-        let on = front.contains(&i);
+        // Runs with the same figures (energy to 1e-9) share one point and one label.
+        let same_as = |q: &SweepPoint| q.steps == p.steps && (q.mj - p.mj).abs() <= p.mj.abs() * 1e-9;
+        if points[..i].iter().any(same_as) {
+            continue;
+        }
+        let same: Vec<usize> = (i..points.len()).filter(|&k| same_as(&points[k])).collect();
+        let on = same.iter().any(|k| front.contains(k));
+        let same: Vec<&str> = same.iter().map(|&k| points[k].label.as_str()).collect();
         let c = if on { red } else { RGBColor(70, 90, 160) };
         chart.draw_series(std::iter::once(Circle::new((p.mj, p.steps as f64), 5, c.filled())))?;
         // Labels of points on the right run leftwards, so none leaves the chart.
         let right = p.mj > x0 + (x1 - x0) * 0.55;
         let anchor = if right { HPos::Right } else { HPos::Left };
         let style = ("sans-serif", 12).into_font().color(&BLACK).pos(Pos::new(anchor, VPos::Center));
-        let label = if right { format!("{}  ", p.label) } else { format!("  {}", p.label) };
+        let text = same.join("; ");
+        let label = if right { format!("{text}  ") } else { format!("  {text}") };
         chart.draw_series(std::iter::once(Text::new(label, (p.mj, p.steps as f64), style)))?;
     }
     Ok(())

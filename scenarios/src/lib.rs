@@ -7,6 +7,7 @@
 //! | [`reference`](mod@reference) | the chip's stereo computation in plain Rust, bit for bit |
 //! | [`experiment`] | [`Experiment`]: every kind of run, load → build → run → measure; the [`Scenario`] trait |
 //! | [`stereo`] | the stereo scenario: placement, cameras, run, depth map, figures |
+//! | [`place`] | placement search, measured: probe, anneal, the best candidates run in full |
 //! | [`sweep`] | sweeps: runs over axes, rows, tables and plots, shards |
 //! | [`error`] | [`ScenarioError`] |
 //!
@@ -25,6 +26,7 @@
 pub mod error;
 pub mod experiment;
 pub mod gray;
+pub mod place;
 pub mod reference;
 pub mod stereo;
 pub mod sweep;

@@ -289,19 +289,7 @@ impl Sweep {
                 if let Some(k) = keep {
                     k(r, &exp, &m);
                 }
-                row.metrics = Some(Metrics::of(exp.scenario.chip(), &m));
-                row.extra = m.extra.clone();
-                let (status, error) = match (&m.stop, &m.mismatch) {
-                    (Some(SimError::Deadlock(d)), _) => ("deadlock", Some(d.to_string())),
-                    (Some(e @ SimError::StepLimit { .. }), _) => ("step-limit", Some(e.to_string())),
-                    (Some(e @ SimError::Trap { .. }), _) => ("trap", Some(e.to_string())),
-                    (Some(e @ SimError::Interrupted { .. }), _) => ("interrupted", Some(e.to_string())),
-                    (Some(e), _) => ("error", Some(e.to_string())),
-                    (None, Some(why)) => ("mismatch", Some(why.clone())),
-                    (None, None) => ("ok", None),
-                };
-                row.status = status.into();
-                row.error = error.map(|e| first_line(&e));
+                row.measured(exp.scenario.chip(), &m);
             }
         }
         row.wall_s = t.elapsed().as_secs_f64();
@@ -501,6 +489,25 @@ pub struct Row {
     pub wall_s: f64,
 }
 
+impl Row {
+    /// Take the figures, kind figures, status and one-line error of `m`, a run of `chip`.
+    pub fn measured(&mut self, chip: &s40_mapping::LoadedRun, m: &crate::experiment::Measured) {
+        self.metrics = Some(Metrics::of(chip, m));
+        self.extra.extend(m.extra.clone());
+        let (status, error) = match (&m.stop, &m.mismatch) {
+            (Some(SimError::Deadlock(d)), _) => ("deadlock", Some(d.to_string())),
+            (Some(e @ SimError::StepLimit { .. }), _) => ("step-limit", Some(e.to_string())),
+            (Some(e @ SimError::Trap { .. }), _) => ("trap", Some(e.to_string())),
+            (Some(e @ SimError::Interrupted { .. }), _) => ("interrupted", Some(e.to_string())),
+            (Some(e), _) => ("error", Some(e.to_string())),
+            (None, Some(why)) => ("mismatch", Some(why.clone())),
+            (None, None) => ("ok", None),
+        };
+        self.status = status.into();
+        self.error = error.map(|e| first_line(&e));
+    }
+}
+
 /// The metric columns, in table order.
 const METRICS: [&str; 8] = ["steps", "fps", "mw", "pct_of_max", "mj_per_frame", "words_moved", "relays", "relay_tax_pct"];
 
@@ -563,27 +570,27 @@ pub fn read_rows(jsonl: &str) -> Vec<Row> {
 }
 
 /// The files people read, from `rows` in run order: (name, bytes) for
-/// `sweep.jsonl`, `sweep.csv`, `sweep.md`, `pareto.png/.svg` and
-/// `axis-NAME.png/.svg`.
-pub fn write_tables(title: &str, meta: &Meta, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, String> {
+/// `STEM.jsonl`, `STEM.csv`, `STEM.md`, `pareto.png/.svg` and
+/// `axis-NAME.png/.svg` (`stem` is `sweep` for a sweep).
+pub fn write_tables(title: &str, stem: &str, meta: &Meta, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, String> {
     let order: BTreeMap<&str, usize> = meta.runs.iter().enumerate().map(|(k, id)| (id.as_str(), k)).collect();
     let mut rows = rows.to_vec();
     rows.sort_by_key(|r| order.get(r.id.as_str()).copied().unwrap_or(usize::MAX));
     let mut files = vec![];
     let jsonl: String = rows.iter().map(|r| serde_json::to_string(r).unwrap_or_default() + "\n").collect();
-    files.push(("sweep.jsonl".to_string(), jsonl.into_bytes()));
+    files.push((format!("{stem}.jsonl"), jsonl.into_bytes()));
     let (head, body) = table(&meta.axes, &rows, false);
     let mut w = csv::Writer::from_writer(vec![]);
     w.write_record(&head).map_err(|e| e.to_string())?;
     for r in &body {
         w.write_record(r).map_err(|e| e.to_string())?;
     }
-    files.push(("sweep.csv".to_string(), w.into_inner().map_err(|e| e.to_string())?));
+    files.push((format!("{stem}.csv"), w.into_inner().map_err(|e| e.to_string())?));
     let ok = rows.iter().filter(|r| r.status == "ok").count();
     let shard = (0..meta.runs.len()).filter(|k| k % meta.shard[1] == meta.shard[0]).count();
     let missing = if rows.len() < shard { format!(" ({} of its runs are not here)", shard - rows.len()) } else { String::new() };
     let mut md = format!(
-        "# {title}\n\n{} runs, {ok} ok; sweep {}, {}{missing}\n\n| {} |\n|{}\n",
+        "# {title}\n\n{} runs, {ok} ok; {stem} {}, {}{missing}\n\n| {} |\n|{}\n",
         rows.len(),
         meta.hash,
         if meta.shard[1] == 1 { format!("{} runs in all", meta.runs.len()) } else { format!("shard {} of {}", meta.shard[0], meta.shard[1]) },
@@ -593,7 +600,7 @@ pub fn write_tables(title: &str, meta: &Meta, rows: &[Row]) -> Result<Vec<(Strin
     for r in &table(&meta.axes, &rows, true).1 {
         md += &format!("| {} |\n", r.iter().map(|c| rounded(c).replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
     }
-    files.push(("sweep.md".to_string(), md.into_bytes()));
+    files.push((format!("{stem}.md"), md.into_bytes()));
     let measured: Vec<&Row> = rows.iter().filter(|r| r.status == "ok" && r.metrics.is_some()).collect();
     let points: Vec<s40_reports::plots::SweepPoint> = measured
         .iter()

@@ -847,6 +847,36 @@ fn tool_cases() -> Vec<Case> {
     ]
 }
 
+/// `s40 place` on searches that cannot succeed, and its options.
+fn place_cases() -> Vec<Case> {
+    let many: Vec<String> = (0..41).map(|i| format!(r#""r{i}": {{ "program": "relay.fs" }}"#)).collect();
+    let free_b = r#""a": { "core": 0, "program": "relay.fs", "ports": { "in": "cam", "out": "b" } },
+  "b": { "program": "relay.fs", "ports": { "in": "a", "out": "out" } }"#;
+    let pinned = |a: u32, b: u32| {
+        format!(
+            r#""a": {{ "core": {a}, "program": "relay.fs", "ports": {{ "in": "cam", "out": "b" }} }},
+  "b": {{ "core": {b}, "program": "relay.fs", "ports": {{ "in": "a", "out": "c" }} }},
+  "c": {{ "program": "relay.fs", "ports": {{ "in": "b", "out": "out" }} }}"#
+        )
+    };
+    let chain_devices = r#""cam": { "kind": "source", "role": "a", "words": [1] }, "out": { "kind": "sink", "role": "c" }"#;
+    let free = || vec![relay(), placement(free_b, &pair_devices(WORDS))];
+    vec![
+        case("place: more roles than cores", vec![relay(), placement(&many.join(", "), "")], "place p.json --out o", 2, &["p.json", "`roles`", "41 roles, but the chip has 40 cores"]),
+        case("place: two roles pinned to one core", vec![relay(), placement(&pinned(0, 0), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.b.core", "already pinned for role `a`"]),
+        case("place: a plain link pinned apart", vec![relay(), placement(&pinned(0, 5), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.a.ports.out", "pinned apart"]),
+        case("place: a device role pinned inside", vec![relay(), placement(&pinned(9, 10), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.a.core", "inner core", "has a device"]),
+        case("place: nothing free", vec![relay(), placement(PAIR, &pair_devices(WORDS))], "place p.json --out o", 2, &["p.json", "every role has a core", "--free"]),
+        case("place: --free an unknown role", free(), "place p.json --free zz --out o", 2, &["p.json", "roles.zz", "no such role"]),
+        case("place: a run file", vec![relay(), run_file(PAIR_CORES, "")], "place r.json --out o", 2, &["r.json", "a run file"]),
+        case("place: --placement with a placement", free(), "place p.json --placement p.json --out o", 2, &["p.json", "--placement", "this is a placement"]),
+        case("place: an unknown objective", free(), "place p.json --objective speed --out o", 2, &["--objective", "`speed`"]),
+        case("place: --candidates 0", free(), "place p.json --candidates 0 --out o", 2, &["--candidates 0"]),
+        case("run: a free role", free(), "run p.json", 2, &["p.json", "roles.b.core", "missing", "s40 place"]),
+        case("run: --placement on a placement", free(), "run p.json --placement p.json", 2, &["--placement", "p.json is not a scenario"]),
+    ]
+}
+
 /// Input that must be taken: non-ASCII role names, the demo, a tiny frame.
 fn success_cases() -> Vec<Case> {
     let unicode_roles = r#""左カメラ入力": { "core": 0, "program": "relay.fs", "ports": { "in": "cam", "out": "accumulaté" } },
@@ -863,7 +893,7 @@ fn success_cases() -> Vec<Case> {
 }
 
 fn cases() -> Vec<Case> {
-    [json_cases(), placement_cases(), program_cases(), file_cases(), profile_cases(), limit_cases(), device_cases(), stereo_cases(), outcome_cases(), tool_cases(), success_cases()].into_iter().flatten().collect()
+    [json_cases(), placement_cases(), program_cases(), file_cases(), profile_cases(), limit_cases(), device_cases(), stereo_cases(), outcome_cases(), tool_cases(), place_cases(), success_cases()].into_iter().flatten().collect()
 }
 
 /// Make the case's files in `dir`; `false` when a FIFO cannot be made here.

@@ -5,6 +5,7 @@ mod cli;
 mod demo;
 mod engine;
 mod jitter;
+mod place;
 mod placement;
 mod reports;
 mod stereo;

@@ -1,8 +1,10 @@
-//! Helpers: run files with programs held in memory.
+//! Helpers: run files with programs held in memory, the binary, a scratch copy of the repository's scenarios.
 
 use s40_engine::{Endpoint, Finished, Observer, Picos, SimError, SimEvent, Simulation};
 use s40_mapping::{load_run, ProgramSource};
 use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// Program files held in memory.
 pub struct Mem(pub HashMap<String, String>);
@@ -59,4 +61,29 @@ pub fn run(sim: &mut Simulation) -> (Result<Finished, SimError>, Events) {
     let mut ev = Events::default();
     let r = sim.run(&mut ev);
     (r, ev)
+}
+
+/// Run the `s40` binary in `cwd`: exit code, stdout, stderr.
+pub fn s40(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).current_dir(cwd).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+/// A scratch folder `s40-NAME-PID` with the scenarios and programs in it, as
+/// in the repository (and an empty `scenarios/sweeps`).
+pub fn tree(name: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = std::env::temp_dir().join(format!("s40-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    for sub in ["scenarios/stereo", "scenarios/demo", "programs", "programs/stereo", "programs/demo"] {
+        std::fs::create_dir_all(d.join(sub)).unwrap();
+        for e in std::fs::read_dir(root.join(sub)).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_file() {
+                std::fs::copy(e.path(), d.join(sub).join(e.file_name())).unwrap();
+            }
+        }
+    }
+    std::fs::create_dir_all(d.join("scenarios/sweeps")).unwrap();
+    d
 }

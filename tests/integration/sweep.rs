@@ -3,30 +3,12 @@
 //! array on a real Slurm (skipped, saying so, where none runs; `.ci/run`
 //! starts one and sets `S40_REQUIRE_SLURM=1` so that there it must run).
 
+use crate::support::s40;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn s40(args: &[&str], cwd: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).current_dir(cwd).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
-
-/// A scratch folder with the scenarios and programs beside it, as in the repository.
 fn tree(name: &str) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let d = std::env::temp_dir().join(format!("s40-sweep-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    for sub in ["scenarios/stereo", "scenarios/demo", "programs", "programs/stereo", "programs/demo"] {
-        std::fs::create_dir_all(d.join(sub)).unwrap();
-        for e in std::fs::read_dir(root.join(sub)).unwrap() {
-            let e = e.unwrap();
-            if e.file_type().unwrap().is_file() {
-                std::fs::copy(e.path(), d.join(sub).join(e.file_name())).unwrap();
-            }
-        }
-    }
-    std::fs::create_dir_all(d.join("scenarios/sweeps")).unwrap();
-    d
+    crate::support::tree(&format!("sweep-{name}"))
 }
 
 const SPEC: &str = r#"{ "version": 1, "base": "../stereo/sad-synthetic.json",

@@ -19,7 +19,7 @@ Exit codes:
   0 success   1 internal or output failure   2 bad input
   3 deadlock  4 step limit reached           5 a core trapped
   6 the output differs from the reference or the goldens
-  7 a sweep ran, but some of its runs failed
+  7 a sweep ran, but some of its runs failed (or no placement candidate ran ok)
   130 interrupted (Ctrl-C, SIGTERM; the summary is partial)";
 
 /// s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip.
@@ -48,6 +48,9 @@ pub enum Command {
         /// Folder of a stereo scenario's image files (replaces the scenario's `dir`).
         #[arg(long)]
         data: Option<PathBuf>,
+        /// Run a scenario on this placement instead of its own (one `s40 place` wrote, say).
+        #[arg(long, value_name = "FILE", requires = "file")]
+        placement: Option<PathBuf>,
         /// Write the report here: summary.md/.json, heatmap.png/.svg, trace.json
         /// (and for stereo the depth map, depth.pgm/.png, disparity x16).
         #[arg(long, value_name = "DIR")]
@@ -119,6 +122,12 @@ pub enum Command {
     },
     /// Print the opcode table.
     Isa,
+    /// Search placements: free roles get cores by simulated annealing on a
+    /// probe run's traffic, the best candidates run in full.
+    #[command(
+        after_help = "Examples:\n  s40 place scenarios/stereo/sad-synthetic-wta.json --free all --out place/\n  s40 place scenarios/stereo/sad-synthetic-wta.json --placement my-free-roles.json --objective energy\n  s40 place scenarios/demo/placement.json --free square --objective relays --seed 7"
+    )]
+    Place(PlaceArgs),
     /// Run a sweep: every combination of its axes (placements, profiles, rates,
     /// scenes, keys), in parallel, into one table and plots; `sweep merge` joins shards.
     #[command(
@@ -162,6 +171,46 @@ pub enum Command {
         #[arg(long)]
         wait: bool,
     },
+}
+
+/// `s40 place`'s arguments.
+#[derive(Debug, clap::Args)]
+pub struct PlaceArgs {
+    /// A scenario (its placement is searched) or a placement.
+    pub base: PathBuf,
+    /// Search this placement instead of the scenario's own.
+    #[arg(long)]
+    pub placement: Option<PathBuf>,
+    /// Free these roles (comma-separated, or `all`): the search chooses their cores. Roles without `core` are free anyway.
+    #[arg(long, value_delimiter = ',')]
+    pub free: Vec<String>,
+    /// What to choose for: steps, energy, relays, or a mix like steps=1,energy=0.5,relays=0.1.
+    #[arg(long, default_value = "steps")]
+    pub objective: String,
+    /// Seed of the search (same seed, same result).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Candidates simulated in full.
+    #[arg(long, default_value_t = 4)]
+    pub candidates: usize,
+    /// Independent annealing runs.
+    #[arg(long, default_value_t = 16)]
+    pub restarts: usize,
+    /// Moves each annealing run tries.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub moves: u64,
+    /// Steps of the probe run that counts the words on each link.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub probe_steps: u64,
+    /// Threads (default: every core).
+    #[arg(short, long)]
+    pub jobs: Option<usize>,
+    /// Folder of a stereo scenario's image files.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// The results folder (best.json, candidate-*.json, candidates.csv/.jsonl/.md, pareto.png, place.md).
+    #[arg(long, default_value = "place")]
+    pub out: PathBuf,
 }
 
 /// `s40 sweep` subcommands.

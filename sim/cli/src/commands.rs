@@ -44,10 +44,10 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, report, trace_from, trace_to, json, profile, step_limit } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, json, profile, step_limit } => {
             let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
             let traced = trace_from.is_some() || trace_to.is_some();
-            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, report, trace };
+            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
@@ -62,6 +62,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             crate::regress::regress(&root, bless, only.as_deref(), jobs)
         }
         Command::Isa => out(&isa_table()),
+        Command::Place(a) => crate::place::place(&a),
         Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => crate::sweep::merge(&dirs, &out),
         Command::Sweep { merge: None, spec, out, jobs, fresh, report_each, shard, slurm, shards, partition, time, wait } => {
             let Some(spec) = spec else { bail!("s40 sweep: give a sweep file, or `s40 sweep merge DIR... --out DIR`") };
@@ -83,6 +84,7 @@ struct RunOpts {
     step_limit: Option<u64>,
     verbose: u8,
     data: Option<PathBuf>,
+    placement: Option<PathBuf>,
     report: Option<PathBuf>,
     trace: (u64, u64),
 }
@@ -280,8 +282,25 @@ fn load(i: &Input, data: Option<&Path>) -> Result<Experiment> {
     Ok(Experiment::load(&i.name, &i.text, inputs, &Kinds::builtin())?)
 }
 
+/// `i` with its scenario's placement replaced by `placement`.
+fn with_placement(mut i: Input, placement: &Path) -> Result<Input> {
+    if s40_mapping::file_kind(&i.name, &i.text)? != s40_mapping::FileKind::Scenario {
+        bail!("--placement replaces a scenario's placement, but {} is not a scenario", i.name);
+    }
+    if !placement.is_file() {
+        bail!("--placement {}: no such file", placement.display());
+    }
+    let mut v: serde_json::Value = serde_json::from_str(&i.text).with_context(|| i.name.clone())?;
+    v["placement"] = std::path::absolute(placement).unwrap_or_else(|_| placement.to_path_buf()).display().to_string().into();
+    i.text = v.to_string();
+    Ok(i)
+}
+
 fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
-    let i = input(file, demo)?;
+    let mut i = input(file, demo)?;
+    if let Some(p) = &o.placement {
+        i = with_placement(i, p)?;
+    }
     let mut exp = load(&i, o.data.as_deref())?;
     if let Some(p) = &o.profile {
         exp.set_profile(load_profile(p)?)?;

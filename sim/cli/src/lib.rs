@@ -5,6 +5,7 @@
 //! | [`args`] | clap definitions (raw arguments, no loading) |
 //! | [`commands`] | each subcommand: load, check, run, print |
 //! | [`regress`] | `s40 regress`: pinned expectations of every scenario |
+//! | [`place`] | `s40 place`: placement search, candidates run in full, best placement written |
 //! | [`sweep`] | `s40 sweep`: runs, shards, Slurm job arrays, `merge` |
 //! | [`logging`] | tracing setup, log lines stamped with simulation time |
 //! | [`embedded`] | the demo built into the binary |
@@ -24,6 +25,7 @@ pub mod args;
 pub mod commands;
 pub mod embedded;
 pub mod logging;
+pub mod place;
 pub mod regress;
 pub mod sweep;
 

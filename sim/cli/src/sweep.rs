@@ -150,7 +150,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
 /// Write the tables and plots of `rows`, print where they are, and say
 /// whether every run succeeded.
 fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: bool) -> Result<()> {
-    for (name, bytes) in write_tables(title, meta, rows).map_err(|e| anyhow::anyhow!("sweep tables: {e}"))? {
+    for (name, bytes) in write_tables(title, "sweep", meta, rows).map_err(|e| anyhow::anyhow!("sweep tables: {e}"))? {
         write_file(dir, &name, &bytes)?;
     }
     let total = (0..meta.runs.len()).filter(|k| k % meta.shard[1] == meta.shard[0]).count();

@@ -1,0 +1,487 @@
+//! Placement search, measured: `s40 place`. The search itself (problem,
+//! proxy, annealing) is [`s40_mapping::place`]; this module runs it on a
+//! scenario or placement and simulates the best candidates in full.
+//!
+//! ```text
+//!   base (scenario or placement) + placement with free roles
+//!     ─► Problem ─anneal (words alike)─► a legal start ─probe run (step limit)─► words per link
+//!     ─anneal (words weighted by the objective)─► candidates in proxy order
+//!     ─► the first K that route (Placement::load) ─full runs, in parallel─► ranked by the objective
+//! ```
+//!
+//! Every candidate runs the base as it is, with each role's core set by key
+//! (`roles.NAME.core`), so a stereo candidate is checked bit for bit against
+//! the reference like any other run. When the placement as read has every
+//! role on a core (the search freed them with `--free`), it runs too, as
+//! candidate `given`, the yardstick.
+//!
+//! Objectives, and what the proxy weighs for each (words as the probe
+//! counted them, mean 1; a relay core's own cost):
+//!
+//! | objective | ranks measured runs by | proxy: words × | relay core |
+//! | --- | --- | --- | --- |
+//! | `steps` | steps, then energy | 1 | 0.25 |
+//! | `energy` | energy, then steps | 1 | 1 |
+//! | `relays` | relays, then steps | 0 | 1 |
+//! | `steps=A,energy=B,relays=C` | A × steps/best + B × mJ/best + C × relays | A + B | A/4 + B + C |
+
+use crate::error::ScenarioError;
+use crate::experiment::{Experiment, Inputs, Kinds, Metrics};
+use crate::sweep::Row;
+use s40_engine::json::KeyError;
+use s40_engine::CoreId;
+use s40_mapping::place::{search, Anneal, Found, Problem, Weights};
+use s40_mapping::{file_kind, grid_map, FileKind, Folder, Placement};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// What a placement is chosen for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Objective {
+    /// Fewest steps.
+    Steps,
+    /// Least energy.
+    Energy,
+    /// Fewest relays.
+    Relays,
+    /// A weighted mix.
+    Mix {
+        /// Weight of steps (over the best candidate's).
+        steps: f64,
+        /// Weight of energy (over the best candidate's).
+        energy: f64,
+        /// Weight of each relay.
+        relays: f64,
+    },
+}
+
+impl std::str::FromStr for Objective {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Objective, String> {
+        match s {
+            "steps" => return Ok(Objective::Steps),
+            "energy" => return Ok(Objective::Energy),
+            "relays" => return Ok(Objective::Relays),
+            _ => {}
+        }
+        let (mut steps, mut energy, mut relays) = (0.0, 0.0, 0.0);
+        for part in s.split(',') {
+            let bad = || format!("`{s}`: an objective is steps, energy, relays, or a mix like steps=1,energy=0.5,relays=0.1");
+            let (k, v) = part.split_once('=').ok_or_else(bad)?;
+            let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v >= 0.0).ok_or_else(bad)?;
+            match k.trim() {
+                "steps" => steps = v,
+                "energy" => energy = v,
+                "relays" => relays = v,
+                _ => return Err(bad()),
+            }
+        }
+        if steps + energy + relays == 0.0 {
+            return Err(format!("`{s}`: give at least one weight above 0"));
+        }
+        Ok(Objective::Mix { steps, energy, relays })
+    }
+}
+
+impl Objective {
+    /// The proxy's weights from the words the probe counted per link.
+    fn weights(self, words: &[u64]) -> Weights {
+        match self {
+            Objective::Steps => Weights::from_words(words, 1.0, 0.25),
+            Objective::Energy => Weights::from_words(words, 1.0, 1.0),
+            Objective::Relays => Weights::from_words(words, 0.0, 1.0),
+            Objective::Mix { steps, energy, relays } => Weights::from_words(words, steps + energy, steps / 4.0 + energy + relays),
+        }
+    }
+
+    /// Scores of measured runs, lower is better; `None` for a run that failed.
+    fn scores(self, runs: &[Option<Metrics>]) -> Vec<Option<f64>> {
+        let best = |f: &dyn Fn(&Metrics) -> f64| runs.iter().flatten().map(f).fold(f64::MAX, f64::min).max(f64::MIN_POSITIVE);
+        let (s0, e0) = (best(&|m| m.steps as f64), best(&|m| m.mj_per_frame));
+        runs.iter()
+            .map(|m| {
+                m.as_ref().map(|m| {
+                    let (s, e, r) = (m.steps as f64 / s0, m.mj_per_frame / e0, m.relays as f64);
+                    match self {
+                        // The second figure breaks ties only.
+                        Objective::Steps => s + e * 1e-9,
+                        Objective::Energy => e + s * 1e-9,
+                        Objective::Relays => r + s * 1e-9,
+                        Objective::Mix { steps, energy, relays } => steps * s + energy * e + relays * r,
+                    }
+                })
+            })
+            .collect()
+    }
+}
+
+/// How to search.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// What to choose for.
+    pub objective: Objective,
+    /// Restarts and moves, and the seed.
+    pub anneal: Anneal,
+    /// Candidates to simulate in full.
+    pub candidates: usize,
+    /// Step limit of the probe run that counts words per link.
+    pub probe_steps: u64,
+    /// Threads.
+    pub jobs: usize,
+}
+
+/// A placement search over one base.
+#[derive(Debug)]
+pub struct Search {
+    /// The base file (a scenario or a placement).
+    pub base: PathBuf,
+    base_text: String,
+    kind: FileKind,
+    /// The placement searched.
+    pub placement_file: PathBuf,
+    /// The placement, with the freed roles free.
+    pub placement: Placement,
+    /// Each role's core as read, when every role had one.
+    given: Option<Vec<CoreId>>,
+    /// The problem it poses.
+    pub problem: Problem,
+    data: Option<PathBuf>,
+}
+
+/// One simulated candidate.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    /// `1`, `2`, ... in objective order, or `given`.
+    pub label: String,
+    /// The placement.
+    pub placement: Placement,
+    /// Its row: status, figures, proxy.
+    pub row: Row,
+    /// Its grid map.
+    pub map: String,
+}
+
+/// What a search found.
+#[derive(Debug)]
+pub struct Outcome {
+    /// Simulated candidates, best first (`given` among them, where it ran).
+    pub candidates: Vec<Candidate>,
+    /// The probe: its proxy state, steps and words per link name.
+    pub probe: Probe,
+    /// States the restarts ended in (after removing repeats).
+    pub found: usize,
+    /// Of those, how many broke a rule or did not route.
+    pub illegal: usize,
+    /// Seconds: the searches (both), the probe, the full runs.
+    pub seconds: [f64; 3],
+}
+
+/// The short run that counts each link's words.
+#[derive(Debug)]
+pub struct Probe {
+    /// Steps it ran (at most the probe's limit).
+    pub steps: u64,
+    /// Words per link ("a -- b"), as the problem lists them.
+    pub words: Vec<(String, u64)>,
+}
+
+fn key_err(file: &Path, key: &str, message: impl Into<String>) -> ScenarioError {
+    ScenarioError::Key(KeyError::new(&file.display().to_string(), key, message))
+}
+
+fn read(path: &Path) -> Result<String, ScenarioError> {
+    s40_mapping::files::read_text(path).map_err(|e| key_err(path, "", format!("cannot read it: {e}")))
+}
+
+/// FNV-1a of the cores, 12 hex digits: a candidate's id.
+fn id_of(cores: &[CoreId]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for c in cores {
+        for b in c.0.to_le_bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{:012x}", h >> 16)
+}
+
+impl Search {
+    /// Load `base` (a scenario or a placement), the placement to search
+    /// (`placement`, or the scenario's own), free the roles `free` and pose
+    /// the problem. `data` replaces a scenario's image folder.
+    pub fn load(base: &Path, placement: Option<&Path>, free: &[String], data: Option<&Path>) -> Result<Search, ScenarioError> {
+        let base_text = read(base)?;
+        let name = base.display().to_string();
+        let kind = file_kind(&name, &base_text)?;
+        let placement_file = match (kind, placement) {
+            (FileKind::Run, _) => return Err(key_err(base, "", "a run file puts programs on cores by hand; give a placement or a scenario")),
+            (FileKind::Placement, Some(_)) => return Err(key_err(base, "", "--placement replaces a scenario's placement, but this is a placement")),
+            (FileKind::Placement, None) => base.to_path_buf(),
+            (FileKind::Scenario, Some(p)) => p.to_path_buf(),
+            (FileKind::Scenario, None) => {
+                let o = s40_engine::json::object(&name, &base_text)?;
+                let p = o.get("placement").and_then(Value::as_str).ok_or_else(|| key_err(base, "placement", "missing: the scenario names no placement"))?;
+                base.parent().unwrap_or(Path::new("")).join(p)
+            }
+        };
+        let ptext = read(&placement_file)?;
+        let pname = placement_file.display().to_string();
+        let mut placement = Placement::parse(&pname, &ptext)?;
+        let given: Option<Vec<CoreId>> = placement.roles().map(|r| placement.core_of(r).map(CoreId)).collect();
+        placement.free_roles(&pname, free)?;
+        let folder = Folder { base: placement_file.parent().map(Path::to_path_buf).unwrap_or_default() };
+        let problem = placement.problem(&pname, &folder)?;
+        if problem.free().next().is_none() {
+            return Err(key_err(&placement_file, "roles", "every role has a core: nothing to search (free some with --free ROLE,... or --free all)"));
+        }
+        Ok(Search { base: base.to_path_buf(), base_text, kind, placement_file, placement, given, problem, data: data.map(Path::to_path_buf) })
+    }
+
+    /// The base with every role on `cores`, loaded: routing it is the legality check.
+    pub fn experiment(&self, cores: &[CoreId]) -> Result<Experiment, ScenarioError> {
+        let keys: Vec<(String, Value)> = self.problem.roles.iter().zip(cores).map(|(r, c)| (format!("roles.{r}.core"), Value::from(c.0))).collect();
+        let name = self.base.display().to_string();
+        let mut text = self.base_text.clone();
+        if self.kind == FileKind::Scenario {
+            let mut v: Value = serde_json::from_str(&text).map_err(|e| key_err(&self.base, "", e.to_string()))?;
+            let abs = std::path::absolute(&self.placement_file).unwrap_or_else(|_| self.placement_file.clone());
+            v["placement"] = Value::from(abs.display().to_string());
+            text = v.to_string();
+        }
+        let folder = self.base.parent().map(Path::to_path_buf).unwrap_or_default();
+        let files = Folder { base: folder.clone() };
+        let inputs = Inputs { placement_keys: &keys, data: self.data.as_deref(), ..Inputs::new(&files, &folder) };
+        Experiment::load(&name, &text, inputs, &Kinds::builtin())
+    }
+
+    /// Search, probe, search again with the probe's words, and simulate the
+    /// best `o.candidates` legal candidates (and the given placement, when
+    /// there is one) on `o.jobs` threads. Refused when no legal placement
+    /// turns up. Once `interrupt` is set, runs under way stop.
+    pub fn run(&self, o: &Options, interrupt: Option<&Arc<AtomicBool>>) -> Result<Outcome, ScenarioError> {
+        let p = &self.problem;
+        let t = std::time::Instant::now();
+        let pname = self.placement_file.display().to_string();
+        let no_start = || key_err(&self.placement_file, "roles", "the free roles do not fit the cores the pins leave them");
+        let uniform = search(p, &o.objective.weights(&vec![1; p.links.len()]), &o.anneal, o.jobs).ok_or_else(no_start)?;
+        let (start, _) = self.legal(&uniform, 1);
+        let Some(start_cores) = start.first() else {
+            return Err(self.none_found(&pname, &uniform, o));
+        };
+        let start_exp = self.experiment(start_cores)?;
+        let search_s0 = t.elapsed().as_secs_f64();
+
+        // The probe: a short run of the first legal state, words per link.
+        let t = std::time::Instant::now();
+        let mut probe_exp = start_exp;
+        probe_exp.set_step_limit(o.probe_steps);
+        let m = probe_exp.run()?;
+        let mut words = vec![0u64; p.links.len()];
+        let grid = p.grid;
+        for link in &probe_exp.scenario.chip().links {
+            let (Some(l), [a, b, ..]) = (p.link(&link.ends.0, &link.ends.1), link.path.as_slice()) else { continue };
+            let Some(side) = s40_engine::Side::ALL.into_iter().find(|&s| grid.neighbour(*a, s) == Some(*b)) else { continue };
+            let port = grid.port_of(*a, side).name();
+            if let Some(w) = m.report.cores[a.0 as usize].words_by_port.get(port) {
+                words[l] = w.words_in + w.words_out;
+            }
+        }
+        let probe = Probe {
+            steps: m.report.steps,
+            words: p.links.iter().zip(&words).map(|(l, &w)| (format!("{} -- {}", p.roles[l.a], p.roles[l.b]), w)).collect(),
+        };
+        let probe_s = t.elapsed().as_secs_f64();
+
+        let t = std::time::Instant::now();
+        let weighted = search(p, &o.objective.weights(&words), &o.anneal, o.jobs).ok_or_else(no_start)?;
+        let (legal, illegal) = self.legal(&weighted, o.candidates);
+        if legal.is_empty() {
+            return Err(self.none_found(&pname, &weighted, o));
+        }
+        let search_s = search_s0 + t.elapsed().as_secs_f64();
+
+        let t = std::time::Instant::now();
+        let weights = o.objective.weights(&words);
+        let mut runs: Vec<(String, Vec<CoreId>, f64)> = vec![];
+        for (k, cores) in legal.into_iter().enumerate() {
+            let proxy = weighted.iter().find(|f| f.cores == cores).map(|f| f.proxy).unwrap_or_default();
+            runs.push((format!("{}", k + 1), cores, proxy));
+        }
+        if let Some(g) = &self.given {
+            runs.push(("given".into(), g.clone(), proxy_of(p, &weights, g)));
+        }
+        let rows = self.run_all(&runs, o.jobs, interrupt);
+        let runs_s = t.elapsed().as_secs_f64();
+
+        let scores = o.objective.scores(&rows.iter().map(|(r, _)| if r.status == "ok" { r.metrics.clone() } else { None }).collect::<Vec<_>>());
+        let mut order: Vec<usize> = (0..runs.len()).collect();
+        order.sort_by(|&a, &b| {
+            let (sa, sb) = (scores[a].unwrap_or(f64::MAX), scores[b].unwrap_or(f64::MAX));
+            sa.total_cmp(&sb).then(a.cmp(&b))
+        });
+        let mut candidates = vec![];
+        let mut rank = 0;
+        for &k in &order {
+            let (label, cores, _) = &runs[k];
+            let label = if label == "given" {
+                label.clone()
+            } else {
+                rank += 1;
+                rank.to_string()
+            };
+            let (mut row, map) = rows[k].clone();
+            row.settings.insert("candidate".into(), Value::from(label.clone()));
+            candidates.push(Candidate { label, placement: self.placement.with_cores(p, cores), row, map });
+        }
+        Ok(Outcome { candidates, probe, found: weighted.len(), illegal, seconds: [search_s, probe_s, runs_s] })
+    }
+
+    /// The first `k` states of `found` that keep every rule and route, and
+    /// how many of all of them do not.
+    fn legal(&self, found: &[Found], k: usize) -> (Vec<Vec<CoreId>>, usize) {
+        let mut out = vec![];
+        let mut illegal = 0;
+        for f in found {
+            if f.broken > 0 || self.experiment(&f.cores).is_err() {
+                illegal += 1;
+            } else if out.len() < k {
+                out.push(f.cores.clone());
+            }
+        }
+        (out, illegal)
+    }
+
+    fn none_found(&self, pname: &str, found: &[Found], o: &Options) -> ScenarioError {
+        let why = match found.first() {
+            Some(f) if f.broken > 0 => format!("the closest breaks {} rule(s): {}", f.broken, self.broken(f).join("; ")),
+            Some(f) => match self.experiment(&f.cores) {
+                Err(e) => format!("the closest does not route: {}", e.to_string().lines().next().unwrap_or_default()),
+                Ok(_) => "every state it ended in was refused".into(),
+            },
+            None => "no restart ran".into(),
+        };
+        ScenarioError::Key(KeyError::new(
+            pname,
+            "roles",
+            format!(
+                "no legal placement found in {} restarts of {} moves ({why}); try more --moves or --restarts, or fewer pins",
+                o.anneal.restarts, o.anneal.moves
+            ),
+        ))
+    }
+
+    /// The rules state `f` breaks, in words.
+    fn broken(&self, f: &Found) -> Vec<String> {
+        let p = &self.problem;
+        let grid = p.grid;
+        let near = |a: CoreId, b: CoreId| s40_engine::Side::ALL.iter().any(|&s| grid.neighbour(a, s) == Some(b));
+        let mut out: Vec<String> = p
+            .links
+            .iter()
+            .filter(|l| !l.directed && !near(f.cores[l.a], f.cores[l.b]))
+            .map(|l| format!("`{}` and `{}` have a plain link but are not neighbours", p.roles[l.a], p.roles[l.b]))
+            .collect();
+        out.truncate(3);
+        if out.is_empty() {
+            out.push("a role's devices lack outward sides".into());
+        }
+        out
+    }
+
+    /// The placement of `c` as JSON text to be written into folder `dir`
+    /// (which exists): its paths rewritten relative to `dir`.
+    pub fn placement_text(&self, c: &Candidate, dir: &Path) -> String {
+        let from = self.placement_file.parent().map(Path::to_path_buf).unwrap_or_default();
+        let dir = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+        let mut p = c.placement.clone();
+        p.rebase(&|path: &str| {
+            let target = from.join(path);
+            let target = target.canonicalize().unwrap_or(target);
+            pathdiff::diff_paths(&target, &dir).unwrap_or(target).display().to_string()
+        });
+        serde_json::to_string_pretty(&p).unwrap_or_default() + "\n"
+    }
+}
+
+fn proxy_of(p: &Problem, w: &Weights, cores: &[CoreId]) -> f64 {
+    let grid = p.grid;
+    p.links
+        .iter()
+        .enumerate()
+        .map(|(l, link)| {
+            let ((ax, ay), (bx, by)) = (grid.pos(cores[link.a]), grid.pos(cores[link.b]));
+            let extra = (ax.abs_diff(bx) + ay.abs_diff(by)).saturating_sub(1) as f64;
+            if link.directed { extra * (w.words[l] + w.relay) } else { extra * s40_mapping::place::PENALTY }
+        })
+        .sum()
+}
+
+impl Search {
+    /// Run every candidate on `jobs` threads into rows and grid maps, in their order.
+    fn run_all(&self, runs: &[(String, Vec<CoreId>, f64)], jobs: usize, interrupt: Option<&Arc<AtomicBool>>) -> Vec<(Row, String)> {
+        let next = AtomicUsize::new(0);
+        let rows: Mutex<Vec<(Row, String)>> = Mutex::new(vec![Default::default(); runs.len()]);
+        std::thread::scope(|s| {
+            for _ in 0..jobs.clamp(1, runs.len().max(1)) {
+                s.spawn(|| loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((label, cores, proxy)) = runs.get(k) else { break };
+                    let row = self.run_one(label, cores, *proxy, interrupt);
+                    rows.lock().unwrap_or_else(|e| e.into_inner())[k] = row;
+                });
+            }
+        });
+        rows.into_inner().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn run_one(&self, label: &str, cores: &[CoreId], proxy: f64, interrupt: Option<&Arc<AtomicBool>>) -> (Row, String) {
+        let t = std::time::Instant::now();
+        let mut row = Row { id: id_of(cores), settings: BTreeMap::from([("candidate".to_string(), Value::from(label))]), status: "ok".into(), ..Row::default() };
+        row.extra.insert("proxy".into(), Value::from(proxy));
+        let mut map = String::new();
+        match self.experiment(cores).and_then(|exp| exp.build().map(|sim| (exp, sim))) {
+            Err(e) => {
+                row.status = "error".into();
+                row.error = Some(e.to_string().lines().next().unwrap_or_default().to_string());
+            }
+            Ok((exp, mut sim)) => {
+                if let Some(f) = interrupt {
+                    sim.set_interrupt(f.clone());
+                }
+                map = grid_map(sim.profile(), exp.scenario.chip());
+                let m = exp.run_on(sim, &mut s40_engine::NoObserver);
+                row.measured(exp.scenario.chip(), &m);
+            }
+        }
+        row.wall_s = t.elapsed().as_secs_f64();
+        (row, map)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn objectives_parse_and_bad_ones_are_named() {
+        assert_eq!("steps".parse::<Objective>(), Ok(Objective::Steps));
+        assert_eq!("steps=1,relays=0.5".parse::<Objective>(), Ok(Objective::Mix { steps: 1.0, energy: 0.0, relays: 0.5 }));
+        assert!("speed".parse::<Objective>().unwrap_err().contains("`speed`"));
+        assert!("steps=0".parse::<Objective>().unwrap_err().contains("at least one weight"));
+    }
+
+    #[test]
+    fn scores_rank_by_the_objective_and_failures_last() {
+        let m = |steps, mj, relays| Some(Metrics { steps, mj_per_frame: mj, relays, ..Metrics::default() });
+        let runs = [m(100, 2.0, 0), m(90, 3.0, 2), None];
+        let s = Objective::Steps.scores(&runs);
+        assert!(s[1] < s[0] && s[2].is_none());
+        let e = Objective::Energy.scores(&runs);
+        assert!(e[0] < e[1]);
+        let r = Objective::Relays.scores(&runs);
+        assert!(r[0] < r[1]);
+    }
+}
