@@ -30,6 +30,7 @@ use crate::runfile::ProgramSource;
 use rand::{RngExt, SeedableRng};
 use rand_xorshift::XorShiftRng;
 use s40_engine::{CoreId, Grid, Side};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What one broken rule costs in the proxy, in units of a link's mean traffic.
 pub const PENALTY: f64 = 8.0;
@@ -184,6 +185,36 @@ impl Placement {
             by_role[ib].push(search_links.len());
             search_links.push(SearchLink { a: ia, b: ib, directed: w.is_some() });
         }
+        // Pinned roles joined by a chain of k plain links must sit within k steps.
+        for (i, ci) in pinned.iter().enumerate() {
+            let Some(ci) = *ci else { continue };
+            let mut hops = vec![usize::MAX; roles.len()];
+            hops[i] = 0;
+            let mut queue = std::collections::VecDeque::from([i]);
+            while let Some(r) = queue.pop_front() {
+                for l in search_links.iter().filter(|l| !l.directed && (l.a == r || l.b == r)) {
+                    let o = if l.a == r { l.b } else { l.a };
+                    if hops[o] == usize::MAX {
+                        hops[o] = hops[r] + 1;
+                        queue.push_back(o);
+                    }
+                }
+            }
+            for (j, cj) in pinned.iter().enumerate().skip(i + 1) {
+                if let (Some(cj), true) = (*cj, hops[j] != usize::MAX) {
+                    if distance(grid, ci, cj) as usize > hops[j] {
+                        return Err(key_err(
+                            file,
+                            format!("roles.{}.core", roles[j]),
+                            format!(
+                                "`{}` (core {ci}) and `{}` (core {cj}) are {} steps apart, but {} plain link(s) join them: no placement can satisfy these pins",
+                                roles[i], roles[j], distance(grid, ci, cj), hops[j]
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
         let mut allowed = vec![];
         for (i, r) in roles.iter().enumerate() {
             let ok: Vec<CoreId> = grid
@@ -299,7 +330,7 @@ fn start<'a>(p: &'a Problem, w: &'a Weights, rng: &mut XorShiftRng) -> Option<St
 }
 
 /// One restart: anneal from a random start, keep the cheapest state seen.
-fn anneal_once(p: &Problem, w: &Weights, seed: u64, moves: u64) -> Option<Found> {
+fn anneal_once(p: &Problem, w: &Weights, seed: u64, moves: u64, stop: Option<&AtomicBool>) -> Option<Found> {
     let mut rng = XorShiftRng::seed_from_u64(seed);
     let mut s = start(p, w, &mut rng)?;
     let free: Vec<usize> = p.free().collect();
@@ -311,7 +342,10 @@ fn anneal_once(p: &Problem, w: &Weights, seed: u64, moves: u64) -> Option<Found>
     let (t0, t1) = (4.0f64, 0.01f64);
     let cool = (t1 / t0).powf(1.0 / moves.max(1) as f64);
     let mut t = t0;
-    for _ in 0..moves {
+    for k in 0..moves {
+        if k % 4096 == 0 && stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            break;
+        }
         t *= cool;
         let r = free[rng.random_range(0..free.len())];
         let cores = &p.allowed[r];
@@ -361,7 +395,8 @@ fn restart_seed(seed: u64, k: usize) -> u64 {
 /// Run `a.restarts` searches on up to `threads` threads; their cheapest
 /// states, fewest broken rules first, then cheapest, without repeats.
 /// `None` when no start exists (the free roles do not fit the cores left).
-pub fn search(p: &Problem, w: &Weights, a: &Anneal, threads: usize) -> Option<Vec<Found>> {
+/// Once `stop` is set, every search ends within a few thousand moves.
+pub fn search(p: &Problem, w: &Weights, a: &Anneal, threads: usize, stop: Option<&AtomicBool>) -> Option<Vec<Found>> {
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results = std::sync::Mutex::new(vec![None; a.restarts]);
     std::thread::scope(|s| {
@@ -371,7 +406,7 @@ pub fn search(p: &Problem, w: &Weights, a: &Anneal, threads: usize) -> Option<Ve
                 if k >= a.restarts {
                     break;
                 }
-                let f = anneal_once(p, w, restart_seed(a.seed, k), a.moves);
+                let f = anneal_once(p, w, restart_seed(a.seed, k), a.moves, stop);
                 results.lock().unwrap_or_else(|e| e.into_inner())[k] = f;
             });
         }
@@ -409,7 +444,7 @@ mod tests {
     #[test]
     fn a_chain_of_free_roles_is_laid_out_between_neighbours() {
         let (_, p) = chain(36);
-        let found = search(&p, &Weights::uniform(&p, 1.0), &Anneal { seed: 7, restarts: 4, moves: 200_000 }, 2).unwrap();
+        let found = search(&p, &Weights::uniform(&p, 1.0), &Anneal { seed: 7, restarts: 4, moves: 200_000 }, 2, None).unwrap();
         assert_eq!(found[0].broken, 0, "{found:?}");
         assert_eq!(found[0].proxy, 0.0);
     }
@@ -419,7 +454,7 @@ mod tests {
         let (_, p) = chain(20);
         let a = Anneal { seed: 3, restarts: 5, moves: 20_000 };
         let w = Weights::uniform(&p, 1.0);
-        assert_eq!(search(&p, &w, &a, 1), search(&p, &w, &a, 3));
+        assert_eq!(search(&p, &w, &a, 1, None), search(&p, &w, &a, 3, None));
     }
 
     #[test]

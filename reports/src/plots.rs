@@ -408,7 +408,8 @@ fn draw_pareto<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, p
         .configure_mesh()
         .x_desc("energy per run (mJ)")
         .y_desc("steps per run")
-        .y_label_formatter(&|v| crate::group(*v as u64))
+        // Spaces between thousands: at this size a comma reads as a decimal point.
+        .y_label_formatter(&|v| crate::group(*v as u64).replace(',', " "))
         .label_style(("sans-serif", 13))
         .draw()?;
     let red = RGBColor(200, 40, 40);

@@ -69,15 +69,20 @@ impl std::str::FromStr for Objective {
             _ => {}
         }
         let (mut steps, mut energy, mut relays) = (0.0, 0.0, 0.0);
+        let known = "steps, energy, relays, or a mix like steps=1,energy=0.5,relays=0.1";
         for part in s.split(',') {
-            let bad = || format!("`{s}`: an objective is steps, energy, relays, or a mix like steps=1,energy=0.5,relays=0.1");
-            let (k, v) = part.split_once('=').ok_or_else(bad)?;
-            let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v >= 0.0).ok_or_else(bad)?;
+            let (k, v) = part.split_once('=').ok_or_else(|| format!("`{s}`: `{part}` is not an objective ({known})"))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+                .ok_or_else(|| format!("`{s}`: the weight of `{}` must be a number >= 0, not `{}`", k.trim(), v.trim()))?;
             match k.trim() {
                 "steps" => steps = v,
                 "energy" => energy = v,
                 "relays" => relays = v,
-                _ => return Err(bad()),
+                other => return Err(format!("`{s}`: `{other}` is not a figure to weigh (steps, energy, relays)")),
             }
         }
         if steps + energy + relays == 0.0 {
@@ -170,12 +175,8 @@ pub struct Candidate {
 pub struct Outcome {
     /// Simulated candidates, best first (`given` among them, where it ran).
     pub candidates: Vec<Candidate>,
-    /// The probe: its proxy state, steps and words per link name.
+    /// The probe: its steps and words per link name.
     pub probe: Probe,
-    /// States the restarts ended in (after removing repeats).
-    pub found: usize,
-    /// Of those, how many broke a rule or did not route.
-    pub illegal: usize,
     /// Seconds: the searches (both), the probe, the full runs.
     pub seconds: [f64; 3],
 }
@@ -260,25 +261,45 @@ impl Search {
     /// Search, probe, search again with the probe's words, and simulate the
     /// best `o.candidates` legal candidates (and the given placement, when
     /// there is one) on `o.jobs` threads. Refused when no legal placement
-    /// turns up. Once `interrupt` is set, runs under way stop.
-    pub fn run(&self, o: &Options, interrupt: Option<&Arc<AtomicBool>>) -> Result<Outcome, ScenarioError> {
+    /// turns up. `say` hears a line as each phase ends. Once `interrupt` is
+    /// set, the phase under way stops and the result is `None`.
+    pub fn run(&self, o: &Options, interrupt: Option<&Arc<AtomicBool>>, say: &dyn Fn(String)) -> Result<Option<Outcome>, ScenarioError> {
         let p = &self.problem;
+        let stopped = || interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
         let t = std::time::Instant::now();
         let pname = self.placement_file.display().to_string();
         let no_start = || key_err(&self.placement_file, "roles", "the free roles do not fit the cores the pins leave them");
-        let uniform = search(p, &o.objective.weights(&vec![1; p.links.len()]), &o.anneal, o.jobs).ok_or_else(no_start)?;
-        let (start, _) = self.legal(&uniform, 1);
+        let stop = interrupt.map(|f| f.as_ref());
+        let uniform = search(p, &o.objective.weights(&vec![1; p.links.len()]), &o.anneal, o.jobs, stop).ok_or_else(no_start)?;
+        if stopped() {
+            return Ok(None);
+        }
+        let (start, illegal0) = self.legal(&uniform, 1);
         let Some(start_cores) = start.first() else {
             return Err(self.none_found(&pname, &uniform, o));
         };
         let start_exp = self.experiment(start_cores)?;
         let search_s0 = t.elapsed().as_secs_f64();
+        say(format!(
+            "search    {} restarts x {} moves, every link alike: {search_s0:.2} s; {} distinct end states, {} legal\n",
+            o.anneal.restarts,
+            s40_reports::group(o.anneal.moves),
+            uniform.len(),
+            uniform.len() - illegal0
+        ));
 
         // The probe: a short run of the first legal state, words per link.
         let t = std::time::Instant::now();
         let mut probe_exp = start_exp;
         probe_exp.set_step_limit(o.probe_steps);
-        let m = probe_exp.run()?;
+        let mut sim = probe_exp.build()?;
+        if let Some(f) = interrupt {
+            sim.set_interrupt(f.clone());
+        }
+        let m = probe_exp.run_on(sim, &mut s40_engine::NoObserver);
+        if stopped() {
+            return Ok(None);
+        }
         let mut words = vec![0u64; p.links.len()];
         let grid = p.grid;
         for link in &probe_exp.scenario.chip().links {
@@ -294,14 +315,30 @@ impl Search {
             words: p.links.iter().zip(&words).map(|(l, &w)| (format!("{} -- {}", p.roles[l.a], p.roles[l.b]), w)).collect(),
         };
         let probe_s = t.elapsed().as_secs_f64();
+        let (lo, hi) = probe.words.iter().fold((u64::MAX, 0), |(a, b), (_, w)| (a.min(*w), b.max(*w)));
+        say(format!(
+            "probe     the first legal placement for {} steps (limit {}): {} to {} words a link, {probe_s:.2} s\n",
+            s40_reports::group(probe.steps),
+            s40_reports::group(o.probe_steps),
+            s40_reports::group(if lo == u64::MAX { 0 } else { lo }),
+            s40_reports::group(hi)
+        ));
 
         let t = std::time::Instant::now();
-        let weighted = search(p, &o.objective.weights(&words), &o.anneal, o.jobs).ok_or_else(no_start)?;
+        let weighted = search(p, &o.objective.weights(&words), &o.anneal, o.jobs, stop).ok_or_else(no_start)?;
+        if stopped() {
+            return Ok(None);
+        }
         let (legal, illegal) = self.legal(&weighted, o.candidates);
         if legal.is_empty() {
             return Err(self.none_found(&pname, &weighted, o));
         }
-        let search_s = search_s0 + t.elapsed().as_secs_f64();
+        let search_s = t.elapsed().as_secs_f64();
+        say(format!(
+            "search    again, links weighted by the probe's words: {search_s:.2} s; {} distinct end states, {} legal\n",
+            weighted.len(),
+            weighted.len() - illegal
+        ));
 
         let t = std::time::Instant::now();
         let weights = o.objective.weights(&words);
@@ -310,11 +347,21 @@ impl Search {
             let proxy = weighted.iter().find(|f| f.cores == cores).map(|f| f.proxy).unwrap_or_default();
             runs.push((format!("{}", k + 1), cores, proxy));
         }
-        if let Some(g) = &self.given {
+        let legal_count = runs.len();
+        if let Some(g) = self.given.as_ref().filter(|g| self.experiment(g).is_ok()) {
             runs.push(("given".into(), g.clone(), proxy_of(p, &weights, g)));
         }
         let rows = self.run_all(&runs, o.jobs, interrupt);
+        if stopped() {
+            return Ok(None);
+        }
         let runs_s = t.elapsed().as_secs_f64();
+        say(format!(
+            "runs      {} candidate(s){} in full on {} thread(s): {runs_s:.2} s\n",
+            legal_count,
+            if runs.len() > legal_count { " and the given placement" } else { "" },
+            o.jobs
+        ));
 
         let scores = o.objective.scores(&rows.iter().map(|(r, _)| if r.status == "ok" { r.metrics.clone() } else { None }).collect::<Vec<_>>());
         let mut order: Vec<usize> = (0..runs.len()).collect();
@@ -336,7 +383,7 @@ impl Search {
             row.settings.insert("candidate".into(), Value::from(label.clone()));
             candidates.push(Candidate { label, placement: self.placement.with_cores(p, cores), row, map });
         }
-        Ok(Outcome { candidates, probe, found: weighted.len(), illegal, seconds: [search_s, probe_s, runs_s] })
+        Ok(Some(Outcome { candidates, probe, seconds: [search_s0 + search_s, probe_s, runs_s] }))
     }
 
     /// The first `k` states of `found` that keep every rule and route, and
@@ -358,6 +405,8 @@ impl Search {
         let why = match found.first() {
             Some(f) if f.broken > 0 => format!("the closest breaks {} rule(s): {}", f.broken, self.broken(f).join("; ")),
             Some(f) => match self.experiment(&f.cores) {
+                // Not the search's fault: a file the placement needs is missing, say.
+                Err(e) if !is_routing(&e) => return e,
                 Err(e) => format!("the closest does not route: {}", e.to_string().lines().next().unwrap_or_default()),
                 Ok(_) => "every state it ended in was refused".into(),
             },
@@ -404,6 +453,13 @@ impl Search {
         });
         serde_json::to_string_pretty(&p).unwrap_or_default() + "\n"
     }
+}
+
+/// Whether `e` is a refusal of where the roles sit (routing, ports,
+/// devices), which another placement may avoid, rather than of the files.
+fn is_routing(e: &ScenarioError) -> bool {
+    let text = e.to_string();
+    ["no free path", "carries both", "are not neighbours", "no free outward port", "an inner core", "faces another core"].iter().any(|w| text.contains(w))
 }
 
 fn proxy_of(p: &Problem, w: &Weights, cores: &[CoreId]) -> f64 {
@@ -470,6 +526,8 @@ mod tests {
         assert_eq!("steps".parse::<Objective>(), Ok(Objective::Steps));
         assert_eq!("steps=1,relays=0.5".parse::<Objective>(), Ok(Objective::Mix { steps: 1.0, energy: 0.0, relays: 0.5 }));
         assert!("speed".parse::<Objective>().unwrap_err().contains("`speed`"));
+        assert!("steps=1,energi=2".parse::<Objective>().unwrap_err().contains("`energi` is not a figure"));
+        assert!("steps=-1".parse::<Objective>().unwrap_err().contains("must be a number >= 0, not `-1`"));
         assert!("steps=0".parse::<Objective>().unwrap_err().contains("at least one weight"));
     }
 

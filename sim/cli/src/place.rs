@@ -11,18 +11,6 @@ use s40_scenarios::sweep::{write_tables, Meta};
 use crate::args::PlaceArgs;
 use std::path::Path;
 
-fn group(n: u64) -> String {
-    let s = n.to_string();
-    let mut o = String::new();
-    for (i, ch) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
-            o.push(',');
-        }
-        o.push(ch);
-    }
-    o
-}
-
 /// `s40 place BASE`.
 pub fn place(o: &PlaceArgs) -> Result<()> {
     let objective: Objective = o.objective.parse().map_err(|e: String| anyhow::anyhow!("--objective {e}"))?;
@@ -35,10 +23,18 @@ pub fn place(o: &PlaceArgs) -> Result<()> {
         bail!("-j 0: the search runs on at least one thread");
     }
     let jobs = o.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
+    // The folder first, so an unusable --out is refused before the search.
+    let dir = ReportDir::claim(&o.out).map_err(Failure::Output)?;
     let search = Search::load(&o.base, o.placement.as_deref(), &o.free, o.data.as_deref())?;
     let p = &search.problem;
     let free = p.free().count();
-    out(&format!(
+    let text = std::sync::Mutex::new(String::new());
+    let say = |line: String| {
+        text.lock().unwrap_or_else(|e| e.into_inner()).push_str(&line);
+        // Progress lines: a closed stdout fails the final print, not the search.
+        let _ = out(&line);
+    };
+    say(format!(
         "place     {} (placement {}): {} roles, {free} free, {} pinned, {} links; objective {}, seed {}\n",
         o.base.display(),
         search.placement_file.display(),
@@ -47,15 +43,23 @@ pub fn place(o: &PlaceArgs) -> Result<()> {
         p.links.len(),
         o.objective,
         o.seed
-    ))?;
+    ));
     let opts = Options { objective, anneal: Anneal { seed: o.seed, restarts: o.restarts, moves: o.moves }, candidates: o.candidates, probe_steps: o.probe_steps, jobs };
     let flag = interrupt_flag();
-    let outcome = search.run(&opts, Some(&flag))?;
-    if flag.load(std::sync::atomic::Ordering::Relaxed) {
-        return Err(Failure::Interrupted(format!("interrupted while the candidates ran; nothing written to {}", o.out.display())).into());
+    let Some(outcome) = search.run(&opts, Some(&flag), &say)? else {
+        return Err(Failure::Interrupted(format!("interrupted; nothing written to {}", o.out.display())).into());
+    };
+    let mut text = text.into_inner().unwrap_or_else(|e| e.into_inner());
+    let table = summary(o, objective, &outcome);
+    // Candidate files of an earlier search in this folder would not match the table.
+    if let Ok(entries) = std::fs::read_dir(dir.path()) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.starts_with("candidate-") && name.ends_with(".json") {
+                std::fs::remove_file(e.path()).map_err(|err| Failure::Output(std::io::Error::new(err.kind(), format!("{}: {err}", e.path().display()))))?;
+            }
+        }
     }
-    let dir = ReportDir::claim(&o.out).map_err(Failure::Output)?;
-    let text = summary(o, &opts, &outcome);
     for c in &outcome.candidates {
         write_file(&dir, &format!("candidate-{}.json", c.label), search.placement_text(c, dir.path()).as_bytes())?;
     }
@@ -69,9 +73,14 @@ pub fn place(o: &PlaceArgs) -> Result<()> {
     for (name, bytes) in write_tables(&title, "candidates", &meta, &rows).map_err(|e| anyhow::anyhow!("candidate tables: {e}"))? {
         write_file(&dir, &name, &bytes)?;
     }
+    let files = format!(
+        "results in {}: best.json, candidate-*.json, candidates.csv/.jsonl/.md, pareto.png/.svg, axis-candidate.png/.svg, place.md\n",
+        o.out.display()
+    );
+    text += &table;
+    text += &files;
     write_file(&dir, "place.md", text.as_bytes())?;
-    out(&text)?;
-    out(&format!("results in {}: best.json, candidate-*.json, candidates.csv/.jsonl/.md, pareto.png, place.md\n", o.out.display()))?;
+    out(&(table + &files))?;
     match best {
         Some(b) if b.row.status == "ok" => Ok(()),
         _ => Err(Failure::RunsFailed("no candidate ran to a correct end; candidates.md says why".into()).into()),
@@ -88,6 +97,15 @@ fn search_hash(o: &PlaceArgs) -> String {
     format!("{:012x}", h >> 16)
 }
 
+/// `x` to four significant digits, however small.
+fn four_digits(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{x:.decimals$}")
+}
+
 fn cell(c: &Candidate) -> [String; 9] {
     let m = c.row.metrics.as_ref();
     let num = |k: &str| c.row.extra.get(k).map(|v| v.to_string()).unwrap_or_else(|| "-".into());
@@ -97,53 +115,40 @@ fn cell(c: &Candidate) -> [String; 9] {
         c.row.status.clone(),
         c.row.extra.get("proxy").and_then(|v| v.as_f64()).map(|v| format!("{v:.2}")).unwrap_or_default(),
         m.map(|m| m.relays.to_string()).unwrap_or_default(),
-        m.map(|m| group(m.steps)).unwrap_or_default(),
-        m.map(|m| format!("{:.3}", m.mj_per_frame)).unwrap_or_default(),
+        m.map(|m| s40_reports::group(m.steps)).unwrap_or_default(),
+        m.map(|m| four_digits(m.mj_per_frame)).unwrap_or_default(),
         num("bit_exact"),
         format!("{:.2}", c.row.wall_s),
     ]
 }
 
-/// What the command prints, and `place.md`.
-fn summary(o: &PlaceArgs, opts: &Options, r: &Outcome) -> String {
-    let [search_s, probe_s, runs_s] = r.seconds;
-    let mut s = format!(
-        "search    {} restarts x {} moves, twice (every link alike, then weighted by the probe's words): {search_s:.2} s; \
-         {} distinct end states, {} legal\n",
-        opts.anneal.restarts,
-        group(opts.anneal.moves),
-        r.found,
-        r.found - r.illegal
-    );
-    let (lo, hi) = r.probe.words.iter().fold((u64::MAX, 0), |(a, b), (_, w)| (a.min(*w), b.max(*w)));
-    s += &format!(
-        "probe     a first legal placement for {} steps (limit {}): {} to {} words a link, {probe_s:.2} s\n",
-        group(r.probe.steps),
-        group(opts.probe_steps),
-        group(if lo == u64::MAX { 0 } else { lo }),
-        group(hi)
-    );
-    s += &format!("runs      {} in full on {}: {runs_s:.2} s\n\n", crate::commands::plural(r.candidates.len(), "candidate"), crate::commands::plural(opts.jobs, "thread"));
+/// The table of candidates and the best one, after the phase lines.
+fn summary(o: &PlaceArgs, objective: Objective, r: &Outcome) -> String {
     let head = ["candidate", "id", "status", "proxy", "relays", "steps", "mJ", "bit-exact", "wall s"];
-    s += &format!("| {} |\n|{}\n", head.join(" | "), " --- |".repeat(head.len()));
+    let mut s = format!("\n| {} |\n|{}\n", head.join(" | "), " --- |".repeat(head.len()));
     for c in &r.candidates {
         s += &format!("| {} |\n", cell(c).join(" | "));
     }
     for c in r.candidates.iter().filter(|c| c.row.status != "ok") {
         s += &format!("\ncandidate {}: {} {}", c.label, c.row.status, c.row.error.as_deref().unwrap_or(""));
     }
-    let best = r.candidates.iter().find(|c| c.label != "given");
-    if let Some(b) = best {
-        let steps = |c: &Candidate| c.row.metrics.as_ref().map(|m| m.steps);
-        s += &format!("\nbest      candidate {} -> {}\n", b.label, Path::new(&o.out).join("best.json").display());
-        if let (Some(g), Some(bs)) = (r.candidates.iter().find(|c| c.label == "given"), steps(b)) {
-            if let Some(gs) = steps(g).filter(|_| g.row.status == "ok") {
-                let rel = (bs as f64 - gs as f64) / gs as f64 * 100.0;
-                let relays = |c: &Candidate| c.row.metrics.as_ref().map_or(0, |m| m.relays);
-                s += &format!("          {rel:+.2}% steps against the given placement ({} relays there, {} here)\n", relays(g), relays(b));
-            }
+    let Some(b) = r.candidates.iter().find(|c| c.label != "given") else { return s };
+    s += &format!("\nbest      candidate {} by {} -> {}\n", b.label, o.objective, Path::new(&o.out).join("best.json").display());
+    let given = r.candidates.iter().find(|c| c.label == "given" && c.row.status == "ok");
+    if let (Some(g), Some(bm)) = (given, b.row.metrics.as_ref()) {
+        if let Some(gm) = g.row.metrics.as_ref() {
+            let pct = |a: f64, b: f64| if b == 0.0 { 0.0 } else { (a - b) / b * 100.0 };
+            let steps = format!("{:+.2}% steps", pct(bm.steps as f64, gm.steps as f64));
+            let energy = format!("{:+.2}% energy", pct(bm.mj_per_frame, gm.mj_per_frame));
+            let relays = format!("{} relay(s) against {}", bm.relays, gm.relays);
+            let said = match objective {
+                Objective::Energy => [energy, steps, relays],
+                Objective::Relays => [relays, steps, energy],
+                _ => [steps, energy, relays],
+            };
+            s += &format!("          against the given placement: {}\n", said.join(", "));
         }
-        s += &format!("\n{}", b.map);
     }
+    s += &format!("\n{}", b.map);
     s
 }
