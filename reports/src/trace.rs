@@ -1,13 +1,43 @@
 //! `trace.json`: the Chrome trace-event format, which ui.perfetto.dev and
-//! chrome://tracing open. A track per core; a slice for each time a core is
-//! suspended on a port (from its arrival to the transfer that wakes it); a
-//! flow arrow for each transfer between cores. Only events inside the window
-//! `[from, to)` (in picoseconds) are written, and they are written as the run
-//! produces them, so memory stays bounded however long the run is.
-//! Timestamps are microseconds, as the format wants.
+//! chrome://tracing open. One process (the chip), a track per core; on it a
+//! slice for each time the core is suspended on a port (from its arrival to
+//! the transfer that wakes it) and a `read` or `write` slice for each word it
+//! moves (from the transfer's start to its end, with the port, its compass
+//! direction, the peer's name and the word as args); a flow arrow for each
+//! transfer between cores, from inside the writer's slice to inside the
+//! reader's, so every arrow has an enclosing slice at both ends (Perfetto
+//! drops arrows that have none).
+//!
+//! Only events inside the window `[from, to)` (in picoseconds) are written,
+//! and they are written as the run produces them, so memory stays bounded
+//! however long the run is. Once `max_bytes` are written the trace stops
+//! (still valid JSON) and [`ChromeTrace::cut_at`] says when. Timestamps are
+//! microseconds, as the format wants.
 
-use s40_engine::{Endpoint, Observer, Picos, SimEvent};
+use s40_engine::{Endpoint, Grid, Observer, Picos, SimEvent};
 use std::io::Write;
+
+/// What the process, the tracks and the peers are called.
+#[derive(Clone, Debug)]
+pub struct Tracks {
+    /// The process: the chip, as the run's title names it.
+    pub title: String,
+    /// A track name per core, by id.
+    pub cores: Vec<String>,
+    /// Device names, in the builder's order.
+    pub devices: Vec<String>,
+    /// The grid, for compass directions.
+    pub grid: Grid,
+}
+
+impl Tracks {
+    fn peer(&self, e: Endpoint) -> String {
+        match e {
+            Endpoint::Core(c, _) => self.cores.get(c.0 as usize).cloned().unwrap_or_else(|| c.to_string()),
+            Endpoint::Device(d) => format!("device {}", self.devices.get(d).cloned().unwrap_or_else(|| d.to_string())),
+        }
+    }
+}
 
 /// Writes a Chrome trace as the run goes.
 #[derive(Debug)]
@@ -19,30 +49,42 @@ pub struct ChromeTrace<W: Write> {
     /// Arrival time of each core's current suspension.
     suspended: Vec<Option<Picos>>,
     flows: u64,
+    tracks: Tracks,
+    written: u64,
+    max_bytes: u64,
+    cut: Option<Picos>,
     /// The first write error, if any (the run goes on; the caller reports it).
     pub error: Option<std::io::Error>,
 }
 
 impl<W: Write> ChromeTrace<W> {
-    /// A trace of the window `[from, to)` for `cores` cores, with one named track per core.
-    pub fn new(mut out: W, from: Picos, to: Picos, names: &[String]) -> ChromeTrace<W> {
-        let mut error = out.write_all(b"{\"traceEvents\":[\n").err();
-        let mut first = true;
-        for (i, n) in names.iter().enumerate() {
-            let ev = serde_json::json!({"name": "thread_name", "ph": "M", "pid": 1, "tid": i, "args": {"name": n}});
-            let sep = if first { "" } else { ",\n" };
-            first = false;
-            if let Err(e) = write!(out, "{sep}{ev}") {
-                error.get_or_insert(e);
-            }
+    /// A trace of the window `[from, to)` with one named track per core,
+    /// that stops once it has written `max_bytes`.
+    pub fn new(out: W, from: Picos, to: Picos, tracks: Tracks, max_bytes: u64) -> ChromeTrace<W> {
+        let cores = tracks.cores.len();
+        let mut t = ChromeTrace { out, from, to, first: true, suspended: vec![None; cores], flows: 0, tracks, written: 0, max_bytes, cut: None, error: None };
+        if let Err(e) = t.out.write_all(b"{\"traceEvents\":[\n") {
+            t.error = Some(e);
         }
-        ChromeTrace { out, from, to, first, suspended: vec![None; names.len()], flows: 0, error }
+        let title = t.tracks.title.clone();
+        t.emit(serde_json::json!({"name": "process_name", "ph": "M", "pid": 1, "args": {"name": title}}));
+        for i in 0..cores {
+            let name = t.tracks.cores[i].clone();
+            t.emit(serde_json::json!({"name": "thread_name", "ph": "M", "pid": 1, "tid": i, "args": {"name": name}}));
+        }
+        t
+    }
+
+    /// When the trace stopped at its size limit, if it did.
+    pub fn cut_at(&self) -> Option<Picos> {
+        self.cut
     }
 
     fn emit(&mut self, ev: serde_json::Value) {
-        let sep = if self.first { "" } else { ",\n" };
+        let text = format!("{}{ev}", if self.first { "" } else { ",\n" });
         self.first = false;
-        if let Err(e) = write!(self.out, "{sep}{ev}") {
+        self.written += text.len() as u64;
+        if let Err(e) = self.out.write_all(text.as_bytes()) {
             self.error.get_or_insert(e);
         }
     }
@@ -53,6 +95,19 @@ impl<W: Write> ChromeTrace<W> {
 
     fn inside(&self, t: Picos) -> bool {
         t >= self.from && t < self.to
+    }
+
+    /// Whether events at `t` are written: inside the window and under the
+    /// size limit (the first event past the limit records the cut).
+    fn open(&mut self, t: Picos) -> bool {
+        if !self.inside(t) || self.cut.is_some() {
+            return false;
+        }
+        if self.written >= self.max_bytes {
+            self.cut = Some(t);
+            return false;
+        }
+        true
     }
 
     /// Close the JSON and return the writer.
@@ -68,10 +123,20 @@ impl<W: Write> ChromeTrace<W> {
     fn wake(&mut self, core: usize, at: Picos) {
         if let Some(since) = self.suspended.get_mut(core).and_then(Option::take) {
             let (a, b) = (since.max(self.from), at.min(self.to));
-            if a < b {
+            if a < b && self.open(a) {
                 self.emit(serde_json::json!({"name": "suspended", "ph": "X", "pid": 1, "tid": core, "ts": Self::us(a), "dur": Self::us(b - a)}));
             }
         }
+    }
+
+    /// The `read` or `write` slice of one end (`me`) of a transfer.
+    fn end_slice(&mut self, (start, done): (Picos, Picos), me: Endpoint, peer: Endpoint, value: u32, writes: bool) {
+        let Endpoint::Core(c, port) = me else { return };
+        let direction = self.tracks.grid.side_of(c, port).name();
+        let (name, towards) = if writes { ("write", "to") } else { ("read", "from") };
+        let peer = self.tracks.peer(peer);
+        self.emit(serde_json::json!({"name": name, "cat": "transfer", "ph": "X", "pid": 1, "tid": c.0, "ts": Self::us(start), "dur": Self::us(done - start),
+            "args": {"port": port.name(), "direction": direction, towards: peer, "value": value}}));
     }
 }
 
@@ -89,11 +154,19 @@ impl<W: Write> Observer for ChromeTrace<W> {
                         self.wake(c.0 as usize, start);
                     }
                 }
-                if let (Endpoint::Core(a, _), Endpoint::Core(b, _), true) = (from, to, self.inside(start)) {
+                if !self.open(start) {
+                    return;
+                }
+                let done = done.min(self.to).max(start);
+                self.end_slice((start, done), from, to, value.get(), true);
+                self.end_slice((start, done), to, from, value.get(), false);
+                if let (Endpoint::Core(a, _), Endpoint::Core(b, _)) = (from, to) {
+                    // Both ends strictly inside their slices, so the arrow attaches.
+                    let q = Picos((done.0 - start.0) / 4);
                     self.flows += 1;
                     let id = self.flows;
-                    self.emit(serde_json::json!({"name": "word", "cat": "transfer", "ph": "s", "id": id, "pid": 1, "tid": a.0, "ts": Self::us(start), "args": {"value": value.get()}}));
-                    self.emit(serde_json::json!({"name": "word", "cat": "transfer", "ph": "f", "bp": "e", "id": id, "pid": 1, "tid": b.0, "ts": Self::us(done)}));
+                    self.emit(serde_json::json!({"name": "word", "cat": "transfer", "ph": "s", "id": id, "pid": 1, "tid": a.0, "ts": Self::us(start + q)}));
+                    self.emit(serde_json::json!({"name": "word", "cat": "transfer", "ph": "f", "bp": "e", "id": id, "pid": 1, "tid": b.0, "ts": Self::us(done - q)}));
                 }
             }
         }

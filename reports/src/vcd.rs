@@ -1,11 +1,18 @@
 //! `trace.vcd`: a value-change dump for GTKWave. Each core is a scope with
-//! `suspended` (1 bit) and `word` (the last word it read, 18 bits). Changes
-//! are stamped with the time the engine handles them, which only grows, as
-//! VCD requires; only changes inside the window `[from, to)` are written,
-//! and they are written as the run goes. Timescale: 1 ps.
+//! `suspended` (1 bit), `word` (the last word it read, 18 bits), `moved`
+//! (1 bit that flips at every word the core reads or writes, so two
+//! transfers of the same word still show) and `side` (2 bits: the compass
+//! side of that word's port, 0 north, 1 east, 2 south, 3 west). Changes are
+//! stamped with the time the engine handles them, which only grows, as VCD
+//! requires; only changes inside the window `[from, to)` are written, and
+//! they are written as the run goes, until `max_bytes` are written
+//! ([`Vcd::cut_at`] says when that was). Timescale: 1 ps.
 
-use s40_engine::{Endpoint, Observer, Picos, SimEvent};
+use s40_engine::{Endpoint, Grid, Observer, Picos, Side, SimEvent};
 use std::io::Write;
+
+/// Signals per core.
+const SIGNALS: usize = 4;
 
 /// Writes a VCD as the run goes.
 #[derive(Debug)]
@@ -14,6 +21,11 @@ pub struct Vcd<W: Write> {
     from: Picos,
     to: Picos,
     last: Option<u64>,
+    grid: Grid,
+    moved: Vec<bool>,
+    written: u64,
+    max_bytes: u64,
+    cut: Option<Picos>,
     /// The first write error, if any.
     pub error: Option<std::io::Error>,
 }
@@ -31,24 +43,34 @@ fn code(mut n: usize) -> String {
 }
 
 impl<W: Write> Vcd<W> {
-    /// A VCD of the window `[from, to)` with one scope per name.
-    pub fn new(mut out: W, from: Picos, to: Picos, names: &[String]) -> Vcd<W> {
+    /// A VCD of the window `[from, to)` with one scope per name, on `grid`,
+    /// that stops once it has written `max_bytes`.
+    pub fn new(mut out: W, from: Picos, to: Picos, names: &[String], grid: Grid, max_bytes: u64) -> Vcd<W> {
         let mut head = String::from("$timescale 1ps $end\n$scope module chip $end\n");
         for (i, n) in names.iter().enumerate() {
             let scope: String = n.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+            let k = SIGNALS * i;
             head.push_str(&format!(
-                "$scope module c{scope} $end\n$var wire 1 {} suspended $end\n$var wire 18 {} word $end\n$upscope $end\n",
-                code(2 * i),
-                code(2 * i + 1)
+                "$scope module c{scope} $end\n$var wire 1 {} suspended $end\n$var wire 18 {} word $end\n$var wire 1 {} moved $end\n$var wire 2 {} side $end\n$upscope $end\n",
+                code(k),
+                code(k + 1),
+                code(k + 2),
+                code(k + 3)
             ));
         }
         head.push_str("$upscope $end\n$enddefinitions $end\n$dumpvars\n");
         for i in 0..names.len() {
-            head.push_str(&format!("0{}\nb0 {}\n", code(2 * i), code(2 * i + 1)));
+            let k = SIGNALS * i;
+            head.push_str(&format!("0{}\nb0 {}\n0{}\nb0 {}\n", code(k), code(k + 1), code(k + 2), code(k + 3)));
         }
         head.push_str("$end\n");
         let error = out.write_all(head.as_bytes()).err();
-        Vcd { out, from, to, last: None, error }
+        Vcd { out, from, to, last: None, grid, moved: vec![false; names.len()], written: head.len() as u64, max_bytes, cut: None, error }
+    }
+
+    /// When the dump stopped at its size limit, if it did.
+    pub fn cut_at(&self) -> Option<Picos> {
+        self.cut
     }
 
     fn inside(&self, t: Picos) -> bool {
@@ -60,9 +82,28 @@ impl<W: Write> Vcd<W> {
     fn change(&mut self, t: Picos, text: String) {
         let stamp = if self.last != Some(t.0) { format!("#{}\n", t.0) } else { String::new() };
         self.last = Some(t.0);
-        if let Err(e) = writeln!(self.out, "{stamp}{text}") {
+        let line = format!("{stamp}{text}\n");
+        self.written += line.len() as u64;
+        if let Err(e) = self.out.write_all(line.as_bytes()) {
             self.error.get_or_insert(e);
         }
+    }
+
+    /// A word through `core`'s `port`: flip `moved`, set `side`.
+    fn moved(&mut self, t: Picos, e: Endpoint) {
+        let Endpoint::Core(c, port) = e else { return };
+        let i = c.0 as usize;
+        let Some(m) = self.moved.get_mut(i) else { return };
+        *m = !*m;
+        let bit = if *m { '1' } else { '0' };
+        let side = match self.grid.side_of(c, port) {
+            Side::North => 0,
+            Side::East => 1,
+            Side::South => 2,
+            Side::West => 3,
+        };
+        self.change(t, format!("{bit}{}", code(SIGNALS * i + 2)));
+        self.change(t, format!("b{side:b} {}", code(SIGNALS * i + 3)));
     }
 
     /// Flush and return the writer.
@@ -76,20 +117,28 @@ impl<W: Write> Vcd<W> {
 }
 
 impl<W: Write> Observer for Vcd<W> {
-    /// Events outside the window return before any text is made: a frame has
-    /// tens of millions of them.
+    /// Events outside the window (or past the size limit) return before any
+    /// text is made: a frame has tens of millions of them.
     fn on_event(&mut self, event: &SimEvent) {
+        let (SimEvent::Suspend { time, .. } | SimEvent::Transfer { start: time, .. }) = *event;
+        if !self.inside(time) || self.cut.is_some() {
+            return;
+        }
+        if self.written >= self.max_bytes {
+            self.cut = Some(time);
+            return;
+        }
         match *event {
-            SimEvent::Suspend { time, .. } | SimEvent::Transfer { start: time, .. } if !self.inside(time) => {}
-            SimEvent::Suspend { time, core, .. } => self.change(time, format!("1{}", code(2 * core.0 as usize))),
+            SimEvent::Suspend { time, core, .. } => self.change(time, format!("1{}", code(SIGNALS * core.0 as usize))),
             SimEvent::Transfer { start, from, to, value, .. } => {
                 for e in [from, to] {
                     if let Endpoint::Core(c, _) = e {
-                        self.change(start, format!("0{}", code(2 * c.0 as usize)));
+                        self.change(start, format!("0{}", code(SIGNALS * c.0 as usize)));
                     }
+                    self.moved(start, e);
                 }
                 if let Endpoint::Core(c, _) = to {
-                    self.change(start, format!("b{:b} {}", value.get(), code(2 * c.0 as usize + 1)));
+                    self.change(start, format!("b{:b} {}", value.get(), code(SIGNALS * c.0 as usize + 1)));
                 }
             }
         }

@@ -84,17 +84,23 @@ impl Drop for TempFile {
 }
 
 /// A report folder this run holds; released (and its lock file removed)
-/// when dropped.
+/// when dropped, and removed too if this run created it and wrote nothing
+/// into it (a run refused after the claim leaves no empty folder).
 #[derive(Debug)]
 pub struct ReportDir {
     path: PathBuf,
     lock: File,
+    created: bool,
 }
 
 impl ReportDir {
     /// Create `path` if needed and take it for this run. Refused, naming the
     /// folder, while another run holds it.
     pub fn claim(path: &Path) -> io::Result<ReportDir> {
+        let created = !path.exists();
+        if path.exists() && !path.is_dir() {
+            return Err(io::Error::new(io::ErrorKind::AlreadyExists, format!("{}: a file, not a folder; choose a folder for the report", path.display())));
+        }
         std::fs::create_dir_all(path).map_err(|e| at(path, e))?;
         let lock_path = path.join(LOCK_NAME);
         loop {
@@ -112,7 +118,7 @@ impl ReportDir {
             // The holder before us may have removed the file after we opened
             // it: the lock then guards nothing, so open the new one.
             if same_file(&lock, &lock_path) {
-                return Ok(ReportDir { path: path.to_path_buf(), lock });
+                return Ok(ReportDir { path: path.to_path_buf(), lock, created });
             }
         }
     }
@@ -137,6 +143,10 @@ impl Drop for ReportDir {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(self.path.join(LOCK_NAME));
         let _ = self.lock.unlock();
+        if self.created {
+            // Fails, as it should, unless the folder is empty.
+            let _ = std::fs::remove_dir(&self.path);
+        }
     }
 }
 

@@ -844,6 +844,7 @@ fn tool_cases() -> Vec<Case> {
         case("disasm: not hex", words("00000\nzz\n"), "disasm w.txt", 2, &["w.txt:2", "`zz`"]),
         case("disasm: over 18 bits", words("40000\n"), "disasm w.txt", 2, &["w.txt:1", "`40000`", "18-bit"]),
         case("disasm: empty", words(""), "disasm w.txt", 2, &["w.txt", "no words"]),
+        case("run: a trace window after the run's end", demo(), "run scenarios/demo/run.json --report o --trace-from 99999999 --trace-to 100000000", 2, &["--trace-from 99999999", "ended at step", "nothing written"]),
     ]
 }
 
@@ -859,6 +860,9 @@ fn place_cases() -> Vec<Case> {
   "c": {{ "program": "relay.fs", "ports": {{ "in": "b", "out": "out" }} }}"#
         )
     };
+    let far = r#""a": { "core": 0, "program": "relay.fs", "ports": { "in": "cam", "out": "b" } },
+  "b": { "program": "relay.fs", "ports": { "in": "a", "out": "c" } },
+  "c": { "core": 20, "program": "relay.fs", "ports": { "in": "b", "out": "out" } }"#;
     let chain_devices = r#""cam": { "kind": "source", "role": "a", "words": [1] }, "out": { "kind": "sink", "role": "c" }"#;
     let free = || vec![relay(), placement(free_b, &pair_devices(WORDS))];
     vec![
@@ -866,6 +870,8 @@ fn place_cases() -> Vec<Case> {
         case("place: two roles pinned to one core", vec![relay(), placement(&pinned(0, 0), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.b.core", "already pinned for role `a`"]),
         case("place: a plain link pinned apart", vec![relay(), placement(&pinned(0, 5), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.a.ports.out", "pinned apart"]),
         case("place: a device role pinned inside", vec![relay(), placement(&pinned(9, 10), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.a.core", "inner core", "has a device"]),
+        case("place: pins further apart than their links", vec![relay(), placement(&far, chain_devices)], "place p.json --out o", 2, &["p.json", "roles.c.core", "no placement can satisfy these pins"]),
+        case("place: --out is a file", [free(), vec![text("o", "x")]].concat(), "place p.json --out o", 1, &["o: a file, not a folder"]),
         case("place: nothing free", vec![relay(), placement(PAIR, &pair_devices(WORDS))], "place p.json --out o", 2, &["p.json", "every role has a core", "--free"]),
         case("place: --free an unknown role", free(), "place p.json --free zz --out o", 2, &["p.json", "roles.zz", "no such role"]),
         case("place: a run file", vec![relay(), run_file(PAIR_CORES, "")], "place r.json --out o", 2, &["r.json", "a run file"]),

@@ -3,20 +3,31 @@
 use crate::support::Mem;
 use s40_engine::Picos;
 use s40_mapping::load_placement;
-use s40_reports::{heatmap, summary, trace::ChromeTrace};
+use s40_reports::trace::{ChromeTrace, Tracks};
+use s40_reports::{heatmap, summary};
 use std::path::Path;
 
-fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRole>, Vec<s40_engine::CoreId>, Vec<u8>) {
+/// The demo pipeline with its roles far apart, loaded.
+fn relay_placement() -> s40_mapping::LoadedRun {
     let root = env!("CARGO_MANIFEST_DIR");
     let files = Mem(["relay", "demo/square", "demo/accumulate"]
         .iter()
         .map(|n| (format!("../../programs/{n}.fs"), std::fs::read_to_string(format!("{root}/programs/{n}.fs")).unwrap()))
         .collect());
     let text = std::fs::read_to_string(format!("{root}/scenarios/demo/placement-relays.json")).unwrap();
-    let run = load_placement("placement-relays.json", &text, &files).unwrap();
+    load_placement("placement-relays.json", &text, &files).unwrap()
+}
+
+fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRole>, Vec<s40_engine::CoreId>, Vec<u8>) {
+    let run = relay_placement();
     let mut sim = run.builder.clone().build().unwrap();
-    let names: Vec<String> = sim.grid().ids().map(|i| i.to_string()).collect();
-    let mut t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), &names);
+    let tracks = Tracks {
+        title: "relays".into(),
+        cores: sim.grid().ids().map(|i| i.to_string()).collect(),
+        devices: run.builder.devices().iter().map(|d| d.name.clone()).collect(),
+        grid: sim.grid(),
+    };
+    let mut t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), tracks, u64::MAX);
     sim.run(&mut t).unwrap();
     let trace = t.finish().unwrap();
     let roles = run.roles.iter().map(|r| summary::CoreRole { core: r.core.0, role: r.role.clone(), program: r.program.clone() }).collect();
@@ -60,6 +71,8 @@ fn trace_parses_and_is_ordered() {
     let v: serde_json::Value = serde_json::from_slice(&trace).unwrap();
     let events = v["traceEvents"].as_array().unwrap();
     let mut last_slice: std::collections::HashMap<u64, f64> = Default::default();
+    let mut spans: std::collections::HashMap<u64, Vec<(f64, f64)>> = Default::default();
+    let mut ends = vec![];
     let mut last_flow = 0.0;
     let (mut slices, mut flows) = (0, 0);
     for e in events {
@@ -67,21 +80,52 @@ fn trace_parses_and_is_ordered() {
         match e["ph"].as_str().unwrap() {
             "X" => {
                 let tid = e["tid"].as_u64().unwrap();
-                assert!(ts >= *last_slice.get(&tid).unwrap_or(&0.0), "slices of core {tid} out of order");
-                last_slice.insert(tid, ts + e["dur"].as_f64().unwrap());
+                // Microseconds as floats: allow rounding in the last digit.
+                assert!(ts + 1e-9 >= *last_slice.get(&tid).unwrap_or(&0.0), "slices of core {tid} out of order");
+                let end = ts + e["dur"].as_f64().unwrap();
+                last_slice.insert(tid, end);
+                spans.entry(tid).or_default().push((ts, end));
+                if e["name"] != "suspended" {
+                    assert!(e["args"]["direction"].is_string() && e["args"]["port"].is_string(), "{e}");
+                    assert!(e["args"]["to"].is_string() || e["args"]["from"].is_string(), "{e}");
+                }
                 slices += 1;
             }
             "s" => {
                 assert!(ts >= last_flow);
                 last_flow = ts;
                 flows += 1;
+                ends.push((e["tid"].as_u64().unwrap(), ts));
             }
-            "f" | "M" => {}
+            "f" => ends.push((e["tid"].as_u64().unwrap(), ts)),
+            "M" => {}
             other => panic!("unexpected phase {other}"),
         }
     }
     assert_eq!(flows, 1100, "11 core-to-core links on the way carry 100 words each");
     assert!(slices > 1000);
+    // Every arrow starts and ends strictly inside a slice of its track, so Perfetto keeps it.
+    let inside = |(tid, ts): &(u64, f64)| spans.get(tid).is_some_and(|v| v.iter().any(|&(a, b)| a < *ts && *ts < b));
+    assert_eq!(ends.iter().filter(|e| inside(e)).count(), 2 * flows, "flow ends outside every slice");
+    assert!(events.iter().any(|e| e["name"] == "process_name" && e["args"]["name"] == "relays"));
+}
+
+#[test]
+fn a_trace_at_its_size_limit_stops_and_stays_valid() {
+    let (_, _, _, _, full) = relay_run();
+    let mut sim = relay_placement().builder.build().unwrap();
+    let grid = sim.grid();
+    let tracks = Tracks { title: "cut".into(), cores: grid.ids().map(|i| i.to_string()).collect(), devices: vec![], grid };
+    let t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), tracks.clone(), 20_000);
+    let v = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &tracks.cores, grid, 20_000);
+    let mut obs = (t, v);
+    sim.run(&mut obs).unwrap();
+    assert!(obs.0.cut_at().is_some() && obs.1.cut_at().is_some());
+    let cut = obs.0.finish().unwrap();
+    assert!(cut.len() < 22_000 && cut.len() < full.len() / 4, "{} bytes", cut.len());
+    let parsed: serde_json::Value = serde_json::from_slice(&cut).unwrap();
+    assert!(parsed["traceEvents"].as_array().unwrap().len() > 10);
+    assert!(obs.1.finish().unwrap().len() < 22_000);
 }
 
 #[test]
@@ -101,7 +145,7 @@ fn plots_decode_and_vcd_parses() {
     let text = std::fs::read_to_string(format!("{root}/scenarios/demo/placement-relays.json")).unwrap();
     let mut sim = load_placement("p.json", &text, &files).unwrap().builder.build().unwrap();
     let names: Vec<String> = grid.ids().map(|i| format!("{i} core")).collect();
-    let vcd = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names);
+    let vcd = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, grid, u64::MAX);
     let mut obs = (vcd, s40_reports::plots::Utilisation::new(40, Picos(1600)));
     sim.run(&mut obs).unwrap();
     let report = sim.report();
@@ -124,4 +168,8 @@ fn plots_decode_and_vcd_parses() {
     }
     assert!(stamps > 1000, "{stamps}");
     assert!(text.lines().any(|l| l.starts_with('b') && l.contains(' ')), "word values dumped");
+    // Every word a core moves flips its `moved` bit: square (core 17) reads and writes 100 words each.
+    let code17 = text.lines().skip_while(|l| !l.starts_with("$scope module c17")).find(|l| l.ends_with(" moved $end")).unwrap().split(' ').nth(3).unwrap().to_string();
+    let flips = text.lines().skip_while(|l| *l != "$end").filter(|l| l.len() == code17.len() + 1 && l.ends_with(code17.as_str()) && (l.starts_with('0') || l.starts_with('1'))).count();
+    assert_eq!(flips, 200, "one flip per word core 17 moved");
 }

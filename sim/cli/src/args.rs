@@ -61,6 +61,9 @@ pub enum Command {
         /// End of the trace window, in steps (default 20000; traces of whole frames are gigabytes; needs --report).
         #[arg(long)]
         trace_to: Option<u64>,
+        /// Stop trace.json and trace.vcd once each reaches this many MB (the run goes on; the cut is reported).
+        #[arg(long, value_name = "MB", default_value_t = 512)]
+        trace_max: u64,
         /// Print the report as JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -208,7 +211,7 @@ pub struct PlaceArgs {
     /// Folder of a stereo scenario's image files.
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// The results folder (best.json, candidate-*.json, candidates.csv/.jsonl/.md, pareto.png, place.md).
+    /// The results folder (best.json, candidate-*.json, candidates.csv/.jsonl/.md, pareto.png/.svg, axis-candidate.png/.svg, place.md).
     #[arg(long, default_value = "place")]
     pub out: PathBuf,
 }

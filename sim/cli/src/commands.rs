@@ -44,10 +44,10 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, json, profile, step_limit } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, json, profile, step_limit } => {
             let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
             let traced = trace_from.is_some() || trace_to.is_some();
-            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace };
+            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20) };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
@@ -87,6 +87,7 @@ struct RunOpts {
     placement: Option<PathBuf>,
     report: Option<PathBuf>,
     trace: (u64, u64),
+    trace_max_bytes: u64,
 }
 
 /// The trace writers of a report folder, streaming into temporary files
@@ -171,18 +172,29 @@ struct Streams {
     vcd: TempFile,
 }
 
-fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, names: Vec<String>) -> Result<(ReportObs, Streams)> {
+fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, tracks: s40_reports::trace::Tracks) -> Result<(ReportObs, Streams)> {
     let json = dir.temp("trace.json").map_err(Failure::Output)?;
     let vcd = dir.temp("trace.vcd").map_err(Failure::Output)?;
     let (a, b) = o.trace;
     let (from, to) = (Picos(a.saturating_mul(step_ps)), Picos(b.saturating_mul(step_ps)));
-    let t = s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(json.handle().map_err(Failure::Output)?), from, to, &names);
-    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(Failure::Output)?), from, to, &names);
+    let (names, grid) = (tracks.cores.clone(), tracks.grid);
+    let t = s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(json.handle().map_err(Failure::Output)?), from, to, tracks, o.trace_max_bytes);
+    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(Failure::Output)?), from, to, &names, grid, o.trace_max_bytes);
     Ok(((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))), Streams { json, vcd }))
 }
 
-fn finish_report_obs(obs: ReportObs, streams: Streams) -> Result<Utilisation> {
+fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: u64) -> Result<Utilisation> {
     let (t, (v, u)) = obs;
+    for (name, cut) in [("trace.json", t.cut_at()), ("trace.vcd", v.cut_at())] {
+        if let Some(at) = cut {
+            let _ = writeln!(
+                std::io::stderr(),
+                "note: {name} stops at step {}, where it reached --trace-max {} MB; narrow --trace-from/--trace-to or raise --trace-max",
+                at.0 / step_ps.max(1),
+                max_bytes >> 20
+            );
+        }
+    }
     let named = |name: &str, e: std::io::Error| Failure::Output(std::io::Error::new(e.kind(), format!("{name}: {e}")));
     t.finish().map_err(|e| named("trace.json", e))?;
     v.finish().map_err(|e| named("trace.vcd", e))?;
@@ -326,10 +338,19 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let mut util = None;
     let m = match &report_dir {
         Some(dir) => {
-            let (obs, streams) = start_report_obs(dir, o, step, core_names(grid, &chip.roles))?;
+            let tracks = s40_reports::trace::Tracks {
+                title: exp.scenario.title(),
+                cores: core_names(grid, &chip.roles),
+                devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(),
+                grid,
+            };
+            let (obs, streams) = start_report_obs(dir, o, step, tracks)?;
             let mut obs = (Progress::new(step), obs);
             let m = exp.run_on(sim, &mut obs);
-            util = Some(finish_report_obs(obs.1, streams)?);
+            if o.trace.0 >= m.report.steps && m.stop.is_none() {
+                bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, m.report.steps);
+            }
+            util = Some(finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?);
             m
         }
         None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents),
