@@ -31,15 +31,43 @@ pub mod trace;
 pub mod vcd;
 pub mod write;
 
-/// One row of a figures table: name, our value, the paper's (if the scenario names it).
+/// One row of a figures table: name, our value, the paper's (if the scenario
+/// names it), each as text for people and as a number for tools.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct FigureRow {
-    /// What is measured.
+    /// What is measured, for people: "steps per frame".
     pub name: String,
+    /// The same for tools, the unit in it: `steps_per_frame`, `power_mw`.
+    pub key: String,
     /// Our figure, formatted.
     pub ours: String,
     /// The paper's, formatted.
     pub paper: Option<String>,
+    /// Our figure (the low end, for a range).
+    pub value: f64,
+    /// The high end, for a figure that is a range ("9-10").
+    pub value_max: Option<f64>,
+    /// The paper's figure.
+    pub paper_value: Option<f64>,
+}
+
+impl FigureRow {
+    /// Row `name` (`key` for tools): our `value` with `decimals`, the
+    /// paper's as the paper gives it; with 0 decimals, both with thousands
+    /// separators.
+    pub fn new(name: &str, key: &str, value: f64, paper: Option<f64>, decimals: usize) -> FigureRow {
+        let (ours, paper_text) = match decimals {
+            0 => (group(value.round() as u64), paper.map(|x| group(x.round() as u64))),
+            d => (format!("{value:.d$}"), paper.map(|x| format!("{x}"))),
+        };
+        FigureRow { name: name.into(), key: key.into(), ours, paper: paper_text, value, value_max: None, paper_value: paper }
+    }
+
+    /// The paper's figure written as `f` writes it.
+    pub fn paper_as(mut self, f: impl Fn(f64) -> String) -> FigureRow {
+        self.paper = self.paper_value.map(f);
+        self
+    }
 }
 
 /// Thousands separators: 24988679 → "24,988,679".

@@ -156,21 +156,6 @@ fn sink_line(sink: &SinkLog, r: &ChipReport) -> String {
     format!("sink `{}`: {} words, last at step {}: {shown}", sink.name, group(sink.words.len() as u64), group(last))
 }
 
-/// The JSON of a plain run: status, chip counters and sink words.
-pub fn run_json(name: &str, status: &str, r: &ChipReport, sinks: &[SinkLog]) -> serde_json::Value {
-    let sinks: Vec<serde_json::Value> = sinks
-        .iter()
-        .map(|s| {
-            serde_json::json!({
-                "name": s.name,
-                "words": s.words.iter().map(|(_, w)| w.get()).collect::<Vec<_>>(),
-                "times-ps": s.words.iter().map(|(t, _)| t.0).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
-    serde_json::json!({ "run": name, "status": status, "report": r, "sinks": sinks })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -80,24 +80,3 @@ pub fn markdown(title: &str, facts: &[(String, String)], figures: &[FigureRow], 
     }
     s
 }
-
-/// The JSON summary: the labelled lines (continuations joined to the line
-/// above), the kind's figures as numbers (`extra`), the figures beside the
-/// paper's, the chip's counters, and the roles.
-pub fn json(title: &str, facts: &[(String, String)], extra: &serde_json::Value, figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
-    let mut lines = serde_json::Map::new();
-    let mut last = String::new();
-    for (label, text) in facts {
-        if label.is_empty() {
-            if let Some(serde_json::Value::String(v)) = lines.get_mut(&last) {
-                v.push('\n');
-                v.push_str(text);
-            }
-        } else {
-            lines.insert(label.clone(), text.clone().into());
-            last = label.clone();
-        }
-    }
-    let v = serde_json::json!({ "title": title, "summary": lines, "extra": extra, "figures": figures, "report": r, "roles": roles });
-    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
-}

@@ -264,6 +264,98 @@ pub fn status(stop: Option<&SimError>) -> String {
     }
 }
 
+/// The schema of the run document: what `s40 run --json` prints and what
+/// `summary.json` holds, the same for every kind of run (README, "Run
+/// documents"). A change of its keys or their meaning bumps the number.
+pub const DOC_SCHEMA: &str = "s40-run/1";
+
+/// A run's status for tables and documents, and its one-line error:
+/// `ok`, `deadlock`, `step-limit`, `trap`, `interrupted`, `error`, `mismatch`.
+pub fn status_of(stop: Option<&SimError>, mismatch: Option<&str>) -> (&'static str, Option<String>) {
+    match (stop, mismatch) {
+        (Some(SimError::Deadlock(d)), _) => ("deadlock", Some(d.to_string())),
+        (Some(e @ SimError::StepLimit { .. }), _) => ("step-limit", Some(e.to_string())),
+        (Some(e @ SimError::Trap { .. }), _) => ("trap", Some(e.to_string())),
+        (Some(e @ SimError::Interrupted { .. }), _) => ("interrupted", Some(e.to_string())),
+        (Some(e), _) => ("error", Some(e.to_string())),
+        (None, Some(why)) => ("mismatch", Some(why.to_string())),
+        (None, None) => ("ok", None),
+    }
+}
+
+/// What a run document is made of.
+#[derive(Debug)]
+pub struct DocParts<'a> {
+    /// The file run.
+    pub file: &'a str,
+    /// Its title.
+    pub title: &'a str,
+    /// `run`, `stereo` or `oa`.
+    pub kind: &'a str,
+    /// The chip it ran on.
+    pub chip: &'a LoadedRun,
+    /// The counters.
+    pub report: &'a s40_engine::ChipReport,
+    /// How it stopped early, if it did.
+    pub stop: Option<&'a SimError>,
+    /// Why the output is wrong, if it is.
+    pub mismatch: Option<&'a str>,
+    /// The figures beside the paper's.
+    pub figures: &'a [FigureRow],
+    /// The kind's results, numbers and flags (`bit_exact`, `bad_pct`, ...).
+    pub results: serde_json::Map<String, serde_json::Value>,
+    /// What the sinks got.
+    pub sinks: &'a [SinkLog],
+}
+
+/// The run document (schema [`DOC_SCHEMA`]): numbers as numbers, units in
+/// the key names.
+pub fn document(d: DocParts<'_>) -> serde_json::Value {
+    let r = d.report;
+    let (status, error) = status_of(d.stop, d.mismatch);
+    let relay_j: f64 = d.chip.relays.iter().map(|x| r.cores[x.core.0 as usize].energy_j).sum::<f64>() + 0.0;
+    let secs = r.seconds.max(1e-18);
+    let cores: Vec<serde_json::Value> = r
+        .cores
+        .iter()
+        .map(|c| {
+            let role = d.chip.roles.iter().find(|x| x.core == c.id);
+            let mut v = serde_json::to_value(c).unwrap_or_default();
+            if let Some(o) = v.as_object_mut() {
+                o.insert("program".into(), role.map(|x| x.program.clone()).into());
+                o.insert("program_words".into(), role.map(|x| x.words).into());
+                o.insert("relay".into(), d.chip.relays.iter().any(|x| x.core == c.id).into());
+                o.insert("power_mw".into(), (c.energy_j / secs * 1e3).into());
+            }
+            v
+        })
+        .collect();
+    let sinks: Vec<serde_json::Value> = d
+        .sinks
+        .iter()
+        .map(|s| serde_json::json!({ "name": s.name, "words": s.words.iter().map(|(_, w)| w.get()).collect::<Vec<_>>(), "times_ps": s.words.iter().map(|(t, _)| t.0).collect::<Vec<_>>() }))
+        .collect();
+    serde_json::json!({
+        "schema": DOC_SCHEMA,
+        "file": d.file,
+        "title": d.title,
+        "kind": d.kind,
+        "status": status,
+        "error": error.map(|e| e.lines().next().unwrap_or_default().to_string()),
+        "chip": {
+            "profile": r.profile, "step_ps": r.step_ps, "steps": r.steps, "end_ps": r.end_ps, "seconds": r.seconds,
+            "ops": r.ops, "words_moved": r.transfers, "energy_j": r.energy_j, "power_mw": r.power_mw,
+            "power_pct_of_max": r.power_pct_of_max, "fingerprint": r.fingerprint,
+            "relays": d.chip.relays.len(), "relay_tax_pct": if r.energy_j > 0.0 { relay_j / r.energy_j * 100.0 } else { 0.0 },
+        },
+        "figures": d.figures,
+        "results": d.results,
+        "cores": cores,
+        "devices": r.devices,
+        "sinks": sinks,
+    })
+}
+
 /// A run file or placement run as it is: its figures are the chip's
 /// counters and what its sinks got.
 #[derive(Debug)]
@@ -315,7 +407,18 @@ impl Scenario for PlainRun {
         let mut summary = Summary::default();
         run_summary::run_lines(&mut summary, file, &status, &report);
         summary.blocks.push(run_summary::core_table(&report, &table_roles(&self.chip), &sinks, &undelivered));
-        let json = run_summary::run_json(file, &status, &report, &sinks);
+        let json = document(DocParts {
+            file,
+            title: file,
+            kind: "run",
+            chip: &self.chip,
+            report: &report,
+            stop: stop.as_ref(),
+            mismatch: None,
+            figures: &[],
+            results: serde_json::Map::new(),
+            sinks: &sinks,
+        });
         let output = sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())).collect();
         Measured { report, stop, mismatch: None, figures: vec![], summary, json, output, files: vec![], extra: BTreeMap::new() }
     }
@@ -345,10 +448,6 @@ impl Scenario for StereoScenario {
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {
         let r = self.result_of(sim, result);
         let (w, h) = (self.left.width, self.left.height);
-        let json = serde_json::json!({
-            "scenario": file, "name": self.name, "figures": r.figures(w, h), "paper": self.paper,
-            "bit-exact": r.mismatches == 0 && r.outputs == w * h, "report": r.report,
-        });
         let mut files = vec![];
         let output = match &r.oa_values {
             Some(v) => {
@@ -403,9 +502,40 @@ impl Scenario for StereoScenario {
             }
             None => {}
         }
+        let figures = stereo::figure_rows(self, &r);
+        let mut results: serde_json::Map<String, serde_json::Value> = extra.clone().into_iter().collect();
+        let expected = if self.oa.is_some() { r.oa_values.as_ref().map_or(0, |_| if self.oa.is_some_and(|o| o.tiles) { 49 } else { 1 }) } else { w * h };
+        if r.stop.is_none() {
+            results.insert("words_expected".into(), expected.into());
+            results.insert("words_exact".into(), r.outputs.min(expected).saturating_sub(r.mismatches).into());
+        }
+        if let Some((d, n)) = interior {
+            results.insert("interior_px_differing".into(), d.into());
+            results.insert("interior_px".into(), n.into());
+        }
+        if let Some(v) = &r.oa_values {
+            results.insert("oa_values".into(), v.clone().into());
+            if let Some((k, hd)) = stereo::steering(self, v).and_then(|st| st.lower) {
+                results.insert("oa_lower_winner_stripe".into(), (k + 1).into());
+                results.insert("oa_lower_heading".into(), hd.into());
+            }
+        }
+        let sinks = sim.sinks();
+        let json = document(DocParts {
+            file,
+            title: &self.name,
+            kind: if self.oa.is_some() { "oa" } else { "stereo" },
+            chip: &self.run,
+            report: &r.report,
+            stop: r.stop.as_ref(),
+            mismatch: mismatch.as_deref(),
+            figures: &figures,
+            results,
+            sinks: &sinks,
+        });
         Measured {
             extra,
-            figures: stereo::figure_rows(self, &r),
+            figures,
             summary: stereo::summary(file, self, &r),
             json,
             output,

@@ -28,7 +28,7 @@ use crate::experiment::{status, Inputs};
 use s40_engine::{ChipReport, Finished, NoObserver, Observer, SimError, Simulation};
 use s40_reports::run_summary::Summary;
 use s40_mapping::{LoadedRun, Placement, ProgramSource, Relative};
-use s40_reports::group;
+use s40_reports::{group, FigureRow};
 use serde::Deserialize;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -551,25 +551,30 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
     let (w, h) = (s.left.width, s.left.height);
     let f = r.figures(w, h);
     let p = &s.paper;
-    let mut rows = vec![];
-    let mut row = |name: &str, ours: String, paper: Option<String>| rows.push(s40_reports::FigureRow { name: name.into(), ours, paper });
-    row("steps per frame", group(f.steps), p.steps.map(group));
-    row("frame time (ms)", format!("{:.2}", f.seconds * 1e3), p.fps.map(|x| format!("{:.1}", 1e3 / x)));
-    row("fps", format!("{:.2}", f.fps), p.fps.map(|x| format!("{x}")));
-    row("power (mW)", format!("{:.2}", f.mw), p.mw.map(|x| format!("{x}")));
-    row("power (% of max)", format!("{:.2}", f.pct), p.pct.map(|x| format!("{x}")));
-    row("energy per frame (mJ)", format!("{:.3}", r.report.energy_j * 1e3), p.mw.zip(p.fps).map(|(mw, fps)| format!("{:.3}", mw / fps)));
-    row("input, each camera (Mbit/s)", format!("{:.2}", f.input_mbps), p.input_mbps.map(|x| format!("{x}")));
-    row("output (Mbit/s)", format!("{:.2}", f.output_mbps), p.output_mbps.map(|x| format!("{x}")));
-    row("sustained (MOPs)", format!("{:.2}", f.mops), p.mops.map(|x| format!("{x}")));
-    row("GOPs/W", format!("{:.2}", f.gops_per_w), p.gops_per_w.map(|x| format!("{x}")));
-    row("MPDS", format!("{:.2}", f.mpds), p.mpds.map(|x| format!("{x}")));
-    // The paper's frames are Tsukuba's 384x288, whatever this frame is.
-    row("steps per pixel", format!("{:.1}", f.steps_per_pixel), p.steps.map(|x| format!("{:.1}", x as f64 / (384.0 * 288.0))));
-    row("ns per pixel", format!("{:.1}", f.ns_per_pixel), p.ns_per_pixel.map(|x| format!("{x} (hw)")));
+    let mut rows = vec![
+        FigureRow::new("steps per frame", "steps_per_frame", f.steps as f64, p.steps.map(|x| x as f64), 0),
+        FigureRow::new("frame time (ms)", "frame_time_ms", f.seconds * 1e3, p.fps.map(|x| 1e3 / x), 2).paper_as(|x| format!("{x:.1}")),
+        FigureRow::new("fps", "fps", f.fps, p.fps, 2),
+        FigureRow::new("power (mW)", "power_mw", f.mw, p.mw, 2),
+        FigureRow::new("power (% of max)", "power_pct_of_max", f.pct, p.pct, 2),
+        FigureRow::new("energy per frame (mJ)", "energy_per_frame_mj", r.report.energy_j * 1e3, p.mw.zip(p.fps).map(|(mw, fps)| mw / fps), 3).paper_as(|x| format!("{x:.3}")),
+        FigureRow::new("input, each camera (Mbit/s)", "input_each_camera_mbps", f.input_mbps, p.input_mbps, 2),
+        FigureRow::new("output (Mbit/s)", "output_mbps", f.output_mbps, p.output_mbps, 2),
+        FigureRow::new("sustained (MOPs)", "sustained_mops", f.mops, p.mops, 2),
+        FigureRow::new("GOPs/W", "gops_per_w", f.gops_per_w, p.gops_per_w, 2),
+        FigureRow::new("MPDS", "mpds", f.mpds, p.mpds, 2),
+        // The paper's frames are Tsukuba's 384x288, whatever this frame is.
+        FigureRow::new("steps per pixel", "steps_per_pixel", f.steps_per_pixel, p.steps.map(|x| x as f64 / (384.0 * 288.0)), 1).paper_as(|x| format!("{x:.1}")),
+        FigureRow::new("ns per pixel", "ns_per_pixel", f.ns_per_pixel, p.ns_per_pixel, 1).paper_as(|x| format!("{x} (hw)")),
+    ];
     if let Some((lo, hi)) = s.cost_steps {
-        let label = if s.cost == Cost::Sad { "abs. difference (steps)" } else { "sq. difference (steps)" };
-        row(label, if lo == hi { lo.to_string() } else { format!("{lo}-{hi}") }, p.cost_steps.map(|x| x.to_string()));
+        let (label, key) = if s.cost == Cost::Sad { ("abs. difference (steps)", "abs_difference_steps") } else { ("sq. difference (steps)", "sq_difference_steps") };
+        let mut row = FigureRow::new(label, key, lo as f64, p.cost_steps.map(|x| x as f64), 0);
+        if hi != lo {
+            row.ours = format!("{lo}-{hi}");
+            row.value_max = Some(hi as f64);
+        }
+        rows.push(row);
     }
     rows
 }
@@ -606,15 +611,14 @@ fn oa_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::FigureRow> 
     let f = r.figures(s.left.width, s.left.height);
     let p = &s.paper;
     let values = r.oa_values.as_ref().map_or(0, Vec::len) as f64;
-    let mut rows = vec![];
-    let mut row = |name: &str, ours: String, paper: Option<String>| rows.push(s40_reports::FigureRow { name: name.into(), ours, paper });
-    row("steps per maneuver", group(f.steps), p.steps.map(group));
-    row("maneuvers/s", format!("{:.2}", f.fps), p.fps.map(|x| format!("{x}")));
-    row("power (mW)", format!("{:.2}", f.mw), p.mw.map(|x| format!("{x}")));
-    row("power (% of max)", format!("{:.2}", f.pct), p.pct.map(|x| format!("{x}")));
-    row("input, each camera (Mbit/s)", format!("{:.2}", f.input_mbps), p.input_mbps.map(|x| format!("{x}")));
-    row("steering data (bit/s)", format!("{:.0}", values * 10.0 * f.fps), p.steering_bps.map(|x| format!("{x}")));
-    rows
+    vec![
+        FigureRow::new("steps per maneuver", "steps_per_maneuver", f.steps as f64, p.steps.map(|x| x as f64), 0),
+        FigureRow::new("maneuvers/s", "maneuvers_per_s", f.fps, p.fps, 2),
+        FigureRow::new("power (mW)", "power_mw", f.mw, p.mw, 2),
+        FigureRow::new("power (% of max)", "power_pct_of_max", f.pct, p.pct, 2),
+        FigureRow::new("input, each camera (Mbit/s)", "input_each_camera_mbps", f.input_mbps, p.input_mbps, 2),
+        FigureRow::new("steering data (bit/s)", "steering_data_bps", (values * 10.0 * f.fps).round(), p.steering_bps, 0).paper_as(|x| format!("{x}")),
+    ]
 }
 
 /// The summary: the frame, exactness, accuracy, and the figures beside the paper's.

@@ -26,7 +26,7 @@
 //! writes the files people read from the rows.
 
 use crate::experiment::{Experiment, Inputs, Kinds, Metrics};
-use s40_engine::{ChipProfile, SimError};
+use s40_engine::ChipProfile;
 use s40_engine::json::KeyError;
 use s40_mapping::{file_kind, FileKind, Folder};
 use serde::{Deserialize, Serialize};
@@ -494,15 +494,7 @@ impl Row {
     pub fn measured(&mut self, chip: &s40_mapping::LoadedRun, m: &crate::experiment::Measured) {
         self.metrics = Some(Metrics::of(chip, m));
         self.extra.extend(m.extra.clone());
-        let (status, error) = match (&m.stop, &m.mismatch) {
-            (Some(SimError::Deadlock(d)), _) => ("deadlock", Some(d.to_string())),
-            (Some(e @ SimError::StepLimit { .. }), _) => ("step-limit", Some(e.to_string())),
-            (Some(e @ SimError::Trap { .. }), _) => ("trap", Some(e.to_string())),
-            (Some(e @ SimError::Interrupted { .. }), _) => ("interrupted", Some(e.to_string())),
-            (Some(e), _) => ("error", Some(e.to_string())),
-            (None, Some(why)) => ("mismatch", Some(why.clone())),
-            (None, None) => ("ok", None),
-        };
+        let (status, error) = crate::experiment::status_of(m.stop.as_ref(), m.mismatch.as_deref());
         self.status = status.into();
         self.error = error.map(|e| first_line(&e));
     }

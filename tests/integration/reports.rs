@@ -173,3 +173,35 @@ fn plots_decode_and_vcd_parses() {
     let flips = text.lines().skip_while(|l| *l != "$end").filter(|l| l.len() == code17.len() + 1 && l.ends_with(code17.as_str()) && (l.starts_with('0') || l.starts_with('1'))).count();
     assert_eq!(flips, 200, "one flip per word core 17 moved");
 }
+
+/// `run --json` and `summary.json` are one document, numbers as numbers, for a
+/// stereo frame, obstacle avoidance with tiles and a plain run alike.
+#[test]
+fn the_run_document_is_the_same_on_stdout_and_in_summary_json() {
+    let d = crate::support::tree("run-doc");
+    let small = r#"{ "version": 1, "kind": "stereo", "name": "small", "placement": "placement-wta.json", "cost": "sad", "input": { "synthetic": { "width": 48, "height": 12 } } }"#;
+    std::fs::write(d.join("scenarios/stereo/small.json"), small).unwrap();
+    for (file, kind) in [("scenarios/stereo/small.json", "stereo"), ("scenarios/stereo/oa-tiles-synthetic.json", "oa"), ("scenarios/demo/run.json", "run")] {
+        let out_dir = format!("r-{kind}");
+        let (code, out, err) = crate::support::s40(&["run", file, "--json", "--report", &out_dir], &d);
+        assert_eq!(code, 0, "{file}: {err}");
+        let printed: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let written: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join(&out_dir).join("summary.json")).unwrap()).unwrap();
+        assert_eq!(printed, written, "{file}");
+        assert_eq!(printed["schema"], "s40-run/1");
+        assert_eq!((printed["kind"].as_str(), printed["status"].as_str()), (Some(kind), Some("ok")));
+        assert!(printed["chip"]["steps"].as_u64().unwrap() > 0 && printed["chip"]["power_mw"].as_f64().unwrap() > 0.0);
+        assert_eq!(printed["cores"].as_array().unwrap().len(), 40);
+        if kind != "run" {
+            let r = &printed["results"];
+            assert_eq!(r["bit_exact"], true, "{file}: {r}");
+            assert_eq!(r["words_exact"], r["words_expected"], "{file}: {r}");
+            let steps = printed["figures"].as_array().unwrap().iter().find(|f| f["key"].as_str().is_some_and(|k| k.starts_with("steps_per_"))).unwrap();
+            assert_eq!(steps["value"].as_f64(), printed["chip"]["steps"].as_f64());
+        }
+        if kind == "oa" {
+            assert_eq!(printed["results"]["oa_values"].as_array().unwrap().len(), 49);
+            assert!(printed["results"]["oa_winner_stripe"].is_u64());
+        }
+    }
+}

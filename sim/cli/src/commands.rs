@@ -218,9 +218,9 @@ fn write_report(
     let relays: Vec<s40_engine::CoreId> = relays.iter().map(|x| x.core).collect();
     let (figures, r) = (&m.figures, &m.report);
     let facts = &m.summary.lines;
-    let extra = serde_json::to_value(&m.extra)?;
     write_file(dir, "summary.md", s40_reports::summary::markdown(title, facts, figures, r, &roles).as_bytes())?;
-    write_file(dir, "summary.json", s40_reports::summary::json(title, facts, &extra, figures, r, &roles).as_bytes())?;
+    // The run document, as `--json` prints it (README, "Run documents").
+    write_file(dir, "summary.json", (serde_json::to_string_pretty(&m.json)? + "\n").as_bytes())?;
     let png = s40_reports::heatmap::png(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     write_file(dir, "heatmap.png", &png)?;
     let svg = s40_reports::heatmap::svg(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
