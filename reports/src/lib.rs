@@ -4,7 +4,8 @@
 //! | module | owns |
 //! | --- | --- |
 //! | [`run_summary`] | [`run_summary::Summary`]: what a run prints (text, and JSON through serde) |
-//! | [`summary`] | `summary.md` / `summary.json`: figures beside the paper's, per-core and per-role rows |
+//! | [`summary`] | `summary.md`: figures beside the paper's, per-core and per-role rows (`summary.json` is the run document, built by the scenarios) |
+//! | [`tables`] | `cores.csv`, `links.csv`, `roles.csv` |
 //! | [`heatmap`] | `heatmap.png` / `.svg`: the grid coloured by activity, arrows by words moved |
 //! | [`plots`] | `utilisation`, `power`, `ports` (PNG and SVG): activity over time, mW by role and core, waits by port |
 //! | `text` | the bundled font, captions shrunk to fit |
@@ -26,6 +27,7 @@ pub mod heatmap;
 pub mod plots;
 pub mod run_summary;
 pub mod summary;
+pub mod tables;
 mod text;
 pub mod trace;
 pub mod vcd;

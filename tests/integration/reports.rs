@@ -199,6 +199,16 @@ fn the_run_document_is_the_same_on_stdout_and_in_summary_json() {
             let steps = printed["figures"].as_array().unwrap().iter().find(|f| f["key"].as_str().is_some_and(|k| k.starts_with("steps_per_"))).unwrap();
             assert_eq!(steps["value"].as_f64(), printed["chip"]["steps"].as_f64());
         }
+        if kind == "stereo" {
+            let csv = |name: &str| std::fs::read_to_string(d.join(&out_dir).join(name)).unwrap();
+            assert_eq!(csv("cores.csv").lines().count(), 41);
+            let links = csv("links.csv");
+            // 33 roles: two rings of 8 links, 16 PE links, lin and rin to pe0 (one link each), pe15 to dout.
+            assert_eq!(links.lines().count(), 1 + 34, "{links}");
+            let routed = links.lines().find(|l| l.starts_with("pe15.succ -> dout.in,true,pe15,dout,")).unwrap();
+            assert_eq!(routed.split(',').nth(9), Some("1"), "one relay: {routed}");
+            assert!(csv("roles.csv").lines().any(|l| l.starts_with("pe,16,")));
+        }
         if kind == "oa" {
             assert_eq!(printed["results"]["oa_values"].as_array().unwrap().len(), 49);
             assert!(printed["results"]["oa_winner_stripe"].is_u64());

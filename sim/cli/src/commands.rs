@@ -392,7 +392,23 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<U
         (Some(_), t) => format!("{t} ({}), {status}", exp.file),
     };
     let chip = exp.scenario.chip();
+    write_tables(dir, m, chip)?;
     write_report(dir, (&title, m), chip.builder.profile().grid, (&chip.roles, &chip.relays), util)
+}
+
+/// Write cores.csv, links.csv and roles.csv.
+fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) -> Result<()> {
+    let profile = chip.builder.profile();
+    let roles = s40_scenarios::experiment::table_roles(chip);
+    let links: Vec<s40_reports::tables::LinkRow> = chip
+        .links
+        .iter()
+        .map(|l| s40_reports::tables::LinkRow { name: l.name.clone(), writer: l.ends.0.clone(), reader: l.ends.1.clone(), path: l.path.clone() })
+        .collect();
+    let table = |e: String| anyhow::anyhow!("csv: {e}");
+    write_file(dir, "cores.csv", &s40_reports::tables::cores(&m.report, &roles).map_err(table)?)?;
+    write_file(dir, "links.csv", &s40_reports::tables::links(&m.report, profile.grid, profile.classes.memory.ps, &links).map_err(table)?)?;
+    write_file(dir, "roles.csv", &s40_reports::tables::roles(&m.report, &roles).map_err(table)?)
 }
 
 fn check(path: &Path, data: Option<&Path>) -> Result<()> {

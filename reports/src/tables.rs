@@ -1,0 +1,151 @@
+//! The CSV files of a report folder, for spreadsheets and scripts:
+//! `cores.csv` (one row a core), `links.csv` (one row a link between roles:
+//! words, utilisation, time each end spent blocked on it) and `roles.csv`
+//! (one row a role group). Numbers are plain numbers, units in the column
+//! names.
+
+use crate::run_summary::TableRole;
+use crate::summary::group_of;
+use s40_engine::{ChipReport, CoreId, Grid, Side};
+use std::collections::BTreeMap;
+
+/// A link between roles, as the mapper routed it.
+#[derive(Clone, Debug)]
+pub struct LinkRow {
+    /// "a.out -> b.in".
+    pub name: String,
+    /// The writer, or for an undirected link the first role by name.
+    pub writer: String,
+    /// The reader, or the other role.
+    pub reader: String,
+    /// The cores it passes, writer first.
+    pub path: Vec<CoreId>,
+}
+
+fn write(head: &[&str], rows: Vec<Vec<String>>) -> Result<Vec<u8>, String> {
+    let mut w = csv::Writer::from_writer(vec![]);
+    w.write_record(head).map_err(|e| e.to_string())?;
+    for r in rows {
+        w.write_record(&r).map_err(|e| e.to_string())?;
+    }
+    w.into_inner().map_err(|e| e.to_string())
+}
+
+/// `cores.csv`: every core, programmed or not.
+pub fn cores(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
+    let secs = r.seconds.max(1e-18);
+    let rows = r
+        .cores
+        .iter()
+        .map(|c| {
+            let role = roles.iter().find(|x| x.core == c.id.0);
+            let (words_in, words_out) = c.words_by_port.values().fold((0, 0), |(a, b), w| (a + w.words_in, b + w.words_out));
+            vec![
+                c.id.to_string(),
+                c.x.to_string(),
+                c.y.to_string(),
+                role.map(|x| x.role.clone()).unwrap_or_default(),
+                role.map(|x| x.program.clone()).unwrap_or_default(),
+                role.map(|x| x.words.to_string()).unwrap_or_default(),
+                role.is_some_and(|x| x.relay).to_string(),
+                c.ops.to_string(),
+                c.active_ps.to_string(),
+                c.suspended_ps.to_string(),
+                c.idle_ps.to_string(),
+                format!("{:.4}", c.activity * 100.0),
+                words_in.to_string(),
+                words_out.to_string(),
+                format!("{:e}", c.energy_j),
+                format!("{:.6}", c.energy_j / secs * 1e3),
+            ]
+        })
+        .collect();
+    let head = [
+        "core", "x", "y", "role", "program", "program_words", "relay", "ops", "active_ps", "suspended_ps", "idle_ps", "active_pct", "words_in", "words_out",
+        "energy_j", "power_mw",
+    ];
+    write(&head, rows)
+}
+
+fn side_between(grid: Grid, a: CoreId, b: CoreId) -> Option<Side> {
+    Side::ALL.into_iter().find(|&s| grid.neighbour(a, s) == Some(b))
+}
+
+/// `links.csv`: per link, its ends `a` and `b` (writer and reader when
+/// `directed`), the words it carried, the share of the run its first hop was
+/// busy moving them (`words` × the transfer cost / the run), and how long
+/// each end waited on it to read and to write.
+pub fn links(r: &ChipReport, grid: Grid, transfer_ps: u64, links: &[LinkRow]) -> Result<Vec<u8>, String> {
+    // The core at one end, the core next to it on the path, and its port's waits.
+    let end = |core: CoreId, next: CoreId| -> (String, u64, u64, u64) {
+        let Some(side) = side_between(grid, core, next) else { return (String::new(), 0, 0, 0) };
+        let c = &r.cores[core.0 as usize];
+        let p = grid.port_of(core, side).name();
+        let words = c.words_by_port.get(p).map_or(0, |x| x.words_in + x.words_out);
+        let wait = c.wait_by_port.get(p).copied().unwrap_or_default();
+        (side.name().to_string(), words, wait.read_ps, wait.write_ps)
+    };
+    let rows = links
+        .iter()
+        .filter(|l| l.path.len() >= 2)
+        .map(|l| {
+            let n = l.path.len();
+            let (a, b) = (l.path[0], l.path[n - 1]);
+            let (a_side, words, a_read, a_write) = end(a, l.path[1]);
+            let (b_side, _, b_read, b_write) = end(b, l.path[n - 2]);
+            let busy = if r.end_ps == 0 { 0.0 } else { (words as f64 * transfer_ps as f64 / r.end_ps as f64 * 100.0).min(100.0) };
+            vec![
+                l.name.clone(),
+                l.name.contains("->").to_string(),
+                l.writer.clone(),
+                l.reader.clone(),
+                a.to_string(),
+                b.to_string(),
+                a_side,
+                b_side,
+                (n - 1).to_string(),
+                (n - 2).to_string(),
+                words.to_string(),
+                format!("{busy:.4}"),
+                a_read.to_string(),
+                a_write.to_string(),
+                b_read.to_string(),
+                b_write.to_string(),
+            ]
+        })
+        .collect();
+    let head = [
+        "link", "directed", "a", "b", "a_core", "b_core", "a_side", "b_side", "hops", "relays", "words", "busy_pct", "a_read_blocked_ps", "a_write_blocked_ps",
+        "b_read_blocked_ps", "b_write_blocked_ps",
+    ];
+    write(&head, rows)
+}
+
+/// `roles.csv`: per role group (`pe` for `pe0`..`pe15`, `relay` for relays).
+pub fn roles(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
+    let total: f64 = r.cores.iter().map(|c| c.energy_j).sum::<f64>().max(1e-300);
+    let secs = r.seconds.max(1e-18);
+    let mut groups: BTreeMap<String, (usize, u64, f64, f64)> = BTreeMap::new();
+    for x in roles {
+        let c = &r.cores[x.core as usize];
+        let g = groups.entry(group_of(&x.role)).or_default();
+        g.0 += 1;
+        g.1 += c.ops;
+        g.2 += c.activity;
+        g.3 += c.energy_j;
+    }
+    let rows = groups
+        .into_iter()
+        .map(|(name, (n, ops, act, e))| {
+            vec![
+                name,
+                n.to_string(),
+                ops.to_string(),
+                format!("{:.4}", act / n as f64 * 100.0),
+                format!("{:.6}", e / secs * 1e3),
+                format!("{:.4}", e / total * 100.0),
+            ]
+        })
+        .collect();
+    write(&["role", "cores", "ops", "mean_active_pct", "power_mw", "energy_share_pct"], rows)
+}
