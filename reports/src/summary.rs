@@ -26,6 +26,21 @@ pub fn group_of(role: &str) -> String {
     role.trim_end_matches(|c: char| c.is_ascii_digit()).to_string()
 }
 
+/// Per role group: (cores, opcodes, summed activity, energy in J), from
+/// (core, role) pairs.
+pub fn role_groups<'a>(r: &ChipReport, roles: impl Iterator<Item = (u16, &'a str)>) -> BTreeMap<String, (usize, u64, f64, f64)> {
+    let mut groups: BTreeMap<String, (usize, u64, f64, f64)> = BTreeMap::new();
+    for (core, role) in roles {
+        let c = &r.cores[core as usize];
+        let g = groups.entry(group_of(role)).or_default();
+        g.0 += 1;
+        g.1 += c.ops;
+        g.2 += c.activity;
+        g.3 += c.energy_j;
+    }
+    groups
+}
+
 /// The Markdown summary; `facts` are the summary's labelled lines (what
 /// ran, how exact it was), listed under the head when there are any.
 pub fn markdown(title: &str, facts: &[(String, String)], figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
@@ -59,15 +74,7 @@ pub fn markdown(title: &str, facts: &[(String, String)], figures: &[FigureRow], 
             cr.core, c.x, c.y, cr.role, cr.program, c.ops, c.activity * 100.0, susp, c.energy_j / secs * 1e3
         );
     }
-    let mut groups: BTreeMap<String, (usize, u64, f64, f64)> = BTreeMap::new();
-    for cr in roles {
-        let c = &r.cores[cr.core as usize];
-        let g = groups.entry(group_of(&cr.role)).or_default();
-        g.0 += 1;
-        g.1 += c.ops;
-        g.2 += c.activity;
-        g.3 += c.energy_j;
-    }
+    let groups = role_groups(r, roles.iter().map(|cr| (cr.core, cr.role.as_str())));
     let _ = writeln!(s, "\n## Roles\n\n| role | cores | opcodes | mean active % | mW | share of energy % |\n| --- | ---: | ---: | ---: | ---: | ---: |");
     for (g, (n, ops, act, e)) in &groups {
         let _ = writeln!(

@@ -5,9 +5,8 @@
 //! names.
 
 use crate::run_summary::TableRole;
-use crate::summary::group_of;
+use crate::summary::role_groups;
 use s40_engine::{ChipReport, CoreId, Grid, Side};
-use std::collections::BTreeMap;
 
 /// A link between roles, as the mapper routed it.
 #[derive(Clone, Debug)]
@@ -125,15 +124,7 @@ pub fn links(r: &ChipReport, grid: Grid, transfer_ps: u64, links: &[LinkRow]) ->
 pub fn roles(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
     let total: f64 = r.cores.iter().map(|c| c.energy_j).sum::<f64>().max(1e-300);
     let secs = r.seconds.max(1e-18);
-    let mut groups: BTreeMap<String, (usize, u64, f64, f64)> = BTreeMap::new();
-    for x in roles {
-        let c = &r.cores[x.core as usize];
-        let g = groups.entry(group_of(&x.role)).or_default();
-        g.0 += 1;
-        g.1 += c.ops;
-        g.2 += c.activity;
-        g.3 += c.energy_j;
-    }
+    let groups = role_groups(r, roles.iter().map(|x| (x.core, x.role.as_str())));
     let rows = groups
         .into_iter()
         .map(|(name, (n, ops, act, e))| {
