@@ -5,6 +5,7 @@
 //! | --- | --- |
 //! | [`run_summary`] | [`run_summary::Summary`]: what a run prints (text, and JSON through serde) |
 //! | [`summary`] | `summary.md`: figures beside the paper's, per-core and per-role rows (`summary.json` is the run document, built by the scenarios) |
+//! | [`html`] | `report.html`: the folder as one self-contained page (inline SVG, tables from the CSVs) |
 //! | [`tables`] | `cores.csv`, `links.csv`, `roles.csv` |
 //! | [`heatmap`] | `heatmap.png` / `.svg`: the grid coloured by activity, arrows by words moved |
 //! | [`plots`] | `utilisation`, `power`, `ports` (PNG and SVG): activity over time, mW by role and core, waits by port |
@@ -24,6 +25,7 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod heatmap;
+pub mod html;
 pub mod plots;
 pub mod run_summary;
 pub mod summary;

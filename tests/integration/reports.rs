@@ -215,3 +215,49 @@ fn the_run_document_is_the_same_on_stdout_and_in_summary_json() {
         }
     }
 }
+
+/// A browser on the PATH: `chromium` (Debian's package) or `chromium-browser`.
+fn chromium() -> Option<&'static str> {
+    ["chromium", "chromium-browser"].into_iter().find(|b| std::process::Command::new(b).arg("--version").output().is_ok_and(|o| o.status.success()))
+}
+
+/// `report.html` opens in headless Chromium with no console message, shows
+/// every section, loads nothing from the network, and gives a screenshot
+/// (kept in the test's folder, its path printed). Skipped, saying so, where
+/// no Chromium is installed; `.ci/run` installs it and sets
+/// `S40_REQUIRE_CHROMIUM=1`, so that there it must run.
+#[test]
+fn the_html_report_renders_in_a_headless_browser() {
+    let Some(browser) = chromium() else {
+        assert!(std::env::var_os("S40_REQUIRE_CHROMIUM").is_none(), "S40_REQUIRE_CHROMIUM is set but no chromium is on the PATH");
+        eprintln!("SKIPPED: no chromium on the PATH (Debian: apt-get install chromium); .ci/run installs it");
+        return;
+    };
+    let d = crate::support::tree("html");
+    let small = r#"{ "version": 1, "kind": "stereo", "name": "small <frame> & co", "placement": "placement-wta.json", "cost": "sad", "input": { "synthetic": { "width": 48, "height": 12 } } }"#;
+    std::fs::write(d.join("scenarios/stereo/small.json"), small).unwrap();
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "r"], &d);
+    assert_eq!(code, 0, "{err}");
+    let page = d.join("r/report.html");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(!html.contains("src=\"http") && !html.contains("href=\"http") && !html.contains("<script"), "the page must not reach the network");
+    let url = format!("file://{}", page.display());
+    let common = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--enable-logging=stderr", "--v=0"];
+    let dom = std::process::Command::new(browser).args(common).args(["--dump-dom", &url]).output().unwrap();
+    let (dom_text, log) = (String::from_utf8_lossy(&dom.stdout), String::from_utf8_lossy(&dom.stderr));
+    assert!(dom.status.success(), "{log}");
+    let console: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
+    assert!(console.is_empty(), "console messages: {console:?}");
+    for id in ["summary", "figures", "picture-heatmap", "picture-power", "picture-ports", "picture-utilisation", "picture-depth", "table-roles-csv", "table-links-csv", "table-cores-csv", "files"] {
+        assert!(dom_text.contains(&format!("id=\"{id}\"")), "no #{id} in the rendered page");
+    }
+    assert!(dom_text.contains("small &lt;frame&gt; &amp; co") && dom_text.contains("bit-exact") && dom_text.contains("pe15.succ -&gt; dout.in"));
+    let shot = d.join("report.png");
+    let out = std::process::Command::new(browser).args(common).args(["--window-size=1400,3000", &format!("--screenshot={}", shot.display()), &url]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = image::open(&shot).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (1400, 3000));
+    // Not a blank page: the heatmap's dark cells are on it.
+    assert!(img.pixels().filter(|p| p[0] < 80 && p[1] < 80 && p[2] < 80).count() > 10_000);
+    eprintln!("screenshot of report.html: {}", shot.display());
+}

@@ -203,14 +203,14 @@ fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: 
     Ok(u)
 }
 
-/// Write summary.md/.json and the heatmaps.
+/// Write summary.md/.json, the heatmap and the plots; the pictures, for the page.
 fn write_report(
     dir: &ReportDir,
     (title, m): (&str, &Measured),
     grid: s40_engine::Grid,
     (roles, relays): (&[s40_mapping::RoleInfo], &[s40_mapping::Relay]),
     util: Option<Utilisation>,
-) -> Result<()> {
+) -> Result<Vec<(String, s40_reports::html::Picture)>> {
     let roles: Vec<s40_reports::summary::CoreRole> = roles
         .iter()
         .map(|x| s40_reports::summary::CoreRole { core: x.core.0, role: x.role.clone(), program: x.program.clone() })
@@ -225,6 +225,7 @@ fn write_report(
     write_file(dir, "heatmap.png", &png)?;
     let svg = s40_reports::heatmap::svg(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     write_file(dir, "heatmap.svg", svg.as_bytes())?;
+    let mut pictures = vec![("heatmap".to_string(), s40_reports::html::Picture::Svg(svg))];
     let plot = |e: String| anyhow::anyhow!("plot: {e}");
     let mut plots = vec![
         ("power", s40_reports::plots::power(title, r, &roles).map_err(plot)?),
@@ -237,8 +238,9 @@ fn write_report(
     for (name, (png, svg)) in plots {
         write_file(dir, &format!("{name}.png"), &png)?;
         write_file(dir, &format!("{name}.svg"), svg.as_bytes())?;
+        pictures.push((name.to_string(), s40_reports::html::Picture::Svg(svg)));
     }
-    Ok(())
+    Ok(pictures)
 }
 
 fn load_profile(p: &str) -> Result<ChipProfile> {
@@ -392,12 +394,32 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<U
         (Some(_), t) => format!("{t} ({}), {status}", exp.file),
     };
     let chip = exp.scenario.chip();
-    write_tables(dir, m, chip)?;
-    write_report(dir, (&title, m), chip.builder.profile().grid, (&chip.roles, &chip.relays), util)
+    let traced = util.is_some();
+    let tables = write_tables(dir, m, chip)?;
+    let mut pictures = write_report(dir, (&title, m), chip.builder.profile().grid, (&chip.roles, &chip.relays), util)?;
+    for (name, bytes) in &m.files {
+        let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s).to_string();
+        match name.rsplit_once('.').map(|(_, e)| e) {
+            Some("svg") => pictures.push((stem, s40_reports::html::Picture::Svg(String::from_utf8_lossy(bytes).into_owned()))),
+            Some("png") if !m.files.iter().any(|(n, _)| n == &format!("{stem}.svg")) => pictures.push((stem, s40_reports::html::Picture::Png(bytes.clone()))),
+            _ => {}
+        }
+    }
+    let mut files: Vec<(String, String)> = vec![];
+    if traced {
+        files.push(("trace.json".into(), "Chrome trace: open it in ui.perfetto.dev or chrome://tracing".into()));
+        files.push(("trace.vcd".into(), "value-change dump: open it in GTKWave".into()));
+    }
+    files.push(("summary.json".into(), "the run document (schema s40-run/1)".into()));
+    files.push(("summary.md".into(), "this summary as Markdown".into()));
+    files.extend(tables.iter().map(|(n, _)| (n.clone(), "CSV".to_string())));
+    files.extend(m.files.iter().map(|(n, _)| (n.clone(), "written by the scenario".to_string())));
+    let page = s40_reports::html::page(&s40_reports::html::Page { title: &title, facts: &m.summary.lines, figures: &m.figures, pictures, tables, files });
+    write_file(dir, "report.html", page.as_bytes())
 }
 
-/// Write cores.csv, links.csv and roles.csv.
-fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) -> Result<()> {
+/// Write roles.csv, links.csv and cores.csv; their names and bytes, in that order.
+fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) -> Result<Vec<(String, Vec<u8>)>> {
     let profile = chip.builder.profile();
     let roles = s40_scenarios::experiment::table_roles(chip);
     let links: Vec<s40_reports::tables::LinkRow> = chip
@@ -406,9 +428,15 @@ fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) ->
         .map(|l| s40_reports::tables::LinkRow { name: l.name.clone(), writer: l.ends.0.clone(), reader: l.ends.1.clone(), path: l.path.clone() })
         .collect();
     let table = |e: String| anyhow::anyhow!("csv: {e}");
-    write_file(dir, "cores.csv", &s40_reports::tables::cores(&m.report, &roles).map_err(table)?)?;
-    write_file(dir, "links.csv", &s40_reports::tables::links(&m.report, profile.grid, profile.classes.memory.ps, &links).map_err(table)?)?;
-    write_file(dir, "roles.csv", &s40_reports::tables::roles(&m.report, &roles).map_err(table)?)
+    let tables = vec![
+        ("roles.csv".to_string(), s40_reports::tables::roles(&m.report, &roles).map_err(table)?),
+        ("links.csv".to_string(), s40_reports::tables::links(&m.report, profile.grid, profile.classes.memory.ps, &links).map_err(table)?),
+        ("cores.csv".to_string(), s40_reports::tables::cores(&m.report, &roles).map_err(table)?),
+    ];
+    for (name, bytes) in &tables {
+        write_file(dir, name, bytes)?;
+    }
+    Ok(tables)
 }
 
 fn check(path: &Path, data: Option<&Path>) -> Result<()> {
