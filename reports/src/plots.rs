@@ -12,7 +12,7 @@ use plotters::coord::types::RangedCoordusize;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use s40_engine::{ChipReport, Endpoint, Observer, Picos, SimEvent};
+use s40_engine::{ChipReport, CoreId, Endpoint, Grid, Observer, Picos, Side, SimEvent};
 use std::collections::BTreeMap;
 
 const BINS: usize = 400;
@@ -237,35 +237,79 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     Ok(())
 }
 
-fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport) -> DrawResult<DB> {
+/// Who is on each side of a core: the role on the neighbouring core, or
+/// the devices at the edge.
+fn peer(r: &ChipReport, grid: Grid, roles: &[CoreRole], core: CoreId, side: Side) -> String {
+    match grid.neighbour(core, side) {
+        Some(n) => roles.iter().find(|x| x.core == n.0).map_or_else(|| format!("core {n}"), |x| x.role.clone()),
+        None => {
+            let devs: Vec<&str> = r.devices.iter().filter(|d| d.core == core).map(|d| d.name.as_str()).collect();
+            if devs.is_empty() { "the edge".to_string() } else { devs.join("/") }
+        }
+    }
+}
+
+fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport, grid: Grid, roles: &[CoreRole]) -> DrawResult<DB> {
     crate::text::register_font();
     area.fill(&WHITE)?;
     let end = r.end_ps.max(1) as f64;
-    let kinds: Vec<(String, bool)> = ["right", "down", "left", "up"].iter().flat_map(|p| [(p.to_string(), true), (p.to_string(), false)]).collect();
-    let caption = format!("{title}: where each core waits");
+    let kinds: Vec<(Side, bool)> = Side::ALL.iter().flat_map(|&s| [(s, true), (s, false)]).collect();
+    let wait = |core: CoreId, (side, read): (Side, bool)| -> f64 {
+        let port = grid.port_of(core, side).name();
+        r.cores[core.0 as usize].wait_by_port.get(port).map_or(0, |w| if read { w.read_ps } else { w.write_ps }) as f64 / end * 100.0
+    };
+    let mut rows: Vec<&CoreRole> = roles.iter().collect();
+    rows.sort_by_key(|x| x.core);
+    let n = rows.len().max(1);
+    let caption = format!("{title}: where each core waits, by compass side and peer");
     let (plot, side) = titled_with_legend(area, &caption)?;
     let mut chart = ChartBuilder::on(&plot)
         .margin(15)
         .x_label_area_size(40)
-        .y_label_area_size(55)
-        .build_cartesian_2d(0u32..r.cores.len() as u32, 0f64..100f64)?;
-    chart.configure_mesh().x_desc("core").y_desc("% of the run suspended").label_style(("sans-serif", 13)).draw()?;
+        .y_label_area_size(130)
+        .build_cartesian_2d(0f64..100f64, slots(n))?;
+    chart
+        .configure_mesh()
+        .x_desc("% of the run suspended")
+        .y_label_formatter(&|y| centre_label(y, |i| rows.get(n - 1 - i).map(|x| format!("{} {}", x.core, x.role)).unwrap_or_default()))
+        .y_labels(n)
+        .label_style(("sans-serif", 12))
+        .draw()?;
     let mut legend = vec![];
-    for (k, (port, read)) in kinds.iter().enumerate() {
+    for (k, &(s, read)) in kinds.iter().enumerate() {
         let c = colour(k);
-        chart.draw_series(r.cores.iter().enumerate().map(|(i, core)| {
-            let below: f64 = kinds[..k].iter().map(|(p, rd)| core.wait_by_port.get(p).map_or(0, |w| if *rd { w.read_ps } else { w.write_ps }) as f64).sum();
-            let this = core.wait_by_port.get(port).map_or(0, |w| if *read { w.read_ps } else { w.write_ps }) as f64;
-            Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + this) / end * 100.0)], c.filled())
+        chart.draw_series(rows.iter().enumerate().map(|(i, x)| {
+            let core = CoreId(x.core);
+            let below: f64 = kinds[..k].iter().map(|&kd| wait(core, kd)).sum();
+            let (lo, hi) = slot(n - 1 - i, n);
+            let mut bar = Rectangle::new([(below, lo), (below + wait(core, (s, read)), hi)], c.filled());
+            bar.set_margin(3, 3, 0, 0);
+            bar
         }))?;
-        legend.push((format!("{port} {}", if *read { "read" } else { "write" }), c));
+        legend.push((format!("{} {}", s.name(), if read { "read" } else { "write" }), c));
     }
     let grey = RGBColor(200, 200, 200);
-    chart.draw_series(r.cores.iter().enumerate().map(|(i, core)| {
-        let below = core.suspended_ps as f64;
-        Rectangle::new([(i as u32, below / end * 100.0), (i as u32 + 1, (below + core.idle_ps as f64) / end * 100.0)], grey.filled())
+    chart.draw_series(rows.iter().enumerate().map(|(i, x)| {
+        let c = &r.cores[x.core as usize];
+        let below = c.suspended_ps as f64 / end * 100.0;
+        let (lo, hi) = slot(n - 1 - i, n);
+        let mut bar = Rectangle::new([(below, lo), ((below + c.idle_ps as f64 / end * 100.0).min(100.0), hi)], grey.filled());
+        bar.set_margin(3, 3, 0, 0);
+        bar
     }))?;
     legend.push(("idle (waiting for code)".to_string(), grey));
+    // Beside each bar, the wait that dominates it and who is at the other end.
+    let style = ("sans-serif", 11).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+    chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
+        let core = CoreId(x.core);
+        let (kd, pct) = kinds.iter().map(|&kd| (kd, wait(core, kd))).max_by(|a, b| a.1.total_cmp(&b.1))?;
+        let total = r.cores[x.core as usize].suspended_ps as f64 / end * 100.0;
+        (pct >= 1.0).then(|| {
+            let (s, read) = kd;
+            let what = if read { format!("reading {} from {}", s.name(), peer(r, grid, roles, core, s)) } else { format!("writing {} to {}", s.name(), peer(r, grid, roles, core, s)) };
+            Text::new(format!(" {what}: {pct:.0}%"), (total.min(70.0), SegmentValue::CenterOf(n - 1 - i)), style.clone())
+        })
+    }))?;
     draw_legend(&side, legend)
 }
 
@@ -299,9 +343,11 @@ pub fn power(title: &str, r: &ChipReport, roles: &[CoreRole]) -> Result<(Vec<u8>
     render!((1100u32, 700u32), |a: &DrawingArea<_, Shift>| draw_power(a, title, r, roles))
 }
 
-/// Suspended time by port and direction, per core.
-pub fn ports(title: &str, r: &ChipReport) -> Result<(Vec<u8>, String), String> {
-    render!((1100u32, 550u32), |a: &DrawingArea<_, Shift>| draw_ports(a, title, r))
+/// Suspended time by compass side and direction, one row a programmed
+/// core, the dominant wait and its peer named beside each bar.
+pub fn ports(title: &str, r: &ChipReport, grid: Grid, roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
+    let h = 120 + 22 * roles.len().max(1) as u32;
+    render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_ports(a, title, r, grid, roles))
 }
 
 fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, tiles: Option<&[u32]>, totals: &[u32], winner: usize) -> DrawResult<DB> {

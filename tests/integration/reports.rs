@@ -131,7 +131,7 @@ fn a_trace_at_its_size_limit_stops_and_stays_valid() {
 #[test]
 fn plots_decode_and_vcd_parses() {
     let (r, grid, roles, _, _) = relay_run();
-    for (png, svg) in [s40_reports::plots::power("t", &r, &roles).unwrap(), s40_reports::plots::ports("t", &r).unwrap()] {
+    for (png, svg) in [s40_reports::plots::power("t", &r, &roles).unwrap(), s40_reports::plots::ports("t", &r, grid, &roles).unwrap()] {
         let img = image::load_from_memory(&png).unwrap();
         assert!(img.width() >= 1000 && img.height() >= 500);
         assert!(svg.starts_with("<svg"));

@@ -229,7 +229,7 @@ fn write_report(
     let plot = |e: String| anyhow::anyhow!("plot: {e}");
     let mut plots = vec![
         ("power", s40_reports::plots::power(title, r, &roles).map_err(plot)?),
-        ("ports", s40_reports::plots::ports(title, r).map_err(plot)?),
+        ("ports", s40_reports::plots::ports(title, r, grid, &roles).map_err(plot)?),
     ];
     if let Some(u) = util {
         let u = u.finish(Picos(r.end_ps));
