@@ -99,6 +99,17 @@ impl Observer for Utilisation {
     }
 }
 
+/// A role group's colour, the same in every run and every chart: the
+/// stereo roles have their own, any other takes one from its name.
+pub fn role_colour(group: &str) -> RGBColor {
+    const KNOWN: [&str; 13] = ["pe", "lring", "rring", "lin", "rin", "min", "dout", "relay", "white", "obavoid", "minstripe", "ring", "feed"];
+    match KNOWN.iter().position(|k| *k == group) {
+        Some(i) if i < 10 => colour([3, 2, 6, 1, 5, 4, 0, 7, 9, 8][i]),
+        Some(i) => colour(i),
+        None => colour(group.bytes().fold(7usize, |h, b| h.wrapping_mul(31).wrapping_add(b as usize))),
+    }
+}
+
 fn colour(i: usize) -> RGBColor {
     const P: [(u8, u8, u8); 10] = [(230, 80, 60), (70, 140, 230), (90, 190, 90), (240, 180, 40), (170, 90, 200), (60, 190, 190), (240, 120, 180), (140, 140, 140), (180, 120, 60), (120, 200, 240)];
     let (r, g, b) = P[i % P.len()];
@@ -218,11 +229,14 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     chart.draw_series(names.iter().enumerate().map(|(i, n)| {
         let v = groups[n];
         let (left, right) = slot(i, names.len());
-        let mut bar = Rectangle::new([(left, 0.0), (right, v)], colour(i).filled());
+        let mut bar = Rectangle::new([(left, 0.0), (right, v)], role_colour(n).filled());
         bar.set_margin(0, 0, 8, 8);
         bar
     }))?;
-    let cmax = (0..r.cores.len()).map(mw).fold(0.0, f64::max).max(1e-9) * 1.15;
+    // Every value written above its bar, so roles of a few µW still show.
+    let above = ("sans-serif", 12).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Bottom));
+    chart.draw_series(names.iter().enumerate().map(|(i, n)| Text::new(format!("{:.3}", groups[n]), (SegmentValue::CenterOf(i), groups[n]), above.clone())))?;
+    let cmax = (0..r.cores.len()).map(mw).fold(0.0, f64::max).max(1e-9) * 1.45;
     let mut chart = ChartBuilder::on(&bottom)
         .margin(15)
         .x_label_area_size(35)
@@ -231,8 +245,15 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     chart.configure_mesh().x_desc("core").y_desc("mW by core").label_style(("sans-serif", 13)).draw()?;
     chart.draw_series((0..r.cores.len()).map(|c| {
         let g = roles.iter().find(|x| x.core as usize == c).map(|x| group_of(&x.role));
-        let colour = g.and_then(|g| names.iter().position(|n| *n == g)).map(colour).unwrap_or(RGBColor(200, 200, 200));
+        let colour = g.map(|g| role_colour(&g)).unwrap_or(RGBColor(200, 200, 200));
         Rectangle::new([(c as u32, 0.0), (c as u32 + 1, mw(c))], colour.filled())
+    }))?;
+    // Each programmed core's role, upright above its bar.
+    let upright = ("sans-serif", 10).into_font().transform(FontTransform::Rotate270).color(&BLACK);
+    chart.draw_series(roles.iter().map(|x| {
+        let c = x.core as usize;
+        let name: String = x.role.chars().take(14).collect();
+        Text::new(name, (c as u32, mw(c) + cmax * 0.01), upright.clone())
     }))?;
     Ok(())
 }
