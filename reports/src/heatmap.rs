@@ -1,8 +1,11 @@
 //! The activity heatmap, like the paper's Figures 6 and 9: each core a cell
-//! coloured from black (0 % active) to red (100 %, never asleep), labelled
-//! with its role and activity; relays marked; arrows between neighbours as
-//! wide as the words they moved; the steps and the share of maximum power in
-//! the caption.
+//! coloured by how active it was (a "hot" ramp, black through red and
+//! orange to yellow, so 36 % and 56 % differ; ticks under the colour bar),
+//! labelled with its role and activity; relays outlined; arrows between
+//! neighbours and to the devices at the chip's edge, as wide as the words
+//! they moved (a legend gives the scale); the steps and the share of maximum
+//! power in the caption. Two themes: dark (the default, as on screen) and
+//! light (for print: white ground, a white-to-red ramp, dark arrows).
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -11,8 +14,67 @@ use s40_engine::{ChipReport, CoreId, Grid, Side};
 
 /// Cell size in pixels.
 const CELL: (i32, i32) = (150, 100);
-const MARGIN: i32 = 30;
-const CAPTION: i32 = 50;
+/// Room around the grid, for the device arrows.
+const MARGIN: i32 = 44;
+const CAPTION: i32 = 70;
+
+/// The look of the heatmap.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Theme {
+    /// Dark ground, black-to-yellow cells (as on screen).
+    #[default]
+    Dark,
+    /// White ground, white-to-red cells, for print.
+    Light,
+}
+
+impl std::str::FromStr for Theme {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Theme, String> {
+        match s {
+            "dark" => Ok(Theme::Dark),
+            "light" => Ok(Theme::Light),
+            other => Err(format!("`{other}` is not a theme (dark, light)")),
+        }
+    }
+}
+
+struct Palette {
+    ground: RGBColor,
+    ink: RGBColor,
+    arrow: RGBColor,
+    border: RGBColor,
+    relay: RGBColor,
+}
+
+impl Theme {
+    fn palette(self) -> Palette {
+        match self {
+            Theme::Dark => Palette { ground: RGBColor(40, 40, 48), ink: WHITE, arrow: RGBColor(120, 220, 255), border: RGBColor(90, 90, 100), relay: RGBColor(255, 90, 220) },
+            Theme::Light => Palette { ground: WHITE, ink: BLACK, arrow: RGBColor(20, 60, 160), border: RGBColor(150, 150, 150), relay: RGBColor(200, 0, 160) },
+        }
+    }
+
+    /// The colour of a cell `activity` (0..1) active.
+    pub fn colour(self, activity: f64) -> RGBColor {
+        let a = activity.clamp(0.0, 1.0);
+        let mix = |p: (f64, f64, f64), q: (f64, f64, f64), t: f64| RGBColor((p.0 + (q.0 - p.0) * t).round() as u8, (p.1 + (q.1 - p.1) * t).round() as u8, (p.2 + (q.2 - p.2) * t).round() as u8);
+        let stops: &[(f64, (f64, f64, f64))] = match self {
+            Theme::Dark => &[(0.0, (0.0, 0.0, 0.0)), (0.45, (200.0, 0.0, 0.0)), (0.75, (255.0, 140.0, 0.0)), (1.0, (255.0, 240.0, 60.0))],
+            Theme::Light => &[(0.0, (250.0, 250.0, 250.0)), (0.4, (250.0, 190.0, 150.0)), (0.75, (230.0, 80.0, 40.0)), (1.0, (140.0, 0.0, 0.0))],
+        };
+        let k = stops.windows(2).position(|w| a <= w[1].0).unwrap_or(stops.len() - 2);
+        let ((t0, c0), (t1, c1)) = (stops[k], stops[k + 1]);
+        mix(c0, c1, (a - t0) / (t1 - t0))
+    }
+
+    /// Text on a cell of `activity`: light on dark cells, dark on light ones.
+    fn text_on(self, activity: f64) -> RGBColor {
+        let RGBColor(r, g, b) = self.colour(activity);
+        if 0.299 * r as f64 + 0.587 * g as f64 + 0.114 * b as f64 > 140.0 { BLACK } else { WHITE }
+    }
+}
 
 /// Image size for `grid`.
 pub fn size(grid: Grid) -> (u32, u32) {
@@ -22,9 +84,9 @@ pub fn size(grid: Grid) -> (u32, u32) {
     )
 }
 
-/// The colour of a cell `activity` (0..1) active: black to red.
+/// The colour of a cell `activity` (0..1) active, in the dark theme.
 pub fn colour(activity: f64) -> RGBColor {
-    RGBColor((activity.clamp(0.0, 1.0) * 255.0).round() as u8, 0, 0)
+    Theme::Dark.colour(activity)
 }
 
 /// The pixel at the centre of a core's cell (row 0 at the bottom, as on the chip).
@@ -34,51 +96,96 @@ pub fn centre(grid: Grid, id: CoreId) -> (i32, i32) {
     (MARGIN + x as i32 * CELL.0 + CELL.0 / 2, MARGIN + CAPTION + row_from_top * CELL.1 + CELL.1 / 2)
 }
 
-fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId]) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+/// An arrow from `(sx, sy)` to `(ex, ey)` (along one axis), `width` wide.
+fn arrow<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, (sx, sy): (i32, i32), (ex, ey): (i32, i32), width: u32, c: RGBColor) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    area.draw(&PathElement::new(vec![(sx, sy), (ex, ey)], c.stroke_width(width)))?;
+    let (dx, dy) = ((ex - sx).signum(), (ey - sy).signum());
+    let head = vec![(ex + dx * 8, ey + dy * 8), (ex - dy * 7, ey + dx * 7), (ex + dy * 7, ey - dx * 7)];
+    area.draw(&Polygon::new(head, c.filled()))
+}
+
+fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Theme) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     crate::text::register_font();
-    area.fill(&RGBColor(40, 40, 48))?;
-    let caption = format!(
-        "{title}: {} steps, {:.1}% of max power ({:.1} mW)",
-        group(r.steps),
-        r.power_pct_of_max,
-        r.power_mw
-    );
+    let pal = theme.palette();
+    area.fill(&pal.ground)?;
+    let caption = format!("{title}: {} steps, {:.1}% of max power ({:.1} mW)", group(r.steps), r.power_pct_of_max, r.power_mw);
     let pt = crate::text::caption_size(area, &caption, 2 * MARGIN)?;
-    area.draw(&Text::new(caption, (MARGIN, 14), ("sans-serif", pt).into_font().color(&WHITE)))?;
-    // Legend: activity from black to red, arrows by words moved.
+    area.draw(&Text::new(caption, (MARGIN, 14), ("sans-serif", pt).into_font().color(&pal.ink)))?;
+    // Legends: the colour bar with ticks, arrow widths, the relay outline.
     let (w, _) = size(grid);
-    let lx = w as i32 - MARGIN - 220;
-    let legend = ("sans-serif", 13).into_font().color(&WHITE);
-    area.draw(&Text::new("active 0%", (lx - 70, 50), legend.clone()))?;
-    for k in 0..10 {
-        let x = lx + k * 14;
-        area.draw(&Rectangle::new([(x, 48), (x + 14, 62)], colour(k as f64 / 9.0).filled()))?;
+    let legend = ("sans-serif", 13).into_font().color(&pal.ink);
+    let bar_x = w as i32 - MARGIN - 300;
+    area.draw(&Text::new("active", (bar_x - 52, 48), legend.clone()))?;
+    for k in 0..50 {
+        let x = bar_x + k * 5;
+        area.draw(&Rectangle::new([(x, 46), (x + 5, 60)], theme.colour((k as f64 + 0.5) / 50.0).filled()))?;
     }
-    area.draw(&Text::new("100%", (lx + 146, 50), legend.clone()))?;
-    area.draw(&Text::new("arrows: words moved", (MARGIN, 50), legend))?;
+    area.draw(&Rectangle::new([(bar_x, 46), (bar_x + 250, 60)], pal.border.stroke_width(1)))?;
+    for t in 0..=4 {
+        let x = bar_x + t * 250 / 4;
+        area.draw(&PathElement::new(vec![(x, 60), (x, 65)], pal.ink.stroke_width(1)))?;
+        area.draw(&Text::new(format!("{}%", t * 25), (x - 10, 66), ("sans-serif", 11).into_font().color(&pal.ink)))?;
+    }
+    let max = r.cores.iter().flat_map(|c| c.words_by_port.values().map(|w| w.words_out.max(w.words_in))).max().unwrap_or(0).max(1);
+    let width = |words: u64| 1 + (words as f64 / max as f64 * 7.0).round() as u32;
+    area.draw(&Text::new("arrows: words written,", (MARGIN, 44), legend.clone()))?;
+    arrow(area, (MARGIN + 160, 51), (MARGIN + 185, 51), width(max / 8), pal.arrow)?;
+    // Spaces between thousands: at this size a comma reads as a decimal point.
+    let spaced = |n: u64| group(n).replace(',', " ");
+    area.draw(&Text::new(spaced(max / 8), (MARGIN + 198, 44), legend.clone()))?;
+    arrow(area, (MARGIN + 290, 51), (MARGIN + 315, 51), width(max), pal.arrow)?;
+    area.draw(&Text::new(format!("{} words", spaced(max)), (MARGIN + 328, 44), legend.clone()))?;
+    area.draw(&Rectangle::new([(MARGIN + 470, 44), (MARGIN + 490, 58)], pal.relay.stroke_width(3)))?;
+    area.draw(&Text::new("relay", (MARGIN + 496, 44), legend))?;
     for c in &r.cores {
         let (cx, cy) = centre(grid, c.id);
         let (w, h) = (CELL.0 / 2 - 4, CELL.1 / 2 - 4);
-        area.draw(&Rectangle::new([(cx - w, cy - h), (cx + w, cy + h)], colour(c.activity).filled()))?;
+        area.draw(&Rectangle::new([(cx - w, cy - h), (cx + w, cy + h)], theme.colour(c.activity).filled()))?;
         let is_relay = relays.contains(&c.id);
-        let border = if is_relay { RGBColor(80, 160, 255) } else { RGBColor(90, 90, 100) };
+        let border = if is_relay { pal.relay } else { pal.border };
         area.draw(&Rectangle::new([(cx - w, cy - h), (cx + w, cy + h)], border.stroke_width(if is_relay { 3 } else { 1 })))?;
-        let text = ("sans-serif", 15).into_font().color(&WHITE);
+        let text = ("sans-serif", 15).into_font().color(&theme.text_on(c.activity));
         let role = c.role.clone().map(|r| if is_relay { "relay".to_string() } else { r }).unwrap_or_else(|| "-".into());
         area.draw(&Text::new(format!("{} {role}", c.id), (cx - w + 6, cy - h + 6), text.clone()))?;
         area.draw(&Text::new(format!("{:.1}%", c.activity * 100.0), (cx - w + 6, cy - h + 26), text))?;
     }
-    // Arrows: words each core wrote through each port, to the neighbour there.
-    let max = r.cores.iter().flat_map(|c| c.words_by_port.values().map(|w| w.words_out)).max().unwrap_or(0).max(1);
+    // Arrows: words each core wrote through each port, to the neighbour there,
+    // and words to and from the devices at the edge.
+    let small = ("sans-serif", 11).into_font().color(&pal.ink);
     for c in &r.cores {
         for (port, words) in &c.words_by_port {
+            let Some(p) = s40_isa::Port::ALL.into_iter().find(|p| p.name() == port) else { continue };
+            let side = grid.side_of(c.id, p);
+            let (ax, ay) = centre(grid, c.id);
+            let Some(n) = grid.neighbour(c.id, side) else {
+                // A device: an arrow across the margin, in or out, and its name.
+                let (dx, dy) = match side {
+                    Side::East => (1, 0),
+                    Side::West => (-1, 0),
+                    Side::North => (0, -1),
+                    Side::South => (0, 1),
+                };
+                let inner = (ax + dx * (CELL.0 / 2 - 2), ay + dy * (CELL.1 / 2 - 2));
+                let outer = (inner.0 + dx * (MARGIN - 14), inner.1 + dy * (MARGIN - 14));
+                let name: Vec<&str> = r.devices.iter().filter(|d| d.core == c.id).map(|d| d.name.as_str()).collect();
+                if words.words_in > 0 {
+                    arrow(area, outer, inner, width(words.words_in), pal.arrow)?;
+                }
+                if words.words_out > 0 {
+                    arrow(area, inner, outer, width(words.words_out), pal.arrow)?;
+                }
+                if words.words_in + words.words_out > 0 {
+                    let at = match side {
+                        Side::East | Side::West => (inner.0.min(outer.0), inner.1 + 12),
+                        _ => (inner.0 + 12, inner.1.min(outer.1)),
+                    };
+                    area.draw(&Text::new(name.join("/"), at, small.clone()))?;
+                }
+                continue;
+            };
             if words.words_out == 0 {
                 continue;
             }
-            let Some(p) = s40_isa::Port::ALL.into_iter().find(|p| p.name() == port) else { continue };
-            let side = grid.side_of(c.id, p);
-            let Some(n) = grid.neighbour(c.id, side) else { continue };
-            let (ax, ay) = centre(grid, c.id);
             let (bx, by) = centre(grid, n);
             // Across the boundary between the two cells, below the labels; the
             // two directions of a link side by side.
@@ -90,24 +197,19 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
             };
             let (sx, sy) = (ax + (bx - ax) * 2 / 5 + ox, ay + (by - ay) * 2 / 5 + oy);
             let (ex, ey) = (ax + (bx - ax) * 3 / 5 + ox, ay + (by - ay) * 3 / 5 + oy);
-            let width = 1 + (words.words_out as f64 / max as f64 * 7.0).round() as u32;
-            let style = RGBColor(255, 210, 60).stroke_width(width);
-            area.draw(&PathElement::new(vec![(sx, sy), (ex, ey)], style))?;
-            let (dx, dy) = ((ex - sx).signum(), (ey - sy).signum());
-            let head = vec![(ex + dx * 8, ey + dy * 8), (ex - dy * 7, ey + dx * 7), (ex + dy * 7, ey - dx * 7)];
-            area.draw(&Polygon::new(head, RGBColor(255, 210, 60).filled()))?;
+            arrow(area, (sx, sy), (ex, ey), width(words.words_out), pal.arrow)?;
         }
     }
     Ok(())
 }
 
 /// The heatmap as PNG bytes.
-pub fn png(r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId]) -> Result<Vec<u8>, String> {
+pub fn png(r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Theme) -> Result<Vec<u8>, String> {
     let (w, h) = size(grid);
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw(&root, r, grid, title, relays).map_err(|e| e.to_string())?;
+        draw(&root, r, grid, title, relays, theme).map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(encode_png(w, h, &rgb))
@@ -124,12 +226,12 @@ pub(crate) fn encode_png(w: u32, h: u32, rgb: &[u8]) -> Vec<u8> {
 }
 
 /// The heatmap as SVG text.
-pub fn svg(r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId]) -> Result<String, String> {
+pub fn svg(r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Theme) -> Result<String, String> {
     let (w, h) = size(grid);
     let mut s = String::new();
     {
         let root = SVGBackend::with_string(&mut s, (w, h)).into_drawing_area();
-        draw(&root, r, grid, title, relays).map_err(|e| e.to_string())?;
+        draw(&root, r, grid, title, relays, theme).map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(s)

@@ -49,7 +49,7 @@ fn summary_markdown_golden() {
 #[test]
 fn heatmap_cells_have_their_activity_colour() {
     let (r, grid, _, relays, _) = relay_run();
-    let png = heatmap::png(&r, grid, "t", &relays).unwrap();
+    let png = heatmap::png(&r, grid, "t", &relays, heatmap::Theme::Dark).unwrap();
     let img = image::load_from_memory(&png).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), heatmap::size(grid));
     // Core 17 (square) is the busy one; sample its cell's lower right corner, clear of text and arrows.
@@ -61,7 +61,7 @@ fn heatmap_cells_have_their_activity_colour() {
         assert_eq!((px[0], px[1], px[2]), (want.0, want.1, want.2), "core {id} at {:.1}%", c.activity * 100.0);
     }
     assert!(r.cores[17].activity > 0.5 && r.cores[33].activity == 0.0);
-    let svg = heatmap::svg(&r, grid, "t", &relays).unwrap();
+    let svg = heatmap::svg(&r, grid, "t", &relays, heatmap::Theme::Dark).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("17 square"));
 }
 

@@ -44,10 +44,10 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, json, profile, step_limit } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, theme, json, profile, step_limit } => {
             let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
             let traced = trace_from.is_some() || trace_to.is_some();
-            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20) };
+            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), theme };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
@@ -88,6 +88,7 @@ struct RunOpts {
     report: Option<PathBuf>,
     trace: (u64, u64),
     trace_max_bytes: u64,
+    theme: s40_reports::heatmap::Theme,
 }
 
 /// The trace writers of a report folder, streaming into temporary files
@@ -210,6 +211,7 @@ fn write_report(
     grid: s40_engine::Grid,
     (roles, relays): (&[s40_mapping::RoleInfo], &[s40_mapping::Relay]),
     util: Option<Utilisation>,
+    theme: s40_reports::heatmap::Theme,
 ) -> Result<Vec<(String, s40_reports::html::Picture)>> {
     let roles: Vec<s40_reports::summary::CoreRole> = roles
         .iter()
@@ -221,9 +223,9 @@ fn write_report(
     write_file(dir, "summary.md", s40_reports::summary::markdown(title, facts, figures, r, &roles).as_bytes())?;
     // The run document, as `--json` prints it (README, "Run documents").
     write_file(dir, "summary.json", (serde_json::to_string_pretty(&m.json)? + "\n").as_bytes())?;
-    let png = s40_reports::heatmap::png(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    let png = s40_reports::heatmap::png(r, grid, title, &relays, theme).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     write_file(dir, "heatmap.png", &png)?;
-    let svg = s40_reports::heatmap::svg(r, grid, title, &relays).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    let svg = s40_reports::heatmap::svg(r, grid, title, &relays, theme).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     write_file(dir, "heatmap.svg", svg.as_bytes())?;
     let mut pictures = vec![("heatmap".to_string(), s40_reports::html::Picture::Svg(svg))];
     let plot = |e: String| anyhow::anyhow!("plot: {e}");
@@ -362,7 +364,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     tracing::info!(target: "s40::run", steps = m.report.steps, fingerprint = %m.report.fingerprint, "end");
     let text = m.summary.text();
     if let Some(dir) = &report_dir {
-        write_outputs(dir, &exp, &m, util)?;
+        write_outputs(dir, &exp, &m, util, o.theme)?;
     }
     out(&if o.json { serde_json::to_string_pretty(&m.json)? + "\n" } else { text })?;
     match (m.stop, m.mismatch) {
@@ -376,12 +378,12 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
 /// keeps of every run).
 pub(crate) fn write_run_report(path: &Path, exp: &Experiment, m: &Measured) -> Result<()> {
     let dir = ReportDir::claim(path).map_err(Failure::Output)?;
-    write_outputs(&dir, exp, m, None)
+    write_outputs(&dir, exp, m, None, s40_reports::heatmap::Theme::Dark)
 }
 
 /// Everything a report folder gets from a measured run: the kind's own
 /// files, the summary, the figures, the pictures.
-fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<Utilisation>) -> Result<()> {
+fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<Utilisation>, theme: s40_reports::heatmap::Theme) -> Result<()> {
     for (name, bytes) in &m.files {
         write_file(dir, name, bytes)?;
     }
@@ -396,7 +398,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<U
     let chip = exp.scenario.chip();
     let traced = util.is_some();
     let tables = write_tables(dir, m, chip)?;
-    let mut pictures = write_report(dir, (&title, m), chip.builder.profile().grid, (&chip.roles, &chip.relays), util)?;
+    let mut pictures = write_report(dir, (&title, m), chip.builder.profile().grid, (&chip.roles, &chip.relays), util, theme)?;
     for (name, bytes) in &m.files {
         let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s).to_string();
         match name.rsplit_once('.').map(|(_, e)| e) {
