@@ -367,7 +367,7 @@ pub fn power(title: &str, r: &ChipReport, roles: &[CoreRole]) -> Result<(Vec<u8>
 /// Suspended time by compass side and direction, one row a programmed
 /// core, the dominant wait and its peer named beside each bar.
 pub fn ports(title: &str, r: &ChipReport, grid: Grid, roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
-    let h = 120 + 22 * roles.len().max(1) as u32;
+    let h = (120 + 22 * roles.len() as u32).max(360);
     render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_ports(a, title, r, grid, roles))
 }
 

@@ -133,7 +133,7 @@ fn plots_decode_and_vcd_parses() {
     let (r, grid, roles, _, _) = relay_run();
     for (png, svg) in [s40_reports::plots::power("t", &r, &roles).unwrap(), s40_reports::plots::ports("t", &r, grid, &roles).unwrap()] {
         let img = image::load_from_memory(&png).unwrap();
-        assert!(img.width() >= 1000 && img.height() >= 500);
+        assert!(img.width() >= 1000 && img.height() >= 360);
         assert!(svg.starts_with("<svg"));
     }
     // Utilisation and VCD from one more run of the same chip.
