@@ -359,6 +359,49 @@ pub fn utilisation(title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>)
     render!((1100u32, 550u32), |a: &DrawingArea<_, Shift>| draw_utilisation(a, title, step_ps, util, roles))
 }
 
+/// Activity of every programmed core over time, one row a core: where a
+/// mean over a role hides one stalled core, this shows it.
+pub fn activity_map(title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
+    let h = (110 + 18 * roles.len() as u32).max(300);
+    render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_activity_map(a, title, step_ps, util, roles))
+}
+
+fn draw_activity_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> DrawResult<DB> {
+    crate::text::register_font();
+    area.fill(&WHITE)?;
+    let (w, used, act) = util;
+    let mut rows: Vec<&CoreRole> = roles.iter().collect();
+    rows.sort_by_key(|x| x.core);
+    let n = rows.len().max(1);
+    // At most 300 columns: neighbouring bins merged, so the SVG stays small.
+    let merge = used.div_ceil(300).max(1);
+    let cols = used.div_ceil(merge).max(1);
+    let col_steps = (*w * merge as u64) as f64 / step_ps as f64 / 1e6;
+    let caption = format!("{title}: each core's activity over time");
+    let mut chart = captioned(area, &caption)?
+        .x_label_area_size(40)
+        .y_label_area_size(130)
+        .build_cartesian_2d(0f64..(cols as f64 * col_steps).max(1e-9), slots(n))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("million steps (colour: share of each interval the core was active, as in the heatmap)")
+        .y_label_formatter(&|y| centre_label(y, |i| rows.get(n - 1 - i).map(|x| format!("{} {}", x.core, x.role)).unwrap_or_default()))
+        .y_labels(n)
+        .label_style(("sans-serif", 11))
+        .draw()?;
+    chart.draw_series(rows.iter().enumerate().flat_map(|(i, x)| {
+        let bins = &act[x.core as usize];
+        (0..cols).map(move |k| {
+            let part = &bins[k * merge..((k + 1) * merge).min(*used)];
+            let a = part.iter().sum::<f64>() / part.len().max(1) as f64;
+            let (lo, hi) = slot(n - 1 - i, n);
+            Rectangle::new([(k as f64 * col_steps, lo), ((k + 1) as f64 * col_steps, hi)], crate::heatmap::colour(a).filled())
+        })
+    }))?;
+    Ok(())
+}
+
 /// Power by role group and by core.
 pub fn power(title: &str, r: &ChipReport, roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
     render!((1100u32, 700u32), |a: &DrawingArea<_, Shift>| draw_power(a, title, r, roles))

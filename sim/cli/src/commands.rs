@@ -236,6 +236,7 @@ fn write_report(
     if let Some(u) = util {
         let u = u.finish(Picos(r.end_ps));
         plots.push(("utilisation", s40_reports::plots::utilisation(title, r.step_ps, &u, &roles).map_err(plot)?));
+        plots.push(("activity", s40_reports::plots::activity_map(title, r.step_ps, &u, &roles).map_err(plot)?));
     }
     for (name, (png, svg)) in plots {
         write_file(dir, &format!("{name}.png"), &png)?;
