@@ -402,6 +402,96 @@ fn draw_activity_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &
     Ok(())
 }
 
+/// Per pixel of a depth map against the truth: unknown, within one
+/// disparity, or off by more.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PixelCheck {
+    /// No truth here.
+    Unknown,
+    /// Within one disparity of the truth.
+    Good,
+    /// Off by more than one.
+    Bad,
+}
+
+/// `depth.map.png`: the depth map in colour with a labelled disparity bar
+/// (0..`disparities` − 1), and beside it, when `errors` is given, where it is
+/// off the ground truth by more than one disparity.
+pub fn depth_figure(title: &str, (w, h): (usize, usize), depth: &[u8], disparities: u8, errors: Option<&[PixelCheck]>) -> Result<Vec<u8>, String> {
+    let scale = (700 / w.max(1)).clamp(1, 4) as i32;
+    let panel = (w as i32 * scale, h as i32 * scale);
+    let panels = if errors.is_some() { 2 } else { 1 };
+    let (width, height) = ((panel.0 * panels + 60 * panels + 40) as u32, (panel.1 + 150) as u32);
+    let mut rgb = vec![0u8; (width * height * 3) as usize];
+    {
+        let area = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        draw_depth(&area, title, (w, h), depth, disparities, errors, scale, panel).map_err(|e| e.to_string())?;
+        area.present().map_err(|e| e.to_string())?;
+    }
+    Ok(crate::heatmap::encode_png(width, height, &rgb))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_depth<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    (w, h): (usize, usize),
+    depth: &[u8],
+    disparities: u8,
+    errors: Option<&[PixelCheck]>,
+    scale: i32,
+    panel: (i32, i32),
+) -> DrawResult<DB> {
+    crate::text::register_font();
+    area.fill(&WHITE)?;
+    let pt = crate::text::caption_size(area, title, 40)?;
+    area.draw(&Text::new(title.to_string(), (20, 10), ("sans-serif", pt).into_font()))?;
+    let top = 50;
+    let max = disparities.max(2) - 1;
+    let colour = |d: u8| crate::heatmap::colour(d.min(max) as f64 / max as f64);
+    let label = ("sans-serif", 14).into_font();
+    area.draw(&Text::new("disparity (pixels)", (20, top - 18), label.clone()))?;
+    for y in 0..h {
+        for x in 0..w {
+            let c = colour(depth[y * w + x]);
+            let (px, py) = (20 + x as i32 * scale, top + y as i32 * scale);
+            area.draw(&Rectangle::new([(px, py), (px + scale, py + scale)], c.filled()))?;
+        }
+    }
+    // The colour bar, one box a disparity, labelled.
+    let bar_y = top + panel.1 + 20;
+    let step = (panel.0 / (max as i32 + 1)).max(8);
+    for d in 0..=max {
+        let x = 20 + d as i32 * step;
+        area.draw(&Rectangle::new([(x, bar_y), (x + step, bar_y + 16)], colour(d).filled()))?;
+        area.draw(&Text::new(d.to_string(), (x + step / 2 - 4, bar_y + 20), ("sans-serif", 12).into_font()))?;
+    }
+    if let Some(err) = errors {
+        let x0 = 20 + panel.0 + 60;
+        let (bad, known) = (err.iter().filter(|e| **e == PixelCheck::Bad).count(), err.iter().filter(|e| **e != PixelCheck::Unknown).count());
+        let pct = bad as f64 * 100.0 / known.max(1) as f64;
+        area.draw(&Text::new(format!("off the ground truth by more than 1: {pct:.2}% of {known} known pixels"), (x0, top - 18), label))?;
+        let (good, wrong, unknown) = (RGBColor(200, 200, 200), RGBColor(220, 30, 30), RGBColor(40, 40, 40));
+        for y in 0..h {
+            for x in 0..w {
+                let c = match err[y * w + x] {
+                    PixelCheck::Unknown => unknown,
+                    PixelCheck::Good => good,
+                    PixelCheck::Bad => wrong,
+                };
+                let (px, py) = (x0 + x as i32 * scale, top + y as i32 * scale);
+                area.draw(&Rectangle::new([(px, py), (px + scale, py + scale)], c.filled()))?;
+            }
+        }
+        for (k, (c, what)) in [(good, "within 1"), (wrong, "off by more"), (unknown, "no truth")].into_iter().enumerate() {
+            let x = x0 + k as i32 * 140;
+            area.draw(&Rectangle::new([(x, bar_y), (x + 16, bar_y + 16)], c.filled()))?;
+            area.draw(&Text::new(what, (x + 22, bar_y), ("sans-serif", 13).into_font()))?;
+        }
+    }
+    Ok(())
+}
+
 /// Power by role group and by core.
 pub fn power(title: &str, r: &ChipReport, roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
     render!((1100u32, 700u32), |a: &DrawingArea<_, Shift>| draw_power(a, title, r, roles))

@@ -469,6 +469,14 @@ impl Scenario for StereoScenario {
                 let scaled = Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
                 files.push(("depth.pgm".to_string(), scaled.pgm()));
                 files.push(("depth.png".to_string(), scaled.png()));
+                if r.stop.is_none() {
+                    let checks = stereo::pixel_checks(self, &r.depth);
+                    let (w, h) = (r.depth.width, r.depth.height);
+                    let disparities = crate::reference::DISPARITIES as u8;
+                    if let Ok(png) = s40_reports::plots::depth_figure(&format!("{}: depth", self.name), (w, h), &r.depth.pixels, disparities, checks.as_deref()) {
+                        files.push(("depth-map.png".to_string(), png));
+                    }
+                }
                 r.depth.pixels.iter().map(|&p| p as u32).collect()
             }
         };

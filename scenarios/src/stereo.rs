@@ -520,6 +520,26 @@ pub fn accuracy(s: &StereoScenario, depth: &Gray) -> Option<(Rate, Option<Rate>)
     Some((all, masked))
 }
 
+/// Each pixel of `depth` against the scenario's truth (the rule of
+/// [`reference::bad_pixels`]); `None` without truth.
+pub fn pixel_checks(s: &StereoScenario, depth: &Gray) -> Option<Vec<s40_reports::plots::PixelCheck>> {
+    use s40_reports::plots::PixelCheck;
+    let (truth, scale) = s.truth.as_ref()?;
+    let scale = *scale as i32;
+    Some(
+        depth
+            .pixels
+            .iter()
+            .zip(&truth.pixels)
+            .map(|(&d, &t)| match t {
+                0 => PixelCheck::Unknown,
+                t if (d as i32 * scale - t as i32).abs() > scale => PixelCheck::Bad,
+                _ => PixelCheck::Good,
+            })
+            .collect(),
+    )
+}
+
 /// Interior pixels (18 ≤ x < W−18, 18 ≤ y < H−18) where the depth map differs
 /// from the scenario's reference map: (differing, compared).
 pub fn interior_vs_reference(s: &StereoScenario, depth: &Gray) -> Option<(usize, usize)> {
