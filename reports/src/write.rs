@@ -221,3 +221,49 @@ mod tests {
         ReportDir::claim(&dir).unwrap();
     }
 }
+
+/// A stream into a report file, plain or gzip-compressed (`trace.json.gz`,
+/// which Perfetto opens as it is).
+#[derive(Debug)]
+pub enum Stream {
+    /// Plain bytes.
+    Plain(io::BufWriter<File>),
+    /// Gzip.
+    Gzip(flate2::write::GzEncoder<io::BufWriter<File>>),
+}
+
+impl Stream {
+    /// A stream into `file`, compressed when `gzip`.
+    pub fn new(file: File, gzip: bool) -> Stream {
+        let w = io::BufWriter::new(file);
+        if gzip {
+            Stream::Gzip(flate2::write::GzEncoder::new(w, flate2::Compression::default()))
+        } else {
+            Stream::Plain(w)
+        }
+    }
+
+    /// Write what is left (the gzip trailer) and flush.
+    pub fn close(self) -> io::Result<()> {
+        match self {
+            Stream::Plain(mut w) => w.flush(),
+            Stream::Gzip(g) => g.finish()?.flush(),
+        }
+    }
+}
+
+impl Write for Stream {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match self {
+            Stream::Plain(w) => w.write(buf),
+            Stream::Gzip(g) => g.write(buf),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match self {
+            Stream::Plain(w) => w.flush(),
+            Stream::Gzip(g) => g.flush(),
+        }
+    }
+}

@@ -261,3 +261,21 @@ fn the_html_report_renders_in_a_headless_browser() {
     assert!(img.pixels().filter(|p| p[0] < 80 && p[1] < 80 && p[2] < 80).count() > 10_000);
     eprintln!("screenshot of report.html: {}", shot.display());
 }
+
+/// `--trace-gz` writes the same trace, compressed, as `trace.json.gz`.
+#[test]
+fn a_gzip_trace_holds_the_plain_trace() {
+    let d = crate::support::tree("gz");
+    for (out, extra) in [("plain", None), ("gz", Some("--trace-gz"))] {
+        let mut args = vec!["run", "scenarios/demo/run.json", "--report", out];
+        args.extend(extra);
+        let (code, _, err) = crate::support::s40(&args, &d);
+        assert_eq!(code, 0, "{err}");
+    }
+    let plain = std::fs::read(d.join("plain/trace.json")).unwrap();
+    let mut unzipped = vec![];
+    std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(std::fs::File::open(d.join("gz/trace.json.gz")).unwrap()), &mut unzipped).unwrap();
+    assert_eq!(unzipped, plain);
+    assert!(!d.join("gz/trace.json").exists());
+    assert!(std::fs::read_to_string(d.join("gz/report.html")).unwrap().contains("href=\"trace.json.gz\""));
+}

@@ -64,6 +64,9 @@ pub enum Command {
         /// Stop trace.json and trace.vcd once each reaches this many MB (the run goes on; the cut is reported).
         #[arg(long, value_name = "MB", default_value_t = 512)]
         trace_max: u64,
+        /// Write the trace gzip-compressed, as trace.json.gz (Perfetto opens it as it is).
+        #[arg(long)]
+        trace_gz: bool,
         /// The heatmap's look: dark (the default) or light (for print).
         #[arg(long, default_value = "dark")]
         theme: s40_reports::heatmap::Theme,

@@ -44,10 +44,10 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, theme, json, profile, step_limit } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit } => {
             let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
             let traced = trace_from.is_some() || trace_to.is_some();
-            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), theme };
+            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
@@ -88,12 +88,13 @@ struct RunOpts {
     report: Option<PathBuf>,
     trace: (u64, u64),
     trace_max_bytes: u64,
+    trace_gz: bool,
     theme: s40_reports::heatmap::Theme,
 }
 
 /// The trace writers of a report folder, streaming into temporary files
 /// that [`finish_report_obs`] renames (and that vanish if the run fails).
-type Trace = s40_reports::trace::ChromeTrace<std::io::BufWriter<std::fs::File>>;
+type Trace = s40_reports::trace::ChromeTrace<s40_reports::write::Stream>;
 type Vcd = s40_reports::vcd::Vcd<std::io::BufWriter<std::fs::File>>;
 
 fn core_names(grid: s40_engine::Grid, roles: &[s40_mapping::RoleInfo]) -> Vec<String> {
@@ -171,22 +172,26 @@ type ReportObs = (Trace, (Vcd, Utilisation));
 struct Streams {
     json: TempFile,
     vcd: TempFile,
+    /// The trace's file name: `trace.json`, or `trace.json.gz`.
+    trace_name: &'static str,
 }
 
 fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, tracks: s40_reports::trace::Tracks) -> Result<(ReportObs, Streams)> {
-    let json = dir.temp("trace.json").map_err(Failure::Output)?;
+    let trace_name = if o.trace_gz { "trace.json.gz" } else { "trace.json" };
+    let json = dir.temp(trace_name).map_err(Failure::Output)?;
     let vcd = dir.temp("trace.vcd").map_err(Failure::Output)?;
     let (a, b) = o.trace;
     let (from, to) = (Picos(a.saturating_mul(step_ps)), Picos(b.saturating_mul(step_ps)));
     let (names, grid) = (tracks.cores.clone(), tracks.grid);
-    let t = s40_reports::trace::ChromeTrace::new(std::io::BufWriter::new(json.handle().map_err(Failure::Output)?), from, to, tracks, o.trace_max_bytes);
+    let stream = s40_reports::write::Stream::new(json.handle().map_err(Failure::Output)?, o.trace_gz);
+    let t = s40_reports::trace::ChromeTrace::new(stream, from, to, tracks, o.trace_max_bytes);
     let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(Failure::Output)?), from, to, &names, grid, o.trace_max_bytes);
-    Ok(((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))), Streams { json, vcd }))
+    Ok(((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))), Streams { json, vcd, trace_name }))
 }
 
-fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: u64) -> Result<Utilisation> {
+fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: u64) -> Result<(Utilisation, &'static str)> {
     let (t, (v, u)) = obs;
-    for (name, cut) in [("trace.json", t.cut_at()), ("trace.vcd", v.cut_at())] {
+    for (name, cut) in [(streams.trace_name, t.cut_at()), ("trace.vcd", v.cut_at())] {
         if let Some(at) = cut {
             let _ = writeln!(
                 std::io::stderr(),
@@ -197,11 +202,11 @@ fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: 
         }
     }
     let named = |name: &str, e: std::io::Error| Failure::Output(std::io::Error::new(e.kind(), format!("{name}: {e}")));
-    t.finish().map_err(|e| named("trace.json", e))?;
+    t.finish().and_then(s40_reports::write::Stream::close).map_err(|e| named(streams.trace_name, e))?;
     v.finish().map_err(|e| named("trace.vcd", e))?;
     streams.json.commit().map_err(Failure::Output)?;
     streams.vcd.commit().map_err(Failure::Output)?;
-    Ok(u)
+    Ok((u, streams.trace_name))
 }
 
 /// Write summary.md/.json, the heatmap and the plots; the pictures, for the page.
@@ -340,7 +345,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let step = sim.profile().step_ps;
     let grid = sim.grid();
     tracing::info!(target: "s40::run", file = %i.name, profile = %sim.profile().name, "start");
-    let mut util = None;
+    let mut traced = None;
     let m = match &report_dir {
         Some(dir) => {
             let tracks = s40_reports::trace::Tracks {
@@ -355,7 +360,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             if o.trace.0 >= m.report.steps && m.stop.is_none() {
                 bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, m.report.steps);
             }
-            util = Some(finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?);
+            traced = Some(finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?);
             m
         }
         None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents),
@@ -365,7 +370,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     tracing::info!(target: "s40::run", steps = m.report.steps, fingerprint = %m.report.fingerprint, "end");
     let text = m.summary.text();
     if let Some(dir) = &report_dir {
-        write_outputs(dir, &exp, &m, util, o.theme)?;
+        write_outputs(dir, &exp, &m, traced, o.theme)?;
     }
     out(&if o.json { serde_json::to_string_pretty(&m.json)? + "\n" } else { text })?;
     match (m.stop, m.mismatch) {
@@ -384,7 +389,11 @@ pub(crate) fn write_run_report(path: &Path, exp: &Experiment, m: &Measured) -> R
 
 /// Everything a report folder gets from a measured run: the kind's own
 /// files, the summary, the figures, the pictures.
-fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<Utilisation>, theme: s40_reports::heatmap::Theme) -> Result<()> {
+fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option<(Utilisation, &str)>, theme: s40_reports::heatmap::Theme) -> Result<()> {
+    let (util, trace_name) = match traced {
+        Some((u, name)) => (Some(u), name),
+        None => (None, ""),
+    };
     for (name, bytes) in &m.files {
         write_file(dir, name, bytes)?;
     }
@@ -410,7 +419,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, util: Option<U
     }
     let mut files: Vec<(String, String)> = vec![];
     if traced {
-        files.push(("trace.json".into(), "Chrome trace: open it in ui.perfetto.dev or chrome://tracing".into()));
+        files.push((trace_name.into(), "Chrome trace: open it in ui.perfetto.dev or chrome://tracing".into()));
         files.push(("trace.vcd".into(), "value-change dump: open it in GTKWave".into()));
     }
     files.push(("summary.json".into(), "the run document (schema s40-run/1)".into()));
