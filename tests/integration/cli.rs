@@ -324,3 +324,16 @@ fn a_report_folder_another_run_holds_is_refused() {
     assert_eq!(status.code(), Some(130), "the first run was stopped, not disturbed");
     assert!(d.join("rep/trace.json").is_file() && !lock.exists());
 }
+
+/// `-vvv` logs every event by core, role and compass side, stamped in steps,
+/// with no Rust debug structs and no colour codes when stderr is a pipe.
+#[test]
+fn verbose_logs_speak_in_steps_roles_and_sides() {
+    let (code, _, err) = s40(&["run", "--demo", "-vvv"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("INFO s40::run: built-in scenarios/demo/run.json: 4 roles on profile s40c18"), "{err}");
+    assert!(err.lines().any(|l| l.starts_with("step ") && l.contains("device numbers -> 0 feed (")), "{err}");
+    assert!(err.contains("1 square (") && err.contains(" east)"), "compass sides named");
+    assert!(!err.contains("PortSet(") && !err.contains("Core(") && !err.contains('\u{1b}'), "no debug structs or colour codes");
+    assert!(err.lines().last().is_some_and(|l| l.contains("finished: 11,199 steps")), "{}", err.lines().last().unwrap_or(""));
+}

@@ -344,7 +344,22 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let report_dir = claim_report(o)?;
     let step = sim.profile().step_ps;
     let grid = sim.grid();
-    tracing::info!(target: "s40::run", file = %i.name, profile = %sim.profile().name, "start");
+    crate::logging::set_step(step);
+    tracing::info!(
+        target: "s40::run",
+        "{}: {} on profile {}, {}, {}",
+        i.name,
+        plural(chip.roles.len() - chip.relays.len(), "role"),
+        sim.profile().name,
+        plural(chip.relays.len(), "relay"),
+        plural(chip.builder.devices().len(), "device")
+    );
+    for r in &chip.roles {
+        tracing::debug!(target: "s40::run", "core {}: {} from {}, {} of 64 words", grid.label(r.core), r.role, r.program, r.words);
+    }
+    for l in &chip.links {
+        tracing::debug!(target: "s40::run", "link {} through cores {}", l.name, l.path.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" "));
+    }
     let mut traced = None;
     let m = match &report_dir {
         Some(dir) => {
@@ -363,11 +378,14 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             traced = Some(finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?);
             m
         }
-        None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents),
+        None if o.verbose >= 3 => {
+            let mut log = TraceEvents { cores: core_names(grid, &chip.roles), devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(), grid };
+            exp.run_on(sim, &mut log)
+        }
         None => exp.run_on(sim, &mut (Progress::new(step), NoObserver)),
     };
     set_time(m.report.end_ps);
-    tracing::info!(target: "s40::run", steps = m.report.steps, fingerprint = %m.report.fingerprint, "end");
+    tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint);
     let text = m.summary.text();
     if let Some(dir) = &report_dir {
         write_outputs(dir, &exp, &m, traced, o.theme)?;
