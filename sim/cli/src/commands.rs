@@ -360,16 +360,16 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     for l in &chip.links {
         tracing::debug!(target: "s40::run", "link {} through cores {}", l.name, l.path.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" "));
     }
+    let tracks = || s40_reports::trace::Tracks {
+        title: exp.scenario.title(),
+        cores: core_names(grid, &chip.roles),
+        devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(),
+        grid,
+    };
     let mut traced = None;
     let m = match &report_dir {
         Some(dir) => {
-            let tracks = s40_reports::trace::Tracks {
-                title: exp.scenario.title(),
-                cores: core_names(grid, &chip.roles),
-                devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(),
-                grid,
-            };
-            let (obs, streams) = start_report_obs(dir, o, step, tracks)?;
+            let (obs, streams) = start_report_obs(dir, o, step, tracks())?;
             let mut obs = (Progress::new(step), obs);
             let m = exp.run_on(sim, &mut obs);
             if o.trace.0 >= m.report.steps && m.stop.is_none() {
@@ -379,8 +379,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             m
         }
         None if o.verbose >= 3 => {
-            let mut log = TraceEvents { cores: core_names(grid, &chip.roles), devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(), grid };
-            exp.run_on(sim, &mut log)
+            exp.run_on(sim, &mut TraceEvents(tracks()))
         }
         None => exp.run_on(sim, &mut (Progress::new(step), NoObserver)),
     };

@@ -5,7 +5,8 @@
 //! compass side and peer. Colour codes only on a terminal.
 
 use s40_core::{PortRequest, ReadKind};
-use s40_engine::{Endpoint, Grid, Observer, SimEvent};
+use s40_engine::{Endpoint, Observer, SimEvent};
+use s40_reports::trace::Tracks;
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU64, Ordering};
 use tracing_subscriber::fmt::format::Writer;
@@ -61,25 +62,18 @@ pub fn set_time(ps: u64) {
 /// Logs every engine event at trace level (`-vvv`), naming cores by id and
 /// role, ports by name and compass side, and the word in hex.
 #[derive(Debug)]
-pub struct TraceEvents {
-    /// "17 pe1" per core.
-    pub cores: Vec<String>,
-    /// Device names, in the builder's order.
-    pub devices: Vec<String>,
-    /// The grid, for compass sides.
-    pub grid: Grid,
-}
+pub struct TraceEvents(pub Tracks);
 
 impl TraceEvents {
     fn end(&self, e: Endpoint) -> String {
         match e {
-            Endpoint::Core(c, p) => format!("{} ({} {})", self.cores.get(c.0 as usize).cloned().unwrap_or_default(), p.name(), self.grid.side_of(c, p)),
-            Endpoint::Device(d) => format!("device {}", self.devices.get(d).cloned().unwrap_or_default()),
+            Endpoint::Core(c, p) => format!("{} ({} {})", self.0.cores.get(c.0 as usize).cloned().unwrap_or_default(), p.name(), self.0.grid.side_of(c, p)),
+            Endpoint::Device(d) => format!("device {}", self.0.devices.get(d).cloned().unwrap_or_default()),
         }
     }
 
     fn request(&self, core: s40_engine::CoreId, r: PortRequest) -> String {
-        let ports = |ps: s40_isa::PortSet| ps.iter().map(|p| format!("{} {}", p.name(), self.grid.side_of(core, p))).collect::<Vec<_>>().join(" or ");
+        let ports = |ps: s40_isa::PortSet| ps.iter().map(|p| format!("{} {}", p.name(), self.0.grid.side_of(core, p))).collect::<Vec<_>>().join(" or ");
         match r {
             PortRequest::Read { ports: ps, kind: ReadKind::Fetch } => format!("waits for code on {}", ports(ps)),
             PortRequest::Read { ports: ps, .. } => format!("waits to read {}", ports(ps)),
@@ -95,7 +89,7 @@ impl Observer for TraceEvents {
         match *event {
             SimEvent::Suspend { time, core, request } => {
                 set_time(time.0);
-                let name = self.cores.get(core.0 as usize).cloned().unwrap_or_default();
+                let name = self.0.cores.get(core.0 as usize).cloned().unwrap_or_default();
                 tracing::trace!(target: "s40::engine", "{name} {}", self.request(core, request));
             }
             SimEvent::Transfer { done, from, to, value, .. } => {
