@@ -120,20 +120,42 @@ pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-/// A spinner with the simulated step, on stderr; indicatif draws nothing
-/// when stderr is not a terminal.
+/// Progress on stderr (indicatif draws nothing when stderr is not a
+/// terminal): a bar with percentage, rate and ETA when the run's length can
+/// be estimated (paced sources: the last word's time), else a spinner with
+/// the simulated step.
 #[derive(Debug)]
 struct Progress {
     bar: indicatif::ProgressBar,
     events: u64,
     step_ps: u64,
+    /// The estimated end, in steps.
+    estimate: Option<u64>,
 }
 
 impl Progress {
-    fn new(step_ps: u64) -> Progress {
-        let bar = indicatif::ProgressBar::new_spinner();
+    fn new(step_ps: u64, devices: &[s40_engine::DeviceSetup]) -> Progress {
+        let step_ps = step_ps.max(1);
+        let estimate = devices
+            .iter()
+            .filter_map(|d| match &d.kind {
+                DeviceKind::Source { words, interval, start } if interval.0 > 0 && !words.is_empty() => {
+                    Some(start.0.saturating_add(interval.0.saturating_mul(words.len() as u64 - 1)) / step_ps)
+                }
+                _ => None,
+            })
+            .max()
+            .filter(|&e| e > 0);
+        let bar = match estimate {
+            Some(e) => {
+                let style = indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% of about {human_len} steps ({elapsed} so far), ETA {eta}, {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+                indicatif::ProgressBar::new(e).with_style(style)
+            }
+            None => indicatif::ProgressBar::new_spinner(),
+        };
         bar.set_message("starting");
-        Progress { bar, events: 0, step_ps: step_ps.max(1) }
+        Progress { bar, events: 0, step_ps, estimate }
     }
 
     /// Show the step and event count (every 2^18 events).
@@ -143,8 +165,17 @@ impl Progress {
             s40_engine::SimEvent::Suspend { time, .. } => time,
             s40_engine::SimEvent::Transfer { start, .. } => start,
         };
-        self.bar.set_message(format!("step {}, {} events", s40_reports::group(t.0 / self.step_ps), s40_reports::group(self.events)));
-        self.bar.tick();
+        let step = t.0 / self.step_ps;
+        match self.estimate {
+            Some(e) => {
+                self.bar.set_position(step.min(e));
+                self.bar.set_message(format!("{} events", s40_reports::group(self.events)));
+            }
+            None => {
+                self.bar.set_message(format!("step {}, {} events", s40_reports::group(step), s40_reports::group(self.events)));
+                self.bar.tick();
+            }
+        }
     }
 }
 
@@ -370,7 +401,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let m = match &report_dir {
         Some(dir) => {
             let (obs, streams) = start_report_obs(dir, o, step, tracks())?;
-            let mut obs = (Progress::new(step), obs);
+            let mut obs = (Progress::new(step, chip.builder.devices()), obs);
             let m = exp.run_on(sim, &mut obs);
             if o.trace.0 >= m.report.steps && m.stop.is_none() {
                 bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, m.report.steps);
@@ -381,7 +412,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         None if o.verbose >= 3 => {
             exp.run_on(sim, &mut TraceEvents(tracks()))
         }
-        None => exp.run_on(sim, &mut (Progress::new(step), NoObserver)),
+        None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
     };
     set_time(m.report.end_ps);
     tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint);
