@@ -527,7 +527,23 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
             let relays = l.path.len().saturating_sub(2);
             // `>` only where the link says which way words go.
             let sep = if l.name.contains(" -> ") { " > " } else { " - " };
-            s.push_str(&format!("  {:<36} cores {}{}\n", l.name, cores.join(sep), if relays > 0 { format!(" ({relays} relays)") } else { String::new() }));
+            s.push_str(&format!("  {:<36} cores {}{}\n", l.name, cores.join(sep), if relays > 0 { format!(" ({})", plural(relays, "relay")) } else { String::new() }));
+        }
+        if chip.links.iter().any(|l| !l.name.contains(" -> ")) {
+            s.push_str("  (`--`: a plain link between neighbours says no direction; its ends are in name order)\n");
+        }
+    }
+    let devices = chip.builder.devices();
+    if !devices.is_empty() {
+        s.push_str("devices:\n");
+        for d in devices {
+            let what = match &d.kind {
+                DeviceKind::Source { words, interval, .. } if interval.0 > 0 => format!("source, {} words, one every {} ps", s40_reports::group(words.len() as u64), s40_reports::group(interval.0)),
+                DeviceKind::Source { words, .. } => format!("source, {} words, all at once", s40_reports::group(words.len() as u64)),
+                DeviceKind::Sink { interval, .. } if interval.0 > 0 => format!("sink, one word every {} ps", s40_reports::group(interval.0)),
+                DeviceKind::Sink { .. } => "sink".to_string(),
+            };
+            s.push_str(&format!("  {:<24} core {:<3} {:<6} {what}\n", d.name, d.core.0, d.side.name()));
         }
     }
     out(&s)
