@@ -164,9 +164,12 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
                 (x, y)
             })
             .collect();
-        let c = colour(i);
-        chart.draw_series(LineSeries::new(pts, c.stroke_width(2)))?;
-        legend.push((format!("{g} ({})", cores.len()), c));
+        let c = role_colour(g);
+        let mean = pts.iter().map(|p| p.1).sum::<f64>() / pts.len().max(1) as f64;
+        // Earlier lines wider, so two roles at the same level both show.
+        let width = (groups.len() - i).clamp(2, 6) as u32;
+        chart.draw_series(LineSeries::new(pts, c.stroke_width(width)))?;
+        legend.push((format!("{g} ({}): {mean:.1}%", cores.len()), c));
     }
     draw_legend(&side, legend)
 }
