@@ -172,7 +172,7 @@ fn regress_fails_on_a_changed_step_count_and_passes_after_bless() {
     let text = std::fs::read_to_string(&sq).unwrap().replace("drop drop a", "drop drop dup drop a");
     std::fs::write(&sq, text).unwrap();
     let (code, out, err) = s40(&["regress", "--root", &dir, "--only", "demo"]);
-    assert_eq!(code, 6, "a change has its own exit code: {out}{err}");
+    assert_eq!(code, 8, "a change has its own exit code: {out}{err}");
     assert!(out.contains("scenarios/demo/run.json") && out.contains("steps"), "{out}");
     assert!(out.contains("core-ops     core 1 +100\n"), "the square core, and only it, ran 100 more opcodes (one a number; `dup drop` took a slot a nop had): {out}");
     assert!(err.contains("expectation(s) changed"), "{err}");
@@ -336,4 +336,17 @@ fn verbose_logs_speak_in_steps_roles_and_sides() {
     assert!(err.contains("1 square (") && err.contains(" east)"), "compass sides named");
     assert!(!err.contains("PortSet(") && !err.contains("Core(") && !err.contains('\u{1b}'), "no debug structs or colour codes");
     assert!(err.lines().last().is_some_and(|l| l.contains("finished: 11,199 steps")), "{}", err.lines().last().unwrap_or(""));
+}
+
+/// `check` lists the devices and draws each plain link the way a short run
+/// saw its words go: the camera rings flow away from `lin`, `rin` feeds `pe0`.
+#[test]
+fn check_shows_devices_and_which_way_plain_links_go() {
+    let f = format!("{}/scenarios/stereo/sad-synthetic-wta.json", env!("CARGO_MANIFEST_DIR"));
+    let (code, out, err) = s40(&["check", &f]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("rin.pe -- pe0.rin") && out.contains("cores 24 > 16"), "{out}");
+    assert!(out.contains("lring6.out -- lin.tail") && out.contains("cores 9 > 8"), "{out}");
+    assert!(out.contains("pe15.succ -> dout.in") && out.contains("cores 21 > 13 > 5 (1 relay)"), "{out}");
+    assert!(out.contains("devices:\n") && out.contains("left-camera") && out.contains("110,592 words"), "{out}");
 }

@@ -18,8 +18,9 @@ Examples:
 Exit codes:
   0 success   1 internal or output failure   2 bad input
   3 deadlock  4 step limit reached           5 a core trapped
-  6 the output differs from the reference or the goldens
+  6 the output differs from the reference
   7 a sweep ran, but some of its runs failed (or no placement candidate ran ok)
+  8 s40 regress: a pinned expectation changed
   130 interrupted (Ctrl-C, SIGTERM; the summary is partial)";
 
 /// s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip.

@@ -23,9 +23,12 @@ pub enum Failure {
     /// Writing output (stdout or a report file) failed: exit code 1.
     #[error("cannot write output: {0}")]
     Output(std::io::Error),
-    /// The output differs from what it must be (the reference, a golden): exit code 6.
+    /// The output differs from the reference: exit code 6.
     #[error("{0}")]
     Mismatch(String),
+    /// `s40 regress`: a pinned expectation changed: exit code 8.
+    #[error("{0}")]
+    Changed(String),
     /// A sweep ran, but some of its runs failed (their rows say why): exit code 7.
     #[error("{0}")]
     RunsFailed(String),
@@ -504,8 +507,11 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     if s40_engine::json::object(&i.name, &i.text).is_ok_and(|o| o.contains_key("base")) {
         bail!("{}: a sweep file; `s40 sweep {}` runs it (`s40 check` takes its base and placements)", i.name, i.name);
     }
-    let exp = load(&i, data)?;
+    let mut exp = load(&i, data)?;
     exp.build()?;
+    // Plain links say no direction: a short run shows which way words go.
+    exp.set_step_limit(CHECK_STEPS);
+    let observed = exp.run().ok().map(|m| m.report);
     let chip = exp.scenario.chip();
     let profile = chip.builder.profile().clone();
     let mut s = format!(
@@ -523,14 +529,28 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     if !chip.links.is_empty() {
         s.push_str("links:\n");
         for l in &chip.links {
-            let cores: Vec<String> = l.path.iter().map(|c| c.0.to_string()).collect();
+            let mut cores: Vec<String> = l.path.iter().map(|c| c.0.to_string()).collect();
             let relays = l.path.len().saturating_sub(2);
-            // `>` only where the link says which way words go.
-            let sep = if l.name.contains(" -> ") { " > " } else { " - " };
-            s.push_str(&format!("  {:<36} cores {}{}\n", l.name, cores.join(sep), if relays > 0 { format!(" ({})", plural(relays, "relay")) } else { String::new() }));
+            let mut name = l.name.clone();
+            // `>` where the link says which way words go, or the short run saw them go.
+            let sep = match (l.name.contains(" -> "), observed.as_ref().and_then(|r| written(r, profile.grid, &l.path))) {
+                (true, _) => " > ",
+                (false, Some((true, false))) => " > ",
+                (false, Some((false, true))) => {
+                    cores.reverse();
+                    name = name.split(" -- ").collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join(" -- ");
+                    " > "
+                }
+                (false, Some((true, true))) => " <> ",
+                _ => " - ",
+            };
+            s.push_str(&format!("  {:<36} cores {}{}\n", name, cores.join(sep), if relays > 0 { format!(" ({})", plural(relays, "relay")) } else { String::new() }));
         }
         if chip.links.iter().any(|l| !l.name.contains(" -> ")) {
-            s.push_str("  (`--`: a plain link between neighbours says no direction; its ends are in name order)\n");
+            s.push_str(&format!(
+                "  (a plain `--` link says no direction: `>` shows the way words went in the first {} steps of a run, `-` that none moved)\n",
+                s40_reports::group(CHECK_STEPS)
+            ));
         }
     }
     let devices = chip.builder.devices();
@@ -547,6 +567,20 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
         }
     }
     out(&s)
+}
+
+/// Steps `s40 check` runs to see which way the plain links carry words.
+const CHECK_STEPS: u64 = 200_000;
+
+/// Whether the first and the last core of a link `path` wrote into it, in a run reported by `r`.
+fn written(r: &s40_engine::ChipReport, grid: s40_engine::Grid, path: &[s40_engine::CoreId]) -> Option<(bool, bool)> {
+    let wrote = |a: s40_engine::CoreId, b: s40_engine::CoreId| {
+        let side = s40_engine::Side::ALL.into_iter().find(|&s| grid.neighbour(a, s) == Some(b))?;
+        Some(r.cores[a.0 as usize].words_by_port.get(grid.port_of(a, side).name()).is_some_and(|w| w.words_out > 0))
+    };
+    let n = path.len();
+    (n >= 2).then_some(())?;
+    Some((wrote(path[0], path[1])?, wrote(path[n - 1], path[n - 2])?))
 }
 
 /// "1 relay", "2 relays".

@@ -45,9 +45,10 @@ pub const EXIT_DEADLOCK: u8 = 3;
 pub const EXIT_STEP_LIMIT: u8 = 4;
 /// Exit code: a core trapped (undefined I/O address, ROM write).
 pub const EXIT_TRAP: u8 = 5;
-/// Exit code: the output differs from the reference (a depth map) or from
-/// the goldens (`s40 regress`).
+/// Exit code: the output differs from the reference (a depth map).
 pub const EXIT_MISMATCH: u8 = 6;
+/// Exit code: `s40 regress` found a pinned expectation changed.
+pub const EXIT_CHANGED: u8 = 8;
 /// Exit code: a sweep finished, but some of its runs failed (their rows say why).
 pub const EXIT_RUNS_FAILED: u8 = 7;
 /// Exit code: interrupted by Ctrl-C, SIGTERM or SIGHUP (the summary printed
@@ -65,6 +66,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         None => match e.downcast_ref::<commands::Failure>() {
             Some(commands::Failure::Output(_)) => EXIT_FAILURE,
             Some(commands::Failure::Mismatch(_)) => EXIT_MISMATCH,
+            Some(commands::Failure::Changed(_)) => EXIT_CHANGED,
             Some(commands::Failure::RunsFailed(_)) => EXIT_RUNS_FAILED,
             Some(commands::Failure::Interrupted(_)) => EXIT_INTERRUPTED,
             None => EXIT_BAD_INPUT,

@@ -165,6 +165,6 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize) -> Res
             table.push('\n');
         }
         out(&table)?;
-        Err(Failure::Mismatch(format!("{} expectation(s) changed; `s40 regress --bless` records the new values if they are intended", changes.len())).into())
+        Err(Failure::Changed(format!("{} expectation(s) changed; `s40 regress --bless` records the new values if they are intended", changes.len())).into())
     }
 }
