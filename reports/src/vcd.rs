@@ -6,7 +6,9 @@
 //! stamped with the time the engine handles them, which only grows, as VCD
 //! requires; only changes inside the window `[from, to)` are written, and
 //! they are written as the run goes, until `max_bytes` are written
-//! ([`Vcd::cut_at`] says when that was). Timescale: 1 ps.
+//! ([`Vcd::cut_at`] says when that was). Every event before the window
+//! still updates each core's state, and the window opens with a dump of it,
+//! so a window that starts late shows the state at its start. Timescale: 1 ps.
 
 use s40_engine::{Endpoint, Grid, Observer, Picos, Side, SimEvent};
 use std::io::Write;
@@ -22,7 +24,9 @@ pub struct Vcd<W: Write> {
     to: Picos,
     last: Option<u64>,
     grid: Grid,
-    moved: Vec<bool>,
+    /// Per core: suspended, last word read, moved bit, side code.
+    state: Vec<(bool, u32, bool, u8)>,
+    opened: bool,
     written: u64,
     max_bytes: u64,
     cut: Option<Picos>,
@@ -65,16 +69,12 @@ impl<W: Write> Vcd<W> {
         }
         head.push_str("$end\n");
         let error = out.write_all(head.as_bytes()).err();
-        Vcd { out, from, to, last: None, grid, moved: vec![false; names.len()], written: head.len() as u64, max_bytes, cut: None, error }
+        Vcd { out, from, to, last: None, grid, state: vec![(false, 0, false, 0); names.len()], opened: false, written: head.len() as u64, max_bytes, cut: None, error }
     }
 
     /// When the dump stopped at its size limit, if it did.
     pub fn cut_at(&self) -> Option<Picos> {
         self.cut
-    }
-
-    fn inside(&self, t: Picos) -> bool {
-        self.from <= t && t < self.to
     }
 
     /// Write one change at `t`, which [`Vcd::on_event`] has checked is inside
@@ -89,21 +89,66 @@ impl<W: Write> Vcd<W> {
         }
     }
 
-    /// A word through `core`'s `port`: flip `moved`, set `side`.
-    fn moved(&mut self, t: Picos, e: Endpoint) {
-        let Endpoint::Core(c, port) = e else { return };
-        let i = c.0 as usize;
-        let Some(m) = self.moved.get_mut(i) else { return };
-        *m = !*m;
-        let bit = if *m { '1' } else { '0' };
-        let side = match self.grid.side_of(c, port) {
-            Side::North => 0,
-            Side::East => 1,
-            Side::South => 2,
-            Side::West => 3,
-        };
-        self.change(t, format!("{bit}{}", code(SIGNALS * i + 2)));
-        self.change(t, format!("b{side:b} {}", code(SIGNALS * i + 3)));
+    /// Apply `event` to the cores' state; the changes, as VCD lines.
+    fn apply(&mut self, event: &SimEvent) -> Vec<String> {
+        let mut out = vec![];
+        match *event {
+            SimEvent::Suspend { core, .. } => {
+                if let Some(st) = self.state.get_mut(core.0 as usize) {
+                    st.0 = true;
+                    out.push(format!("1{}", code(SIGNALS * core.0 as usize)));
+                }
+            }
+            SimEvent::Transfer { from, to, value, .. } => {
+                for (e, reads) in [(from, false), (to, true)] {
+                    let Endpoint::Core(c, port) = e else { continue };
+                    let i = c.0 as usize;
+                    let side = match self.grid.side_of(c, port) {
+                        Side::North => 0,
+                        Side::East => 1,
+                        Side::South => 2,
+                        Side::West => 3,
+                    };
+                    let Some(st) = self.state.get_mut(i) else { continue };
+                    st.0 = false;
+                    st.2 = !st.2;
+                    st.3 = side;
+                    out.push(format!("0{}", code(SIGNALS * i)));
+                    out.push(format!("{}{}", if st.2 { '1' } else { '0' }, code(SIGNALS * i + 2)));
+                    out.push(format!("b{side:b} {}", code(SIGNALS * i + 3)));
+                    if reads {
+                        st.1 = value.get();
+                        out.push(format!("b{:b} {}", value.get(), code(SIGNALS * i + 1)));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Open the window: every core's state as it is at its start.
+    fn open_window(&mut self) {
+        self.opened = true;
+        if self.from == Picos::ZERO {
+            return;
+        }
+        let lines: Vec<String> = self
+            .state
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &(susp, word, moved, side))| {
+                let k = SIGNALS * i;
+                [
+                    format!("{}{}", u8::from(susp), code(k)),
+                    format!("b{word:b} {}", code(k + 1)),
+                    format!("{}{}", u8::from(moved), code(k + 2)),
+                    format!("b{side:b} {}", code(k + 3)),
+                ]
+            })
+            .collect();
+        for l in lines {
+            self.change(self.from, l);
+        }
     }
 
     /// Flush and return the writer.
@@ -117,30 +162,26 @@ impl<W: Write> Vcd<W> {
 }
 
 impl<W: Write> Observer for Vcd<W> {
-    /// Events outside the window (or past the size limit) return before any
-    /// text is made: a frame has tens of millions of them.
+    /// Events after the window (or past the size limit) return at once, and
+    /// those before it only update the state: a frame has tens of millions.
     fn on_event(&mut self, event: &SimEvent) {
         let (SimEvent::Suspend { time, .. } | SimEvent::Transfer { start: time, .. }) = *event;
-        if !self.inside(time) || self.cut.is_some() {
+        if time >= self.to || self.cut.is_some() {
             return;
+        }
+        if time < self.from {
+            self.apply(event);
+            return;
+        }
+        if !self.opened {
+            self.open_window();
         }
         if self.written >= self.max_bytes {
             self.cut = Some(time);
             return;
         }
-        match *event {
-            SimEvent::Suspend { time, core, .. } => self.change(time, format!("1{}", code(SIGNALS * core.0 as usize))),
-            SimEvent::Transfer { start, from, to, value, .. } => {
-                for e in [from, to] {
-                    if let Endpoint::Core(c, _) = e {
-                        self.change(start, format!("0{}", code(SIGNALS * c.0 as usize)));
-                    }
-                    self.moved(start, e);
-                }
-                if let Endpoint::Core(c, _) = to {
-                    self.change(start, format!("b{:b} {}", value.get(), code(SIGNALS * c.0 as usize + 1)));
-                }
-            }
+        for line in self.apply(event) {
+            self.change(time, line);
         }
     }
 }

@@ -279,3 +279,40 @@ fn a_gzip_trace_holds_the_plain_trace() {
     assert!(!d.join("gz/trace.json").exists());
     assert!(std::fs::read_to_string(d.join("gz/report.html")).unwrap().contains("href=\"trace.json.gz\""));
 }
+
+/// Every signal's value in a VCD after the changes stamped at or before `t`.
+fn vcd_state(text: &str, t: u64) -> std::collections::BTreeMap<String, String> {
+    let mut state = std::collections::BTreeMap::new();
+    let mut now = 0;
+    for line in text.lines().skip_while(|l| !l.starts_with("$dumpvars")).skip(1) {
+        if let Some(stamp) = line.strip_prefix('#') {
+            now = stamp.parse().unwrap();
+            if now > t {
+                break;
+            }
+        } else if let Some((v, code)) = line.strip_prefix('b').and_then(|l| l.split_once(' ')) {
+            state.insert(code.to_string(), v.to_string());
+        } else if line.len() >= 2 && (line.starts_with('0') || line.starts_with('1')) {
+            state.insert(line[1..].to_string(), line[..1].to_string());
+        }
+    }
+    state
+}
+
+/// A VCD whose window starts late opens with every core's state at its start.
+#[test]
+fn a_late_vcd_window_starts_from_the_true_state() {
+    let mut sim = relay_placement().builder.build().unwrap();
+    let grid = sim.grid();
+    let names: Vec<String> = grid.ids().map(|i| i.to_string()).collect();
+    let from = Picos(3000 * 1600);
+    let full = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, grid, u64::MAX);
+    let late = s40_reports::vcd::Vcd::new(Vec::new(), from, Picos(u64::MAX), &names, grid, u64::MAX);
+    let mut obs = (full, late);
+    sim.run(&mut obs).unwrap();
+    let (full, late) = (String::from_utf8(obs.0.finish().unwrap()).unwrap(), String::from_utf8(obs.1.finish().unwrap()).unwrap());
+    let (a, b) = (vcd_state(&full, from.0), vcd_state(&late, from.0));
+    assert!(a.values().filter(|v| *v == "1").count() > 5, "some cores are suspended then");
+    assert_eq!(a, b);
+    assert!(!late.lines().any(|l| l.strip_prefix('#').is_some_and(|t| t.parse::<u64>().unwrap() < from.0)), "nothing before the window");
+}
