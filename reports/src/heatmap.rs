@@ -128,7 +128,7 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
     }
     let max = r.cores.iter().flat_map(|c| c.words_by_port.values().map(|w| w.words_out.max(w.words_in))).max().unwrap_or(0).max(1);
     let width = |words: u64| 1 + (words as f64 / max as f64 * 7.0).round() as u32;
-    area.draw(&Text::new("arrows: words written,", (MARGIN, 44), legend.clone()))?;
+    area.draw(&Text::new("arrows: words written", (MARGIN, 44), legend.clone()))?;
     arrow(area, (MARGIN + 160, 51), (MARGIN + 185, 51), width(max / 8), pal.arrow)?;
     // Spaces between thousands: at this size a comma reads as a decimal point.
     let spaced = |n: u64| group(n).replace(',', " ");
@@ -147,7 +147,11 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
         let text = ("sans-serif", 15).into_font().color(&theme.text_on(c.activity));
         let role = c.role.clone().map(|r| if is_relay { "relay".to_string() } else { r }).unwrap_or_else(|| "-".into());
         area.draw(&Text::new(format!("{} {role}", c.id), (cx - w + 6, cy - h + 6), text.clone()))?;
-        area.draw(&Text::new(format!("{:.1}%", c.activity * 100.0), (cx - w + 6, cy - h + 26), text))?;
+        let pct = match c.activity * 100.0 {
+            a if a > 0.0 && a < 0.05 => "<0.1%".to_string(),
+            a => format!("{a:.1}%"),
+        };
+        area.draw(&Text::new(pct, (cx - w + 6, cy - h + 26), text))?;
     }
     // Arrows: words each core wrote through each port, to the neighbour there,
     // and words to and from the devices at the edge.

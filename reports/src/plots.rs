@@ -99,16 +99,36 @@ impl Observer for Utilisation {
     }
 }
 
-/// A role group's colour, the same in every run and every chart: the
-/// stereo roles have their own, any other takes one from its name.
-pub fn role_colour(group: &str) -> RGBColor {
-    const KNOWN: [&str; 13] = ["pe", "lring", "rring", "lin", "rin", "min", "dout", "relay", "white", "obavoid", "minstripe", "ring", "feed"];
-    match KNOWN.iter().position(|k| *k == group) {
-        Some(i) if i < 10 => colour([3, 2, 6, 1, 5, 4, 0, 7, 9, 8][i]),
-        Some(i) => colour(i),
-        None => colour(group.bytes().fold(7usize, |h, b| h.wrapping_mul(31).wrapping_add(b as usize))),
-    }
+/// The colours of role groups (in name order, as charts list them): the
+/// stereo roles always have their own; any other takes one from its name,
+/// moved on to the next colour free among the groups of this run, so no two
+/// groups of a chart share one while the same roles keep theirs run to run.
+pub fn role_colours(groups: &[String]) -> Vec<RGBColor> {
+    const KNOWN: [&str; 10] = ["pe", "lring", "rring", "lin", "rin", "min", "dout", "relay", "white", "obavoid"];
+    const FIXED: [usize; 10] = [3, 2, 6, 1, 5, 4, 0, 7, 9, 8];
+    let known = |g: &str| KNOWN.iter().position(|k| *k == g).map(|i| FIXED[i]);
+    let mut used: Vec<usize> = groups.iter().filter_map(|g| known(g)).collect();
+    groups
+        .iter()
+        .map(|g| {
+            let i = known(g).unwrap_or_else(|| {
+                let mut i = g.bytes().fold(7usize, |h, b| h.wrapping_mul(31).wrapping_add(b as usize)) % PALETTE;
+                for _ in 0..PALETTE {
+                    if !used.contains(&i) {
+                        break;
+                    }
+                    i = (i + 1) % PALETTE;
+                }
+                used.push(i);
+                i
+            });
+            colour(i)
+        })
+        .collect()
 }
+
+/// Colours in the palette.
+const PALETTE: usize = 10;
 
 fn colour(i: usize) -> RGBColor {
     const P: [(u8, u8, u8); 10] = [(230, 80, 60), (70, 140, 230), (90, 190, 90), (240, 180, 40), (170, 90, 200), (60, 190, 190), (240, 120, 180), (140, 140, 140), (180, 120, 60), (120, 200, 240)];
@@ -138,14 +158,16 @@ fn centre_label<T: ToString>(v: &SegmentValue<usize>, label: impl Fn(usize) -> T
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> DrawResult<DB> {
+fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> DrawResult<DB> {
+    let step_ps = r.step_ps;
     crate::text::register_font();
     area.fill(&WHITE)?;
     let (w, used, act) = util;
     let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
-    for r in roles {
-        groups.entry(group_of(&r.role)).or_default().push(r.core as usize);
+    for x in roles {
+        groups.entry(group_of(&x.role)).or_default().push(x.core as usize);
     }
+    let colours = role_colours(&groups.keys().cloned().collect::<Vec<_>>());
     let x_max = (*used as u64 * w) as f64 / step_ps as f64 / 1e6;
     let caption = format!("{title}: activity over time");
     let (plot, side) = titled_with_legend(area, &caption)?;
@@ -164,11 +186,15 @@ fn draw_utilisation<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &s
                 (x, y)
             })
             .collect();
-        let c = role_colour(g);
-        let mean = pts.iter().map(|p| p.1).sum::<f64>() / pts.len().max(1) as f64;
-        // Earlier lines wider, so two roles at the same level both show.
-        let width = (groups.len() - i).clamp(2, 6) as u32;
-        chart.draw_series(LineSeries::new(pts, c.stroke_width(width)))?;
+        let c = colours[i];
+        // The legend gives the run's mean, as the tables do (not the mean of the bins).
+        let mean = cores.iter().map(|&k| r.cores[k].activity).sum::<f64>() / cores.len() as f64 * 100.0;
+        // Every other role dashed, so two roles at the same level both show.
+        if i % 2 == 0 {
+            chart.draw_series(LineSeries::new(pts, c.stroke_width(3)))?;
+        } else {
+            chart.draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(2)))?;
+        }
         legend.push((format!("{g} ({}): {mean:.1}%", cores.len()), c));
     }
     draw_legend(&side, legend)
@@ -217,6 +243,7 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
         *groups.entry(group_of(&x.role)).or_default() += mw(x.core as usize);
     }
     let names: Vec<String> = groups.keys().cloned().collect();
+    let colours = role_colours(&names);
     let gmax = groups.values().cloned().fold(0.0, f64::max).max(1e-9) * 1.15;
     let caption = format!("{title}: {:.2} mW in all ({:.1}% of max)", r.power_mw, r.power_pct_of_max);
     let mut chart = captioned(&top, &caption)?
@@ -232,7 +259,7 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     chart.draw_series(names.iter().enumerate().map(|(i, n)| {
         let v = groups[n];
         let (left, right) = slot(i, names.len());
-        let mut bar = Rectangle::new([(left, 0.0), (right, v)], role_colour(n).filled());
+        let mut bar = Rectangle::new([(left, 0.0), (right, v)], colours[i].filled());
         bar.set_margin(0, 0, 8, 8);
         bar
     }))?;
@@ -248,14 +275,14 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     chart.configure_mesh().x_desc("core").y_desc("mW by core").label_style(("sans-serif", 13)).draw()?;
     chart.draw_series((0..r.cores.len()).map(|c| {
         let g = roles.iter().find(|x| x.core as usize == c).map(|x| group_of(&x.role));
-        let colour = g.map(|g| role_colour(&g)).unwrap_or(RGBColor(200, 200, 200));
+        let colour = g.and_then(|g| names.iter().position(|n| *n == g)).map(|k| colours[k]).unwrap_or(RGBColor(200, 200, 200));
         Rectangle::new([(c as u32, 0.0), (c as u32 + 1, mw(c))], colour.filled())
     }))?;
     // Each programmed core's role, upright above its bar.
     let upright = ("sans-serif", 10).into_font().transform(FontTransform::Rotate270).color(&BLACK);
     chart.draw_series(roles.iter().map(|x| {
         let c = x.core as usize;
-        let name: String = x.role.chars().take(14).collect();
+        let name: String = x.role.chars().take(20).collect();
         Text::new(name, (c as u32, mw(c) + cmax * 0.01), upright.clone())
     }))?;
     Ok(())
@@ -321,7 +348,9 @@ fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
         bar.set_margin(3, 3, 0, 0);
         bar
     }))?;
-    legend.push(("idle (waiting for code)".to_string(), grey));
+    if rows.iter().any(|x| r.cores[x.core as usize].idle_ps > 0) {
+        legend.push(("idle (waiting for code)".to_string(), grey));
+    }
     // Beside each bar, the wait that dominates it and who is at the other end.
     let style = ("sans-serif", 11).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
     chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
@@ -357,19 +386,26 @@ macro_rules! render {
     }};
 }
 
-/// Activity over time by role group, from a finished [`Utilisation`].
-pub fn utilisation(title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
-    render!((1100u32, 550u32), |a: &DrawingArea<_, Shift>| draw_utilisation(a, title, step_ps, util, roles))
+/// Activity over time by role group, from a finished [`Utilisation`] of the run `r`.
+pub fn utilisation(title: &str, r: &ChipReport, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
+    render!((1100u32, 550u32), |a: &DrawingArea<_, Shift>| draw_utilisation(a, title, r, util, roles))
 }
 
 /// Activity of every programmed core over time, one row a core: where a
 /// mean over a role hides one stalled core, this shows it.
-pub fn activity_map(title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
+pub fn activity_map(title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole], theme: crate::heatmap::Theme) -> Result<(Vec<u8>, String), String> {
     let h = (110 + 18 * roles.len() as u32).max(300);
-    render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_activity_map(a, title, step_ps, util, roles))
+    render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_activity_map(a, title, step_ps, util, roles, theme))
 }
 
-fn draw_activity_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, step_ps: u64, util: &(u64, usize, Vec<Vec<f64>>), roles: &[CoreRole]) -> DrawResult<DB> {
+fn draw_activity_map<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    step_ps: u64,
+    util: &(u64, usize, Vec<Vec<f64>>),
+    roles: &[CoreRole],
+    theme: crate::heatmap::Theme,
+) -> DrawResult<DB> {
     crate::text::register_font();
     area.fill(&WHITE)?;
     let (w, used, act) = util;
@@ -399,7 +435,7 @@ fn draw_activity_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &
             let part = &bins[k * merge..((k + 1) * merge).min(*used)];
             let a = part.iter().sum::<f64>() / part.len().max(1) as f64;
             let (lo, hi) = slot(n - 1 - i, n);
-            Rectangle::new([(k as f64 * col_steps, lo), ((k + 1) as f64 * col_steps, hi)], crate::heatmap::colour(a).filled())
+            Rectangle::new([(k as f64 * col_steps, lo), ((k + 1) as f64 * col_steps, hi)], theme.colour(a).filled())
         })
     }))?;
     Ok(())
@@ -537,6 +573,13 @@ fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str
             let (y0, y1) = slot(3 - band, 4);
             Rectangle::new([(x0, y0), (x1, y1)], crate::heatmap::colour(v as f64 / max).filled())
         }))?;
+        // Each tile's count, dark on bright tiles and light on dark ones.
+        chart.draw_series(t.iter().enumerate().map(|(i, &v)| {
+            let (band, k) = (i / 12, i % 12);
+            let ink = if v as f64 / max > 0.6 { BLACK } else { WHITE };
+            let style = ("sans-serif", 13).into_font().color(&ink).pos(Pos::new(HPos::Center, VPos::Center));
+            Text::new(v.to_string(), (SegmentValue::CenterOf(k), SegmentValue::CenterOf(3 - band)), style)
+        }))?;
     }
     // The stripe histogram, like Figure 11, the winner in yellow.
     let max = totals.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
@@ -547,11 +590,21 @@ fn draw_obstacles<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str
         .build_cartesian_2d(slots(totals.len()), 0f64..max)?;
     chart
         .configure_mesh()
-        .x_desc("stripe")
+        .x_desc("stripe (the winner, the clearest, marked)")
         .y_desc("white pixels")
         .x_label_formatter(&|x| centre_label(x, |k| k + 1))
+        .y_label_formatter(&|v| crate::group(v.round() as u64))
         .label_style(("sans-serif", 13))
         .draw()?;
+    // The winner's slot outlined and named, even when its count is 0.
+    if winner < totals.len() {
+        let (left, right) = slot(winner, totals.len());
+        let mut frame = Rectangle::new([(left, 0.0), (right, max)], RGBColor(240, 190, 30).stroke_width(3));
+        frame.set_margin(0, 0, 3, 3);
+        chart.draw_series(std::iter::once(frame))?;
+        let style = ("sans-serif", 14).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
+        chart.draw_series(std::iter::once(Text::new("winner", (SegmentValue::CenterOf(winner), max * 0.97), style)))?;
+    }
     chart.draw_series(totals.iter().enumerate().map(|(k, &v)| {
         let c = if k == winner { RGBColor(240, 190, 30) } else { RGBColor(120, 120, 130) };
         let (left, right) = slot(k, totals.len());

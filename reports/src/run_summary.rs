@@ -103,12 +103,13 @@ pub struct TableRole {
 /// sources kept.
 pub fn core_table(r: &ChipReport, roles: &[TableRole], sinks: &[SinkLog], undelivered: &[(String, usize)]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "core  pos     role                 program                          words  opcodes      active   energy");
+    let width = roles.iter().map(|t| t.program.chars().count()).max().unwrap_or(0).max(7);
+    let _ = writeln!(s, "core  pos     role                 {:<width$} words  opcodes      active   energy", "program");
     for t in roles {
         let c = &r.cores[t.core as usize];
         let _ = writeln!(
             s,
-            "{:<5} {:<7} {:<20} {:<32} {:>5}  {:>11}  {:>6.2}%  {}",
+            "{:<5} {:<7} {:<20} {:<width$} {:>5}  {:>11}  {:>6.2}%  {}",
             t.core,
             format!("({},{})", c.x, c.y),
             t.role,

@@ -46,7 +46,7 @@ pub fn role_groups<'a>(r: &ChipReport, roles: impl Iterator<Item = (u16, &'a str
 pub fn markdown(title: &str, facts: &[(String, String)], figures: &[FigureRow], r: &ChipReport, roles: &[CoreRole]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {title}\n");
-    let _ = writeln!(s, "Profile `{}`, {} steps of {} ps, {:.3} mW average ({:.2}% of max), fingerprint `{}`.\n", r.profile, r.steps, r.step_ps, r.power_mw, r.power_pct_of_max, r.fingerprint);
+    let _ = writeln!(s, "Profile `{}`, {} steps of {} ps, {:.3} mW average ({:.2}% of max), fingerprint `{}`.\n", r.profile, crate::group(r.steps), r.step_ps, r.power_mw, r.power_pct_of_max, r.fingerprint);
     for (label, text) in facts {
         let _ = match label.is_empty() {
             true => writeln!(s, "  `{text}`"),

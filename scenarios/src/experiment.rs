@@ -326,6 +326,9 @@ pub fn document(d: DocParts<'_>) -> serde_json::Value {
                 o.insert("program_words".into(), role.map(|x| x.words).into());
                 o.insert("relay".into(), d.chip.relays.iter().any(|x| x.core == c.id).into());
                 o.insert("power_mw".into(), (c.energy_j / secs * 1e3).into());
+                let sides: serde_json::Map<String, serde_json::Value> =
+                    s40_isa::Port::ALL.iter().map(|&p| (p.name().to_string(), d.chip.builder.profile().grid.side_of(c.id, p).name().into())).collect();
+                o.insert("port_sides".into(), sides.into());
             }
             v
         })

@@ -153,7 +153,7 @@ fn plots_decode_and_vcd_parses() {
     assert!(used > 10 && w >= 1600);
     let mean: f64 = act[17].iter().sum::<f64>() / used as f64;
     assert!((mean - report.cores[17].activity).abs() < 0.02, "binned {mean} vs counted {}", report.cores[17].activity);
-    let (png, _) = s40_reports::plots::utilisation("t", 1600, &(w, used, act), &roles).unwrap();
+    let (png, _) = s40_reports::plots::utilisation("t", &report, &(w, used, act), &roles).unwrap();
     assert!(image::load_from_memory(&png).is_ok());
     let text = String::from_utf8(obs.0.finish().unwrap()).unwrap();
     assert!(text.starts_with("$timescale 1ps $end\n$scope module chip $end\n"));
@@ -315,4 +315,23 @@ fn a_late_vcd_window_starts_from_the_true_state() {
     assert!(a.values().filter(|v| *v == "1").count() > 5, "some cores are suspended then");
     assert_eq!(a, b);
     assert!(!late.lines().any(|l| l.strip_prefix('#').is_some_and(|t| t.parse::<u64>().unwrap() < from.0)), "nothing before the window");
+}
+
+/// A report folder written again holds one run: the files only the earlier
+/// run wrote (its depth map, its trace) go.
+#[test]
+fn a_report_folder_written_again_holds_only_the_new_run() {
+    let d = crate::support::tree("reuse");
+    let small = r#"{ "version": 1, "kind": "stereo", "name": "small", "placement": "placement-wta.json", "cost": "sad", "input": { "synthetic": { "width": 48, "height": 12 } } }"#;
+    std::fs::write(d.join("scenarios/stereo/small.json"), small).unwrap();
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "r"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(d.join("r/depth.png").is_file() && d.join("r/trace.json").is_file());
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/run.json", "--report", "r", "--trace-gz"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("report written to r"), "{err}");
+    for gone in ["depth.png", "depth.pgm", "depth-map.png", "trace.json"] {
+        assert!(!d.join("r").join(gone).exists(), "{gone} of the earlier run is still there");
+    }
+    assert!(d.join("r/trace.json.gz").is_file() && d.join("r/report.html").is_file());
 }

@@ -52,8 +52,9 @@ pub enum Command {
         /// Run a scenario on this placement instead of its own (one `s40 place` wrote, say).
         #[arg(long, value_name = "FILE", requires = "file")]
         placement: Option<PathBuf>,
-        /// Write the report here: summary.md/.json, heatmap.png/.svg, trace.json
-        /// (and for stereo the depth map, depth.pgm/.png, disparity x16).
+        /// Write the report here: report.html (everything on one page), summary.md/.json/.txt,
+        /// cores/links/roles.csv, heatmap, activity, utilisation, power and ports as PNG and SVG,
+        /// trace.json and trace.vcd, and for stereo the depth map (depth.pgm/.png, depth-map.png).
         #[arg(long, value_name = "DIR")]
         report: Option<PathBuf>,
         /// First step of the trace window (default 0; needs --report).

@@ -223,24 +223,25 @@ fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, tracks: s40_repo
     Ok(((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))), Streams { json, vcd, trace_name }))
 }
 
-fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: u64) -> Result<(Utilisation, &'static str)> {
+/// Close the trace streams and commit them; the utilisation bins, the
+/// trace's file name, and where each trace file stopped at its size limit.
+fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: u64) -> Result<(Utilisation, &'static str, Vec<(&'static str, u64)>)> {
     let (t, (v, u)) = obs;
-    for (name, cut) in [(streams.trace_name, t.cut_at()), ("trace.vcd", v.cut_at())] {
-        if let Some(at) = cut {
-            let _ = writeln!(
-                std::io::stderr(),
-                "note: {name} stops at step {}, where it reached --trace-max {} MB; narrow --trace-from/--trace-to or raise --trace-max",
-                at.0 / step_ps.max(1),
-                max_bytes >> 20
-            );
-        }
+    let cuts: Vec<(&'static str, u64)> =
+        [(streams.trace_name, t.cut_at()), ("trace.vcd", v.cut_at())].into_iter().filter_map(|(name, cut)| cut.map(|at| (name, at.0 / step_ps.max(1)))).collect();
+    for (name, at) in &cuts {
+        let _ = writeln!(
+            std::io::stderr(),
+            "note: {name} stops at step {at}, where it reached --trace-max {} MB; narrow --trace-from/--trace-to or raise --trace-max",
+            max_bytes >> 20
+        );
     }
     let named = |name: &str, e: std::io::Error| Failure::Output(std::io::Error::new(e.kind(), format!("{name}: {e}")));
     t.finish().and_then(s40_reports::write::Stream::close).map_err(|e| named(streams.trace_name, e))?;
     v.finish().map_err(|e| named("trace.vcd", e))?;
     streams.json.commit().map_err(Failure::Output)?;
     streams.vcd.commit().map_err(Failure::Output)?;
-    Ok((u, streams.trace_name))
+    Ok((u, streams.trace_name, cuts))
 }
 
 /// Write summary.md/.json, the heatmap and the plots; the pictures, for the page.
@@ -274,8 +275,8 @@ fn write_report(
     ];
     if let Some(u) = util {
         let u = u.finish(Picos(r.end_ps));
-        plots.push(("utilisation", s40_reports::plots::utilisation(title, r.step_ps, &u, &roles).map_err(plot)?));
-        plots.push(("activity", s40_reports::plots::activity_map(title, r.step_ps, &u, &roles).map_err(plot)?));
+        plots.push(("utilisation", s40_reports::plots::utilisation(title, r, &u, &roles).map_err(plot)?));
+        plots.push(("activity", s40_reports::plots::activity_map(title, r.step_ps, &u, &roles, theme).map_err(plot)?));
     }
     for (name, (png, svg)) in plots {
         write_file(dir, &format!("{name}.png"), &png)?;
@@ -405,11 +406,19 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         Some(dir) => {
             let (obs, streams) = start_report_obs(dir, o, step, tracks())?;
             let mut obs = (Progress::new(step, chip.builder.devices()), obs);
-            let m = exp.run_on(sim, &mut obs);
+            let mut m = exp.run_on(sim, &mut obs);
             if o.trace.0 >= m.report.steps && m.stop.is_none() {
                 bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, m.report.steps);
             }
-            traced = Some(finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?);
+            let (util, name, cuts) = finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?;
+            traced = Some((util, name));
+            m
+                .summary
+                .lines
+                .extend(cuts.iter().map(|(file, at)| ("trace".to_string(), format!("{file} stops at step {}, where it reached --trace-max {} MB", s40_reports::group(*at), o.trace_max_bytes >> 20))));
+            if !cuts.is_empty() {
+                m.json["trace_cut_at_step"] = cuts.iter().map(|(file, at)| (file.to_string(), serde_json::Value::from(*at))).collect::<serde_json::Map<_, _>>().into();
+            }
             m
         }
         None if o.verbose >= 3 => {
@@ -424,6 +433,9 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         write_outputs(dir, &exp, &m, traced, o.theme)?;
     }
     out(&if o.json { serde_json::to_string_pretty(&m.json)? + "\n" } else { text })?;
+    if let Some(dir) = &report_dir {
+        let _ = writeln!(std::io::stderr(), "report written to {} (open report.html)", dir.path().display());
+    }
     match (m.stop, m.mismatch) {
         (Some(e), _) => Err(e.into()),
         (None, Some(why)) => Err(Failure::Mismatch(why).into()),
@@ -478,8 +490,37 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option
     files.extend(tables.iter().map(|(n, _)| (n.clone(), "CSV".to_string())));
     files.extend(m.files.iter().map(|(n, _)| (n.clone(), "written by the scenario".to_string())));
     let page = s40_reports::html::page(&s40_reports::html::Page { title: &title, facts: &m.summary.lines, figures: &m.figures, pictures, tables, files });
-    write_file(dir, "report.html", page.as_bytes())
+    write_file(dir, "report.html", page.as_bytes())?;
+    // Files an earlier run left in this folder that this one does not write
+    // would mix two runs: they go.
+    let mut written: Vec<&str> = m.files.iter().map(|(n, _)| n.as_str()).collect();
+    if traced {
+        written.extend([trace_name, "trace.vcd", "utilisation.png", "utilisation.svg", "activity.png", "activity.svg"]);
+    }
+    for stale in OPTIONAL_FILES.iter().filter(|f| !written.contains(f)) {
+        let path = dir.path().join(stale);
+        if path.is_file() {
+            std::fs::remove_file(&path).map_err(|e| Failure::Output(std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))))?;
+        }
+    }
+    Ok(())
 }
+
+/// Report files only some runs write (traces, the kind's own pictures).
+const OPTIONAL_FILES: [&str; 12] = [
+    "trace.json",
+    "trace.json.gz",
+    "trace.vcd",
+    "utilisation.png",
+    "utilisation.svg",
+    "activity.png",
+    "activity.svg",
+    "depth.pgm",
+    "depth.png",
+    "depth-map.png",
+    "obstacles.png",
+    "obstacles.svg",
+];
 
 /// Write roles.csv, links.csv and cores.csv; their names and bytes, in that order.
 fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) -> Result<Vec<(String, Vec<u8>)>> {
@@ -522,6 +563,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
         profile.name
     );
     s.push_str(&grid_map(&profile, chip));
+    s.push_str("(`~N`: a relay on core N; `.`: a core without a program)\n");
     s.push_str("\nroles:\n");
     for r in &chip.roles {
         s.push_str(&format!("  {:<24} core {:<3} {} ({} words)\n", r.role, r.core.0, r.program, r.words));

@@ -92,8 +92,9 @@ impl Observer for TraceEvents {
                 let name = self.0.cores.get(core.0 as usize).cloned().unwrap_or_default();
                 tracing::trace!(target: "s40::engine", "{name} {}", self.request(core, request));
             }
-            SimEvent::Transfer { done, from, to, value, .. } => {
-                set_time(done.0);
+            SimEvent::Transfer { start, from, to, value, .. } => {
+                // Stamped when it starts, the order events are handled in.
+                set_time(start.0);
                 tracing::trace!(target: "s40::engine", "{} -> {}: {value}", self.end(from), self.end(to));
             }
         }
