@@ -54,7 +54,7 @@ pub fn cores(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
                 format!("{:.4}", c.activity * 100.0),
                 words_in.to_string(),
                 words_out.to_string(),
-                format!("{:e}", c.energy_j),
+                format!("{:.6e}", c.energy_j),
                 format!("{:.6}", c.energy_j / secs * 1e3),
             ]
         })

@@ -408,7 +408,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             let mut obs = (Progress::new(step, chip.builder.devices()), obs);
             let mut m = exp.run_on(sim, &mut obs);
             if o.trace.0 >= m.report.steps && m.stop.is_none() {
-                bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, m.report.steps);
+                bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, s40_reports::group(m.report.steps));
             }
             let (util, name, cuts) = finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?;
             traced = Some((util, name));
