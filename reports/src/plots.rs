@@ -704,21 +704,31 @@ pub fn pareto(title: &str, points: &[SweepPoint]) -> Result<(Vec<u8>, String), S
 fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, figure: &str, bars: &[(String, f64)]) -> DrawResult<DB> {
     crate::text::register_font();
     area.fill(&WHITE)?;
-    let max = bars.iter().map(|(_, v)| *v).fold(0.0, f64::max).max(1e-9) * 1.15;
+    let top = bars.iter().map(|(_, v)| *v).fold(0.0, f64::max).max(1e-9);
+    let low = bars.iter().map(|(_, v)| *v).fold(f64::MAX, f64::min).min(top);
+    // Bars that differ by a few per cent look equal from 0: then the axis
+    // starts near the lowest, and its label says so.
+    let (floor, desc) = if low > 0.0 && (top - low) / top < 0.05 {
+        let floor = low - (top - low).max(top * 0.002) * 2.0;
+        (floor, format!("{figure}, axis from {}", figure_value(floor)))
+    } else {
+        (0.0, figure.to_string())
+    };
+    let max = top + (top - floor) * 0.15;
     let mut chart = captioned(area, title)?
         .x_label_area_size(40)
         .y_label_area_size(90)
-        .build_cartesian_2d(slots(bars.len()), 0f64..max)?;
+        .build_cartesian_2d(slots(bars.len()), floor..max)?;
     chart
         .configure_mesh()
-        .y_desc(figure)
+        .y_desc(desc)
         .y_label_formatter(&|v| figure_value(*v))
         .x_label_formatter(&|x| centre_label(x, |i| bars.get(i).map(|b| b.0.clone()).unwrap_or_default()))
         .label_style(("sans-serif", 13))
         .draw()?;
     chart.draw_series(bars.iter().enumerate().map(|(i, (_, v))| {
         let (left, right) = slot(i, bars.len());
-        let mut bar = Rectangle::new([(left, 0.0), (right, *v)], colour(i).filled());
+        let mut bar = Rectangle::new([(left, floor), (right, *v)], colour(i).filled());
         bar.set_margin(0, 0, 10, 10);
         bar
     }))?;

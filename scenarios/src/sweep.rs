@@ -634,7 +634,8 @@ pub fn write_tables(title: &str, stem: &str, meta: &Meta, rows: &[Row]) -> Resul
             ("energy per run (mJ)", means(&|m| m.mj_per_frame)),
         ];
         let (figure, bars) = candidates.iter().max_by(|a, b| spread(&a.1).total_cmp(&spread(&b.1))).map(|(f, b)| (*f, b.clone())).unwrap_or_default();
-        let (png, svg) = s40_reports::plots::sweep_axis(&format!("{title}: {figure} by {axis} (mean over the other axes)"), figure, &bars)?;
+        let over = if meta.axes.len() > 1 { " (mean over the other axes)" } else { "" };
+        let (png, svg) = s40_reports::plots::sweep_axis(&format!("{title}: {figure} by {axis}{over}"), figure, &bars)?;
         let name = axis.replace(['.', '/'], "-");
         files.push((format!("axis-{name}.png"), png));
         files.push((format!("axis-{name}.svg"), svg.into_bytes()));
