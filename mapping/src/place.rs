@@ -46,6 +46,13 @@ pub struct SearchLink {
     pub directed: bool,
 }
 
+impl SearchLink {
+    /// Whether it joins roles `a` and `b`, either way round.
+    fn joins(&self, a: usize, b: usize) -> bool {
+        (self.a == a && self.b == b) || (self.a == b && self.b == a)
+    }
+}
+
 /// A placement as the search sees it: roles, pins, devices and links.
 #[derive(Clone, Debug)]
 pub struct Problem {
@@ -61,6 +68,8 @@ pub struct Problem {
     devices: Vec<usize>,
     /// The cores each role may take.
     allowed: Vec<Vec<CoreId>>,
+    /// The same, by role and core id, for a test in constant time.
+    may_take: Vec<Vec<bool>>,
     /// The links of each role.
     by_role: Vec<Vec<usize>>,
 }
@@ -235,7 +244,8 @@ impl Placement {
         if device_roles > edges {
             return Err(key_err(file, "devices".into(), format!("{device_roles} roles have devices, but the chip has {edges} edge cores for them")));
         }
-        Ok(Problem { grid, roles, pinned, links: search_links, devices, allowed, by_role })
+        let may_take = allowed.iter().map(|cores| (0..grid.len()).map(|c| cores.contains(&CoreId(c as u16))).collect()).collect();
+        Ok(Problem { grid, roles, pinned, links: search_links, devices, allowed, may_take, by_role })
     }
 
     /// This placement with every role of `p` on the core `cores` gives it.
@@ -260,12 +270,15 @@ struct State<'a> {
     pos: Vec<CoreId>,
     occupant: Vec<Option<usize>>,
     outward: Vec<usize>,
+    /// Each core's column and row.
+    xy: Vec<(u16, u16)>,
 }
 
 impl State<'_> {
     fn link_cost(&self, l: usize) -> f64 {
         let link = &self.p.links[l];
-        let extra = distance(self.p.grid, self.pos[link.a], self.pos[link.b]).saturating_sub(1) as f64;
+        let ((ax, ay), (bx, by)) = (self.xy[self.pos[link.a].0 as usize], self.xy[self.pos[link.b].0 as usize]);
+        let extra = (ax.abs_diff(bx) + ay.abs_diff(by)).saturating_sub(1) as f64;
         if link.directed {
             extra * (self.w.words[l] + self.w.relay)
         } else {
@@ -282,7 +295,8 @@ impl State<'_> {
         let mut c = self.role_cost(a) + self.p.by_role[a].iter().map(|&l| self.link_cost(l)).sum::<f64>();
         if let Some(b) = b {
             c += self.role_cost(b);
-            c += self.p.by_role[b].iter().filter(|&&l| !self.p.by_role[a].contains(&l)).map(|&l| self.link_cost(l)).sum::<f64>();
+            // Links of `b` that `a` shares are counted once: they join `a` and `b`.
+            c += self.p.by_role[b].iter().filter(|&&l| !self.p.links[l].joins(a, b)).map(|&l| self.link_cost(l)).sum::<f64>();
         }
         c
     }
@@ -311,7 +325,8 @@ impl State<'_> {
 fn start<'a>(p: &'a Problem, w: &'a Weights, rng: &mut XorShiftRng) -> Option<State<'a>> {
     let grid = p.grid;
     let outward = grid.ids().map(|c| Side::ALL.iter().filter(|&&s| grid.is_outward(c, s)).count()).collect();
-    let mut s = State { p, w, pos: vec![CoreId(0); p.roles.len()], occupant: vec![None; grid.len()], outward };
+    let xy = grid.ids().map(|c| grid.pos(c)).collect();
+    let mut s = State { p, w, pos: vec![CoreId(0); p.roles.len()], occupant: vec![None; grid.len()], outward, xy };
     for (r, c) in p.pinned.iter().enumerate() {
         if let Some(c) = *c {
             s.put(r, c);
@@ -356,7 +371,7 @@ fn anneal_once(p: &Problem, w: &Weights, seed: u64, moves: u64, stop: Option<&At
         }
         let other = s.occupant[to.0 as usize];
         if let Some(o) = other {
-            if p.pinned[o].is_some() || !p.allowed[o].contains(&from) {
+            if p.pinned[o].is_some() || !p.may_take[o][from.0 as usize] {
                 continue;
             }
         }
