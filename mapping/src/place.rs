@@ -320,13 +320,30 @@ impl State<'_> {
     }
 }
 
+/// The proxy cost of the placement `cores` (each role's core, as
+/// [`Problem::roles`]) under `w`.
+pub fn proxy(p: &Problem, w: &Weights, cores: &[CoreId]) -> f64 {
+    let mut s = State::empty(p, w);
+    for (r, &c) in cores.iter().enumerate() {
+        s.put(r, c);
+    }
+    s.total()
+}
+
+impl<'a> State<'a> {
+    /// No role placed yet.
+    fn empty(p: &'a Problem, w: &'a Weights) -> State<'a> {
+        let grid = p.grid;
+        let outward = grid.ids().map(|c| Side::ALL.iter().filter(|&&s| grid.is_outward(c, s)).count()).collect();
+        let xy = grid.ids().map(|c| grid.pos(c)).collect();
+        State { p, w, pos: vec![CoreId(0); p.roles.len()], occupant: vec![None; grid.len()], outward, xy }
+    }
+}
+
 /// A random start: pinned roles on their cores, then the free roles with the
 /// fewest cores to choose from first, each on a random free core it may take.
 fn start<'a>(p: &'a Problem, w: &'a Weights, rng: &mut XorShiftRng) -> Option<State<'a>> {
-    let grid = p.grid;
-    let outward = grid.ids().map(|c| Side::ALL.iter().filter(|&&s| grid.is_outward(c, s)).count()).collect();
-    let xy = grid.ids().map(|c| grid.pos(c)).collect();
-    let mut s = State { p, w, pos: vec![CoreId(0); p.roles.len()], occupant: vec![None; grid.len()], outward, xy };
+    let mut s = State::empty(p, w);
     for (r, c) in p.pinned.iter().enumerate() {
         if let Some(c) = *c {
             s.put(r, c);

@@ -295,10 +295,6 @@ pub(crate) fn key_err(file: &str, key: String, message: String) -> MapError {
     MapError::Key(s40_engine::json::KeyError::new(file, key, message))
 }
 
-fn side_towards(grid: Grid, from: CoreId, to: CoreId) -> Option<Side> {
-    Side::ALL.into_iter().find(|&s| grid.neighbour(from, s) == Some(to))
-}
-
 /// Shortest path from `a` to `b` whose inner cores are all free.
 fn route(grid: Grid, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId>> {
     let mut prev: HashMap<CoreId, CoreId> = HashMap::new();
@@ -456,7 +452,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         let (wc, rc) = if writer == a { (ca, cb) } else { (cb, ca) };
         let name = format!("{writer}.{} {} {reader}.{}", end_of(writer), if directed { "->" } else { "--" }, end_of(reader));
         let key = format!("roles.{writer}.ports.{}", end_of(writer));
-        let path = match side_towards(grid, wc, rc) {
+        let path = match grid.side_towards(wc, rc) {
             Some(_) => vec![wc, rc],
             None if !directed => {
                 return Err(key_err(
@@ -472,8 +468,8 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
             })?,
         };
         for (i, w) in path.windows(2).enumerate() {
-            let out = side_towards(grid, w[0], w[1]).unwrap_or(Side::North);
-            let back = side_towards(grid, w[1], w[0]).unwrap_or(Side::North);
+            let out = grid.side_towards(w[0], w[1]).unwrap_or(Side::North);
+            let back = grid.side_towards(w[1], w[0]).unwrap_or(Side::North);
             claim(&mut used, w[0], out, format!("`{name}`"), key.clone())?;
             claim(&mut used, w[1], back, format!("`{name}`"), key.clone())?;
             if i == 0 {
@@ -489,8 +485,8 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         }
         for (k, &core) in path.iter().enumerate().skip(1).take(path.len().saturating_sub(2)) {
             free[core.0 as usize] = false;
-            let input = side_towards(grid, core, path[k - 1]).unwrap_or(Side::North);
-            let output = side_towards(grid, core, path[k + 1]).unwrap_or(Side::North);
+            let input = grid.side_towards(core, path[k - 1]).unwrap_or(Side::North);
+            let output = grid.side_towards(core, path[k + 1]).unwrap_or(Side::North);
             relays.push(Relay { core, role: format!("relay:{writer}.{}#{k}", end_of(writer)), link: name.clone() });
             relay_ports.push((core, input, output));
         }

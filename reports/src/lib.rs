@@ -74,6 +74,16 @@ impl FigureRow {
     }
 }
 
+/// `x` to four significant digits, with at most `max_decimals` decimals:
+/// 2.5901 → "2.590", 0.00007197 → "0.00007197" (with 8 or more).
+pub fn four_digits(x: f64, max_decimals: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (3 - x.abs().log10().floor() as i32).clamp(0, max_decimals as i32) as usize;
+    format!("{x:.decimals$}")
+}
+
 /// Thousands separators: 24988679 → "24,988,679".
 pub fn group(n: u64) -> String {
     let s = n.to_string();

@@ -288,6 +288,20 @@ fn draw_power<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     Ok(())
 }
 
+/// The programmed cores as chart rows, by id, and how many rows (at least 1).
+fn core_rows(roles: &[CoreRole]) -> (Vec<&CoreRole>, usize) {
+    let mut rows: Vec<&CoreRole> = roles.iter().collect();
+    rows.sort_by_key(|x| x.core);
+    let n = rows.len().max(1);
+    (rows, n)
+}
+
+/// A row's label, "17 pe1", the first core at the top.
+fn core_row_label(rows: &[&CoreRole], y: &SegmentValue<usize>) -> String {
+    let n = rows.len().max(1);
+    centre_label(y, |i| rows.get(n - 1 - i).map(|x| format!("{} {}", x.core, x.role)).unwrap_or_default())
+}
+
 /// Who is on each side of a core: the role on the neighbouring core, or
 /// the devices at the edge.
 fn peer(r: &ChipReport, grid: Grid, roles: &[CoreRole], core: CoreId, side: Side) -> String {
@@ -309,9 +323,7 @@ fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
         let port = grid.port_of(core, side).name();
         r.cores[core.0 as usize].wait_by_port.get(port).map_or(0, |w| if read { w.read_ps } else { w.write_ps }) as f64 / end * 100.0
     };
-    let mut rows: Vec<&CoreRole> = roles.iter().collect();
-    rows.sort_by_key(|x| x.core);
-    let n = rows.len().max(1);
+    let (rows, n) = core_rows(roles);
     let caption = format!("{title}: where each core waits, by compass side and peer");
     let (plot, side) = titled_with_legend(area, &caption)?;
     let mut chart = ChartBuilder::on(&plot)
@@ -322,7 +334,7 @@ fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r:
     chart
         .configure_mesh()
         .x_desc("% of the run suspended")
-        .y_label_formatter(&|y| centre_label(y, |i| rows.get(n - 1 - i).map(|x| format!("{} {}", x.core, x.role)).unwrap_or_default()))
+        .y_label_formatter(&|y| core_row_label(&rows, y))
         .y_labels(n)
         .label_style(("sans-serif", 12))
         .draw()?;
@@ -409,9 +421,7 @@ fn draw_activity_map<DB: DrawingBackend>(
     crate::text::register_font();
     area.fill(&WHITE)?;
     let (w, used, act) = util;
-    let mut rows: Vec<&CoreRole> = roles.iter().collect();
-    rows.sort_by_key(|x| x.core);
-    let n = rows.len().max(1);
+    let (rows, n) = core_rows(roles);
     // At most 300 columns: neighbouring bins merged, so the SVG stays small.
     let merge = used.div_ceil(300).max(1);
     let cols = used.div_ceil(merge).max(1);
@@ -425,7 +435,7 @@ fn draw_activity_map<DB: DrawingBackend>(
         .configure_mesh()
         .disable_mesh()
         .x_desc("million steps (colour: share of each interval the core was active, as in the heatmap)")
-        .y_label_formatter(&|y| centre_label(y, |i| rows.get(n - 1 - i).map(|x| format!("{} {}", x.core, x.role)).unwrap_or_default()))
+        .y_label_formatter(&|y| core_row_label(&rows, y))
         .y_labels(n)
         .label_style(("sans-serif", 11))
         .draw()?;
@@ -741,11 +751,8 @@ fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, fig
 fn figure_value(v: f64) -> String {
     if v.abs() >= 1000.0 {
         crate::group(v.round() as u64)
-    } else if v == 0.0 {
-        "0".into()
     } else {
-        let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
-        format!("{v:.digits$}")
+        crate::four_digits(v, 6)
     }
 }
 

@@ -6,7 +6,7 @@
 
 use crate::run_summary::TableRole;
 use crate::summary::role_groups;
-use s40_engine::{ChipReport, CoreId, Grid, Side};
+use s40_engine::{ChipReport, CoreId, Grid};
 
 /// A link between roles, as the mapper routed it.
 #[derive(Clone, Debug)]
@@ -66,10 +66,6 @@ pub fn cores(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
     write(&head, rows)
 }
 
-fn side_between(grid: Grid, a: CoreId, b: CoreId) -> Option<Side> {
-    Side::ALL.into_iter().find(|&s| grid.neighbour(a, s) == Some(b))
-}
-
 /// `links.csv`: per link, its ends `a` and `b` (writer and reader when
 /// `directed`), the words it carried, the share of the run its first hop was
 /// busy moving them (`words` × the transfer cost / the run), and how long
@@ -77,7 +73,7 @@ fn side_between(grid: Grid, a: CoreId, b: CoreId) -> Option<Side> {
 pub fn links(r: &ChipReport, grid: Grid, transfer_ps: u64, links: &[LinkRow]) -> Result<Vec<u8>, String> {
     // The core at one end, the core next to it on the path, and its port's waits.
     let end = |core: CoreId, next: CoreId| -> (String, u64, u64, u64) {
-        let Some(side) = side_between(grid, core, next) else { return (String::new(), 0, 0, 0) };
+        let Some(side) = grid.side_towards(core, next) else { return (String::new(), 0, 0, 0) };
         let c = &r.cores[core.0 as usize];
         let p = grid.port_of(core, side).name();
         let words = c.words_by_port.get(p).map_or(0, |x| x.words_in + x.words_out);

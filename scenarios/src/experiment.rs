@@ -239,6 +239,18 @@ impl Experiment {
     }
 }
 
+/// Scenario `file` (text `text`) with its placement replaced by
+/// `placement`, named by its absolute path so it reads from anywhere.
+/// Refused for a file that is not a scenario.
+pub fn on_placement(file: &str, text: &str, placement: &Path) -> Result<String, ScenarioError> {
+    if file_kind(file, text)? != FileKind::Scenario {
+        return Err(ScenarioError::Key(s40_engine::json::KeyError::new(file, "placement", "a placement replaces a scenario's, but this is not a scenario")));
+    }
+    let mut v = serde_json::Value::Object(s40_engine::json::object(file, text)?);
+    v["placement"] = std::path::absolute(placement).unwrap_or_else(|_| placement.to_path_buf()).display().to_string().into();
+    Ok(v.to_string())
+}
+
 /// The cores of `chip` as the core table lists them.
 pub fn table_roles(chip: &LoadedRun) -> Vec<TableRole> {
     chip.roles

@@ -198,15 +198,9 @@ fn read(path: &Path) -> Result<String, ScenarioError> {
     s40_mapping::files::read_text(path).map_err(|e| key_err(path, "", format!("cannot read it: {e}")))
 }
 
-/// FNV-1a of the cores, 12 hex digits: a candidate's id.
+/// A candidate's id: the hash of its cores.
 fn id_of(cores: &[CoreId]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for c in cores {
-        for b in c.0.to_le_bytes() {
-            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    format!("{:012x}", h >> 16)
+    crate::sweep::hash_bytes(cores.iter().flat_map(|c| c.0.to_le_bytes()))
 }
 
 impl Search {
@@ -245,13 +239,10 @@ impl Search {
     pub fn experiment(&self, cores: &[CoreId]) -> Result<Experiment, ScenarioError> {
         let keys: Vec<(String, Value)> = self.problem.roles.iter().zip(cores).map(|(r, c)| (format!("roles.{r}.core"), Value::from(c.0))).collect();
         let name = self.base.display().to_string();
-        let mut text = self.base_text.clone();
-        if self.kind == FileKind::Scenario {
-            let mut v: Value = serde_json::from_str(&text).map_err(|e| key_err(&self.base, "", e.to_string()))?;
-            let abs = std::path::absolute(&self.placement_file).unwrap_or_else(|_| self.placement_file.clone());
-            v["placement"] = Value::from(abs.display().to_string());
-            text = v.to_string();
-        }
+        let text = match self.kind {
+            FileKind::Scenario => crate::experiment::on_placement(&name, &self.base_text, &self.placement_file)?,
+            _ => self.base_text.clone(),
+        };
         let folder = self.base.parent().map(Path::to_path_buf).unwrap_or_default();
         let files = Folder { base: folder.clone() };
         let inputs = Inputs { placement_keys: &keys, data: self.data.as_deref(), ..Inputs::new(&files, &folder) };
@@ -304,7 +295,7 @@ impl Search {
         let grid = p.grid;
         for link in &probe_exp.scenario.chip().links {
             let (Some(l), [a, b, ..]) = (p.link(&link.ends.0, &link.ends.1), link.path.as_slice()) else { continue };
-            let Some(side) = s40_engine::Side::ALL.into_iter().find(|&s| grid.neighbour(*a, s) == Some(*b)) else { continue };
+            let Some(side) = grid.side_towards(*a, *b) else { continue };
             let port = grid.port_of(*a, side).name();
             if let Some(w) = m.report.cores[a.0 as usize].words_by_port.get(port) {
                 words[l] = w.words_in + w.words_out;
@@ -325,7 +316,8 @@ impl Search {
         ));
 
         let t = std::time::Instant::now();
-        let weighted = search(p, &o.objective.weights(&words), &o.anneal, o.jobs, stop).ok_or_else(no_start)?;
+        let weights = o.objective.weights(&words);
+        let weighted = search(p, &weights, &o.anneal, o.jobs, stop).ok_or_else(no_start)?;
         if stopped() {
             return Ok(None);
         }
@@ -341,7 +333,6 @@ impl Search {
         ));
 
         let t = std::time::Instant::now();
-        let weights = o.objective.weights(&words);
         let mut runs: Vec<(String, Vec<CoreId>, f64)> = vec![];
         for (k, cores) in legal.into_iter().enumerate() {
             let proxy = weighted.iter().find(|f| f.cores == cores).map(|f| f.proxy).unwrap_or_default();
@@ -349,7 +340,7 @@ impl Search {
         }
         let legal_count = runs.len();
         if let Some(g) = self.given.as_ref().filter(|g| self.experiment(g).is_ok()) {
-            runs.push(("given".into(), g.clone(), proxy_of(p, &weights, g)));
+            runs.push(("given".into(), g.clone(), s40_mapping::place::proxy(p, &weights, g)));
         }
         let rows = self.run_all(&runs, o.jobs, interrupt);
         if stopped() {
@@ -426,7 +417,7 @@ impl Search {
     fn broken(&self, f: &Found) -> Vec<String> {
         let p = &self.problem;
         let grid = p.grid;
-        let near = |a: CoreId, b: CoreId| s40_engine::Side::ALL.iter().any(|&s| grid.neighbour(a, s) == Some(b));
+        let near = |a: CoreId, b: CoreId| grid.side_towards(a, b).is_some();
         let mut out: Vec<String> = p
             .links
             .iter()
@@ -460,19 +451,6 @@ impl Search {
 fn is_routing(e: &ScenarioError) -> bool {
     let text = e.to_string();
     ["no free path", "carries both", "are not neighbours", "no free outward port", "an inner core", "faces another core"].iter().any(|w| text.contains(w))
-}
-
-fn proxy_of(p: &Problem, w: &Weights, cores: &[CoreId]) -> f64 {
-    let grid = p.grid;
-    p.links
-        .iter()
-        .enumerate()
-        .map(|(l, link)| {
-            let ((ax, ay), (bx, by)) = (grid.pos(cores[link.a]), grid.pos(cores[link.b]));
-            let extra = (ax.abs_diff(bx) + ay.abs_diff(by)).saturating_sub(1) as f64;
-            if link.directed { extra * (w.words[l] + w.relay) } else { extra * s40_mapping::place::PENALTY }
-        })
-        .sum()
 }
 
 impl Search {

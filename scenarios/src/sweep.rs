@@ -120,10 +120,15 @@ pub struct Sweep {
     base_kind: Result<FileKind, String>,
 }
 
-/// FNV-1a, 64 bits, as 12 hex digits: short ids that stay put.
-fn hash(text: &str) -> String {
+/// FNV-1a of `text`, 64 bits, as 12 hex digits: short ids that stay put.
+pub fn hash(text: &str) -> String {
+    hash_bytes(text.bytes())
+}
+
+/// [`hash`] of any bytes.
+pub fn hash_bytes(bytes: impl IntoIterator<Item = u8>) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
+    for b in bytes {
         h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
     }
     format!("{:012x}", h >> 16)
@@ -455,10 +460,7 @@ pub fn label(settings: &BTreeMap<String, Value>) -> String {
 fn rounded(c: &str) -> String {
     match c.parse::<f64>() {
         Ok(0.0) => "0".into(),
-        Ok(x) if c.contains('.') && x.is_finite() => {
-            let digits = (3 - x.abs().max(1e-9).log10().floor() as i32).clamp(0, 6) as usize;
-            format!("{x:.digits$}")
-        }
+        Ok(x) if c.contains('.') && x.is_finite() => s40_reports::four_digits(x, 6),
         _ => c.to_string(),
     }
 }

@@ -347,9 +347,7 @@ fn with_placement(mut i: Input, placement: &Path) -> Result<Input> {
     if !placement.is_file() {
         bail!("--placement {}: no such file", placement.display());
     }
-    let mut v: serde_json::Value = serde_json::from_str(&i.text).with_context(|| i.name.clone())?;
-    v["placement"] = std::path::absolute(placement).unwrap_or_else(|_| placement.to_path_buf()).display().to_string().into();
-    i.text = v.to_string();
+    i.text = s40_scenarios::experiment::on_placement(&i.name, &i.text, placement)?;
     Ok(i)
 }
 
@@ -617,7 +615,7 @@ const CHECK_STEPS: u64 = 200_000;
 /// Whether the first and the last core of a link `path` wrote into it, in a run reported by `r`.
 fn written(r: &s40_engine::ChipReport, grid: s40_engine::Grid, path: &[s40_engine::CoreId]) -> Option<(bool, bool)> {
     let wrote = |a: s40_engine::CoreId, b: s40_engine::CoreId| {
-        let side = s40_engine::Side::ALL.into_iter().find(|&s| grid.neighbour(a, s) == Some(b))?;
+        let side = grid.side_towards(a, b)?;
         Some(r.cores[a.0 as usize].words_by_port.get(grid.port_of(a, side).name()).is_some_and(|w| w.words_out > 0))
     };
     let n = path.len();

@@ -89,21 +89,7 @@ pub fn place(o: &PlaceArgs) -> Result<()> {
 
 /// A hash of the options that decide the result: the candidates table's id.
 fn search_hash(o: &PlaceArgs) -> String {
-    let text = format!("{:?}|{:?}|{:?}|{}|{}|{}|{}|{}|{}", o.base, o.placement, o.free, o.objective, o.seed, o.candidates, o.restarts, o.moves, o.probe_steps);
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{:012x}", h >> 16)
-}
-
-/// `x` to four significant digits, however small.
-fn four_digits(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let decimals = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
-    format!("{x:.decimals$}")
+    s40_scenarios::sweep::hash(&format!("{:?}|{:?}|{:?}|{}|{}|{}|{}|{}|{}", o.base, o.placement, o.free, o.objective, o.seed, o.candidates, o.restarts, o.moves, o.probe_steps))
 }
 
 fn cell(c: &Candidate) -> [String; 9] {
@@ -116,7 +102,7 @@ fn cell(c: &Candidate) -> [String; 9] {
         c.row.extra.get("proxy").and_then(|v| v.as_f64()).map(|v| format!("{v:.2}")).unwrap_or_default(),
         m.map(|m| m.relays.to_string()).unwrap_or_default(),
         m.map(|m| s40_reports::group(m.steps)).unwrap_or_default(),
-        m.map(|m| four_digits(m.mj_per_frame)).unwrap_or_default(),
+        m.map(|m| s40_reports::four_digits(m.mj_per_frame, 12)).unwrap_or_default(),
         num("bit_exact"),
         format!("{:.2}", c.row.wall_s),
     ]

@@ -111,6 +111,12 @@ impl Grid {
         }
     }
 
+    /// The side of `from` that faces its neighbour `to`; `None` when they
+    /// are not neighbours.
+    pub fn side_towards(&self, from: CoreId, to: CoreId) -> Option<Side> {
+        Side::ALL.into_iter().find(|&s| self.neighbour(from, s) == Some(to))
+    }
+
     /// True when `side` of `id` faces off the chip.
     pub fn is_outward(&self, id: CoreId, side: Side) -> bool {
         self.neighbour(id, side).is_none()
