@@ -1,10 +1,11 @@
 //! What the s40 fuzz targets share: the repository's programs and placements
 //! as an in-memory [`ProgramSource`], small chip profiles, the decoding of
 //! fuzz bytes into RAM words, and the run check every engine target makes
-//! (the run ends one of the documented ways, and a second run of the same
-//! chip gives the same result).
+//! (the run ends one of the documented ways, the direct engine ends it as
+//! the reference engine does, and a second run of the same chip gives the
+//! same result).
 
-use s40_engine::{ChipBuilder, ChipProfile, NoObserver, SimError};
+use s40_engine::{ChipBuilder, ChipProfile, Engine, NoObserver, SimError};
 use s40_isa::Word;
 use s40_mapping::ProgramSource;
 use std::collections::BTreeMap;
@@ -42,14 +43,8 @@ pub const ONE_CORE_PROFILE: &str = r#"{
   "suspended-nw": 1000.0 }"#;
 
 /// A 2x2 profile, every core on the edge and I/O-capable, DB001-like class
-/// costs so that cores drift apart in time.
-pub const QUAD_PROFILE: &str = r#"{
-  "version": 1, "name": "quad", "grid": { "columns": 2, "rows": 2 },
-  "io-cores": [0, 1, 2, 3], "step-ps": 1600, "max-power-mw": 18.0,
-  "classes": {
-    "alu": { "ps": 1500, "fj": 7000 }, "memory": { "ps": 5100, "fj": 20000 },
-    "control": { "ps": 5100, "fj": 20000 }, "unext": { "ps": 2400, "fj": 9000 } },
-  "suspended-nw": 100.0 }"#;
+/// costs so that cores drift apart in time (shared with the engine tests).
+pub const QUAD_PROFILE: &str = include_str!("../../tests/data/quad.json");
 
 /// The repository's programs, stereo and demo placements and small profiles,
 /// read by name; any other path is "not found".
@@ -102,7 +97,9 @@ pub struct Outcome {
     pub report: String,
 }
 
-/// Build and run the chip of `builder` once; `None` when the build is refused.
+/// Build and run the chip of `builder` once on each engine; `None` when the
+/// build is refused. Panics if the engines disagree on the result, the
+/// fingerprint or the report.
 /// Panics if the run ends any way but finished, deadlock, step limit or trap,
 /// or if a finished run's per-core times do not add up to the run's end.
 pub fn run_once(builder: ChipBuilder) -> Option<Outcome> {
@@ -113,8 +110,17 @@ pub fn run_once(builder: ChipBuilder) -> Option<Outcome> {
             return None;
         }
     };
+    let mut reference = sim.clone();
+    reference.set_engine(Engine::Reference);
     let result = sim.run(&mut NoObserver);
-    let report = sim.report();
+    let want = reference.run(&mut NoObserver);
+    let mut report = sim.report();
+    let mut want_report = reference.report();
+    assert_eq!(result, want, "the direct engine ({}) ended otherwise than the reference", report.engine);
+    assert_eq!(sim.fingerprint(), reference.fingerprint(), "the engines' fingerprints differ");
+    report.engine.clear();
+    want_report.engine.clear();
+    assert_eq!(report, want_report, "the engines' reports differ");
     match &result {
         Ok(finished) => {
             for c in &report.cores {

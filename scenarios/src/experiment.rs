@@ -222,6 +222,12 @@ impl Experiment {
         chip.builder = chip.builder.clone().step_limit(steps);
     }
 
+    /// Run on `engine`.
+    pub fn set_engine(&mut self, engine: s40_engine::Engine) {
+        let chip = self.scenario.chip_mut();
+        chip.builder = chip.builder.clone().engine(engine);
+    }
+
     /// Build the chip; a refusal names the file. Nothing has run.
     pub fn build(&self) -> Result<Simulation, ScenarioError> {
         Ok(self.scenario.chip().build()?)

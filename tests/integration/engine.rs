@@ -217,8 +217,15 @@ const SPIN: &str = r#"{ "version": 1, "step-limit": 10000000000, "cores": [ { "c
 /// interrupt flag stops it within milliseconds, and the run can go on after.
 #[test]
 fn an_interrupt_stops_a_core_that_never_touches_a_port() {
+    for engine in [s40_engine::Engine::Direct, s40_engine::Engine::Reference] {
+        interrupt_stops_a_computing_core(engine);
+    }
+}
+
+fn interrupt_stops_a_computing_core(engine: s40_engine::Engine) {
     use std::sync::atomic::{AtomicBool, Ordering};
     let mut sim = build(SPIN, &[("s.fs", ": main begin again")]);
+    sim.set_engine(engine);
     let flag = std::sync::Arc::new(AtomicBool::new(false));
     sim.set_interrupt(flag.clone());
     let setter = std::thread::spawn(move || {
@@ -246,13 +253,17 @@ fn an_interrupt_stops_a_core_that_never_touches_a_port() {
 fn an_unset_interrupt_flag_changes_nothing() {
     let prog = [("s.fs", ": main 0 begin 1 + dup -if drop ; then again")];
     let limited = SPIN.replace("10000000000", "5000000");
-    let mut plain = build(&limited, &prog);
-    let a = plain.run(&mut s40_engine::NoObserver);
-    let mut flagged = build(&limited, &prog);
-    flagged.set_interrupt(std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)));
-    let b = flagged.run(&mut s40_engine::NoObserver);
-    assert_eq!(a, b);
-    assert_eq!(plain.report(), flagged.report());
+    for engine in [s40_engine::Engine::Direct, s40_engine::Engine::Reference] {
+        let mut plain = build(&limited, &prog);
+        plain.set_engine(engine);
+        let a = plain.run(&mut s40_engine::NoObserver);
+        let mut flagged = build(&limited, &prog);
+        flagged.set_engine(engine);
+        flagged.set_interrupt(std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)));
+        let b = flagged.run(&mut s40_engine::NoObserver);
+        assert_eq!(a, b);
+        assert_eq!(plain.report(), flagged.report());
+    }
 }
 
 /// A rate so slow its interval passes the clock gives one word, then none:
@@ -307,4 +318,45 @@ fn a_profile_with_another_grid_is_refused() {
     p.grid = s40_engine::Grid { columns: 10, rows: 4 };
     let e = s40_engine::ChipBuilder::new(s40_engine::ChipProfile::default_profile()).with_profile(p).unwrap_err().to_string();
     assert!(e.contains("has a 10x4 grid, but the programs were placed and routed on 8x5"), "{e}");
+}
+
+/// A trap is the same error, at the same site and time, on both engines
+/// (the direct one hands the run over to report the first in time order).
+#[test]
+fn a_trap_is_the_same_on_both_engines() {
+    let run_json = two_cores("s40c18", "a.fs", "b.fs").replace("\"io\": \"east\", ", "");
+    let mut sim = build(&run_json, &[("a.fs", ": main 3 out b! !b 0x100 a! @"), ("b.fs", ": main in b! @b 0x80 a! !")]);
+    let (r, _) = run(&mut sim);
+    let Err(SimError::Trap { trap, .. }) = &r else { panic!("expected a trap, got {r:?}") };
+    assert_eq!(trap.to_string(), "access to undefined I/O address 0x100", "both resume at the transfer's end, the writer first");
+    assert!(sim.report().engine.contains("trapped"), "{}", sim.report().engine);
+}
+
+/// The stereo frame and the demo run on the direct engine to the end: no
+/// access of theirs needs global time order.
+#[test]
+fn the_shipped_pipelines_never_hand_over() {
+    let mut sim = crate::demo::demo();
+    sim.run(&mut s40_engine::NoObserver).unwrap();
+    assert_eq!(sim.engine_ran(), Some(&s40_engine::Ran::Direct));
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stereo");
+    let name = "sad-synthetic-wta.json";
+    let text = std::fs::read_to_string(root.join(name)).unwrap();
+    let files = s40_mapping::Folder { base: root.clone() };
+    let exp = s40_scenarios::Experiment::load(name, &text, s40_scenarios::Inputs::new(&files, &root), &s40_scenarios::Kinds::builtin()).unwrap();
+    let m = exp.run().unwrap();
+    assert!(m.stop.is_none() && m.mismatch.is_none());
+    assert_eq!(m.report.engine, "direct");
+}
+
+/// An observer that needs events in time order gets them from the reference
+/// engine, and the report says so.
+#[test]
+fn an_ordered_observer_runs_on_the_reference_engine() {
+    let mut sim = crate::demo::demo();
+    let (r, ev) = crate::support::run(&mut crate::demo::demo());
+    let mut log = crate::support::Events::default();
+    assert_eq!(sim.run(&mut log), r);
+    assert_eq!(log.0, ev.0);
+    assert_eq!(sim.report().engine, "reference (the direct engine handed over: an observer takes events in time order only)");
 }

@@ -4,6 +4,7 @@ mod bad_input;
 mod cli;
 mod demo;
 mod engine;
+mod engines;
 mod jitter;
 mod place;
 mod placement;

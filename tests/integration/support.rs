@@ -1,6 +1,6 @@
 //! Helpers: run files with programs held in memory, the binary, a scratch copy of the repository's scenarios.
 
-use s40_engine::{Endpoint, Finished, Observer, Picos, SimError, SimEvent, Simulation};
+use s40_engine::{ChipReport, Endpoint, Engine, Finished, NoObserver, Observer, Picos, SimError, SimEvent, Simulation};
 use s40_mapping::{load_run, ProgramSource};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -57,10 +57,33 @@ impl Events {
 }
 
 /// Run with an event log.
+///
+/// Runs on both engines: `sim` on the direct one, a copy on the reference
+/// one with the event log (in time order). Both must end the same way with
+/// the same report, fingerprint and sink logs (see [`same_on_both`]).
 pub fn run(sim: &mut Simulation) -> (Result<Finished, SimError>, Events) {
+    let mut reference = sim.clone();
+    reference.set_engine(Engine::Reference);
     let mut ev = Events::default();
-    let r = sim.run(&mut ev);
-    (r, ev)
+    let want = reference.run(&mut ev);
+    let got = sim.run(&mut NoObserver);
+    same_on_both(&want, &reference, &got, sim);
+    (got, ev)
+}
+
+/// A report with the engine's name blanked, to compare runs on two engines.
+pub fn engine_blind(mut r: ChipReport) -> ChipReport {
+    r.engine.clear();
+    r
+}
+
+/// The reference engine's run (`want`, `reference`) and the direct one's
+/// (`got`, `direct`) ended the same way and measured the same.
+pub fn same_on_both(want: &Result<Finished, SimError>, reference: &Simulation, got: &Result<Finished, SimError>, direct: &Simulation) {
+    assert_eq!(got, want, "the direct engine ended otherwise than the reference ({})", direct.report().engine);
+    assert_eq!(direct.fingerprint(), reference.fingerprint(), "fingerprints differ");
+    assert_eq!(direct.sinks(), reference.sinks());
+    assert_eq!(engine_blind(direct.report()), engine_blind(reference.report()));
 }
 
 /// Run the `s40` binary in `cwd`: exit code, stdout, stderr.

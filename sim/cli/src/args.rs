@@ -23,6 +23,24 @@ Exit codes:
   8 s40 regress: a pinned expectation changed
   130 interrupted (Ctrl-C, SIGTERM; the summary is partial)";
 
+/// Which engine runs the chip (see the s40-engine crate docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum EngineArg {
+    /// Rendezvous from the two local clocks, no global queue.
+    Direct,
+    /// Every arrival through one time-ordered queue.
+    Reference,
+}
+
+impl From<EngineArg> for s40_engine::Engine {
+    fn from(e: EngineArg) -> s40_engine::Engine {
+        match e {
+            EngineArg::Direct => s40_engine::Engine::Direct,
+            EngineArg::Reference => s40_engine::Engine::Reference,
+        }
+    }
+}
+
 /// s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip.
 #[derive(Debug, Parser)]
 #[command(name = "s40", version, about = "s40: a discrete-event simulator of a SEAforth 40C18-class many-core chip", after_help = AFTER_HELP)]
@@ -81,6 +99,10 @@ pub enum Command {
         /// Override the run file's step limit.
         #[arg(long)]
         step_limit: Option<u64>,
+        /// The engine: direct (the default, fast) or reference (the
+        /// time-ordered queue the direct one is checked against).
+        #[arg(long, default_value = "direct")]
+        engine: EngineArg,
     },
     /// Assemble a program and print its listing and size.
     #[command(after_help = "Examples:\n  s40 asm programs/relay.fs --port in=right --port out=left\n  s40 asm pe.fs --const width=384 --words")]
@@ -130,6 +152,9 @@ pub enum Command {
         /// Scenarios at once (default: every core).
         #[arg(short, long)]
         jobs: Option<usize>,
+        /// The engine: direct (the default) or reference (the goldens hold on both).
+        #[arg(long, default_value = "direct")]
+        engine: EngineArg,
     },
     /// Print the opcode table.
     Isa,

@@ -47,10 +47,10 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit, engine } => {
             let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
             let traced = trace_from.is_some() || trace_to.is_some();
-            let opts = RunOpts { json, profile, step_limit, verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme };
+            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
@@ -60,9 +60,9 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Asm { file, constants, ports, words, fix_hazards } => asm(&file, &constants, &ports, words, fix_hazards),
         Command::Disasm { file } => disasm(&file),
         Command::Check { file, data } => check(&file, data.as_deref()),
-        Command::Regress { bless, root, only, jobs } => {
+        Command::Regress { bless, root, only, jobs, engine } => {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
-            crate::regress::regress(&root, bless, only.as_deref(), jobs)
+            crate::regress::regress(&root, bless, only.as_deref(), jobs, engine.into())
         }
         Command::Isa => out(&isa_table()),
         Command::Place(a) => crate::place::place(&a),
@@ -85,6 +85,7 @@ struct RunOpts {
     json: bool,
     profile: Option<String>,
     step_limit: Option<u64>,
+    engine: s40_engine::Engine,
     verbose: u8,
     data: Option<PathBuf>,
     placement: Option<PathBuf>,
@@ -134,6 +135,9 @@ struct Progress {
     step_ps: u64,
     /// The estimated end, in steps.
     estimate: Option<u64>,
+    /// The latest step seen: the direct engine hands out events of
+    /// different cores out of time order, so a sample can be behind.
+    step: u64,
 }
 
 impl Progress {
@@ -158,7 +162,7 @@ impl Progress {
             None => indicatif::ProgressBar::new_spinner(),
         };
         bar.set_message("starting");
-        Progress { bar, events: 0, step_ps, estimate }
+        Progress { bar, events: 0, step_ps, estimate, step: 0 }
     }
 
     /// Show the step and event count (every 2^18 events).
@@ -168,7 +172,8 @@ impl Progress {
             s40_engine::SimEvent::Suspend { time, .. } => time,
             s40_engine::SimEvent::Transfer { start, .. } => start,
         };
-        let step = t.0 / self.step_ps;
+        self.step = self.step.max(t.0 / self.step_ps);
+        let step = self.step;
         match self.estimate {
             Some(e) => {
                 self.bar.set_position(step.min(e));
@@ -189,6 +194,16 @@ impl Observer for Progress {
         if self.events.is_multiple_of(1 << 18) {
             self.show(event);
         }
+    }
+
+    fn any_order(&self) -> bool {
+        true
+    }
+
+    fn restart(&mut self) {
+        self.events = 0;
+        self.step = 0;
+        self.bar.reset();
     }
 }
 
@@ -363,6 +378,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     if let Some(n) = o.step_limit {
         exp.set_step_limit(n);
     }
+    exp.set_engine(o.engine);
     // Built before the report folder is taken, so refused input writes nothing.
     let mut sim = exp.build()?;
     let chip = exp.scenario.chip();
@@ -425,7 +441,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
     };
     set_time(m.report.end_ps);
-    tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint);
+    tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}, {} engine", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint, m.report.engine);
     let text = m.summary.text();
     if let Some(dir) = &report_dir {
         write_outputs(dir, &exp, &m, traced, o.theme)?;

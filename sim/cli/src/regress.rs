@@ -56,13 +56,13 @@ fn record(r: &ChipReport, output: String) -> Value {
 }
 
 /// Run one scenario file and return its record, or `None` when its data is absent.
-fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
+fn run_one(root: &Path, rel: &str, engine: s40_engine::Engine) -> Result<Option<Value>> {
     let path = root.join(rel);
     let text = s40_mapping::files::read_text(&path).with_context(|| format!("cannot read {}", path.display()))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let files = Folder { base: base.clone() };
     let inputs = Inputs::new(&files, &base);
-    let exp = match Experiment::load(rel, &text, inputs, &Kinds::builtin()) {
+    let mut exp = match Experiment::load(rel, &text, inputs, &Kinds::builtin()) {
         Ok(exp) => exp,
         Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => {
             out(&format!("{rel}: SKIPPED, {path} is not present (needs ../shared/data)\n"))?;
@@ -70,6 +70,7 @@ fn run_one(root: &Path, rel: &str) -> Result<Option<Value>> {
         }
         Err(e) => return Err(e.into()),
     };
+    exp.set_engine(engine);
     let m = exp.run()?;
     if let Some(e) = m.stop {
         return Err(anyhow::Error::new(e).context(rel.to_string()));
@@ -97,8 +98,9 @@ fn core_changes(want: Option<&Value>, now: Option<&Value>) -> String {
 type Finished = Option<(Result<Option<Value>>, f64)>;
 
 /// Run the regression (only scenarios whose path contains `only`, if given);
-/// with `bless`, record their goldens instead of comparing.
-pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize) -> Result<()> {
+/// with `bless`, record their goldens instead of comparing. Every scenario
+/// runs on `engine`.
+pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize, engine: s40_engine::Engine) -> Result<()> {
     let golden_path: PathBuf = root.join("scenarios/goldens.json");
     let mut goldens: serde_json::Map<String, Value> = match std::fs::read_to_string(&golden_path) {
         Ok(t) => serde_json::from_str(&t).with_context(|| format!("{}: not valid JSON", golden_path.display()))?,
@@ -119,7 +121,7 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize) -> Res
                 let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(rel) = chosen.get(k) else { break };
                 let t = std::time::Instant::now();
-                let r = run_one(root, rel);
+                let r = run_one(root, rel, engine);
                 results.lock().unwrap_or_else(|e| e.into_inner())[k] = Some((r, t.elapsed().as_secs_f64()));
             });
         }

@@ -87,6 +87,7 @@ pub struct ChipBuilder {
     pub(crate) cores: Vec<CoreSetup>,
     pub(crate) devices: Vec<DeviceSetup>,
     pub(crate) step_limit: u64,
+    pub(crate) engine: crate::sim::Engine,
     /// Opcode costs that replace the profile's on single cores.
     pub(crate) core_costs: Vec<(CoreId, CostTable)>,
 }
@@ -95,7 +96,7 @@ impl ChipBuilder {
     /// A chip of `profile` with no programs; cores without one wait for code
     /// on all ports, as after reset. The step limit defaults to 10^10 steps.
     pub fn new(profile: ChipProfile) -> ChipBuilder {
-        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000, core_costs: vec![] }
+        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000, core_costs: vec![], engine: crate::sim::Engine::Direct }
     }
 
     /// Put a program on a core.
@@ -143,6 +144,12 @@ impl ChipBuilder {
     /// energy at most [`limits::MAX_FJ`].
     pub fn core_costs(mut self, core: CoreId, costs: CostTable) -> ChipBuilder {
         self.core_costs.push((core, costs));
+        self
+    }
+
+    /// Run on `engine` ([`crate::sim::Engine::Direct`] unless told).
+    pub fn engine(mut self, engine: crate::sim::Engine) -> ChipBuilder {
+        self.engine = engine;
         self
     }
 

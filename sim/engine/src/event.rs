@@ -45,9 +45,27 @@ pub enum SimEvent {
 }
 
 /// Receives the event stream.
+///
+/// By default an observer gets events in global time order (equal times in
+/// the ordering contract's order), which only the reference engine gives:
+/// a run with such an observer runs on it. An observer that says
+/// [`Observer::any_order`] also runs with the direct engine, which hands out
+/// each core's events in that core's time order but interleaves cores as it
+/// resolves them.
 pub trait Observer {
     /// Called for every event, in handling order.
     fn on_event(&mut self, event: &SimEvent);
+
+    /// True when the observer takes events in any order across cores.
+    fn any_order(&self) -> bool {
+        false
+    }
+
+    /// The run starts again from time 0 (the direct engine met an access
+    /// whose answer depends on global time and hands the run to the
+    /// reference engine): forget every event seen. Called only on observers
+    /// that take events in any order.
+    fn restart(&mut self) {}
 }
 
 /// An observer that ignores everything.
@@ -57,6 +75,10 @@ pub struct NoObserver;
 impl Observer for NoObserver {
     #[inline(always)]
     fn on_event(&mut self, _: &SimEvent) {}
+
+    fn any_order(&self) -> bool {
+        true
+    }
 }
 
 /// Two observers see every event, the first first.
@@ -66,32 +88,59 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.on_event(event);
         self.1.on_event(event);
     }
-}
 
-/// A 64-bit FNV-1a-style hash over every transfer (time, both ends, the word),
-/// mixing one 64-bit value per step rather than one byte, which keeps it off
-/// the engine's profile. Two runs with equal fingerprints moved the same words
-/// between the same ends at the same times.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Fingerprint(pub u64);
+    fn any_order(&self) -> bool {
+        self.0.any_order() && self.1.any_order()
+    }
 
-impl Default for Fingerprint {
-    fn default() -> Self {
-        Fingerprint(0xcbf2_9ce4_8422_2325)
+    fn restart(&mut self) {
+        self.0.restart();
+        self.1.restart();
     }
 }
 
+/// A 64-bit FNV-1a-style hash of every transfer (completion time, both ends,
+/// the word), mixing one 64-bit value per step rather than one byte, which
+/// keeps it off the engine's profile. Two runs with equal fingerprints moved
+/// the same words between the same ends at the same times.
+///
+/// It does not depend on the order the engine resolved transfers in: each
+/// receiving end (a core's port, a sink) keeps its own hash of the words it
+/// took, in its own time order, and the fingerprint folds those hashes in
+/// core, port and device order. So both engines give the same fingerprint
+/// for the same run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fingerprint(pub u64);
+
+const FNV_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+
 impl Fingerprint {
-    /// Mix in one transfer.
-    #[inline]
-    pub fn transfer(&mut self, done: Picos, from: Endpoint, to: Endpoint, value: Word) {
-        let code = |e: Endpoint| match e {
+    /// Mix one 64-bit value into `h`.
+    #[inline(always)]
+    fn mix(h: u64, v: u64) -> u64 {
+        (h ^ v).wrapping_mul(0x0100_0000_01b3).rotate_left(29)
+    }
+
+    /// Mix a transfer into `h`, the hash of its receiving end.
+    #[inline(always)]
+    pub(crate) fn transfer(h: &mut u64, done: Picos, from: Endpoint, value: Word) {
+        let code = match from {
             Endpoint::Core(c, p) => (c.0 as u64) << 2 | p.index() as u64,
             Endpoint::Device(d) => 1 << 40 | d as u64,
         };
-        for v in [done.0, code(from) << 20 ^ code(to), value.get() as u64] {
-            self.0 = (self.0 ^ v).wrapping_mul(0x0100_0000_01b3).rotate_left(29);
+        for v in [done.0, code, value.get() as u64] {
+            *h = Fingerprint::mix(*h, v);
         }
+    }
+
+    /// Fold the hashes of every receiving end, in their order.
+    pub(crate) fn fold(ends: impl Iterator<Item = u64>) -> Fingerprint {
+        Fingerprint(ends.fold(FNV_BASIS, Fingerprint::mix))
+    }
+
+    /// A receiving end's hash before it took anything.
+    pub(crate) const fn start() -> u64 {
+        FNV_BASIS
     }
 }
 

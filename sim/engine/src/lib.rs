@@ -9,7 +9,8 @@
 //! | [`profile`] | [`ChipProfile`]: grid, I/O cores, class costs, step, power |
 //! | [`build`] | [`ChipBuilder`]: cores, programs and devices, checked, to a [`Simulation`] |
 //! | `queue` | the pending events in (time, sequence) order |
-//! | [`sim`] | [`Simulation::run`]: the event loop, rendezvous, io status, deadlock |
+//! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
+//! | `direct` | the direct engine: rendezvous from the two local clocks, no queue |
 //! | [`event`] | [`SimEvent`], [`Observer`], the event-stream [`Fingerprint`] |
 //! | [`stats`] | [`ChipReport`], [`CoreReport`]: what a run measured |
 //! | [`error`] | [`BuildError`], [`SimError`], [`DeadlockReport`] |
@@ -38,6 +39,26 @@
 //! profile's memory-class cost; both sides resume then. Waiting is suspended
 //! time, charged leakage only.
 //!
+//! # Two engines
+//!
+//! The *reference* engine hands every arrival to one time-ordered queue, as
+//! just described. The *direct* engine ([`Engine::Direct`], the default)
+//! does without it: it runs a core until it blocks and completes the
+//! rendezvous on the spot when the partner is already parked, because a
+//! point-to-point rendezvous's times follow from the two local clocks alone
+//! (module `direct`). It gives the same counts, times, sink logs, deadlocks
+//! and [`Fingerprint`] as the reference engine, which is kept as its oracle:
+//! the integration tests and the engine fuzz targets run both and compare.
+//! The direct one is the default because it is the fast one (on a stereo
+//! frame, about twice as fast: no queue insertion and no arrival handling
+//! per word moved).
+//!
+//! It hands a run to the reference engine, from time 0, when the answer
+//! depends on global time: an `io` status read, a multiport access that
+//! could meet partners on more than one port, a trap, or an observer that
+//! needs events in time order ([`Observer::any_order`]; the trace and VCD
+//! writers do). [`Simulation::engine_ran`] says which ran and why.
+//!
 //! # Ordering contract
 //!
 //! Events are handled in order of (time, sequence number), where the sequence
@@ -58,6 +79,7 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod build;
+mod direct;
 pub mod error;
 pub mod event;
 pub mod grid;
@@ -73,5 +95,5 @@ pub use event::{Endpoint, Fingerprint, NoObserver, Observer, SimEvent};
 pub use grid::{CoreId, Grid, Side};
 pub use profile::{ChipProfile, ProfileError};
 pub use s40_core::{CostTable, Femtojoules, Picos};
-pub use sim::{Finished, SinkLog, Simulation};
+pub use sim::{Engine, Finished, Ran, SinkLog, Simulation};
 pub use stats::{ChipReport, CoreReport, DeviceReport};

@@ -46,12 +46,16 @@ pub(crate) struct Node {
     /// Local time: of the pending arrival while parked, else of the last opcode.
     pub(crate) now: Picos,
     pub(crate) links: [Link; 4],
+    /// The ports with something on them, as [`PortSet`] bits.
+    pub(crate) linked: u8,
     pub(crate) io_written: u32,
     pub(crate) port_fetches: u64,
     pub(crate) words_in: [u64; 4],
     pub(crate) words_out: [u64; 4],
     /// Suspended picoseconds by port: [read, write].
     pub(crate) suspended: [[u64; 2]; 4],
+    /// Fingerprint hash of the words each port took (see [`Fingerprint`]).
+    pub(crate) taken: [u64; 4],
     /// Suspended picoseconds waiting for code on several ports (idle).
     pub(crate) idle: u64,
     pub(crate) core: Core,
@@ -84,10 +88,12 @@ pub(crate) struct Device {
     /// Sink: earliest time it takes the next word.
     pub(crate) free_at: Picos,
     pub(crate) log: Vec<(Picos, Word)>,
+    /// Sink: fingerprint hash of the words it took.
+    pub(crate) taken: u64,
 }
 
 impl Device {
-    fn ready_at(&self) -> Option<Picos> {
+    pub(crate) fn ready_at(&self) -> Option<Picos> {
         match &self.setup.kind {
             DeviceKind::Source { words, interval, start } => {
                 (self.next < words.len()).then(|| Picos(start.0.saturating_add(interval.0.saturating_mul(self.next as u64))))
@@ -96,7 +102,7 @@ impl Device {
         }
     }
 
-    fn is_source(&self) -> bool {
+    pub(crate) fn is_source(&self) -> bool {
         matches!(self.setup.kind, DeviceKind::Source { .. })
     }
 }
@@ -133,17 +139,30 @@ pub struct Simulation {
     /// Pending events, by target: a core id, or `ncores` + a device index.
     queue: EventQueue,
     pub(crate) now: Picos,
-    limit: Picos,
-    step_limit: u64,
-    pub(crate) fingerprint: Fingerprint,
+    pub(crate) limit: Picos,
+    pub(crate) step_limit: u64,
     pub(crate) transfers: u64,
-    started: bool,
-    interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// The engine asked for.
+    engine: Engine,
+    /// What ran, once [`Simulation::run`] started.
+    pub(crate) ran: Option<Ran>,
+    /// Direct engine: cores that can go on, as a stack.
+    pub(crate) ready: Vec<u32>,
+    /// Direct engine: the chip as built, to hand to the reference engine.
+    snapshot: Option<Box<Simulation>>,
+    /// Direct engine: a core or rendezvous went past the step limit.
+    pub(crate) beyond: bool,
+    /// The direct engine is running (cores go on the `ready` stack).
+    pub(crate) direct: bool,
+    /// Why the direct engine handed over.
+    pub(crate) handover: Option<String>,
+    pub(crate) started: bool,
+    pub(crate) interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     /// Simulated ps a core runs between looks at the interrupt flag.
     slice: Picos,
     /// A core saw the interrupt flag mid-computation and posted its
     /// continuation; the run stops after the event being handled.
-    preempted: bool,
+    pub(crate) preempted: bool,
     /// Where a run stopped on its step limit: reports end there.
     pub(crate) stopped_at: Option<Picos>,
 }
@@ -154,10 +173,46 @@ pub struct Simulation {
 const SLICE_OPS: u64 = 1 << 20;
 
 /// What handling an arrival decided.
-enum Outcome {
+pub(crate) enum Outcome {
     Done,
     /// Boxed: the error is rare and large, and every handler returns this.
     Stop(Box<SimError>),
+    /// The direct engine met an access it cannot resolve alone; the reason
+    /// is in `Simulation::handover`.
+    Handover,
+}
+
+/// Which engine resolves the rendezvous. The crate docs ("Two engines")
+/// say how they differ.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Engine {
+    /// Each core runs until it blocks; a rendezvous completes when its
+    /// second side arrives, with no global queue. The default.
+    #[default]
+    Direct,
+    /// Every arrival through one time-ordered queue: the oracle.
+    Reference,
+}
+
+/// Which engine ran a chip.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Ran {
+    /// The direct engine, to the end.
+    Direct,
+    /// The reference engine, as asked.
+    Reference,
+    /// The reference engine, though the direct one was asked for: why.
+    HandedOver(String),
+}
+
+impl std::fmt::Display for Ran {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Ran::Direct => write!(f, "direct"),
+            Ran::Reference => write!(f, "reference"),
+            Ran::HandedOver(why) => write!(f, "reference (the direct engine handed over: {why})"),
+        }
+    }
 }
 
 impl Simulation {
@@ -172,6 +227,7 @@ impl Simulation {
                 counts: [0; 32],
                 port_fetches: 0,
                 suspended: [[0; 2]; 4],
+                taken: [Fingerprint::start(); 4],
                 idle: 0,
                 words_in: [0; 4],
                 words_out: [0; 4],
@@ -180,6 +236,7 @@ impl Simulation {
                     Some(n) => Link::Core(n.0),
                     None => Link::None,
                 }),
+                linked: 0,
                 role: None,
                 source: None,
             })
@@ -197,9 +254,12 @@ impl Simulation {
             .map(|(i, d)| {
                 let port = grid.port_of(d.core, d.side);
                 nodes[d.core.0 as usize].links[port.index()] = Link::Device(i as u16);
-                Device { core: d.core.0, port, next: 0, free_at: Picos::ZERO, log: vec![], setup: d }
+                Device { core: d.core.0, port, next: 0, free_at: Picos::ZERO, log: vec![], taken: Fingerprint::start(), setup: d }
             })
             .collect();
+        for n in &mut nodes {
+            n.linked = Port::ALL.iter().filter(|p| n.links[p.index()] != Link::None).map(|&p| PortSet::single(p).bits()).sum();
+        }
         let step = b.profile.step_ps;
         let mut costs = vec![b.profile.cost_table(); nodes.len()];
         for (core, table) in b.core_costs {
@@ -215,8 +275,14 @@ impl Simulation {
             now: Picos::ZERO,
             limit: Picos(b.step_limit.saturating_mul(step)),
             step_limit: b.step_limit,
-            fingerprint: Fingerprint::default(),
             transfers: 0,
+            engine: b.engine,
+            ran: None,
+            ready: vec![],
+            snapshot: None,
+            beyond: false,
+            direct: false,
+            handover: None,
             started: false,
             interrupt: None,
             slice: Picos(SLICE_OPS * cheapest),
@@ -250,7 +316,23 @@ impl Simulation {
 
     /// Fingerprint of the transfers so far.
     pub fn fingerprint(&self) -> Fingerprint {
-        self.fingerprint
+        let cores = self.nodes.iter().flat_map(|n| n.taken);
+        let sinks = self.devices.iter().filter(|d| !d.is_source()).map(|d| d.taken);
+        Fingerprint::fold(cores.chain(sinks))
+    }
+
+    /// Which engine ran (or runs) the chip, and why the reference engine
+    /// did when the direct one was asked for. `None` before [`Simulation::run`].
+    pub fn engine_ran(&self) -> Option<&Ran> {
+        self.ran.as_ref()
+    }
+
+    /// Run on `engine` (the direct engine by default). Only before
+    /// [`Simulation::run`] is first called.
+    pub fn set_engine(&mut self, engine: Engine) {
+        if !self.started {
+            self.engine = engine;
+        }
     }
 
     /// Words moved so far (core-to-core and device transfers).
@@ -282,7 +364,7 @@ impl Simulation {
     /// With an interrupt flag, the core runs in slices and looks at the flag
     /// after each; once it is set, the core posts its continuation instead
     /// (handled by [`Simulation::arrive`] as a core with nothing pending).
-    fn resume(&mut self, c: usize) -> Outcome {
+    pub(crate) fn resume(&mut self, c: usize) -> Outcome {
         let node = &mut self.nodes[c];
         let step = loop {
             let until = match &self.interrupt {
@@ -303,6 +385,10 @@ impl Simulation {
             // Retired: past the limit (the event posted below ends the run),
             // or preempted (the event continues the core).
             Step::Port(_) | Step::Retired(_) => {}
+            Step::Trap(_) if self.direct => {
+                // The reference engine reports the first trap in time order.
+                return self.hand_over(c, "trapped");
+            }
             Step::Trap(trap) => {
                 let grid = self.profile.grid;
                 let node = &self.nodes[c];
@@ -316,12 +402,49 @@ impl Simulation {
             }
         }
         let t = self.nodes[c].now;
-        self.post(t, c as u32);
+        if !self.direct {
+            self.post(t, c as u32);
+        } else if t > self.limit {
+            self.beyond = true;
+        } else {
+            self.ready.push(c as u32);
+        }
         Outcome::Done
     }
 
-    /// Run until the chip is quiet, deadlocked, trapped or past the step limit.
+    /// Run until the chip is quiet, deadlocked, trapped or past the step
+    /// limit, on the engine asked for ([`Engine::Direct`] by default). The
+    /// direct engine runs only with an observer that takes events in any
+    /// order; it hands the run to the reference engine, from time 0, when it
+    /// meets an access whose answer depends on global time.
+    /// [`Simulation::engine_ran`] then says why.
     pub fn run<O: Observer>(&mut self, obs: &mut O) -> Result<Finished, SimError> {
+        if self.ran.is_none() {
+            self.ran = Some(match self.engine {
+                Engine::Reference => Ran::Reference,
+                Engine::Direct if obs.any_order() => Ran::Direct,
+                Engine::Direct => Ran::HandedOver("an observer takes events in time order only".into()),
+            });
+            if self.ran == Some(Ran::Direct) {
+                self.snapshot = Some(Box::new(self.clone()));
+            }
+        }
+        if self.ran == Some(Ran::Direct) {
+            if let Some(result) = self.run_direct(obs) {
+                return result;
+            }
+            let why = self.handover.take().unwrap_or_default();
+            if let Some(built) = self.snapshot.take() {
+                *self = *built;
+            }
+            self.ran = Some(Ran::HandedOver(why));
+            obs.restart();
+        }
+        self.run_reference(obs)
+    }
+
+    /// [`Simulation::run`] on the reference engine.
+    fn run_reference<O: Observer>(&mut self, obs: &mut O) -> Result<Finished, SimError> {
         if !self.started {
             self.started = true;
             for c in 0..self.nodes.len() {
@@ -518,7 +641,7 @@ impl Simulation {
     /// The common rendezvous: core `w` writes `value` to core `r` alone
     /// through port `p`. Does what [`Simulation::transfer`] does for that case,
     /// in the same order, without its device and multiport cases.
-    fn pass<O: Observer>(&mut self, w: usize, r: usize, p: Port, value: Word, start: Picos, obs: &mut O) -> Outcome {
+    pub(crate) fn pass<O: Observer>(&mut self, w: usize, r: usize, p: Port, value: Word, start: Picos, obs: &mut O) -> Outcome {
         let done = start + Picos(self.profile.classes.memory.ps);
         self.nodes[w].words_out[p.index()] += 1;
         self.settle(w, p, start, done);
@@ -533,7 +656,7 @@ impl Simulation {
 
     /// Move the word from `from` to each reader, completing at `start` + the
     /// memory-class cost, and resume every core involved.
-    fn transfer<O: Observer>(
+    pub(crate) fn transfer<O: Observer>(
         &mut self,
         from: (Endpoint, u32),
         readers: &[(usize, Port)],
@@ -610,7 +733,11 @@ impl Simulation {
     /// Count a moved word, mix it into the fingerprint and tell the observer.
     #[inline(always)]
     fn record<O: Observer>(&mut self, from: Endpoint, to: Endpoint, value: Word, start: Picos, done: Picos, obs: &mut O) {
-        self.fingerprint.transfer(done, from, to, value);
+        let taken = match to {
+            Endpoint::Core(c, p) => &mut self.nodes[c.0 as usize].taken[p.index()],
+            Endpoint::Device(d) => &mut self.devices[d].taken,
+        };
+        Fingerprint::transfer(taken, done, from, value);
         self.transfers += 1;
         obs.on_event(&SimEvent::Transfer { start, done, from, to, value });
     }
@@ -634,7 +761,7 @@ impl Simulation {
     }
 
     /// Finish an io access of `c` that needs no partner.
-    fn complete(&mut self, c: usize, start: Picos, read: Option<Word>) -> Outcome {
+    pub(crate) fn complete(&mut self, c: usize, start: Picos, read: Option<Word>) -> Outcome {
         let done = start + Picos(self.profile.classes.memory.ps);
         let node = &mut self.nodes[c];
         node.wait = None;
@@ -685,7 +812,7 @@ impl Simulation {
     }
 
     /// The queue is empty: decide between a finished run and a deadlock.
-    fn finish(&mut self) -> Result<Finished, SimError> {
+    pub(crate) fn finish(&mut self) -> Result<Finished, SimError> {
         let end = self.end_time();
         self.now = end;
         let n = self.nodes.len();
@@ -852,7 +979,7 @@ impl Readers {
 }
 
 /// Flag marking a device in a reader or writer code.
-const DEVICE: u32 = 1 << 31;
+pub(crate) const DEVICE: u32 = 1 << 31;
 
 /// The compass side of port `p` of `c` and what is there.
 fn describe_link(grid: Grid, sim: &Simulation, c: usize, p: Port) -> String {

@@ -105,6 +105,8 @@ pub struct ChipReport {
     pub power_pct_of_max: f64,
     /// Event-stream fingerprint (hex).
     pub fingerprint: String,
+    /// The engine that ran ("direct", "reference", or why the reference one did).
+    pub engine: String,
     /// Per core, by id.
     pub cores: Vec<CoreReport>,
     /// Per device.
@@ -187,7 +189,8 @@ impl ChipReport {
             energy_j,
             power_mw,
             power_pct_of_max: power_mw / p.max_power_mw * 100.0,
-            fingerprint: sim.fingerprint.to_string(),
+            fingerprint: sim.fingerprint().to_string(),
+            engine: sim.ran.as_ref().map_or_else(|| "not run".to_string(), ToString::to_string),
             cores,
             devices,
         }

@@ -1,0 +1,179 @@
+//! The direct engine: rendezvous resolved from the two local clocks, with
+//! no global queue.
+//!
+//! Heads up! read the crate docs ("How time advances", "Two engines") first.
+//!
+//! A blocking point-to-point rendezvous needs no global time order: it
+//! starts at the later of the two arrivals and completes a memory-class cost
+//! later, whatever order the engine meets the two sides in. The same holds
+//! for a device on one port: a source's word `k` is ready at its start plus
+//! `k` intervals, a sink is free an interval after its last word, and only
+//! that one core moves either on. So the engine keeps a stack of cores that
+//! can go on, runs one until it blocks, and completes the rendezvous on the
+//! spot when the partner is already parked on the matching access (which
+//! makes both runnable) or parks it. The network is a Kahn network: each
+//! port takes the same words at the same times as on the reference engine,
+//! and every counter, suspended time, sink log and deadlock is the same.
+//!
+//! What does depend on global time is handed over: an `io` status read, a
+//! multiport read or write that could meet a partner on more than one port,
+//! and a trap (the reference engine reports the first in time order). The
+//! direct engine then gives the run to the reference engine from the chip as
+//! built, and [`crate::Simulation::engine_ran`] says why. The shipped stereo
+//! programs never hand over.
+
+use crate::event::{Endpoint, Observer, SimEvent};
+use crate::grid::CoreId;
+use crate::sim::{Finished, Link, Outcome, Simulation, Wait, DEVICE};
+use crate::SimError;
+use s40_core::PortRequest;
+use s40_isa::PortSet;
+use std::sync::atomic::Ordering;
+
+impl Simulation {
+    /// Run on the direct engine. `None`: it handed over (the reason is in
+    /// `self.handover`) and the run must start again on the reference engine.
+    pub(crate) fn run_direct<O: Observer>(&mut self, obs: &mut O) -> Option<Result<Finished, SimError>> {
+        self.direct = true;
+        if !self.started {
+            self.started = true;
+            for c in 0..self.nodes.len() {
+                match self.resume(c) {
+                    Outcome::Done => {}
+                    Outcome::Stop(e) => return Some(Err(*e)),
+                    Outcome::Handover => return None,
+                }
+            }
+        }
+        let mut handled: u32 = 0;
+        loop {
+            if std::mem::take(&mut self.preempted) {
+                return Some(Err(SimError::Interrupted { time: self.end_time() }));
+            }
+            let Some(c) = self.ready.pop() else { break };
+            handled = handled.wrapping_add(1);
+            if handled.is_multiple_of(4096) && self.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+                self.ready.push(c);
+                return Some(Err(SimError::Interrupted { time: self.end_time() }));
+            }
+            match self.arrive_direct(c as usize, obs) {
+                Outcome::Done => {}
+                Outcome::Stop(e) => return Some(Err(*e)),
+                Outcome::Handover => return None,
+            }
+        }
+        if self.beyond {
+            self.now = self.limit;
+            self.stopped_at = Some(self.limit);
+            return Some(Err(SimError::StepLimit { steps: self.step_limit, time: self.limit }));
+        }
+        Some(self.finish())
+    }
+
+    /// Stop the direct engine: core `c` did what only global time order answers.
+    pub(crate) fn hand_over(&mut self, c: usize, what: &str) -> Outcome {
+        let grid = self.profile.grid;
+        let role = self.nodes[c].role.as_deref().unwrap_or("(no program)");
+        self.handover = Some(format!("core {} ({role}) {what}", grid.label(CoreId(c as u16))));
+        Outcome::Handover
+    }
+
+    /// Core `c` has reached its pending access at its local time.
+    fn arrive_direct<O: Observer>(&mut self, c: usize, obs: &mut O) -> Outcome {
+        let Some(req) = self.nodes[c].core.pending() else {
+            // A continuation: the core was preempted while computing.
+            return self.resume(c);
+        };
+        let t = self.nodes[c].now;
+        self.nodes[c].wait = Some(Wait { since: t, req });
+        let (ports, reading) = match req {
+            PortRequest::Read { ports, .. } => (ports, true),
+            PortRequest::Write { ports, .. } => (ports, false),
+            PortRequest::IoWrite(v) => {
+                self.nodes[c].io_written = v.get();
+                return self.complete(c, t, None);
+            }
+            PortRequest::IoRead => return self.hand_over(c, "reads io status"),
+        };
+        let live = PortSet::from_bits(ports.bits() & self.nodes[c].linked);
+        let Some(p) = live.only() else {
+            if live.is_multi() && self.could_meet(c, live, reading) {
+                return self.hand_over(c, if reading { "reads from several live ports" } else { "writes to several live ports" });
+            }
+            return self.park(c, req, obs);
+        };
+        match self.nodes[c].links[p.index()] {
+            Link::Core(n) => {
+                let n = n as usize;
+                let (their, value) = match (self.nodes[n].wait.map(|w| w.req), req) {
+                    (Some(PortRequest::Write { ports, value }), PortRequest::Read { .. }) => (ports, value),
+                    (Some(PortRequest::Read { ports, .. }), PortRequest::Write { value, .. }) => (ports, value),
+                    _ => return self.park(c, req, obs),
+                };
+                if !their.contains(p) {
+                    return self.park(c, req, obs);
+                }
+                if PortSet::from_bits(their.bits() & self.nodes[n].linked).is_multi() {
+                    return self.hand_over(n, if reading { "writes to several live ports" } else { "reads from several live ports" });
+                }
+                let since = self.nodes[n].wait.map_or(t, |w| w.since);
+                let start = t.max(since);
+                if reading {
+                    self.pass(n, c, p, value, start, obs)
+                } else {
+                    self.pass(c, n, p, value, start, obs)
+                }
+            }
+            Link::Device(d) => {
+                let d = d as usize;
+                let dev = &self.devices[d];
+                if reading != dev.is_source() {
+                    return self.park(c, req, obs);
+                }
+                let Some(at) = dev.ready_at() else {
+                    return self.park(c, req, obs);
+                };
+                if at > self.limit {
+                    // The reference engine ends the run at this wake-up.
+                    self.beyond = true;
+                    return self.park(c, req, obs);
+                }
+                let start = t.max(at);
+                if start > t {
+                    obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
+                }
+                if reading {
+                    self.transfer((Endpoint::Device(d), DEVICE | d as u32), &[(c, p)], start, obs)
+                } else {
+                    self.transfer((Endpoint::Core(CoreId(c as u16), p), c as u32), &[(DEVICE as usize | d, p)], start, obs)
+                }
+            }
+            Link::None => self.park(c, req, obs),
+        }
+    }
+
+    /// Whether a multiport access of `c` on `live` could ever meet a partner
+    /// on one of them: a core parked on the matching access now, a source
+    /// with words left, or a sink.
+    fn could_meet(&self, c: usize, live: PortSet, reading: bool) -> bool {
+        live.iter().any(|q| match self.nodes[c].links[q.index()] {
+            Link::Core(n) => match self.nodes[n as usize].wait.map(|w| w.req) {
+                Some(PortRequest::Write { ports, .. }) => reading && ports.contains(q),
+                Some(PortRequest::Read { ports, .. }) => !reading && ports.contains(q),
+                _ => false,
+            },
+            Link::Device(d) => {
+                let dev = &self.devices[d as usize];
+                dev.is_source() == reading && dev.ready_at().is_some()
+            }
+            Link::None => false,
+        })
+    }
+
+    /// Leave `c` parked on `request` (its wait is set).
+    fn park<O: Observer>(&mut self, c: usize, request: PortRequest, obs: &mut O) -> Outcome {
+        let time = self.nodes[c].now;
+        obs.on_event(&SimEvent::Suspend { time, core: CoreId(c as u16), request });
+        Outcome::Done
+    }
+}

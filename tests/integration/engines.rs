@@ -1,0 +1,118 @@
+//! The direct engine against the reference engine: random small networks
+//! (relays, computing cores, multiport readers and writers, io pollers,
+//! cores that deadlock, random device rates and step limits) end the same
+//! way with the same report, fingerprint and sink logs on both.
+
+use crate::support::same_on_both;
+use proptest::prelude::*;
+use s40_asm::{assemble, Symbols};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, DeviceKind, DeviceSetup, Engine, NoObserver, Picos, Side};
+use s40_isa::{PortSet, Word};
+
+/// A 2x2 chip, every core I/O-capable, with DB001-like class costs so that
+/// cores drift apart in time (the fuzz targets use it too).
+const QUAD: &str = include_str!("../data/quad.json");
+
+/// The pipeline: source west of core 0, then 0 -> 1 -> 3 -> 2, sink west of 2.
+/// Each core with the side it reads from and the side it writes to.
+const SNAKE: [(u16, Side, Side); 4] =
+    [(0, Side::West, Side::East), (1, Side::West, Side::North), (3, Side::South, Side::West), (2, Side::East, Side::West)];
+
+/// What a core of the pipeline runs; `d` is a delay loop count.
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    Relay,
+    Delay(u8),
+    Compute(u8),
+    /// Sends its io status before each word it passes on.
+    IoPoll,
+    /// Reads from its input and output sides at once.
+    MultiRead,
+    /// Writes to its output and input sides at once.
+    MultiWrite,
+    /// Reads one word, then writes back to where it came from.
+    WriteBack,
+}
+
+impl Kind {
+    fn source(self) -> String {
+        match self {
+            Kind::Relay => ": main in b! out a! begin @b ! again".into(),
+            Kind::Delay(d) => format!(": main in b! out a! begin @b {d} for . unext ! again"),
+            Kind::Compute(d) => format!(": main in b! out a! begin @b dup + {d} for 2* unext ! again"),
+            Kind::IoPoll => ": main out a! begin io b! @b ! in b! @b ! again".into(),
+            Kind::MultiRead => ": main both b! out a! begin @b ! again".into(),
+            Kind::MultiWrite => ": main in b! both a! begin @b ! again".into(),
+            Kind::WriteBack => ": main in b! @b !b".into(),
+        }
+    }
+}
+
+fn kind() -> impl Strategy<Value = Kind> {
+    prop_oneof![
+        3 => Just(Kind::Relay),
+        3 => (0u8..40).prop_map(Kind::Delay),
+        2 => (0u8..20).prop_map(Kind::Compute),
+        1 => Just(Kind::IoPoll),
+        1 => Just(Kind::MultiRead),
+        1 => Just(Kind::MultiWrite),
+        1 => Just(Kind::WriteBack),
+    ]
+}
+
+fn chip(kinds: &[Kind], words: usize, source_ps: u64, sink_ps: u64, step_limit: u64) -> ChipBuilder {
+    let profile = ChipProfile::from_json("quad.json", QUAD).unwrap();
+    let grid = profile.grid;
+    let mut b = ChipBuilder::new(profile).step_limit(step_limit);
+    for (&(core, input, output), kind) in SNAKE.iter().zip(kinds) {
+        let id = CoreId(core);
+        let (i, o) = (grid.port_of(id, input), grid.port_of(id, output));
+        let mut syms = Symbols::default();
+        syms.ports.insert("in".into(), i.addr());
+        syms.ports.insert("out".into(), o.addr());
+        syms.ports.insert("both".into(), PortSet::from_bits(PortSet::single(i).bits() | PortSet::single(o).bits()).addr());
+        let p = assemble("k.fs", &kind.source(), &syms).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+        b = b.core(CoreSetup { core: id, role: format!("{kind:?}"), image: p.image(), entry: p.entry, source: None });
+    }
+    b.device(DeviceSetup {
+        name: "in".into(),
+        core: CoreId(0),
+        side: Side::West,
+        kind: DeviceKind::Source { words: (1..=words as u32).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
+    })
+    .device(DeviceSetup { name: "out".into(), core: CoreId(2), side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_networks_run_the_same_on_both_engines(
+        kinds in proptest::collection::vec(kind(), 4),
+        words in 1usize..30,
+        source_ps in 0u64..20_000,
+        sink_ps in 0u64..30_000,
+        step_limit in prop_oneof![Just(1_000_000u64), 20u64..400],
+    ) {
+        let b = chip(&kinds, words, source_ps, sink_ps, step_limit);
+        let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
+        let mut direct = b.build().unwrap();
+        let want = reference.run(&mut NoObserver);
+        let got = direct.run(&mut NoObserver);
+        same_on_both(&want, &reference, &got, &direct);
+    }
+}
+
+/// Point-to-point networks never hand over, and the report says which engine ran.
+#[test]
+fn point_to_point_networks_stay_on_the_direct_engine() {
+    for kinds in [[Kind::Relay; 4], [Kind::Delay(9), Kind::Compute(3), Kind::Relay, Kind::Delay(30)]] {
+        let mut sim = chip(&kinds, 25, 3000, 8000, 1_000_000).build().unwrap();
+        let f = sim.run(&mut NoObserver).unwrap();
+        assert_eq!(f.sinks[0].words.len(), 25);
+        assert_eq!(sim.report().engine, "direct");
+    }
+    let mut sim = chip(&[Kind::Relay, Kind::IoPoll, Kind::Relay, Kind::Relay], 5, 0, 0, 1_000_000).build().unwrap();
+    sim.run(&mut NoObserver).unwrap();
+    assert_eq!(sim.report().engine, "reference (the direct engine handed over: core 1 (x1,y0) (IoPoll) reads io status)");
+}
