@@ -1,11 +1,12 @@
 //! One full 384x288 SAD frame of the synthetic scene, simulated: the wall
 //! time the stereo targets speak of, for the chain-winner mapping and for the
-//! paper's mapping. Loading and the reference are outside the timed loop;
+//! paper's mapping, on each engine. Loading and the reference are outside the timed loop;
 //! `load_sad_frame` times loading and building the default frame alone.
 //!
 //! `cargo bench -p s40-scenarios`
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use s40_engine::Engine;
 use s40_mapping::Folder;
 use s40_scenarios::{Experiment, Inputs, Kinds};
 use std::path::Path;
@@ -17,8 +18,11 @@ fn frame(c: &mut Criterion) {
     for name in ["sad-synthetic-wta.json", "sad-synthetic.json"] {
         let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         let files = Folder { base: dir.clone() };
-        let exp = Experiment::load(name, &text, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
-        g.bench_function(name.trim_end_matches(".json"), |b| b.iter(|| exp.run().map(|m| m.report.steps).unwrap_or(0)));
+        let mut exp = Experiment::load(name, &text, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+        for (engine, which) in [("direct", Engine::Direct), ("reference", Engine::Reference)] {
+            exp.set_engine(which);
+            g.bench_function(format!("{}/{engine}", name.trim_end_matches(".json")), |b| b.iter(|| exp.run().map(|m| m.report.steps).unwrap_or(0)));
+        }
     }
     g.finish();
     // Loading the default frame: scenario, scene, placement typed and

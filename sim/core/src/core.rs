@@ -474,7 +474,8 @@ impl Core {
         let result = loop {
             match self.step_unparked() {
                 Step::Retired(op) => {
-                    let c = op.code() as usize;
+                    // Codes are 0..32: the mask spares a bounds check.
+                    let c = op.code() as usize & 31;
                     t += costs.time[c].0;
                     counts[c] += 1;
                     if t > limit.0 {

@@ -1,13 +1,15 @@
 //! Engine speed: (a) one core in a tight ALU loop, simulated opcodes per
-//! second, through the bare interpreter and through the engine; (b) a chain
-//! through all 40 cores passing words, transfers per second.
+//! second, through the bare interpreter and through each engine; (b) a chain
+//! through all 40 cores passing words, transfers per second, on each engine.
 //!
 //! `cargo bench -p s40-engine`
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use s40_asm::{assemble, Symbols};
 use s40_core::{Core, Picos};
-use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, DeviceKind, DeviceSetup, Grid, NoObserver, Side};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, DeviceKind, DeviceSetup, Engine, Grid, NoObserver, Side};
+
+const ENGINES: [(&str, Engine); 2] = [("direct", Engine::Direct), ("reference", Engine::Reference)];
 use s40_isa::Word;
 
 const ALU_LOOP: &str = ": main 1 begin dup + dup + dup + again";
@@ -29,17 +31,20 @@ fn alu(c: &mut Criterion) {
             counts.iter().sum::<u64>()
         })
     });
-    g.bench_function("engine", |b| {
-        b.iter(|| {
-            let mut sim = ChipBuilder::new(profile.clone())
-                .core(CoreSetup { core: CoreId(0), role: "alu".into(), image: p.image(), entry: p.entry, source: None })
-                .step_limit(OPS)
-                .build()
-                .unwrap();
-            let _ = sim.run(&mut NoObserver);
-            sim.report().ops
-        })
-    });
+    for (name, engine) in ENGINES {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut sim = ChipBuilder::new(profile.clone())
+                    .core(CoreSetup { core: CoreId(0), role: "alu".into(), image: p.image(), entry: p.entry, source: None })
+                    .step_limit(OPS)
+                    .engine(engine)
+                    .build()
+                    .unwrap();
+                let _ = sim.run(&mut NoObserver);
+                sim.report().ops
+            })
+        });
+    }
     g.finish();
 }
 
@@ -84,15 +89,17 @@ fn chain(c: &mut Criterion) {
     let mut g = c.benchmark_group("b_chain_40");
     g.throughput(Throughput::Elements(transfers));
     g.sample_size(20);
-    g.bench_function("transfers", |b| {
-        b.iter(|| {
-            let mut sim = builder.clone().build().unwrap();
-            let f = sim.run(&mut NoObserver).unwrap();
-            assert_eq!(f.sinks[0].words.len(), WORDS);
-            assert_eq!(sim.transfers(), transfers);
-            sim.transfers()
-        })
-    });
+    for (name, engine) in ENGINES {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut sim = builder.clone().engine(engine).build().unwrap();
+                let f = sim.run(&mut NoObserver).unwrap();
+                assert_eq!(f.sinks[0].words.len(), WORDS);
+                assert_eq!(sim.transfers(), transfers);
+                sim.transfers()
+            })
+        });
+    }
     g.finish();
 }
 

@@ -24,7 +24,7 @@
 
 use crate::event::{Endpoint, Observer, SimEvent};
 use crate::grid::CoreId;
-use crate::sim::{Finished, Link, Outcome, Simulation, Wait, DEVICE};
+use crate::sim::{Finished, Link, Outcome, Ready, Simulation, Wait, DEVICE};
 use crate::SimError;
 use s40_core::PortRequest;
 use s40_isa::PortSet;
@@ -50,13 +50,13 @@ impl Simulation {
             if std::mem::take(&mut self.preempted) {
                 return Some(Err(SimError::Interrupted { time: self.end_time() }));
             }
-            let Some(c) = self.ready.pop() else { break };
+            let Some(next) = self.ready.pop() else { break };
             handled = handled.wrapping_add(1);
             if handled.is_multiple_of(4096) && self.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
-                self.ready.push(c);
+                self.ready.push(next);
                 return Some(Err(SimError::Interrupted { time: self.end_time() }));
             }
-            match self.arrive_direct(c as usize, obs) {
+            match self.arrive_direct(next, obs) {
                 Outcome::Done => {}
                 Outcome::Stop(e) => return Some(Err(*e)),
                 Outcome::Handover => return None,
@@ -78,9 +78,10 @@ impl Simulation {
         Outcome::Handover
     }
 
-    /// Core `c` has reached its pending access at its local time.
-    fn arrive_direct<O: Observer>(&mut self, c: usize, obs: &mut O) -> Outcome {
-        let Some(req) = self.nodes[c].core.pending() else {
+    /// A core has reached its pending access at its local time.
+    fn arrive_direct<O: Observer>(&mut self, next: Ready, obs: &mut O) -> Outcome {
+        let c = next.core as usize;
+        let Some(req) = next.req else {
             // A continuation: the core was preempted while computing.
             return self.resume(c);
         };

@@ -49,9 +49,10 @@
 //! (module `direct`). It gives the same counts, times, sink logs, deadlocks
 //! and [`Fingerprint`] as the reference engine, which is kept as its oracle:
 //! the integration tests and the engine fuzz targets run both and compare.
-//! The direct one is the default because it is the fast one (on a stereo
-//! frame, about twice as fast: no queue insertion and no arrival handling
-//! per word moved).
+//! The direct one is the default because it is the fast one: no queue
+//! insertion and no time-ordered arrival per word moved makes a word chain
+//! through all 40 cores twice as fast and a stereo frame about 1.5 times
+//! (the README's "Speed" section has the figures).
 //!
 //! It hands a run to the reference engine, from time 0, when the answer
 //! depends on global time: an `io` status read, a multiport access that

@@ -16,6 +16,15 @@ use s40_core::{Core, CostTable, Picos, PortRequest, ReadKind, Step};
 use s40_isa::{Port, PortSet, Word};
 use std::collections::HashMap;
 
+/// A core the direct engine can go on with, and the access it has reached
+/// (`None`: it was preempted while computing). Carried here rather than read
+/// back from the core: the core has only just stored it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Ready {
+    pub(crate) core: u32,
+    pub(crate) req: Option<PortRequest>,
+}
+
 /// What a port of a core is wired to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Link {
@@ -48,6 +57,8 @@ pub(crate) struct Node {
     pub(crate) links: [Link; 4],
     /// The ports with something on them, as [`PortSet`] bits.
     pub(crate) linked: u8,
+    /// Its opcode costs: an index into `Simulation::tables`.
+    pub(crate) table: u16,
     pub(crate) io_written: u32,
     pub(crate) port_fetches: u64,
     pub(crate) words_in: [u64; 4],
@@ -132,8 +143,10 @@ pub struct Finished {
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub(crate) profile: ChipProfile,
-    /// Opcode costs, by core.
-    pub(crate) costs: Vec<CostTable>,
+    /// The distinct opcode cost tables (one, unless some cores cost
+    /// otherwise): one table is 512 bytes, and forty copies of it would
+    /// crowd the cores out of the L1 cache.
+    pub(crate) tables: Vec<CostTable>,
     pub(crate) nodes: Vec<Node>,
     pub(crate) devices: Vec<Device>,
     /// Pending events, by target: a core id, or `ncores` + a device index.
@@ -147,7 +160,7 @@ pub struct Simulation {
     /// What ran, once [`Simulation::run`] started.
     pub(crate) ran: Option<Ran>,
     /// Direct engine: cores that can go on, as a stack.
-    pub(crate) ready: Vec<u32>,
+    pub(crate) ready: Vec<Ready>,
     /// Direct engine: the chip as built, to hand to the reference engine.
     snapshot: Option<Box<Simulation>>,
     /// Direct engine: a core or rendezvous went past the step limit.
@@ -237,6 +250,7 @@ impl Simulation {
                     None => Link::None,
                 }),
                 linked: 0,
+                table: 0,
                 role: None,
                 source: None,
             })
@@ -261,13 +275,17 @@ impl Simulation {
             n.linked = Port::ALL.iter().filter(|p| n.links[p.index()] != Link::None).map(|&p| PortSet::single(p).bits()).sum();
         }
         let step = b.profile.step_ps;
-        let mut costs = vec![b.profile.cost_table(); nodes.len()];
+        let mut tables = vec![b.profile.cost_table()];
         for (core, table) in b.core_costs {
-            costs[core.0 as usize] = table;
+            let i = tables.iter().position(|t| *t == table).unwrap_or_else(|| {
+                tables.push(table);
+                tables.len() - 1
+            });
+            nodes[core.0 as usize].table = i as u16;
         }
-        let cheapest = costs.iter().flat_map(|t| t.time.iter()).map(|t| t.0).filter(|&t| t > 0).min().unwrap_or(1);
+        let cheapest = tables.iter().flat_map(|t| t.time.iter()).map(|t| t.0).filter(|&t| t > 0).min().unwrap_or(1);
         Simulation {
-            costs,
+            tables,
             profile: b.profile,
             nodes,
             devices,
@@ -371,7 +389,7 @@ impl Simulation {
                 Some(_) => self.limit.min(node.now + self.slice),
                 None => self.limit,
             };
-            match node.core.run(&self.costs[c], &mut node.now, until, &mut node.counts) {
+            match node.core.run(&self.tables[node.table as usize], &mut node.now, until, &mut node.counts) {
                 Step::Retired(_) if node.now <= self.limit => {
                     if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                         self.preempted = true;
@@ -407,7 +425,11 @@ impl Simulation {
         } else if t > self.limit {
             self.beyond = true;
         } else {
-            self.ready.push(c as u32);
+            let req = match step {
+                Step::Port(req) => Some(req),
+                _ => None,
+            };
+            self.ready.push(Ready { core: c as u32, req });
         }
         Outcome::Done
     }
@@ -752,6 +774,7 @@ impl Simulation {
     }
 
     /// Close a core's wait on `p`: book the suspended time and set its clock to `done`.
+    #[inline(always)]
     fn settle(&mut self, c: usize, p: Port, start: Picos, done: Picos) {
         let node = &mut self.nodes[c];
         if let Some(w) = node.wait.take() {

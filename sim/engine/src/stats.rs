@@ -122,7 +122,7 @@ impl ChipReport {
         for (i, n) in sim.nodes.iter().enumerate() {
             let id = CoreId(i as u16);
             let (x, y) = p.grid.pos(id);
-            let costs = &sim.costs[i];
+            let costs = &sim.tables[n.table as usize];
             let ops: u64 = n.counts.iter().sum();
             // 128-bit sums: counts times costs cannot wrap, whatever the profile.
             let sum = |each: &dyn Fn(usize) -> u64, fetch: u64| -> u128 {
