@@ -366,7 +366,7 @@ pub fn document(d: DocParts<'_>) -> serde_json::Value {
         "chip": {
             "profile": r.profile, "step_ps": r.step_ps, "steps": r.steps, "end_ps": r.end_ps, "seconds": r.seconds,
             "ops": r.ops, "words_moved": r.transfers, "energy_j": r.energy_j, "power_mw": r.power_mw,
-            "power_pct_of_max": r.power_pct_of_max, "fingerprint": r.fingerprint,
+            "power_pct_of_max": r.power_pct_of_max, "fingerprint": r.fingerprint, "engine": r.engine,
             "relays": d.chip.relays.len(), "relay_tax_pct": if r.energy_j > 0.0 { relay_j / r.energy_j * 100.0 } else { 0.0 },
         },
         "figures": d.figures,

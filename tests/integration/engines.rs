@@ -1,6 +1,6 @@
 //! The direct engine against the reference engine: random small networks
 //! (relays, computing cores, multiport readers and writers, io pollers,
-//! cores that deadlock, random device rates and step limits) end the same
+//! cores that deadlock or trap, random device rates and step limits) end the same
 //! way with the same report, fingerprint and sink logs on both.
 
 use crate::support::same_on_both;
@@ -32,6 +32,8 @@ enum Kind {
     MultiWrite,
     /// Reads one word, then writes back to where it came from.
     WriteBack,
+    /// Passes one word on, then reads an undefined I/O address.
+    Trap,
 }
 
 impl Kind {
@@ -44,6 +46,7 @@ impl Kind {
             Kind::MultiRead => ": main both b! out a! begin @b ! again".into(),
             Kind::MultiWrite => ": main in b! both a! begin @b ! again".into(),
             Kind::WriteBack => ": main in b! @b !b".into(),
+            Kind::Trap => ": main in b! out a! @b ! 0x100 a! @".into(),
         }
     }
 }
@@ -57,6 +60,7 @@ fn kind() -> impl Strategy<Value = Kind> {
         1 => Just(Kind::MultiRead),
         1 => Just(Kind::MultiWrite),
         1 => Just(Kind::WriteBack),
+        1 => Just(Kind::Trap),
     ]
 }
 
@@ -98,6 +102,21 @@ proptest! {
         let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
         let mut direct = b.build().unwrap();
         let want = reference.run(&mut NoObserver);
+        let got = direct.run(&mut NoObserver);
+        same_on_both(&want, &reference, &got, &direct);
+    }
+}
+
+/// A trap right after a word from a source or into a sink is the same trap
+/// on both engines.
+#[test]
+fn a_trap_after_a_device_transfer_is_the_same_on_both() {
+    for kinds in [[Kind::Trap, Kind::Relay, Kind::Relay, Kind::Relay], [Kind::Relay, Kind::Relay, Kind::Relay, Kind::Trap]] {
+        let b = chip(&kinds, 3, 1000, 1000, 1_000_000);
+        let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
+        let mut direct = b.build().unwrap();
+        let want = reference.run(&mut NoObserver);
+        assert!(matches!(want, Err(s40_engine::SimError::Trap { .. })), "{want:?}");
         let got = direct.run(&mut NoObserver);
         same_on_both(&want, &reference, &got, &direct);
     }

@@ -15,7 +15,9 @@
 //! per slot (four sites the branch predictor tells apart, which took 13 % off
 //! a frame against one shared site), RAM words are decoded once and kept
 //! until a store changes them, and the hot registers sit together at the
-//! front of the struct.
+//! front of the struct. A `unext` loop over one opcode that needs no
+//! dispatch to repeat (`. 2* 2/ +*`) runs its rounds at once
+//! ([`Core::run`] only, where the limit is known).
 
 use crate::time::{CostTable, Picos};
 use s40_isa::addr::{incr, IO_REG};
@@ -481,12 +483,45 @@ impl Core {
                     if t > limit.0 {
                         break Step::Retired(op);
                     }
+                    if op == Opcode::Unext && self.slot == 0 {
+                        self.unext_rounds(costs, &mut t, limit.0, counts);
+                    }
                 }
                 other => break other,
             }
         };
         *now = Picos(t);
         result
+    }
+
+    /// A taken `unext` that loops over one opcode in slot 0 touching neither
+    /// memory, ports nor the return stack (`for . unext`, `for 2* unext`,
+    /// `for 2/ unext`, `for +* unext`): run the rounds left at once, as many
+    /// as end at or before `limit`, with the registers, counts and time that
+    /// opcode-by-opcode execution gives. The rest (none, or the rounds that
+    /// would cross the limit) go the usual way.
+    #[inline(never)]
+    fn unext_rounds(&mut self, costs: &CostTable, t: &mut u64, limit: u64, counts: &mut [u64; 32]) {
+        let x = self.decoded[0];
+        if self.decoded[1] != Opcode::Unext || !matches!(x, Opcode::Nop | Opcode::TwoStar | Opcode::TwoSlash | Opcode::MulStep) {
+            return;
+        }
+        let (cx, cu) = (x.code() as usize & 31, Opcode::Unext.code() as usize & 31);
+        let round = costs.time[cx].0 + costs.time[cu].0;
+        let k = u64::from(self.r).min((limit - *t) / round.max(1));
+        if k == 0 {
+            return;
+        }
+        match x {
+            Opcode::TwoStar => self.t = if k >= 18 { 0 } else { (self.t << k) & MASK },
+            Opcode::TwoSlash => self.t = ((((self.t << 14) as i32) >> 14) >> k.min(17)) as u32 & MASK,
+            Opcode::MulStep => (0..k).for_each(|_| self.mul_step()),
+            _ => {}
+        }
+        self.r -= k as u32;
+        *t += k * round;
+        counts[cx] += k;
+        counts[cu] += k;
     }
 
     #[inline(always)]

@@ -730,8 +730,9 @@ impl Simulation {
             self.finish_write(from_code as usize);
         }
         for &c in &to_resume[..resumes] {
-            if let Outcome::Stop(e) = self.resume(c) {
-                return Outcome::Stop(e);
+            match self.resume(c) {
+                Outcome::Done => {}
+                other => return other,
             }
         }
         Outcome::Done

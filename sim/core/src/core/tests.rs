@@ -481,3 +481,52 @@ fn run_charges_costs_and_stops_at_port() {
     assert_eq!(counts[FetchP.code() as usize], 1);
     assert_eq!(CostTable::db001().energy[Dup.code() as usize], Femtojoules(6750));
 }
+
+/// `n for X unext` with X in `. 2* 2/ +*` gives, through [`Core::run`] (which
+/// runs the rounds at once), the state, counts and time of stepping opcode
+/// by opcode, wherever the limit falls.
+#[test]
+fn unext_rounds_at_once_match_single_steps() {
+    let costs = CostTable::db001();
+    let mut runner = proptest::test_runner::TestRunner::default();
+    let strategy = (0usize..4, 0u32..300, 0u32..0x40000, 0u32..0x40000, 0u32..0x40000, 0u64..2_000_000);
+    runner
+        .run(&strategy, |(which, n, t0, s0, a0, limit)| {
+            let x = [Nop, TwoStar, TwoSlash, MulStep][which];
+            // a! >r (A = a0, R = n), then [X unext . .], then jump to itself.
+            let image = [
+                w(&[FetchP, FetchP, FetchP, Nop]),
+                lit(s0),
+                lit(a0),
+                lit(n),
+                w(&[ToR, AStore, FetchP, Nop]),
+                lit(t0),
+                w(&[x, Unext, Nop, Nop]),
+                j(&[Jump], 6),
+            ];
+            let mut fast = Core::with_program(&image, 0);
+            let mut slow = fast.clone();
+            let (mut t_fast, mut c_fast) = (Picos(0), [0u64; 32]);
+            let end = fast.run(&costs, &mut t_fast, Picos(limit), &mut c_fast);
+            let (mut t_slow, mut c_slow) = (0u64, [0u64; 32]);
+            let end_slow = loop {
+                match slow.step() {
+                    Step::Retired(op) => {
+                        t_slow += costs.time[op.code() as usize].0;
+                        c_slow[op.code() as usize] += 1;
+                        if t_slow > limit {
+                            break Step::Retired(op);
+                        }
+                    }
+                    other => break other,
+                }
+            };
+            prop_assert_eq!(end, end_slow);
+            prop_assert_eq!(t_fast.0, t_slow);
+            prop_assert_eq!(c_fast, c_slow);
+            prop_assert_eq!((fast.t(), fast.s(), fast.a(), fast.r(), fast.carry(), fast.slot()), (slow.t(), slow.s(), slow.a(), slow.r(), slow.carry(), slow.slot()));
+            prop_assert_eq!(fast.data_stack(), slow.data_stack());
+            Ok(())
+        })
+        .unwrap();
+}
