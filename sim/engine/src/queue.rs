@@ -1,6 +1,6 @@
-//! [`EventQueue`]: the pending events in the crate's ordering contract,
-//! (time, sequence number): earliest first, and first posted first among
-//! equal times.
+//! [`EventQueue`]: the reference engine's pending events in the crate's
+//! ordering contract, (time, sequence number): earliest first, and first
+//! posted first among equal times. (The direct engine needs no queue.)
 //!
 //! Why a sorted vector and not a binary heap: at most one event is pending
 //! per running core plus a few device wake-ups, so the queue is short (about
