@@ -441,7 +441,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
     };
     set_time(m.report.end_ps);
-    tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}, {} engine", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint, m.report.engine);
+    tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}, engine {}", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint, m.report.engine);
     let text = m.summary.text();
     if let Some(dir) = &report_dir {
         write_outputs(dir, &exp, &m, traced, o.theme)?;

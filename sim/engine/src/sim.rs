@@ -348,7 +348,7 @@ impl Simulation {
     /// Run on `engine` (the direct engine by default). Only before
     /// [`Simulation::run`] is first called.
     pub fn set_engine(&mut self, engine: Engine) {
-        if !self.started {
+        if self.ran.is_none() {
             self.engine = engine;
         }
     }
@@ -378,10 +378,11 @@ impl Simulation {
             .collect()
     }
 
-    /// Run a core from its local time to its next port access and post it.
+    /// Run a core from its local time to its next port access and post it
+    /// (reference engine) or put it on the ready stack (direct engine).
     /// With an interrupt flag, the core runs in slices and looks at the flag
     /// after each; once it is set, the core posts its continuation instead
-    /// (handled by [`Simulation::arrive`] as a core with nothing pending).
+    /// (handled as a core with nothing pending).
     pub(crate) fn resume(&mut self, c: usize) -> Outcome {
         let node = &mut self.nodes[c];
         let step = loop {
@@ -457,7 +458,10 @@ impl Simulation {
             }
             let why = self.handover.take().unwrap_or_default();
             if let Some(built) = self.snapshot.take() {
+                // The flag set last, which may be newer than the chip as built.
+                let interrupt = self.interrupt.take();
                 *self = *built;
+                self.interrupt = interrupt;
             }
             self.ran = Some(Ran::HandedOver(why));
             obs.restart();
