@@ -51,7 +51,7 @@
 //! the integration tests and the engine fuzz targets run both and compare.
 //! The direct one is the default because it is the fast one: no queue
 //! insertion and no time-ordered arrival per word moved makes a word chain
-//! through all 40 cores twice as fast and a stereo frame about 1.5 times
+//! through all 40 cores twice as fast and a stereo frame 1.3 to 1.6 times
 //! (the README's "Speed" section has the figures).
 //!
 //! It hands a run to the reference engine, from time 0, when the answer
