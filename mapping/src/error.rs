@@ -10,6 +10,13 @@ pub enum MapError {
     /// names the file and the key path.
     #[error(transparent)]
     Key(#[from] s40_engine::json::KeyError),
+    /// Where the roles sit cannot work: a link with no free route or
+    /// between cores that are not neighbours, a port two links need, a
+    /// device on a core without the outward side it needs. Another placement
+    /// of the same roles may avoid it (the placement search tells these from
+    /// the other refusals). Names the file and the key path.
+    #[error(transparent)]
+    Placement(s40_engine::json::KeyError),
     /// A program file that could not be read.
     #[error("{file}: `{key}`: cannot read {path}: {error}")]
     Read {

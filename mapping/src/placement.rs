@@ -295,6 +295,11 @@ pub(crate) fn key_err(file: &str, key: String, message: String) -> MapError {
     MapError::Key(s40_engine::json::KeyError::new(file, key, message))
 }
 
+/// A refusal of where the roles sit ([`MapError::Placement`]).
+fn place_err(file: &str, key: String, message: String) -> MapError {
+    MapError::Placement(s40_engine::json::KeyError::new(file, key, message))
+}
+
 /// Shortest path from `a` to `b` whose inner cores are all free.
 fn route(grid: Grid, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId>> {
     let mut prev: HashMap<CoreId, CoreId> = HashMap::new();
@@ -439,7 +444,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     let mut link_info = vec![];
     let claim = |used: &mut HashMap<(CoreId, Side), String>, core: CoreId, side: Side, what: String, key: String| {
         match used.insert((core, side), what.clone()) {
-            Some(prev) => Err(key_err(file, key, format!("the {side} port of core {} carries both {prev} and {what}", grid.label(core)))),
+            Some(prev) => Err(place_err(file, key, format!("the {side} port of core {} carries both {prev} and {what}", grid.label(core)))),
             None => Ok(()),
         }
     };
@@ -455,7 +460,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         let path = match grid.side_towards(wc, rc) {
             Some(_) => vec![wc, rc],
             None if !directed => {
-                return Err(key_err(
+                return Err(place_err(
                     file,
                     key,
                     format!(
@@ -464,7 +469,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
                 ))
             }
             None => route(grid, wc, rc, &free).ok_or_else(|| {
-                key_err(file, key.clone(), format!("no free path from core {wc} to core {rc}: every route crosses a taken core"))
+                place_err(file, key.clone(), format!("no free path from core {wc} to core {rc}: every route crosses a taken core"))
             })?,
         };
         for (i, w) in path.windows(2).enumerate() {
@@ -505,7 +510,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         }
         let core = core_of[d.role.as_str()];
         if !grid.is_edge(core) {
-            return Err(key_err(file, key, format!("role `{}` sits on core {}, an inner core; devices attach to edge cores", d.role, grid.label(core))));
+            return Err(place_err(file, key, format!("role `{}` sits on core {}, an inner core; devices attach to edge cores", d.role, grid.label(core))));
         }
         let side = match d.side {
             Some(s) => s,
@@ -513,11 +518,11 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
                 .into_iter()
                 .find(|&s| grid.is_outward(core, s) && !used.contains_key(&(core, s)))
                 .ok_or_else(|| {
-                    key_err(file, key.clone(), format!("role `{}` sits on core {}, which has no free outward port", d.role, grid.label(core)))
+                    place_err(file, key.clone(), format!("role `{}` sits on core {}, which has no free outward port", d.role, grid.label(core)))
                 })?,
         };
         if !grid.is_outward(core, side) {
-            return Err(key_err(file, format!("{key}.side"), format!("the {side} side of core {} faces another core, not the outside", grid.label(core))));
+            return Err(place_err(file, format!("{key}.side"), format!("the {side} side of core {} faces another core, not the outside", grid.label(core))));
         }
         claim(&mut used, core, side, format!("device `{dname}`"), key.clone())?;
         for (r, port, _) in device_ports.iter().filter(|(_, _, dev)| dev == dname) {

@@ -449,8 +449,11 @@ impl Search {
 /// Whether `e` is a refusal of where the roles sit (routing, ports,
 /// devices), which another placement may avoid, rather than of the files.
 fn is_routing(e: &ScenarioError) -> bool {
-    let text = e.to_string();
-    ["no free path", "carries both", "are not neighbours", "no free outward port", "an inner core", "faces another core"].iter().any(|w| text.contains(w))
+    matches!(
+        e,
+        ScenarioError::Map(s40_mapping::MapError::Placement(_))
+            | ScenarioError::Map(s40_mapping::MapError::Build { error: s40_engine::BuildError::DeviceOnInnerCore { .. }, .. })
+    )
 }
 
 impl Search {

@@ -119,6 +119,28 @@ fn every_refusal_names_its_key() {
     }
 }
 
+/// Refusals of where the roles sit (no route, not neighbours, a device on
+/// an inner core) are a kind of their own, which the placement search tells
+/// from refusals of the file (an unknown role, a core off the grid).
+#[test]
+fn placement_refusals_are_their_own_kind() {
+    let files = repo_files();
+    let base = pipeline([0, 1, 2, 3]);
+    let not_neighbours = base
+        .replace(r#""core": 1,"#, r#""core": 9,"#)
+        .replace(r#""out": { "to": "square" }"#, r#""out": "square""#)
+        .replace(r#""in": { "from": "feed" }"#, r#""in": "feed""#);
+    for (text, placement) in [
+        (pipeline([9, 10, 11, 12]), true),
+        (not_neighbours, true),
+        (base.replace(r#""core": 3,"#, r#""core": 45,"#), false),
+        (base.replace(r#""out": { "to": "square" }"#, r#""out": { "to": "pe17" }"#), false),
+    ] {
+        let err = load_placement("p.json", &text, &files).and_then(|run| run.build().map(|_| ())).expect_err("refused");
+        assert_eq!(matches!(err, s40_mapping::MapError::Placement(_)), placement, "{err}");
+    }
+}
+
 #[test]
 fn two_devices_on_one_port() {
     let files = repo_files();
