@@ -20,6 +20,8 @@ const BINS: usize = 400;
 /// Bins each core's suspended time as the run goes.
 #[derive(Debug, Clone)]
 pub struct Utilisation {
+    /// The bin width asked for; bins double in width as the run goes on.
+    start_width: u64,
     width: u64,
     /// Suspended picoseconds per core per bin.
     suspended: Vec<Vec<u64>>,
@@ -29,7 +31,7 @@ pub struct Utilisation {
 impl Utilisation {
     /// An empty record for `cores` cores, starting with bins of `width` ps.
     pub fn new(cores: usize, width: Picos) -> Utilisation {
-        Utilisation { width: width.0.max(1), suspended: vec![vec![0; BINS]; cores], since: vec![None; cores] }
+        Utilisation { start_width: width.0.max(1), width: width.0.max(1), suspended: vec![vec![0; BINS]; cores], since: vec![None; cores] }
     }
 
     fn add(&mut self, core: usize, mut a: u64, b: u64) {
@@ -77,7 +79,18 @@ impl Utilisation {
     }
 }
 
+/// Bins add up and merge pairwise, so the result does not depend on the
+/// order cores come in; each core's own events come in its time order from
+/// either engine.
 impl Observer for Utilisation {
+    fn any_order(&self) -> bool {
+        true
+    }
+
+    fn restart(&mut self) {
+        *self = Utilisation::new(self.since.len(), Picos(self.start_width));
+    }
+
     fn on_event(&mut self, event: &SimEvent) {
         match *event {
             SimEvent::Suspend { time, core, .. } => {

@@ -80,6 +80,20 @@ impl<W: Write> ChromeTrace<W> {
         self.cut
     }
 
+    /// For a run that stopped at the window's end: write the `suspended`
+    /// slices of the cores still suspended there that `wakes` (core, since
+    /// when) says a word wakes later, as the rest of the run would have.
+    /// A core that never wakes again gets no slice, as in a whole run.
+    pub fn close_at_window_end(&mut self, wakes: impl Fn(usize, Picos) -> bool) {
+        for c in 0..self.suspended.len() {
+            if let Some(since) = self.suspended[c] {
+                if wakes(c, since) {
+                    self.wake(c, self.to);
+                }
+            }
+        }
+    }
+
     fn emit(&mut self, ev: serde_json::Value) {
         let text = format!("{}{ev}", if self.first { "" } else { ",\n" });
         self.first = false;
@@ -137,6 +151,46 @@ impl<W: Write> ChromeTrace<W> {
         let peer = self.tracks.peer(peer);
         self.emit(serde_json::json!({"name": name, "cat": "transfer", "ph": "X", "pid": 1, "tid": c.0, "ts": Self::us(start), "dur": Self::us(done - start),
             "args": {"port": port.name(), "direction": direction, towards: peer, "value": value}}));
+    }
+}
+
+/// The latest transfer each core took part in: what
+/// [`ChromeTrace::close_at_window_end`] asks of the whole run. Takes events
+/// in any order.
+#[derive(Clone, Debug)]
+pub struct LastTransfers(pub Vec<Option<Picos>>);
+
+impl LastTransfers {
+    /// None yet, for `cores` cores.
+    pub fn new(cores: usize) -> LastTransfers {
+        LastTransfers(vec![None; cores])
+    }
+
+    /// Whether core `c` took part in a transfer starting at or after `t`.
+    pub fn moves_after(&self, c: usize, t: Picos) -> bool {
+        self.0.get(c).copied().flatten().is_some_and(|last| last >= t)
+    }
+}
+
+impl Observer for LastTransfers {
+    fn on_event(&mut self, event: &SimEvent) {
+        if let SimEvent::Transfer { start, from, to, .. } = *event {
+            for e in [from, to] {
+                if let Endpoint::Core(c, _) = e {
+                    if let Some(last) = self.0.get_mut(c.0 as usize) {
+                        *last = Some(last.map_or(start, |l| l.max(start)));
+                    }
+                }
+            }
+        }
+    }
+
+    fn any_order(&self) -> bool {
+        true
+    }
+
+    fn restart(&mut self) {
+        self.0.iter_mut().for_each(|l| *l = None);
     }
 }
 

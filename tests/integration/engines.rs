@@ -1,13 +1,14 @@
 //! The direct engine against the reference engine: random small networks
 //! (relays, computing cores, multiport readers and writers, io pollers,
 //! cores that deadlock or trap, random device rates and step limits) end the same
-//! way with the same report, fingerprint and sink logs on both.
+//! way with the same report, fingerprint, sink logs and utilisation on both.
 
 use crate::support::same_on_both;
 use proptest::prelude::*;
 use s40_asm::{assemble, Symbols};
 use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, DeviceKind, DeviceSetup, Engine, NoObserver, Picos, Side};
 use s40_isa::{PortSet, Word};
+use s40_reports::plots::Utilisation;
 
 /// A 2x2 chip, every core I/O-capable, with DB001-like class costs so that
 /// cores drift apart in time (the fuzz targets use it too).
@@ -101,9 +102,13 @@ proptest! {
         let b = chip(&kinds, words, source_ps, sink_ps, step_limit);
         let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
         let mut direct = b.build().unwrap();
-        let want = reference.run(&mut NoObserver);
-        let got = direct.run(&mut NoObserver);
+        // The utilisation bins are built from the suspensions the events tell.
+        let (mut seen_ref, mut seen_direct) = (Utilisation::new(4, Picos(8000)), Utilisation::new(4, Picos(8000)));
+        let want = reference.run(&mut seen_ref);
+        let got = direct.run(&mut seen_direct);
         same_on_both(&want, &reference, &got, &direct);
+        let end = Picos(reference.report().end_ps);
+        prop_assert_eq!(seen_direct.finish(end), seen_ref.finish(end));
     }
 }
 

@@ -335,3 +335,42 @@ fn a_report_folder_written_again_holds_only_the_new_run() {
     }
     assert!(d.join("r/trace.json.gz").is_file() && d.join("r/report.html").is_file());
 }
+
+/// The trace of a window, written from a run stopped at the window's end and
+/// closed with each core's latest transfer from a whole direct-engine run
+/// (what `run --report` does), holds the same events as the trace of a whole
+/// reference-engine run, for windows at the start, in the middle and past the end.
+#[test]
+fn a_trace_cut_at_the_window_end_is_the_whole_runs() {
+    let run = relay_placement();
+    let mut whole = run.builder.clone().build().unwrap();
+    let mut last = s40_reports::trace::LastTransfers::new(40);
+    whole.run(&mut last).unwrap();
+    assert_eq!(whole.report().engine, "direct");
+    let tracks = |sim: &s40_engine::Simulation| Tracks {
+        title: "relays".into(),
+        cores: sim.grid().ids().map(|i| i.to_string()).collect(),
+        devices: run.builder.devices().iter().map(|d| d.name.clone()).collect(),
+        grid: sim.grid(),
+    };
+    let events = |bytes: Vec<u8>| {
+        let doc: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+        let mut v: Vec<String> = doc["traceEvents"].as_array().unwrap().iter().map(|e| e.to_string()).collect();
+        v.sort();
+        v
+    };
+    for (from, to) in [(0u64, 2000u64), (3000, 7000), (9000, 20000)] {
+        let (a, b) = (Picos(from * 1600), Picos(to * 1600));
+        let mut reference = run.builder.clone().engine(s40_engine::Engine::Reference).build().unwrap();
+        let mut t = ChromeTrace::new(Vec::new(), a, b, tracks(&reference), u64::MAX);
+        reference.run(&mut t).unwrap();
+        let want = events(t.finish().unwrap());
+        let mut cut = run.builder.clone().engine(s40_engine::Engine::Reference).step_limit(to).build().unwrap();
+        let mut t = ChromeTrace::new(Vec::new(), a, b, tracks(&cut), u64::MAX);
+        let _ = cut.run(&mut t);
+        t.close_at_window_end(|c, since| last.moves_after(c, since));
+        let got = events(t.finish().unwrap());
+        assert!(want.len() > 40, "window {from}..{to}: {} events", want.len());
+        assert_eq!(got, want, "window {from}..{to}");
+    }
+}

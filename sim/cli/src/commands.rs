@@ -5,11 +5,12 @@ use crate::embedded::{Embedded, DEFAULT_NAME, DEFAULT_SCENARIO, DEMO_NAME, DEMO_
 use crate::logging::{set_time, TraceEvents};
 use anyhow::{bail, Context, Result};
 use s40_asm::{assemble_with, disassemble, parse_number, AsmOptions, Symbols};
-use s40_engine::{ChipProfile, DeviceKind, NoObserver, Observer, Picos};
+use s40_engine::{ChipProfile, DeviceKind, Engine, NoObserver, Observer, Picos, SimError};
 use s40_isa::{Opcode, PortSet, Word};
 use s40_mapping::{grid_map, Folder, ProgramSource};
 use s40_scenarios::{Experiment, Inputs, Kinds, Measured};
 use s40_reports::plots::Utilisation;
+use s40_reports::trace::LastTransfers;
 use s40_reports::write::{ReportDir, TempFile};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -419,12 +420,33 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let m = match &report_dir {
         Some(dir) => {
             let (obs, streams) = start_report_obs(dir, o, step, tracks())?;
-            let mut obs = (Progress::new(step, chip.builder.devices()), obs);
-            let mut m = exp.run_on(sim, &mut obs);
+            let (trace, (vcd, util)) = obs;
+            // The whole run on the engine asked for: the utilisation and each
+            // core's latest transfer take events in any order.
+            let mut whole = (Progress::new(step, chip.builder.devices()), (util, LastTransfers::new(grid.ids().count())));
+            let mut m = exp.run_on(sim, &mut whole);
             if o.trace.0 >= m.report.steps && m.stop.is_none() {
                 bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, s40_reports::group(m.report.steps));
             }
-            let (util, name, cuts) = finish_report_obs(obs.1, streams, step, o.trace_max_bytes)?;
+            // The trace writers need events in time order: the run again on
+            // the reference engine, to the window's end.
+            let mut window = chip.builder.clone().engine(Engine::Reference);
+            if o.trace.1 < m.report.steps {
+                window = window.step_limit(o.trace.1);
+            }
+            let mut replay = window.build()?;
+            replay.set_interrupt(interrupt_flag());
+            let mut writers = (trace, vcd);
+            let replayed = replay.run(&mut writers);
+            // A run stopped by Ctrl-C writes its partial report, traces as far as they got;
+            // one stopped while only its trace was being written writes nothing.
+            if matches!(replayed, Err(SimError::Interrupted { .. })) && !matches!(m.stop, Some(SimError::Interrupted { .. })) {
+                return Err(Failure::Interrupted("interrupted while writing the trace; nothing written".into()).into());
+            }
+            let (mut trace, vcd) = writers;
+            let (_, (util, last)) = whole;
+            trace.close_at_window_end(|c, since| last.moves_after(c, since));
+            let (util, name, cuts) = finish_report_obs((trace, (vcd, util)), streams, step, o.trace_max_bytes)?;
             traced = Some((util, name));
             m
                 .summary

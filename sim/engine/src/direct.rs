@@ -119,6 +119,11 @@ impl Simulation {
                 }
                 let since = self.nodes[n].wait.map_or(t, |w| w.since);
                 let start = t.max(since);
+                if start > t {
+                    // The partner parked later in time, though met first: this
+                    // core waits, as the reference engine would have told.
+                    obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
+                }
                 if reading {
                     self.pass(n, c, p, value, start, obs)
                 } else {
