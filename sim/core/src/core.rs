@@ -467,7 +467,11 @@ impl Core {
     /// local time `now` passes `limit`. Each retired opcode adds its cost to
     /// `now` and one to `counts[code]`. Returns the step that stopped the run
     /// (`Retired` means the limit was reached).
-    #[inline]
+    ///
+    /// Always inlined: the engine calls it once per port access, a few
+    /// opcodes at a time on a stereo frame, and the call's entry and exit
+    /// were 5 % of a frame's instructions (callgrind).
+    #[inline(always)]
     pub fn run(&mut self, costs: &CostTable, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
         if let Some(p) = self.pending {
             return Step::Port(p.req);
