@@ -96,7 +96,7 @@ impl Simulation {
             }
             PortRequest::IoRead => return self.hand_over(c, "reads io status"),
         };
-        let live = PortSet::from_bits(ports.bits() & self.nodes[c].linked);
+        let live = self.live(c, ports);
         let Some(p) = live.only() else {
             if live.is_multi() && self.could_meet(c, live, reading) {
                 return self.hand_over(c, if reading { "reads from several live ports" } else { "writes to several live ports" });
@@ -114,7 +114,7 @@ impl Simulation {
                 if !their.contains(p) {
                     return self.park(c, req, obs);
                 }
-                if PortSet::from_bits(their.bits() & self.nodes[n].linked).is_multi() {
+                if self.live(n, their).is_multi() {
                     return self.hand_over(n, if reading { "writes to several live ports" } else { "reads from several live ports" });
                 }
                 let since = self.nodes[n].wait.map_or(t, |w| w.since);
@@ -156,6 +156,11 @@ impl Simulation {
             }
             Link::None => self.park(c, req, obs),
         }
+    }
+
+    /// The ports of `ports` with something on them at core `c`.
+    fn live(&self, c: usize, ports: PortSet) -> PortSet {
+        PortSet::from_bits(ports.bits() & self.nodes[c].linked)
     }
 
     /// Whether a multiport access of `c` on `live` could ever meet a partner
