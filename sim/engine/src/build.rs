@@ -2,7 +2,7 @@
 //! done here so that a [`Simulation`] that exists can run.
 
 use crate::error::BuildError;
-use crate::grid::{CoreId, Side};
+use crate::grid::{Board, CoreId, Side};
 use crate::profile::{limits, ChipProfile};
 use crate::queue::HORIZON;
 use crate::sim::Simulation;
@@ -90,13 +90,29 @@ pub struct ChipBuilder {
     pub(crate) engine: crate::sim::Engine,
     /// Opcode costs that replace the profile's on single cores.
     pub(crate) core_costs: Vec<(CoreId, CostTable)>,
+    /// The chips and their SerDes links (one chip unless told).
+    pub(crate) board: Board,
 }
 
 impl ChipBuilder {
     /// A chip of `profile` with no programs; cores without one wait for code
     /// on all ports, as after reset. The step limit defaults to 10^10 steps.
     pub fn new(profile: ChipProfile) -> ChipBuilder {
-        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000, core_costs: vec![], engine: crate::sim::Engine::Direct }
+        let board = Board::single(profile.grid);
+        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000, core_costs: vec![], engine: crate::sim::Engine::Direct, board }
+    }
+
+    /// Make it a board: chips `chips` of the profile's grid, joined by
+    /// SerDes `links` between board core ids (chip k's core i is
+    /// k × cores + i). Every core and device id is then a board id.
+    pub fn board(mut self, chips: Vec<String>, links: &[(CoreId, CoreId)]) -> ChipBuilder {
+        self.board = Board::new(self.profile.grid, chips, links);
+        self
+    }
+
+    /// The chips and SerDes links the run will have.
+    pub fn board_shape(&self) -> &Board {
+        &self.board
     }
 
     /// Put a program on a core.
@@ -164,8 +180,8 @@ impl ChipBuilder {
     pub fn build(self) -> Result<Simulation, BuildError> {
         self.profile.check(&self.profile.name)?;
         for (core, costs) in &self.core_costs {
-            if !self.profile.grid.contains(*core) {
-                return Err(BuildError::CostsOutsideGrid { core: *core, cores: self.profile.grid.len() });
+            if !self.board.contains(*core) {
+                return Err(BuildError::CostsOutsideGrid { core: *core, cores: self.board.len() });
             }
             let bad_time = costs.time.iter().any(|t| !(1..=limits::MAX_PS).contains(&t.0));
             if bad_time || costs.energy.iter().any(|e| e.0 > limits::MAX_FJ) {
@@ -178,7 +194,26 @@ impl ChipBuilder {
         if self.step_limit > max_steps {
             return Err(BuildError::StepLimitPastHorizon { steps: self.step_limit, max_steps });
         }
-        let grid = self.profile.grid;
+        let grid = &self.board;
+        let mut serdes_used = std::collections::HashMap::new();
+        for (a, b) in grid.links() {
+            let link = format!("{} - {}", grid.name(a), grid.name(b));
+            for end in [a, b] {
+                if !grid.contains(end) {
+                    return Err(BuildError::SerdesLink { link, why: format!("core {end} is outside the {}-core board", grid.len()) });
+                }
+                if !self.profile.serdes_cores.contains(&grid.local(end)) {
+                    let cores = self.profile.serdes_cores.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ");
+                    return Err(BuildError::NoSerdes { link, core: grid.label(end), cores: if cores.is_empty() { "none".into() } else { cores } });
+                }
+                if let Some(other) = serdes_used.insert(end, link.clone()) {
+                    return Err(BuildError::SerdesLink { why: format!("core {} already carries SerDes link {other}; a SerDes has one link", grid.name(end)), link });
+                }
+            }
+            if grid.chip_of(a) == grid.chip_of(b) {
+                return Err(BuildError::SerdesLink { link, why: "both ends are on one chip; a SerDes link joins two chips".into() });
+            }
+        }
         let mut taken = vec![None::<&str>; grid.len()];
         for c in &self.cores {
             if !grid.contains(c.core) {
@@ -200,8 +235,12 @@ impl ChipBuilder {
             if !grid.is_edge(d.core) {
                 return Err(BuildError::DeviceOnInnerCore { device: d.name.clone(), core: grid.label(d.core) });
             }
-            if !self.profile.is_io_core(d.core) {
+            if !self.profile.is_io_core(grid.local(d.core)) {
                 return Err(BuildError::NotIoCore { device: d.name.clone(), core: grid.label(d.core) });
+            }
+            if let Some(peer) = grid.serdes_peer(d.core, d.side) {
+                let link = format!("{} - {}", grid.name(d.core), grid.name(peer));
+                return Err(BuildError::SerdesLink { link, why: format!("device `{}` is on the same {} side of core {}", d.name, d.side, grid.name(d.core)) });
             }
             if !grid.is_outward(d.core, d.side) {
                 return Err(BuildError::InwardPort { device: d.name.clone(), core: grid.label(d.core), side: d.side });

@@ -72,9 +72,8 @@ impl Simulation {
 
     /// Stop the direct engine: core `c` did what only global time order answers.
     pub(crate) fn hand_over(&mut self, c: usize, what: &str) -> Outcome {
-        let grid = self.profile.grid;
         let role = self.nodes[c].role.as_deref().unwrap_or("(no program)");
-        self.handover = Some(format!("core {} ({role}) {what}", grid.label(CoreId(c as u16))));
+        self.handover = Some(format!("core {} ({role}) {what}", self.board.label(CoreId(c as u16))));
         Outcome::Handover
     }
 
@@ -104,14 +103,14 @@ impl Simulation {
             return self.park(c, req, obs);
         };
         match self.nodes[c].links[p.index()] {
-            Link::Core(n) => {
+            Link::Core(n, q) => {
                 let n = n as usize;
                 let (their, value) = match (self.nodes[n].wait.map(|w| w.req), req) {
                     (Some(PortRequest::Write { ports, value }), PortRequest::Read { .. }) => (ports, value),
                     (Some(PortRequest::Read { ports, .. }), PortRequest::Write { value, .. }) => (ports, value),
                     _ => return self.park(c, req, obs),
                 };
-                if !their.contains(p) {
+                if !their.contains(q) {
                     return self.park(c, req, obs);
                 }
                 if self.live(n, their).is_multi() {
@@ -125,9 +124,9 @@ impl Simulation {
                     obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
                 }
                 if reading {
-                    self.pass(n, c, p, value, start, obs)
+                    self.pass((n, q), (c, p), value, start, obs)
                 } else {
-                    self.pass(c, n, p, value, start, obs)
+                    self.pass((c, p), (n, q), value, start, obs)
                 }
             }
             Link::Device(d) => {
@@ -149,9 +148,9 @@ impl Simulation {
                     obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
                 }
                 if reading {
-                    self.transfer((Endpoint::Device(d), DEVICE | d as u32), &[(c, p)], start, obs)
+                    self.transfer((Endpoint::Device(d), DEVICE | d as u32), &[(c, p, p)], start, obs)
                 } else {
-                    self.transfer((Endpoint::Core(CoreId(c as u16), p), c as u32), &[(DEVICE as usize | d, p)], start, obs)
+                    self.transfer((Endpoint::Core(CoreId(c as u16), p), c as u32), &[(DEVICE as usize | d, p, p)], start, obs)
                 }
             }
             Link::None => self.park(c, req, obs),
@@ -168,9 +167,9 @@ impl Simulation {
     /// with words left, or a sink.
     fn could_meet(&self, c: usize, live: PortSet, reading: bool) -> bool {
         live.iter().any(|q| match self.nodes[c].links[q.index()] {
-            Link::Core(n) => match self.nodes[n as usize].wait.map(|w| w.req) {
-                Some(PortRequest::Write { ports, .. }) => reading && ports.contains(q),
-                Some(PortRequest::Read { ports, .. }) => !reading && ports.contains(q),
+            Link::Core(n, theirs) => match self.nodes[n as usize].wait.map(|w| w.req) {
+                Some(PortRequest::Write { ports, .. }) => reading && ports.contains(theirs),
+                Some(PortRequest::Read { ports, .. }) => !reading && ports.contains(theirs),
                 _ => false,
             },
             Link::Device(d) => {

@@ -101,6 +101,24 @@ pub enum BuildError {
         /// The side.
         side: Side,
     },
+    /// A SerDes link on a core the profile gives no SerDes.
+    #[error("SerDes link {link}: core {core} has no SerDes (the profile's SerDes cores: {cores})")]
+    NoSerdes {
+        /// The link, "a:31 - b:1".
+        link: String,
+        /// The core.
+        core: String,
+        /// The profile's SerDes cores.
+        cores: String,
+    },
+    /// Two SerDes links on one core, or a link with both ends on one chip.
+    #[error("SerDes link {link}: {why}")]
+    SerdesLink {
+        /// The link, "a:31 - b:1".
+        link: String,
+        /// What is wrong.
+        why: String,
+    },
     /// Two devices on one port.
     #[error("devices `{first}` and `{second}` both use the {side} port of core {core}")]
     PortTaken {

@@ -8,6 +8,13 @@
 //!
 //! * column even: east = `right`, west = `left`; column odd: east = `left`, west = `right`;
 //! * row even: north = `down`, south = `up`; row odd: north = `up`, south = `down`.
+//!
+//! A [`Board`] is one or more chips of one grid joined by SerDes links. Its
+//! core ids run chip after chip (chip k's core i is k × cores + i), and it
+//! answers the grid's questions (neighbours, outward sides, port names) for
+//! every core of the board: a SerDes link is a neighbour across chips,
+//! through the SerDes core's outward side. Its two ends may name the link's
+//! port differently, since each end's name follows its own position.
 
 use s40_isa::Port;
 use serde::{Deserialize, Serialize};
@@ -154,9 +161,172 @@ impl Grid {
     }
 }
 
+/// Chips of one grid and the SerDes links between them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Board {
+    /// Each chip's grid.
+    pub grid: Grid,
+    /// Chip names, in id order (one unnamed chip for a lone chip).
+    pub chips: Vec<String>,
+    /// SerDes links, by board core id: (end, its outward side) both ways.
+    serdes: Vec<((CoreId, Side), (CoreId, Side))>,
+}
+
+impl Board {
+    /// A lone chip.
+    pub fn single(grid: Grid) -> Board {
+        Board { grid, chips: vec![String::new()], serdes: vec![] }
+    }
+
+    /// Chips `chips` of `grid` joined by `serdes` links between board core
+    /// ids, each through its end's first outward side (north, east, south,
+    /// west). [`crate::ChipBuilder::build`] checks the links.
+    pub fn new(grid: Grid, chips: Vec<String>, serdes: &[(CoreId, CoreId)]) -> Board {
+        let mut b = Board { grid, chips, serdes: vec![] };
+        b.serdes = serdes.iter().map(|&(x, y)| ((x, b.serdes_side(x)), (y, b.serdes_side(y)))).collect();
+        b
+    }
+
+    /// The side a SerDes on core `id` uses: its first outward side.
+    pub fn serdes_side(&self, id: CoreId) -> Side {
+        let local = self.local(id);
+        Side::ALL.into_iter().find(|&s| self.grid.is_outward(local, s)).unwrap_or(Side::North)
+    }
+
+    /// The SerDes links, as pairs of board core ids.
+    pub fn links(&self) -> impl Iterator<Item = (CoreId, CoreId)> + '_ {
+        self.serdes.iter().map(|&((a, _), (b, _))| (a, b))
+    }
+
+    /// True for a board of more than one chip.
+    pub fn is_board(&self) -> bool {
+        self.chips.len() > 1
+    }
+
+    /// Cores on the board.
+    pub fn len(&self) -> usize {
+        self.grid.len() * self.chips.len()
+    }
+
+    /// True for a board without cores.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// True when `id` is on the board.
+    pub fn contains(&self, id: CoreId) -> bool {
+        (id.0 as usize) < self.len()
+    }
+
+    /// Every board core id.
+    pub fn ids(&self) -> impl Iterator<Item = CoreId> {
+        (0..self.len() as u16).map(CoreId)
+    }
+
+    /// The chip (its index) of `id`.
+    pub fn chip_of(&self, id: CoreId) -> usize {
+        id.0 as usize / self.grid.len().max(1)
+    }
+
+    /// `id` as a core of its own chip.
+    pub fn local(&self, id: CoreId) -> CoreId {
+        CoreId((id.0 as usize % self.grid.len().max(1)) as u16)
+    }
+
+    /// The board id of core `local` of chip `chip`.
+    pub fn global(&self, chip: usize, local: CoreId) -> CoreId {
+        CoreId((chip * self.grid.len() + local.0 as usize) as u16)
+    }
+
+    /// (column, row) of `id` on its chip.
+    pub fn pos(&self, id: CoreId) -> (u16, u16) {
+        self.grid.pos(self.local(id))
+    }
+
+    /// The SerDes link on `side` of `id`: the other end.
+    pub fn serdes_peer(&self, id: CoreId, side: Side) -> Option<CoreId> {
+        self.serdes.iter().find_map(|&(a, b)| match () {
+            _ if a == (id, side) => Some(b.0),
+            _ if b == (id, side) => Some(a.0),
+            _ => None,
+        })
+    }
+
+    /// True when `side` of `id` carries a SerDes link.
+    pub fn is_serdes(&self, id: CoreId, side: Side) -> bool {
+        self.serdes_peer(id, side).is_some()
+    }
+
+    /// The core across `side` of `id`: a neighbour on its chip, or the far
+    /// end of a SerDes link.
+    pub fn neighbour(&self, id: CoreId, side: Side) -> Option<CoreId> {
+        match self.grid.neighbour(self.local(id), side) {
+            Some(n) => Some(self.global(self.chip_of(id), n)),
+            None => self.serdes_peer(id, side),
+        }
+    }
+
+    /// The side of `from` that faces `to`; `None` when they are not joined.
+    pub fn side_towards(&self, from: CoreId, to: CoreId) -> Option<Side> {
+        Side::ALL.into_iter().find(|&s| self.neighbour(from, s) == Some(to))
+    }
+
+    /// True when `side` of `id` faces off its chip with no SerDes link on it.
+    pub fn is_outward(&self, id: CoreId, side: Side) -> bool {
+        self.grid.is_outward(self.local(id), side) && !self.is_serdes(id, side)
+    }
+
+    /// True when `id` is on the edge of its chip.
+    pub fn is_edge(&self, id: CoreId) -> bool {
+        self.grid.is_edge(self.local(id))
+    }
+
+    /// The port name `id` uses for the link on `side` (its own position's parity).
+    pub fn port_of(&self, id: CoreId, side: Side) -> Port {
+        self.grid.port_of(self.local(id), side)
+    }
+
+    /// The side of `id` that port `p` faces.
+    pub fn side_of(&self, id: CoreId, p: Port) -> Side {
+        self.grid.side_of(self.local(id), p)
+    }
+
+    /// The chip's name and the core: "b:12"; just "12" on a lone chip.
+    pub fn name(&self, id: CoreId) -> String {
+        match self.is_board() {
+            true => format!("{}:{}", self.chips[self.chip_of(id)], self.local(id)),
+            false => id.to_string(),
+        }
+    }
+
+    /// "b:12 (x4,y1)", or "12 (x4,y1)" on a lone chip: for messages.
+    pub fn label(&self, id: CoreId) -> String {
+        let (x, y) = self.pos(id);
+        format!("{} (x{x},y{y})", self.name(id))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_serdes_link_joins_two_chips_through_their_outward_sides() {
+        let g = Grid { columns: 8, rows: 5 };
+        let b = Board::new(g, vec!["a".into(), "b".into()], &[(CoreId(31), CoreId(41))]);
+        assert_eq!(b.len(), 80);
+        assert_eq!(b.serdes_side(CoreId(31)), Side::East);
+        assert_eq!(b.serdes_side(CoreId(41)), Side::South);
+        assert_eq!(b.neighbour(CoreId(31), Side::East), Some(CoreId(41)));
+        assert_eq!(b.neighbour(CoreId(41), Side::South), Some(CoreId(31)));
+        assert_eq!(b.side_towards(CoreId(41), CoreId(31)), Some(Side::South));
+        assert_eq!(b.neighbour(CoreId(47), Side::North), Some(CoreId(55)), "chip b's own neighbours");
+        assert!(!b.is_outward(CoreId(31), Side::East), "the SerDes side is taken by the link");
+        assert_eq!(b.port_of(CoreId(31), Side::East), Port::Left);
+        assert_eq!(b.port_of(CoreId(41), Side::South), Port::Up, "the ends name the link differently");
+        assert_eq!(b.label(CoreId(52)), "b:12 (x4,y1)");
+        assert_eq!(Board::single(g).label(CoreId(12)), "12 (x4,y1)");
+    }
 
     #[test]
     fn both_ends_of_a_link_use_one_port_name() {

@@ -17,6 +17,24 @@
 //! grid is 8 columns × 5 rows (ids 0–39 row by row from the lower left), all
 //! 22 edge cores may carry devices, and the SerDes cores are 1 and 31 (both
 //! on the edge in this layout, as in the paper's numbering).
+//!
+//! # SerDes
+//!
+//! The paper gives the SerDes of cores 1 and 31 "a speed of 400MHz" for
+//! 18-bit words between chips (§3.1). [`SerdesCost`] reads that as a
+//! 400 MHz *bit* clock, one bit a cycle: an 18-bit word takes 18 / 400 MHz =
+//! 45 ns on the wire (`word-ps`: 45,000). A word clock of 400 MHz would be
+//! 7.2 Gbit/s a link, four times the chip's own 100 Mword/s parallel ports,
+//! which the chip's 2008 process and 250 mW budget make unlikely. To the
+//! 45 ns the built-in profiles add `latency-ps` 5,000 (two bit times each for
+//! the serialiser and the deserialiser: an assumption, the public record has
+//! no figure) and charge `fj-per-word` 180,000 (10 pJ a bit, the energy of
+//! a step per bit moved, also an assumption). All three are profile values.
+//!
+//! A SerDes link is a blocking port like any other: a word starts when both
+//! ends have arrived and completes `word-ps + latency-ps` later, and both
+//! ends wait for it (the handshake is end to end, so a link moves at most one
+//! word per `word-ps + latency-ps`). Its energy is charged to the writing core.
 
 use crate::grid::{CoreId, Grid};
 use s40_core::{CostTable, Femtojoules, Picos};
@@ -75,6 +93,35 @@ pub struct ChipProfile {
     pub classes: Classes,
     /// Power of a suspended core, nanowatts.
     pub suspended_nw: f64,
+    /// What a word over a SerDes link between chips costs.
+    #[serde(default)]
+    pub serdes: SerdesCost,
+}
+
+/// What a word over a SerDes link costs (module docs, "SerDes").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct SerdesCost {
+    /// Time a word takes on the wire, ps (18 bits at the bit clock).
+    pub word_ps: u64,
+    /// Added time from writer to reader, ps.
+    pub latency_ps: u64,
+    /// Energy of a word, femtojoules, charged to the writing core.
+    pub fj_per_word: u64,
+}
+
+impl Default for SerdesCost {
+    /// 18 bits at 400 Mbit/s, 5 ns of latency, 10 pJ a bit.
+    fn default() -> SerdesCost {
+        SerdesCost { word_ps: 45_000, latency_ps: 5_000, fj_per_word: 180_000 }
+    }
+}
+
+impl SerdesCost {
+    /// A word's time from start to completion.
+    pub fn transfer(&self) -> Picos {
+        Picos(self.word_ps + self.latency_ps)
+    }
 }
 
 /// Why a profile was refused.
@@ -176,6 +223,21 @@ impl ChipProfile {
         if !self.max_power_mw.is_finite() || self.max_power_mw <= 0.0 || self.max_power_mw > limits::MAX_MW {
             return Err(bad("max-power-mw", format!("{} mW: must be above 0 and at most {} mW", self.max_power_mw, limits::MAX_MW)));
         }
+        let sd = self.serdes;
+        if !(1..=limits::MAX_PS).contains(&sd.word_ps) {
+            return Err(bad("serdes.word-ps", format!("{} ps: a SerDes word takes 1 to {} ps", sd.word_ps, limits::MAX_PS)));
+        }
+        if sd.latency_ps > limits::MAX_PS {
+            return Err(bad("serdes.latency-ps", format!("{} ps: a SerDes latency is 0 to {} ps", sd.latency_ps, limits::MAX_PS)));
+        }
+        if sd.fj_per_word > limits::MAX_FJ {
+            return Err(bad("serdes.fj-per-word", format!("{} fJ: a SerDes word costs 0 to {} fJ", sd.fj_per_word, limits::MAX_FJ)));
+        }
+        for (i, id) in self.serdes_cores.iter().enumerate() {
+            if !self.grid.is_edge(*id) {
+                return Err(bad(&format!("serdes-cores[{i}]"), format!("core {id} is not on the edge: a SerDes faces off the chip")));
+            }
+        }
         if !self.suspended_nw.is_finite() || self.suspended_nw < 0.0 || self.suspended_nw > limits::MAX_NW {
             return Err(bad("suspended-nw", format!("{} nW: must be 0 to {} nW", self.suspended_nw, limits::MAX_NW)));
         }
@@ -233,9 +295,12 @@ mod tests {
         let text = include_str!("../profiles/s40c18.json").replace("\"ps\": 1600, \"fj\": 10000 },\n    \"memory\"", "\"ps\": -1, \"fj\": 10000 },\n    \"memory\"");
         let e = ChipProfile::from_json("p.json", &text).unwrap_err().to_string();
         assert!(e.starts_with("p.json: `classes.alu.ps`: invalid value: integer `-1`"), "{e}");
-        let text = include_str!("../profiles/s40c18.json").replace("\"serdes-cores\"", "\"serdes\"");
+        let text = include_str!("../profiles/s40c18.json").replace("\"serdes-cores\"", "\"serdes-core\"");
         let e = ChipProfile::from_json("p.json", &text).unwrap_err().to_string();
-        assert!(e.starts_with("p.json: `serdes`: unknown field `serdes`"), "{e}");
+        assert!(e.starts_with("p.json: `serdes-core`: unknown field `serdes-core`"), "{e}");
+        let text = include_str!("../profiles/s40c18.json").replace("\"word-ps\": 45000", "\"word-ps\": 0");
+        let e = ChipProfile::from_json("p.json", &text).unwrap_err().to_string();
+        assert_eq!(e, "p.json: `serdes.word-ps`: 0 ps: a SerDes word takes 1 to 1000000000 ps");
         let text = include_str!("../profiles/s40c18.json").replace("[0, 1, 2,", "[9, 1, 2,");
         let e = ChipProfile::from_json("p.json", &text).unwrap_err().to_string();
         assert_eq!(e, "p.json: `io-cores[0]`: core 9 is not on the edge");

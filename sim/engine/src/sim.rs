@@ -7,7 +7,7 @@
 use crate::build::{ChipBuilder, DeviceKind, DeviceSetup, SourceMap};
 use crate::error::{BlockedCore, DeadlockReport, SimError};
 use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
-use crate::grid::{CoreId, Grid, Side};
+use crate::grid::{Board, CoreId, Grid, Side};
 use crate::profile::ChipProfile;
 use crate::queue::EventQueue;
 use crate::stats::ChipReport;
@@ -30,8 +30,10 @@ pub(crate) struct Ready {
 pub(crate) enum Link {
     /// Nothing: an outward port with no device.
     None,
-    /// A neighbouring core.
-    Core(u16),
+    /// A neighbouring core, or the far end of a SerDes link, and the name
+    /// its end gives the link's port (the same name on one chip, ISA.md
+    /// §1.2; each end's own across a SerDes link).
+    Core(u16, Port),
     /// A device, by index.
     Device(u16),
 }
@@ -57,6 +59,8 @@ pub(crate) struct Node {
     pub(crate) links: [Link; 4],
     /// The ports with something on them, as [`PortSet`] bits.
     pub(crate) linked: u8,
+    /// The ports that are SerDes links to another chip, as [`PortSet`] bits.
+    pub(crate) serdes: u8,
     /// Its opcode costs: an index into `Simulation::tables`.
     pub(crate) table: u16,
     pub(crate) io_written: u32,
@@ -143,6 +147,8 @@ pub struct Finished {
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub(crate) profile: ChipProfile,
+    /// The chips and their SerDes links.
+    pub(crate) board: Board,
     /// The distinct opcode cost tables (one, unless some cores cost
     /// otherwise): one table is 512 bytes, and forty copies of it would
     /// crowd the cores out of the L1 cache.
@@ -230,7 +236,7 @@ impl std::fmt::Display for Ran {
 
 impl Simulation {
     pub(crate) fn new(b: ChipBuilder) -> Simulation {
-        let grid = b.profile.grid;
+        let grid = &b.board;
         let mut nodes: Vec<Node> = grid
             .ids()
             .map(|id| Node {
@@ -246,10 +252,15 @@ impl Simulation {
                 words_out: [0; 4],
                 io_written: 0x15555,
                 links: Port::ALL.map(|p| match grid.neighbour(id, grid.side_of(id, p)) {
-                    Some(n) => Link::Core(n.0),
+                    Some(n) => Link::Core(n.0, grid.port_of(n, grid.side_towards(n, id).unwrap_or(Side::North))),
                     None => Link::None,
                 }),
                 linked: 0,
+                serdes: Port::ALL
+                    .iter()
+                    .filter(|&&p| grid.is_serdes(id, grid.side_of(id, p)))
+                    .map(|&p| PortSet::single(p).bits())
+                    .sum(),
                 table: 0,
                 role: None,
                 source: None,
@@ -286,6 +297,7 @@ impl Simulation {
         let cheapest = tables.iter().flat_map(|t| t.time.iter()).map(|t| t.0).filter(|&t| t > 0).min().unwrap_or(1);
         Simulation {
             tables,
+            board: b.board,
             profile: b.profile,
             nodes,
             devices,
@@ -358,9 +370,24 @@ impl Simulation {
         self.transfers
     }
 
-    /// Counters so far, at the current time.
+    /// Counters so far, at the current time: of the chip, or of every chip
+    /// of a board together (cores numbered on the board).
     pub fn report(&self) -> ChipReport {
-        ChipReport::of(self)
+        ChipReport::of(self, None)
+    }
+
+    /// Each chip's counters (cores numbered on their chip); one report, the
+    /// same as [`Simulation::report`]'s, for a lone chip.
+    pub fn chip_reports(&self) -> Vec<ChipReport> {
+        match self.board.is_board() {
+            true => (0..self.board.chips.len()).map(|k| ChipReport::of(self, Some(k))).collect(),
+            false => vec![self.report()],
+        }
+    }
+
+    /// The chips and their SerDes links.
+    pub fn board(&self) -> &Board {
+        &self.board
     }
 
     /// Post an event; one after the limit only ends the run, so it is posted
@@ -409,7 +436,7 @@ impl Simulation {
                 return self.hand_over(c, "trapped");
             }
             Step::Trap(trap) => {
-                let grid = self.profile.grid;
+                let grid = &self.board;
                 let node = &self.nodes[c];
                 return Outcome::Stop(Box::new(SimError::Trap {
                     label: grid.label(CoreId(c as u16)),
@@ -521,14 +548,14 @@ impl Simulation {
         self.nodes[c].wait = Some(Wait { since: now, req });
         // The common case first: one port, to a core.
         if let PortRequest::Read { ports, .. } | PortRequest::Write { ports, .. } = req {
-            if let Some((p, Link::Core(n))) = ports.only().map(|p| (p, self.nodes[c].links[p.index()])) {
+            if let Some((p, Link::Core(n, q))) = ports.only().map(|p| (p, self.nodes[c].links[p.index()])) {
                 let n = n as usize;
                 return match (req, self.nodes[n].wait.map(|w| w.req)) {
-                    (PortRequest::Read { .. }, Some(PortRequest::Write { ports: wp, value })) if wp.contains(p) => {
-                        self.pass(n, c, p, value, now, obs)
+                    (PortRequest::Read { .. }, Some(PortRequest::Write { ports: wp, value })) if wp.contains(q) => {
+                        self.pass((n, q), (c, p), value, now, obs)
                     }
-                    (PortRequest::Write { value, .. }, Some(PortRequest::Read { ports: rp, .. })) if rp.contains(p) => {
-                        self.pass(c, n, p, value, now, obs)
+                    (PortRequest::Write { value, .. }, Some(PortRequest::Read { ports: rp, .. })) if rp.contains(q) => {
+                        self.pass((c, p), (n, q), value, now, obs)
                     }
                     _ => {
                         // No device on the port, so no wake-up to post.
@@ -553,8 +580,8 @@ impl Simulation {
                 self.complete(c, now, None)
             }
             PortRequest::Read { ports, .. } => {
-                if let Some((port, from)) = self.find_writer(c, ports) {
-                    self.transfer(from, &[(c, port)], now, obs)
+                if let Some((port, from, theirs)) = self.find_writer(c, ports) {
+                    self.transfer(from, &[(c, theirs, port)], now, obs)
                 } else {
                     self.suspend(c, req, ports, obs);
                     Outcome::Done
@@ -600,7 +627,7 @@ impl Simulation {
         match wait.req {
             PortRequest::Read { ports, .. } if ports.contains(port) && dev.is_source() => {
                 match self.find_writer(c, ports) {
-                    Some((p, from)) => self.transfer(from, &[(c, p)], self.now, obs),
+                    Some((p, from, theirs)) => self.transfer(from, &[(c, theirs, p)], self.now, obs),
                     None => Outcome::Done,
                 }
             }
@@ -617,21 +644,22 @@ impl Simulation {
     }
 
     /// The first partner (right, down, left, up) ready to write to `c` on `ports`.
-    /// Returns the port and the writer as (endpoint, node-or-device code).
-    fn find_writer(&self, c: usize, ports: PortSet) -> Option<(Port, (Endpoint, u32))> {
+    /// Returns the port, the writer as (endpoint, node-or-device code), and
+    /// the writer's name for the port.
+    fn find_writer(&self, c: usize, ports: PortSet) -> Option<(Port, (Endpoint, u32), Port)> {
         for p in ports.iter() {
             match self.nodes[c].links[p.index()] {
-                Link::Core(n) => {
+                Link::Core(n, q) => {
                     if let Some(Wait { req: PortRequest::Write { ports: wp, .. }, .. }) = self.nodes[n as usize].wait {
-                        if wp.contains(p) {
-                            return Some((p, (Endpoint::Core(CoreId(n), p), n as u32)));
+                        if wp.contains(q) {
+                            return Some((p, (Endpoint::Core(CoreId(n), q), n as u32), q));
                         }
                     }
                 }
                 Link::Device(d) => {
                     let dev = &self.devices[d as usize];
                     if dev.is_source() && dev.ready_at().is_some_and(|t| t <= self.now) {
-                        return Some((p, (Endpoint::Device(d as usize), DEVICE | d as u32)));
+                        return Some((p, (Endpoint::Device(d as usize), DEVICE | d as u32), p));
                     }
                 }
                 Link::None => {}
@@ -645,17 +673,17 @@ impl Simulation {
         let mut out = Readers::default();
         for p in ports.iter() {
             match self.nodes[c].links[p.index()] {
-                Link::Core(n) => {
+                Link::Core(n, q) => {
                     if let Some(Wait { req: PortRequest::Read { ports: rp, .. }, .. }) = self.nodes[n as usize].wait {
-                        if rp.contains(p) {
-                            out.push((n as usize, p));
+                        if rp.contains(q) {
+                            out.push((n as usize, p, q));
                         }
                     }
                 }
                 Link::Device(d) => {
                     let dev = &self.devices[d as usize];
                     if !dev.is_source() && dev.free_at <= self.now {
-                        out.push((DEVICE as usize | d as usize, p));
+                        out.push((DEVICE as usize | d as usize, p, p));
                     }
                 }
                 Link::None => {}
@@ -664,15 +692,16 @@ impl Simulation {
         out
     }
 
-    /// The common rendezvous: core `w` writes `value` to core `r` alone
-    /// through port `p`. Does what [`Simulation::transfer`] does for that case,
-    /// in the same order, without its device and multiport cases.
-    pub(crate) fn pass<O: Observer>(&mut self, w: usize, r: usize, p: Port, value: Word, start: Picos, obs: &mut O) -> Outcome {
-        let done = start + Picos(self.profile.classes.memory.ps);
-        self.nodes[w].words_out[p.index()] += 1;
-        self.settle(w, p, start, done);
-        let from = Endpoint::Core(CoreId(w as u16), p);
-        self.deliver(from, r, p, value, start, done, obs);
+    /// The common rendezvous: core `w` writes `value` through its port `wp`
+    /// to core `r` alone, which reads it on its port `rp`. Does what
+    /// [`Simulation::transfer`] does for that case, in the same order,
+    /// without its device and multiport cases.
+    pub(crate) fn pass<O: Observer>(&mut self, (w, wp): (usize, Port), (r, rp): (usize, Port), value: Word, start: Picos, obs: &mut O) -> Outcome {
+        let done = start + self.link_cost(w, wp);
+        self.nodes[w].words_out[wp.index()] += 1;
+        self.settle(w, wp, start, done);
+        let from = Endpoint::Core(CoreId(w as u16), wp);
+        self.deliver(from, r, rp, value, start, done, obs);
         self.finish_write(w);
         match self.resume(w) {
             Outcome::Done => self.resume(r),
@@ -680,16 +709,35 @@ impl Simulation {
         }
     }
 
-    /// Move the word from `from` to each reader, completing at `start` + the
-    /// memory-class cost, and resume every core involved.
+    /// A word's time on port `p` of core `c`: the memory-class cost, or a
+    /// SerDes word's when the port is a SerDes link.
+    #[inline(always)]
+    fn link_cost(&self, c: usize, p: Port) -> Picos {
+        if self.nodes[c].serdes & PortSet::single(p).bits() == 0 {
+            Picos(self.profile.classes.memory.ps)
+        } else {
+            self.profile.serdes.transfer()
+        }
+    }
+
+    /// Move the word from `from` to each reader (reader, the writer's name
+    /// for the port, the reader's), completing at `start` + the memory-class
+    /// cost (a SerDes word's, when a reader is across a SerDes link), and
+    /// resume every core involved.
     pub(crate) fn transfer<O: Observer>(
         &mut self,
         from: (Endpoint, u32),
-        readers: &[(usize, Port)],
+        readers: &[(usize, Port, Port)],
         start: Picos,
         obs: &mut O,
     ) -> Outcome {
-        let done = start + Picos(self.profile.classes.memory.ps);
+        let cost = readers
+            .iter()
+            .filter(|&&(r, _, _)| r & DEVICE as usize == 0)
+            .map(|&(r, _, rp)| self.link_cost(r, rp))
+            .max()
+            .unwrap_or(Picos(self.profile.classes.memory.ps));
+        let done = start + cost;
         let (from_end, from_code) = from;
         let value = match from_end {
             Endpoint::Device(d) => {
@@ -708,14 +756,14 @@ impl Simulation {
         let mut resumes = 0;
         if let Endpoint::Core(_, p) = from_end {
             let w = from_code as usize;
-            for &(_, rp) in readers {
-                self.nodes[w].words_out[rp.index()] += 1;
+            for &(_, wp, _) in readers {
+                self.nodes[w].words_out[wp.index()] += 1;
             }
             self.settle(w, p, start, done);
             to_resume[resumes] = w;
             resumes += 1;
         }
-        for &(r, p) in readers {
+        for &(r, _, p) in readers {
             if r & DEVICE as usize != 0 {
                 let d = r & !(DEVICE as usize);
                 let dev = &mut self.devices[d];
@@ -817,9 +865,9 @@ impl Simulation {
             let (rbit, wbit) = BITS[p.index()];
             let (reading, writing) = match node.links[p.index()] {
                 Link::None => continue,
-                Link::Core(n) => match self.nodes[n as usize].wait.map(|w| w.req) {
-                    Some(PortRequest::Read { ports, .. }) if ports.contains(p) => (true, false),
-                    Some(PortRequest::Write { ports, .. }) if ports.contains(p) => (false, true),
+                Link::Core(n, q) => match self.nodes[n as usize].wait.map(|w| w.req) {
+                    Some(PortRequest::Read { ports, .. }) if ports.contains(q) => (true, false),
+                    Some(PortRequest::Write { ports, .. }) if ports.contains(q) => (false, true),
                     _ => (false, false),
                 },
                 Link::Device(d) => {
@@ -861,7 +909,7 @@ impl Simulation {
                 };
                 let all = ports.iter().all(|p| match self.nodes[c].links[p.index()] {
                     Link::Device(d) => self.devices[d as usize].is_source() && self.devices[d as usize].ready_at().is_none(),
-                    Link::Core(m) => drained[m as usize],
+                    Link::Core(m, _) => drained[m as usize],
                     Link::None => false,
                 });
                 if all {
@@ -913,7 +961,7 @@ impl Simulation {
     }
 
     fn deadlock_report(&self, stuck: &[usize]) -> DeadlockReport {
-        let grid = self.profile.grid;
+        let grid = &self.board;
         let step = self.profile.step_ps;
         let mut blocked = vec![];
         let mut graph = DiGraph::<u16, ()>::new();
@@ -926,10 +974,10 @@ impl Simulation {
                 Some(PortRequest::Write { ports, .. }) => ("write", ports),
                 _ => ("io", PortSet::default()),
             };
-            let names: Vec<String> = ports.iter().map(|p| format!("{p} ({})", describe_link(grid, self, c, p))).collect();
+            let names: Vec<String> = ports.iter().map(|p| format!("{p} ({})", describe_link(self, c, p))).collect();
             let since = node.wait.map_or(node.now, |w| w.since);
             for p in ports.iter() {
-                if let Link::Core(m) = node.links[p.index()] {
+                if let Link::Core(m, _) = node.links[p.index()] {
                     if let Some(&to) = index.get(&(m as usize)) {
                         graph.add_edge(index[&c], to, ());
                     }
@@ -981,18 +1029,18 @@ impl Simulation {
 /// Up to four readers of one write (one per port), without allocating.
 #[derive(Clone, Copy, Debug)]
 struct Readers {
-    items: [(usize, Port); 4],
+    items: [(usize, Port, Port); 4],
     len: usize,
 }
 
 impl Default for Readers {
     fn default() -> Readers {
-        Readers { items: [(0, Port::Right); 4], len: 0 }
+        Readers { items: [(0, Port::Right, Port::Right); 4], len: 0 }
     }
 }
 
 impl Readers {
-    fn push(&mut self, r: (usize, Port)) {
+    fn push(&mut self, r: (usize, Port, Port)) {
         self.items[self.len] = r;
         self.len += 1;
     }
@@ -1001,7 +1049,7 @@ impl Readers {
         self.len == 0
     }
 
-    fn as_slice(&self) -> &[(usize, Port)] {
+    fn as_slice(&self) -> &[(usize, Port, Port)] {
         &self.items[..self.len]
     }
 }
@@ -1010,10 +1058,11 @@ impl Readers {
 pub(crate) const DEVICE: u32 = 1 << 31;
 
 /// The compass side of port `p` of `c` and what is there.
-fn describe_link(grid: Grid, sim: &Simulation, c: usize, p: Port) -> String {
-    let side: Side = grid.side_of(CoreId(c as u16), p);
+fn describe_link(sim: &Simulation, c: usize, p: Port) -> String {
+    let side: Side = sim.board.side_of(CoreId(c as u16), p);
     match sim.nodes[c].links[p.index()] {
-        Link::Core(n) => format!("{side}, core {n}"),
+        Link::Core(n, _) if sim.nodes[c].serdes & PortSet::single(p).bits() != 0 => format!("{side}, SerDes to core {}", sim.board.name(CoreId(n))),
+        Link::Core(n, _) => format!("{side}, core {}", sim.board.name(CoreId(n))),
         Link::Device(d) => format!("{side}, device `{}`", sim.devices[d as usize].setup.name),
         Link::None => format!("{side}, nothing there"),
     }

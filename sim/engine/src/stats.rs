@@ -80,9 +80,19 @@ pub struct DeviceReport {
     pub words: u64,
 }
 
-/// The chip's counters.
+/// The chip's counters (or a board's: [`Simulation::report`] sums every
+/// chip, [`Simulation::chip_reports`] gives each).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ChipReport {
+    /// The chip's name on a board; `None` for a lone chip or a whole board.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chip: Option<String>,
+    /// Chips counted (1 for a chip; the board's chips for a whole board).
+    #[serde(skip)]
+    pub chips: usize,
+    /// Words written over SerDes links to other chips.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub serdes_words: u64,
     /// Profile name.
     pub profile: String,
     /// The reporting step, ps.
@@ -113,15 +123,27 @@ pub struct ChipReport {
     pub devices: Vec<DeviceReport>,
 }
 
+fn is_zero(v: &u64) -> bool {
+    *v == 0
+}
+
 impl ChipReport {
-    pub(crate) fn of(sim: &Simulation) -> ChipReport {
+    /// Chip `chip` of the board (its cores numbered on the chip), or with
+    /// `None` every core of the board (numbered on the board).
+    pub(crate) fn of(sim: &Simulation, chip: Option<usize>) -> ChipReport {
         let p = &sim.profile;
+        let board = &sim.board;
         let end = sim.stopped_at.unwrap_or_else(|| sim.end_time().max(sim.now)).0;
         let mem = p.classes.memory;
         let mut cores = vec![];
-        for (i, n) in sim.nodes.iter().enumerate() {
+        let mut serdes_words = 0;
+        let on_chip = |i: usize| chip.is_none_or(|k| board.chip_of(CoreId(i as u16)) == k);
+        for (i, n) in sim.nodes.iter().enumerate().filter(|(i, _)| on_chip(*i)) {
             let id = CoreId(i as u16);
-            let (x, y) = p.grid.pos(id);
+            let (x, y) = board.pos(id);
+            let sent: u64 = Port::ALL.iter().filter(|q| n.serdes & s40_isa::PortSet::single(**q).bits() != 0).map(|q| n.words_out[q.index()]).sum();
+            serdes_words += sent;
+            let id = if chip.is_some() { board.local(id) } else { id };
             let costs = &sim.tables[n.table as usize];
             let ops: u64 = n.counts.iter().sum();
             // 128-bit sums: counts times costs cannot wrap, whatever the profile.
@@ -132,7 +154,8 @@ impl ChipReport {
             let active_fj = sum(&|c| costs.energy[c].0, mem.fj);
             let suspended: u64 = n.suspended.iter().map(|[r, w]| r + w).sum();
             let parked = end.saturating_sub(active);
-            let energy_j = active_fj as f64 * 1e-15 + parked as f64 * 1e-12 * p.suspended_nw * 1e-9;
+            let serdes_fj = sent as u128 * p.serdes.fj_per_word as u128;
+            let energy_j = (active_fj + serdes_fj) as f64 * 1e-15 + parked as f64 * 1e-12 * p.suspended_nw * 1e-9;
             let ops_by_opcode = Opcode::ALL
                 .iter()
                 .filter(|op| n.counts[op.code() as usize] > 0)
@@ -165,30 +188,39 @@ impl ChipReport {
                 energy_j,
             });
         }
-        let devices = sim
+        let devices: Vec<DeviceReport> = sim
             .devices
             .iter()
+            .filter(|d| on_chip(d.core as usize))
             .map(|d| DeviceReport {
                 name: d.setup.name.clone(),
                 kind: if matches!(d.setup.kind, DeviceKind::Source { .. }) { "source" } else { "sink" },
-                core: d.setup.core,
+                core: if chip.is_some() { board.local(d.setup.core) } else { d.setup.core },
                 words: if matches!(d.setup.kind, DeviceKind::Source { .. }) { d.next as u64 } else { d.log.len() as u64 },
             })
             .collect();
         let energy_j: f64 = cores.iter().map(|c| c.energy_j).sum();
         let seconds = end as f64 * 1e-12;
         let power_mw = if end == 0 { 0.0 } else { energy_j / seconds * 1e3 };
+        let chips = if chip.is_some() { 1 } else { board.chips.len() };
         ChipReport {
+            chip: chip.filter(|_| board.is_board()).map(|k| board.chips[k].clone()),
+            chips,
+            serdes_words,
             profile: p.name.clone(),
             step_ps: p.step_ps,
             end_ps: end,
             steps: end.div_ceil(p.step_ps),
             seconds,
             ops: cores.iter().map(|c| c.ops).sum(),
-            transfers: sim.transfers,
+            transfers: match chip {
+                None => sim.transfers,
+                Some(_) => cores.iter().flat_map(|c| c.words_by_port.values()).map(|w| w.words_in).sum::<u64>()
+                    + devices.iter().filter(|d| d.kind == "sink").map(|d| d.words).sum::<u64>(),
+            },
             energy_j,
             power_mw,
-            power_pct_of_max: power_mw / p.max_power_mw * 100.0,
+            power_pct_of_max: power_mw / (p.max_power_mw * chips as f64) * 100.0,
             fingerprint: sim.fingerprint().to_string(),
             engine: sim.ran.as_ref().map_or_else(|| "not run".to_string(), ToString::to_string),
             cores,
