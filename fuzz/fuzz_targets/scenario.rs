@@ -75,7 +75,7 @@ fuzz_target!(|data: &[u8]| {
             if let Err(e) = s.build() {
                 let _ = e.to_string();
             }
-            let expect = reference::stream(&s.left, &s.right, s.cost);
+            let expect = reference::stream(&s.left, &s.right, s.cost, s.disparities);
             let depth = reference::depth(&expect, s.left.width, s.left.height);
             let _ = accuracy(&s, &depth);
             let _ = interior_vs_reference(&s, &depth);

@@ -5,6 +5,7 @@
 //! | --- | --- |
 //! | [`runfile`] | the run file (`s40 run FILE`): cores, programs, devices listed directly |
 //! | [`placement`] | placement files: roles, symbolic links, devices, relay routing, the grid map |
+//! | [`board`] | board files: chips of one grid and the SerDes links between them |
 //! | [`place`] | placement search: the problem a placement poses, the proxy cost, simulated annealing |
 //! | [`files`] | bounded reads of input files (regular files, at most 64 MiB) |
 //! | [`error`] | [`MapError`]: every refusal names its file and key path |
@@ -20,12 +21,14 @@
 //! never touches its program.
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
+pub mod board;
 pub mod error;
 pub mod files;
 pub mod place;
 pub mod placement;
 pub mod runfile;
 
+pub use board::BoardSpec;
 pub use error::MapError;
 pub use placement::{grid_map, load_placement, LinkInfo, Placement, Relay};
 pub use runfile::{load_profile, load_run, not_a_profile, Folder, LoadedRun, ProgramSource, Relative, RoleInfo};

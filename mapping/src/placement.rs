@@ -25,10 +25,17 @@
 //! same file always gives the same relays. A device takes its role core's
 //! first outward side (north, east, south, west) not used by a link, or the
 //! `side` it names.
+//!
+//! On a board (`"board": "board.json"`, see [`crate::board`]) each role
+//! names its `chip` (the board's first when it names none) and its core on
+//! that chip; a link between roles on two chips is routed like any other,
+//! its path crossing chips only over the board's SerDes links (a SerDes
+//! link is one more neighbour of the two SerDes cores it joins), and the
+//! placement runs the board's profile.
 
 use crate::error::MapError;
 use crate::runfile::{assemble_role, device_kind, DeviceFields, DeviceKindEntry, LoadedRun, ProgramSource};
-use s40_engine::{ChipBuilder, ChipProfile, CoreId, DeviceSetup, Grid, Side};
+use s40_engine::{Board, ChipBuilder, ChipProfile, CoreId, DeviceSetup, Side};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 
@@ -46,6 +53,8 @@ pub struct Placement {
     step_limit: Option<u64>,
     #[serde(default = "default_relay")]
     relay_program: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    board: Option<String>,
     roles: BTreeMap<String, RoleEntry>,
     #[serde(default)]
     devices: BTreeMap<String, DeviceEntry>,
@@ -65,6 +74,8 @@ struct RoleEntry {
     /// The role's core; `None` for a free role, whose core `s40 place` chooses.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     core: Option<u16>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    chip: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     kind: Option<String>,
     program: String,
@@ -133,6 +144,16 @@ impl Placement {
         &self.profile
     }
 
+    /// The board file it names, if it is placed on a board.
+    pub fn board_file(&self) -> Option<&str> {
+        self.board.as_deref()
+    }
+
+    /// The chip `role` names (`None` for the board's first, or off a board).
+    pub fn chip_of(&self, role: &str) -> Option<&str> {
+        self.roles.get(role)?.chip.as_deref()
+    }
+
     /// The core `role` is on; `None` when it is free (or not a role).
     pub fn core_of(&self, role: &str) -> Option<u16> {
         self.roles.get(role)?.core
@@ -171,6 +192,9 @@ impl Placement {
             r.program = f(&r.program);
         }
         self.relay_program = f(&self.relay_program);
+        if let Some(b) = &mut self.board {
+            *b = f(b);
+        }
         if !ChipProfile::builtin_names().any(|n| n == self.profile) {
             self.profile = f(&self.profile);
         }
@@ -245,6 +269,49 @@ impl Placement {
         Ok(())
     }
 
+    /// One placement for a board from one-chip placements, a chip each:
+    /// chip `c`'s copy of role or device `x` is `c/x`, on chip `c`. `board`
+    /// is the board file, relative to where the result's paths are.
+    /// Refused for a part that is itself on a board.
+    pub fn on_board(file: &str, board: &str, parts: Vec<(String, Placement)>) -> Result<Placement, MapError> {
+        let rename = |c: &str, x: &str| format!("{c}/{x}");
+        let mut out = Placement {
+            version: 1,
+            profile: default_profile(),
+            step_limit: None,
+            relay_program: default_relay(),
+            board: Some(board.to_string()),
+            roles: BTreeMap::new(),
+            devices: BTreeMap::new(),
+        };
+        for (chip, p) in parts {
+            if p.board.is_some() {
+                return Err(key_err(file, "board".into(), "a placement already on a board cannot be copied onto another board's chips".into()));
+            }
+            out.step_limit = out.step_limit.max(p.step_limit);
+            out.relay_program = p.relay_program;
+            for (name, mut r) in p.roles {
+                r.chip = Some(chip.clone());
+                for spec in r.ports.values_mut() {
+                    match spec {
+                        PortSpec::Peer(x) => *x = rename(&chip, x),
+                        PortSpec::Directed(d) => {
+                            for x in [&mut d.to, &mut d.from].into_iter().flatten() {
+                                *x = rename(&chip, x);
+                            }
+                        }
+                    }
+                }
+                out.roles.insert(rename(&chip, &name), r);
+            }
+            for (name, mut d) in p.devices {
+                d.role = rename(&chip, &d.role);
+                out.devices.insert(rename(&chip, &name), d);
+            }
+        }
+        Ok(out)
+    }
+
     /// Route the links, attach the devices and assemble every role and relay
     /// for its position. Program paths are read through `files`, relative to
     /// the placement `file`.
@@ -300,8 +367,9 @@ fn place_err(file: &str, key: String, message: String) -> MapError {
     MapError::Placement(s40_engine::json::KeyError::new(file, key, message))
 }
 
-/// Shortest path from `a` to `b` whose inner cores are all free.
-fn route(grid: Grid, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId>> {
+/// Shortest path from `a` to `b` whose inner cores are all free (every
+/// core free: whether any path joins them).
+fn route(grid: &Board, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId>> {
     let mut prev: HashMap<CoreId, CoreId> = HashMap::new();
     let mut queue = VecDeque::from([a]);
     prev.insert(a, a);
@@ -415,8 +483,19 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     if p.version != 1 {
         return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", p.version)));
     }
-    let profile = crate::runfile::load_profile(file, &p.profile, files)?;
-    let grid = profile.grid;
+    let board = match &p.board {
+        Some(b) => {
+            let text = files.read(b).map_err(|error| MapError::Read { file: file.to_string(), key: "board".into(), path: b.clone(), error })?;
+            Some(crate::board::BoardSpec::parse(b, &text, &crate::runfile::Relative::to(files, b))?)
+        }
+        None => None,
+    };
+    let profile = match &board {
+        Some(b) => b.profile.clone(),
+        None => crate::runfile::load_profile(file, &p.profile, files)?,
+    };
+    let chip_grid = profile.grid;
+    let grid = &board.as_ref().map_or_else(|| Board::single(chip_grid), |b| b.board.clone());
 
     // Roles on cores.
     let mut owner: Vec<Option<String>> = vec![None; grid.len()];
@@ -425,14 +504,22 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         let Some(core) = r.core else {
             return Err(key_err(file, format!("roles.{name}.core"), "missing: give the role a core, or let `s40 place` choose one".into()));
         };
-        if !grid.contains(CoreId(core)) {
-            return Err(key_err(file, format!("roles.{name}.core"), format!("core {core} is outside the {}-core grid", grid.len())));
+        if !chip_grid.contains(CoreId(core)) {
+            return Err(key_err(file, format!("roles.{name}.core"), format!("core {core} is outside the {}-core grid", chip_grid.len())));
         }
-        if let Some(other) = &owner[core as usize] {
-            return Err(key_err(file, format!("roles.{name}.core"), format!("core {core} is already taken by role `{other}`")));
+        let chip = match (&r.chip, &board) {
+            (None, _) => 0,
+            (Some(c), Some(b)) => b.chip(c).ok_or_else(|| {
+                key_err(file, format!("roles.{name}.chip"), format!("board {} has no chip `{c}` (it has {})", b.file, b.board.chips.join(", ")))
+            })?,
+            (Some(_), None) => return Err(key_err(file, format!("roles.{name}.chip"), "the placement names no `board` to put the role on".into())),
+        };
+        let id = grid.global(chip, CoreId(core));
+        if let Some(other) = &owner[id.0 as usize] {
+            return Err(key_err(file, format!("roles.{name}.core"), format!("core {} is already taken by role `{other}`", grid.name(id))));
         }
-        owner[core as usize] = Some(name.clone());
-        core_of.insert(name, CoreId(core));
+        owner[id.0 as usize] = Some(name.clone());
+        core_of.insert(name, id);
     }
     let (links, device_ports) = resolve_ports(file, p)?;
 
@@ -457,19 +544,25 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         let (wc, rc) = if writer == a { (ca, cb) } else { (cb, ca) };
         let name = format!("{writer}.{} {} {reader}.{}", end_of(writer), if directed { "->" } else { "--" }, end_of(reader));
         let key = format!("roles.{writer}.ports.{}", end_of(writer));
+        let (wn, rn) = (grid.name(wc), grid.name(rc));
         let path = match grid.side_towards(wc, rc) {
             Some(_) => vec![wc, rc],
+            None if route(grid, wc, rc, &vec![true; grid.len()]).is_none() => {
+                let (a, b) = (&grid.chips[grid.chip_of(wc)], &grid.chips[grid.chip_of(rc)]);
+                let file_name = board.as_ref().map_or("", |b| b.file.as_str());
+                return Err(place_err(file, key, format!("`{writer}` (core {wn}) and `{reader}` (core {rn}) are on chips {a} and {b}, which no SerDes link of {file_name} joins")));
+            }
             None if !directed => {
                 return Err(place_err(
                     file,
                     key,
                     format!(
-                        "`{writer}` (core {wc}) and `{reader}` (core {rc}) are not neighbours; write {{\"to\": \"{reader}\"}} or {{\"from\": \"{writer}\"}} so relays can carry the link"
+                        "`{writer}` (core {wn}) and `{reader}` (core {rn}) are not neighbours; write {{\"to\": \"{reader}\"}} or {{\"from\": \"{writer}\"}} so relays can carry the link"
                     ),
                 ))
             }
             None => route(grid, wc, rc, &free).ok_or_else(|| {
-                place_err(file, key.clone(), format!("no free path from core {wc} to core {rc}: every route crosses a taken core"))
+                place_err(file, key.clone(), format!("no free path from core {wn} to core {rn}: every route crosses a taken core"))
             })?,
         };
         for (i, w) in path.windows(2).enumerate() {
@@ -500,6 +593,9 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
 
     // Devices: a free outward side of their role's core.
     let mut builder = ChipBuilder::new(profile.clone());
+    if grid.is_board() {
+        builder = builder.board(grid.chips.clone(), &grid.links().collect::<Vec<_>>());
+    }
     if let Some(limit) = p.step_limit {
         builder = builder.step_limit(limit);
     }
@@ -567,9 +663,29 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     Ok(LoadedRun { file: file.to_string(), builder, roles, relays, links: link_info })
 }
 
-/// The placement as a map of the grid: role names in cells, relays as `~`.
+/// The placement as a map of the grid: role names in cells, relays as `~`;
+/// on a board, a map for each chip under its name, then its SerDes links.
 pub fn grid_map(profile: &ChipProfile, run: &LoadedRun) -> String {
+    let board = run.builder.board_shape();
+    if !board.is_board() {
+        return chip_map(profile, run, 0);
+    }
+    let mut s = String::new();
+    for (k, name) in board.chips.iter().enumerate() {
+        s.push_str(&format!("chip {name}\n"));
+        s.push_str(&chip_map(profile, run, k));
+    }
+    for (a, b) in board.links() {
+        let carried = run.links.iter().filter(|l| l.path.windows(2).any(|w| (w[0], w[1]) == (a, b) || (w[0], w[1]) == (b, a))).count();
+        s.push_str(&format!("SerDes {} - {}: {}\n", board.name(a), board.name(b), if carried == 0 { "unused".to_string() } else { format!("{carried} link(s)") }));
+    }
+    s
+}
+
+/// Chip `chip`'s map.
+fn chip_map(profile: &ChipProfile, run: &LoadedRun, chip: usize) -> String {
     let grid = profile.grid;
+    let board = run.builder.board_shape();
     let width = 12;
     let mut s = String::new();
     s.push_str("      ");
@@ -581,9 +697,10 @@ pub fn grid_map(profile: &ChipProfile, run: &LoadedRun) -> String {
     for y in (0..grid.rows).rev() {
         s.push_str(&format!("y{y:<4} "));
         for x in 0..grid.columns {
-            let Some(id) = grid.at(x, y) else { continue };
+            let Some(local) = grid.at(x, y) else { continue };
+            let id = board.global(chip, local);
             let cell = match run.roles.iter().find(|r| r.core == id) {
-                Some(_) if run.relays.iter().any(|rel| rel.core == id) => format!("~{id}"),
+                Some(_) if run.relays.iter().any(|rel| rel.core == id) => format!("~{local}"),
                 Some(r) => r.role.chars().take(width - 2).collect(),
                 None => ".".into(),
             };
@@ -614,12 +731,12 @@ mod tests {
 
     #[test]
     fn route_avoids_taken_cores() {
-        let g = Grid { columns: 4, rows: 3 };
+        let g = Board::single(s40_engine::Grid { columns: 4, rows: 3 });
         let mut free = vec![true; 12];
         free[1] = false;
-        let p = route(g, CoreId(0), CoreId(2), &free).unwrap();
+        let p = route(&g, CoreId(0), CoreId(2), &free).unwrap();
         assert_eq!(p, [CoreId(0), CoreId(4), CoreId(5), CoreId(6), CoreId(2)]);
         free[4] = false;
-        assert_eq!(route(g, CoreId(0), CoreId(2), &free), None);
+        assert_eq!(route(&g, CoreId(0), CoreId(2), &free), None);
     }
 }

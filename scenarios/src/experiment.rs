@@ -468,7 +468,6 @@ impl Scenario for StereoScenario {
 
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {
         let r = self.result_of(sim, result);
-        let (w, h) = (self.left.width, self.left.height);
         let mut files = vec![];
         let output = match &r.oa_values {
             Some(v) => {
@@ -493,7 +492,7 @@ impl Scenario for StereoScenario {
                 if r.stop.is_none() {
                     let checks = stereo::pixel_checks(self, &r.depth);
                     let (w, h) = (r.depth.width, r.depth.height);
-                    let disparities = crate::reference::DISPARITIES as u8;
+                    let disparities = self.disparities.min(255) as u8;
                     if let Ok(png) = s40_reports::plots::depth_figure(&format!("{}: depth", self.name), (w, h), &r.depth.pixels, disparities, checks.as_deref()) {
                         files.push(("depth-map.png".to_string(), png));
                     }
@@ -533,7 +532,7 @@ impl Scenario for StereoScenario {
         }
         let figures = stereo::figure_rows(self, &r);
         let mut results: serde_json::Map<String, serde_json::Value> = extra.clone().into_iter().collect();
-        let expected = if self.oa.is_some() { r.oa_values.as_ref().map_or(0, |_| if self.oa.is_some_and(|o| o.tiles) { 49 } else { 1 }) } else { w * h };
+        let expected = if self.oa.is_some() { r.oa_values.as_ref().map_or(0, |_| if self.oa.is_some_and(|o| o.tiles) { 49 } else { 1 }) } else { r.expected };
         if r.stop.is_none() {
             results.insert("words_expected".into(), expected.into());
             results.insert("words_exact".into(), r.outputs.min(expected).saturating_sub(r.mismatches).into());

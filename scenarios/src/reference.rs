@@ -13,7 +13,8 @@
 //!   cost = |L − R| (SAD)   or   (L − R)² / 2 rounded down (SSD, paper eq. 4)
 //! ```
 //!
-//! scanning j = 0..15 with a running best that starts at 0x1FFFF and is
+//! scanning j = 0..D−1 (D = 16 on one chip; a PE chain continued over
+//! SerDes onto more chips has more) with a running best that starts at 0x1FFFF and is
 //! replaced only when the sign bit of (value − best) mod 2^18 is set: the
 //! smallest disparity wins ties. An SSD window sum can reach 292,608, over
 //! 2^18; it wraps, and the comparison of wrapped values is what the chip
@@ -64,7 +65,7 @@ impl Cost {
     }
 }
 
-/// Number of disparities (PEs).
+/// Number of disparities (PEs) of one chip's chain.
 pub const DISPARITIES: usize = 16;
 const MASK: u32 = (1 << 18) - 1;
 
@@ -78,8 +79,9 @@ fn column(img: &Gray, c: isize) -> [u8; 3] {
     [px(y as isize - 2), px(y as isize - 1), px(y as isize)]
 }
 
-/// The chip's output stream: one disparity per input pixel, in order.
-pub fn stream(left: &Gray, right: &Gray, cost: Cost) -> Vec<u8> {
+/// The chip's output stream: one disparity per input pixel, in order, over
+/// `disparities` disparities.
+pub fn stream(left: &Gray, right: &Gray, cost: Cost, disparities: usize) -> Vec<u8> {
     let n = left.width * left.height;
     let col_sum = |c: isize, j: usize| -> u32 {
         if c < 0 {
@@ -93,7 +95,7 @@ pub fn stream(left: &Gray, right: &Gray, cost: Cost) -> Vec<u8> {
     for c in 0..n as isize {
         let mut best = 0x1FFFFu32;
         let mut idx = 0u8;
-        for j in 0..DISPARITIES {
+        for j in 0..disparities {
             let v = (col_sum(c - 2, j) + col_sum(c - 1, j) + col_sum(c, j)) & MASK;
             if (v.wrapping_sub(best) & MASK) & (1 << 17) != 0 {
                 best = v;
@@ -203,7 +205,7 @@ mod tests {
     #[test]
     fn flat_shift_is_found() {
         let s = crate::synthetic::render(64, 16, &[crate::synthetic::Surface { rect: (0, 0, 64, 16), disparity: 6, seed: 9 }]);
-        let d = depth(&stream(&s.left, &s.right, Cost::Sad), 64, 16);
+        let d = depth(&stream(&s.left, &s.right, Cost::Sad, DISPARITIES), 64, 16);
         for y in 2..14 {
             for x in 20..60 {
                 assert_eq!(d.at(x, y), 6, "({x},{y})");

@@ -19,6 +19,27 @@
 //! `camera-in` role's `head` … `tail` chain) get `len`/`rounds` that split the
 //! image width over the segments, and the PEs (kind `pe`) get `sq` for the
 //! cost. The placement's program paths are relative to the placement file.
+//!
+//! # Boards
+//!
+//! A placement on a board (its `board` key) may continue the PE chain over
+//! SerDes onto more chips: the frame then has as many disparities as the
+//! placement has roles of kind `pe` (`disparities`, when given, must agree).
+//! A scenario that names a `board` and a `split` instead copies a one-chip
+//! placement onto every chip of the board and gives each chip a part of the
+//! frame, with the overlap its window and disparity range need ([`parts`]):
+//!
+//! * `"split": "stripes"`: horizontal stripes, frame-parallel; each stripe
+//!   reads 2 rows more above and below than it gives (the 3x3 window's row
+//!   above, and the row-end wrap of the stream), so the stitched depth map
+//!   is the whole frame's, pixel for pixel;
+//! * `"split": "bands"`: column bands, for frames wider than a chip's row
+//!   ring; a band reads D columns more on its left (the disparity range and
+//!   the window) and one more on its right. Every band is bit-exact against
+//!   the reference of its own view; the stitched map equals the whole
+//!   frame's reference except where the whole-frame chip's window wraps
+//!   into the neighbouring row (columns x < D and x = W−1), which no band
+//!   reproduces, and which are border pixels anyway.
 
 use crate::error::ScenarioError;
 use crate::gray::Gray;
@@ -51,6 +72,126 @@ struct ScenarioFile {
     paper: Paper,
     #[serde(default)]
     oa: Option<OaParams>,
+    #[serde(default)]
+    board: Option<String>,
+    #[serde(default)]
+    split: Option<SplitKind>,
+    #[serde(default)]
+    disparities: Option<usize>,
+}
+
+/// How a board splits the frame over its chips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SplitKind {
+    /// Horizontal stripes, a chip each (frame-parallel).
+    Stripes,
+    /// Column bands, a chip each (frames wider than a chip holds).
+    Bands,
+}
+
+/// A rectangle of the frame: columns `x0..x1`, rows `y0..y1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Rect {
+    /// First column.
+    pub x0: usize,
+    /// Past the last column.
+    pub x1: usize,
+    /// First row.
+    pub y0: usize,
+    /// Past the last row.
+    pub y1: usize,
+}
+
+impl Rect {
+    fn width(&self) -> usize {
+        self.x1 - self.x0
+    }
+
+    fn height(&self) -> usize {
+        self.y1 - self.y0
+    }
+}
+
+/// One chip's part of a split frame.
+#[derive(Debug, Clone)]
+pub struct Part {
+    /// The chip's name.
+    pub chip: String,
+    /// What the chip reads: its view of the frame.
+    pub view: Rect,
+    /// The depth pixels it gives the frame.
+    pub out: Rect,
+    /// The view's left and right images.
+    pub left: Gray,
+    /// See `left`.
+    pub right: Gray,
+}
+
+/// The parts of a `width` x `height` frame split `kind` over `chips` chips
+/// (module docs, "Boards") for `disparities` disparities; `Err` says why it
+/// cannot be split so, `ring` being the most columns a chip's row ring holds.
+pub fn parts(kind: SplitKind, (width, height): (usize, usize), chips: usize, disparities: usize, ring: usize) -> Result<Vec<Rect>, String> {
+    let share = |total: usize, k: usize| (k * total / chips, (k + 1) * total / chips);
+    match kind {
+        SplitKind::Stripes => {
+            if height < 3 * chips {
+                return Err(format!("{height} rows cannot be cut into {chips} stripes of at least 3 rows"));
+            }
+            Ok((0..chips)
+                .map(|k| {
+                    let (a, b) = share(height, k);
+                    Rect { x0: 0, x1: width, y0: a.saturating_sub(2), y1: (b + 2).min(height) }
+                })
+                .collect())
+        }
+        SplitKind::Bands => {
+            let most = chips * ring - (chips - 1) * (disparities + 1);
+            let views: Vec<Rect> = (0..chips)
+                .map(|k| {
+                    let (a, b) = share(width, k);
+                    let x0 = if a == 0 { 0 } else { a.saturating_sub(disparities) };
+                    let x1 = if b == width { width } else { b + 1 };
+                    Rect { x0, x1, y0: 0, y1: height }
+                })
+                .collect();
+            if views.iter().any(|v| v.width() > ring) {
+                return Err(format!(
+                    "{width} columns do not fit {chips} bands: a chip's row ring holds {ring}, with {} columns of overlap between bands the board holds at most {most}",
+                    disparities + 1
+                ));
+            }
+            if views.iter().any(|v| v.width() < disparities + 2) {
+                return Err(format!("{width} columns cut into {chips} bands leave a band narrower than the {} columns {disparities} disparities need", disparities + 2));
+            }
+            Ok(views)
+        }
+    }
+}
+
+/// The depth pixels view `view` of `kind` gives: its rows or columns of the frame.
+fn out_of(kind: SplitKind, k: usize, chips: usize, (width, height): (usize, usize)) -> Rect {
+    let share = |total: usize| (k * total / chips, (k + 1) * total / chips);
+    match kind {
+        SplitKind::Stripes => {
+            let (a, b) = share(height);
+            Rect { x0: 0, x1: width, y0: a, y1: b }
+        }
+        SplitKind::Bands => {
+            let (a, b) = share(width);
+            Rect { x0: a, x1: b, y0: 0, y1: height }
+        }
+    }
+}
+
+fn crop(img: &Gray, r: Rect) -> Gray {
+    let mut g = Gray::new(r.width(), r.height());
+    for y in 0..r.height() {
+        for x in 0..r.width() {
+            g.pixels[y * r.width() + x] = img.at(r.x0 + x, r.y0 + y);
+        }
+    }
+    g
 }
 
 /// Obstacle-avoidance parameters (scenario kind `oa`).
@@ -152,6 +293,8 @@ pub struct Paper {
     pub ns_per_pixel: Option<f64>,
     /// Steering data rate to the host, bit/s (obstacle avoidance).
     pub steering_bps: Option<f64>,
+    /// Speedup of a board over one chip (the paper's "very close to 4").
+    pub speedup: Option<f64>,
 }
 
 /// A loaded stereo scenario, ready to run.
@@ -181,6 +324,18 @@ pub struct StereoScenario {
     pub cost_steps: Option<(u64, u64)>,
     /// Obstacle avoidance, for scenarios of kind `oa`.
     pub oa: Option<OaParams>,
+    /// Disparities searched: the PE chain's length.
+    pub disparities: usize,
+    /// A frame split over a board's chips: how, and each chip's part
+    /// (empty for a frame on one placement).
+    pub split: Option<SplitKind>,
+    /// See `split`.
+    pub parts: Vec<Part>,
+    /// The board file, for summaries.
+    pub board: Option<String>,
+    /// A split frame whole on one chip of the board, when it fits one:
+    /// the speedup's baseline.
+    pub one_chip: Option<LoadedRun>,
 }
 
 /// What one frame gave.
@@ -199,6 +354,20 @@ pub struct StereoResult {
     /// Obstacle avoidance: what the host got over the UART (48 tile counts
     /// and the winner, or the winner).
     pub oa_values: Option<Vec<u32>>,
+    /// Words the reference expects (of every chip, for a split frame).
+    pub expected: usize,
+    /// Each chip's counters (one, the same as `report`, for a lone chip).
+    pub chips: Vec<ChipReport>,
+    /// A split frame's stitched depth map against the whole frame's
+    /// reference: pixels that differ, how many of them are in the border
+    /// columns where the whole-frame stream wraps (module docs, "Boards"),
+    /// and pixels compared.
+    pub whole_frame: Option<(usize, usize, usize)>,
+    /// A split frame: the steps of the whole frame on one chip of the
+    /// board, when it fits one (the speedup's baseline).
+    pub one_chip_steps: Option<u64>,
+    /// A split frame: when each chip's last depth word arrived, ps.
+    pub part_done_ps: Vec<u64>,
 }
 
 fn invalid(file: &str, key: &str, message: String) -> ScenarioError {
@@ -281,12 +450,31 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             format!("left is {}x{} but right is {}x{}: the views must be the same size", left.width, left.height, right.width, right.height),
         ));
     }
-    let min_width = reference::DISPARITIES + 2;
+    let ptext = files.read(&s.placement).map_err(|e| invalid(file, "placement", format!("cannot read {}: {e}", s.placement)))?;
+    let mut placement = Placement::parse(&s.placement, &ptext)?;
+    for (key, value) in placement_keys {
+        placement.set_key(&s.placement, key, value.clone())?;
+    }
+    let disparities = placement.roles_of_kind("pe").count();
+    if disparities == 0 {
+        return Err(invalid(&s.placement, "roles", "the stereo scenario needs a PE chain: roles of kind `pe`, one a disparity".into()));
+    }
+    if let Some(d) = s.disparities {
+        if d != disparities {
+            let on = placement.board_file().map(|b| format!(" on board {b}")).unwrap_or_default();
+            return Err(invalid(
+                file,
+                "disparities",
+                format!("{d} disparities: the placement's PE chain{on} has {disparities} PEs, one a disparity; a deeper search needs a longer chain, continued over SerDes onto more chips"),
+            ));
+        }
+    }
+    let min_width = disparities + 2;
     if left.width < min_width || left.height < 3 {
         return Err(invalid(
             file,
             "input",
-            format!("{}x{} is too small: the 3x3 window and 16 disparities need at least {min_width}x3", left.width, left.height),
+            format!("{}x{} is too small: the 3x3 window and {disparities} disparities need at least {min_width}x3", left.width, left.height),
         ));
     }
     if oa.is_some() && (left.width < 373 || left.height % 4 != 0) {
@@ -296,16 +484,98 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             format!("{}x{}: obstacle avoidance needs a width of at least 373 (12 stripes 31 apart) and a height that is a multiple of 4 (4 bands)", left.width, left.height),
         ));
     }
-    let ptext = files.read(&s.placement).map_err(|e| invalid(file, "placement", format!("cannot read {}: {e}", s.placement)))?;
-    let mut placement = Placement::parse(&s.placement, &ptext)?;
-    for (key, value) in placement_keys {
-        placement.set_key(&s.placement, key, value.clone())?;
-    }
-    configure(&s.placement, &mut placement, s.cost, (&left, &right), s.camera_fps, oa)?;
     // The placement's program paths are relative to the placement file.
-    let run = placement.load(&s.placement, &Relative::to(files, &s.placement))?;
+    let placement_files = Relative::to(files, &s.placement);
+    let (run, parts, one_chip) = match (&s.board, s.split) {
+        (None, None) => {
+            configure(&s.placement, &mut placement, s.cost, (&left, &right), s.camera_fps, oa)?;
+            (placement.load(&s.placement, &placement_files)?, vec![], None)
+        }
+        (Some(_), None) => return Err(invalid(file, "split", "missing: a scenario that names a board says how to split the frame over it (\"stripes\" or \"bands\")".into())),
+        (None, Some(_)) => return Err(invalid(file, "board", "missing: a split frame needs a board to split it over".into())),
+        (Some(board), Some(kind)) => {
+            if oa.is_some() {
+                return Err(invalid(file, "split", "obstacle avoidance runs on one chip: its stripes and bands count the whole frame".into()));
+            }
+            if placement.board_file().is_some() {
+                return Err(invalid(file, "split", format!("{} is already on a board; a split copies a one-chip placement onto every chip", s.placement)));
+            }
+            let btext = files.read(board).map_err(|e| invalid(file, "board", format!("cannot read {board}: {e}")))?;
+            let spec = s40_mapping::BoardSpec::parse(board, &btext, &Relative::to(files, board))?;
+            let chips = spec.board.chips.clone();
+            let ring = ring_capacity(&placement);
+            let views = parts(kind, (left.width, left.height), chips.len(), disparities, ring)
+                .map_err(|m| invalid(file, "input", format!("{}x{} on {board} ({} chips): {m}", left.width, left.height, chips.len())))?;
+            let mut parts = vec![];
+            let mut copies = vec![];
+            for (k, (chip, view)) in chips.iter().zip(views).enumerate() {
+                let (l, r) = (crop(&left, view), crop(&right, view));
+                let mut p = placement.clone();
+                configure(&s.placement, &mut p, s.cost, (&l, &r), s.camera_fps, None)?;
+                copies.push((chip.clone(), p));
+                parts.push(Part { chip: chip.clone(), view, out: out_of(kind, k, chips.len(), (left.width, left.height)), left: l, right: r });
+            }
+            let board_rel = relative_to(base, board, &s.placement);
+            let merged = Placement::on_board(&s.placement, &board_rel, copies)?;
+            let one_chip = match left.width <= ring {
+                true => {
+                    let mut p = placement.clone();
+                    configure(&s.placement, &mut p, s.cost, (&left, &right), s.camera_fps, None)?;
+                    Some(p.load(&s.placement, &placement_files)?)
+                }
+                false => None,
+            };
+            (merged.load(&s.placement, &placement_files)?, parts, one_chip)
+        }
+    };
     let cost_steps = cost_steps(s.cost, files);
-    Ok(StereoScenario { name: s.name, cost: s.cost, left, right, truth, mask, reference, run, paper: s.paper, camera_fps: s.camera_fps, cost_steps, oa })
+    Ok(StereoScenario {
+        name: s.name,
+        cost: s.cost,
+        left,
+        right,
+        truth,
+        mask,
+        reference,
+        run,
+        paper: s.paper,
+        camera_fps: s.camera_fps,
+        cost_steps,
+        oa,
+        disparities,
+        split: s.split,
+        parts,
+        board: s.board,
+        one_chip,
+    })
+}
+
+/// `path` (relative to the scenario's folder `base`) as a path relative to
+/// the folder of `placement` (also relative to `base`, or absolute).
+fn relative_to(base: &Path, path: &str, placement: &str) -> String {
+    let target = base.join(path);
+    let from = base.join(placement);
+    let dir = from.parent().unwrap_or(base);
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    pathdiff::diff_paths(abs(&target), abs(dir)).unwrap_or_else(|| abs(&target)).display().to_string()
+}
+
+/// The segments of the row ring `cam` heads, in order: walked from its
+/// `head` port along each segment's `out` port.
+fn ring_of(p: &Placement, cam: &str) -> Vec<String> {
+    let nroles = p.roles().count();
+    let mut ring: Vec<String> = vec![];
+    let mut at = p.peer(cam, "head");
+    while let Some(seg) = at.filter(|s| *s != cam && ring.len() < nroles) {
+        ring.push(seg.to_string());
+        at = p.peer(seg, "out");
+    }
+    ring
+}
+
+/// The most columns the placement's row rings hold (the shorter ring's).
+fn ring_capacity(p: &Placement) -> usize {
+    p.roles_of_kind("camera-in").map(|cam| ring_of(p, cam).len() * RING_WORDS).min().unwrap_or(0)
 }
 
 /// Set ring lengths, the PE cost and the camera streams in the placement.
@@ -319,15 +589,9 @@ fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right): (&Gray, &
     if cams.len() != 2 {
         return Err(invalid(file, "roles", format!("the stereo scenario needs two roles of kind `camera-in` (one a camera), found {}", cams.len())));
     }
-    let nroles = p.roles().count();
     let mut lens: Vec<(String, usize)> = vec![];
     for cam in &cams {
-        let mut ring: Vec<String> = vec![];
-        let mut at = p.peer(cam, "head");
-        while let Some(seg) = at.filter(|s| s != cam && ring.len() < nroles) {
-            ring.push(seg.to_string());
-            at = p.peer(seg, "out");
-        }
+        let ring = ring_of(p, cam);
         let n = ring.len();
         if n == 0 || width > n * RING_WORDS || width < n {
             return Err(invalid(
@@ -396,13 +660,49 @@ impl StereoScenario {
     /// What the frame that ended with `result` on `sim` gave, against the reference.
     pub fn result_of(&self, sim: &Simulation, result: Result<Finished, SimError>) -> StereoResult {
         let report = sim.report();
+        let chips = sim.chip_reports();
         let (w, h) = (self.left.width, self.left.height);
         let sink = if self.oa.is_some() { "uart" } else { "depth" };
-        let (words, stop): (Vec<u32>, _) = match result {
-            Ok(f) => (f.sinks.iter().find(|s| s.name == sink).map(|s| s.words.iter().map(|(_, w)| w.get()).collect()).unwrap_or_default(), None),
+        let (sinks, stop) = match result {
+            Ok(f) => (f.sinks, None),
             Err(e) => (vec![], Some(e)),
         };
-        let expect = reference::stream(&self.left, &self.right, self.cost);
+        let words_of = |name: &str| -> Vec<u32> { sinks.iter().find(|s| s.name == name).map(|s| s.words.iter().map(|(_, w)| w.get()).collect()).unwrap_or_default() };
+        if !self.parts.is_empty() {
+            let mut depth = Gray::new(w, h);
+            let (mut mismatches, mut outputs, mut expected) = (0, 0, 0);
+            let mut part_done_ps = vec![];
+            for part in &self.parts {
+                let name = format!("{}/depth", part.chip);
+                part_done_ps.push(sinks.iter().find(|s| s.name == name).and_then(|s| s.words.last()).map_or(0, |(t, _)| t.0));
+                let words = words_of(&name);
+                let expect = reference::stream(&part.left, &part.right, self.cost, self.disparities);
+                mismatches += expect.iter().zip(&words).filter(|(a, b)| **a as u32 != **b).count() + expect.len().abs_diff(words.len());
+                outputs += words.len();
+                expected += expect.len();
+                let (vw, vh) = (part.view.x1 - part.view.x0, part.view.y1 - part.view.y0);
+                let got = reference::depth(&words.iter().map(|&v| v as u8).collect::<Vec<_>>(), vw, vh);
+                for y in part.out.y0..part.out.y1 {
+                    for x in part.out.x0..part.out.x1 {
+                        depth.pixels[y * w + x] = got.at(x - part.view.x0, y - part.view.y0);
+                    }
+                }
+            }
+            let whole_frame = stop.is_none().then(|| {
+                let whole = reference::depth(&reference::stream(&self.left, &self.right, self.cost, self.disparities), w, h);
+                let differ: Vec<usize> = (0..w * h).filter(|&i| whole.pixels[i] != depth.pixels[i]).collect();
+                let border = differ.iter().filter(|&&i| i % w < self.disparities || i % w == w - 1).count();
+                (differ.len(), border, w * h)
+            });
+            // The baseline: the same placement, the whole frame, one chip.
+            let one_chip_steps = self.one_chip.as_ref().filter(|_| stop.is_none()).and_then(|c| c.build().ok()).and_then(|mut sim| {
+                sim.run(&mut NoObserver).ok()?;
+                Some(sim.report().steps)
+            });
+            return StereoResult { report, depth, mismatches, outputs, stop, oa_values: None, expected, chips, whole_frame, one_chip_steps, part_done_ps };
+        }
+        let words = words_of(sink);
+        let expect = reference::stream(&self.left, &self.right, self.cost, self.disparities);
         let expect: Vec<u32> = match self.oa {
             Some(oa) => reference::obstacle_values(&expect, w, h, oa.near, oa.tiles),
             None => expect.iter().map(|&d| d as u32).collect(),
@@ -412,7 +712,7 @@ impl StereoScenario {
             Some(_) => (Gray::new(w, h), Some(words.clone())),
             None => (reference::depth(&words.iter().map(|&v| v as u8).collect::<Vec<_>>(), w, h), None),
         };
-        StereoResult { report, depth, mismatches, outputs: words.len(), stop, oa_values }
+        StereoResult { report, depth, mismatches, outputs: words.len(), stop, oa_values, expected: expect.len(), chips, whole_frame: None, one_chip_steps: None, part_done_ps: vec![] }
     }
 
     /// Run one frame without observing events.
@@ -485,8 +785,8 @@ pub struct Figures {
 }
 
 impl StereoResult {
-    /// The figures, for a `width` x `height` frame.
-    pub fn figures(&self, width: usize, height: usize) -> Figures {
+    /// The figures, for a `width` x `height` frame of `disparities` disparities.
+    pub fn figures(&self, width: usize, height: usize, disparities: usize) -> Figures {
         let r = &self.report;
         let px = (width * height) as f64;
         let fps = if r.seconds > 0.0 { 1.0 / r.seconds } else { 0.0 };
@@ -501,7 +801,7 @@ impl StereoResult {
             output_mbps: px * 8.0 * fps / 1e6,
             mops,
             gops_per_w: if r.power_mw > 0.0 { mops / r.power_mw } else { 0.0 },
-            mpds: px * reference::DISPARITIES as f64 * fps / 1e6,
+            mpds: px * disparities as f64 * fps / 1e6,
             steps_per_pixel: r.steps as f64 / px,
             ns_per_pixel: r.seconds * 1e9 / px,
         }
@@ -569,7 +869,7 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
         return oa_rows(s, r);
     }
     let (w, h) = (s.left.width, s.left.height);
-    let f = r.figures(w, h);
+    let f = r.figures(w, h, s.disparities);
     let p = &s.paper;
     let mut rows = vec![
         FigureRow::new("steps per frame", "steps_per_frame", f.steps as f64, p.steps.map(|x| x as f64), 0),
@@ -587,6 +887,15 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
         FigureRow::new("steps per pixel", "steps_per_pixel", f.steps_per_pixel, p.steps.map(|x| x as f64 / (384.0 * 288.0)), 1).paper_as(|x| format!("{x:.1}")),
         FigureRow::new("ns per pixel", "ns_per_pixel", f.ns_per_pixel, p.ns_per_pixel, 1).paper_as(|x| format!("{x} (hw)")),
     ];
+    if r.chips.len() > 1 {
+        let serdes: u64 = r.chips.iter().map(|c| c.serdes_words).sum();
+        rows.push(FigureRow::new("chips", "chips", r.chips.len() as f64, None, 0));
+        rows.push(FigureRow::new("SerDes words per frame", "serdes_words_per_frame", serdes as f64, None, 0));
+    }
+    if let Some(one) = r.one_chip_steps {
+        let speedup = if f.steps > 0 { one as f64 / f.steps as f64 } else { 0.0 };
+        rows.push(FigureRow::new("speedup over one chip", "speedup_over_one_chip", speedup, p.speedup, 2));
+    }
     if let Some((lo, hi)) = s.cost_steps {
         let (label, key) = if s.cost == Cost::Sad { ("abs. difference (steps)", "abs_difference_steps") } else { ("sq. difference (steps)", "sq_difference_steps") };
         let mut row = FigureRow::new(label, key, lo as f64, p.cost_steps.map(|x| x as f64), 0);
@@ -628,7 +937,7 @@ pub fn steering(s: &StereoScenario, values: &[u32]) -> Option<Steering> {
 }
 
 fn oa_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::FigureRow> {
-    let f = r.figures(s.left.width, s.left.height);
+    let f = r.figures(s.left.width, s.left.height, s.disparities);
     let p = &s.paper;
     let values = r.oa_values.as_ref().map_or(0, Vec::len) as f64;
     vec![
@@ -649,8 +958,9 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
     let (w, h) = (s.left.width, s.left.height);
     let mut o = Summary::default();
     o.line("scenario", format!("{} ({file})", s.name));
-    o.line("frame", format!("{w}x{h}, 16 disparities, 3x3 window, {}, profile {}", s.cost.name(), r.report.profile));
+    o.line("frame", format!("{w}x{h}, {} disparities, 3x3 window, {}, profile {}", s.disparities, s.cost.name(), r.report.profile));
     o.line("run", format!("{}; {} cores programmed, {} words moved", status(r.stop.as_ref()), s.run.roles.len(), group(r.report.transfers)));
+    board_lines(&mut o, s, r);
     if r.stop.is_some() {
         o.line("exact", "not applicable: the frame did not finish");
     } else {
@@ -658,11 +968,22 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
             "exact",
             format!(
                 "{} of {} depth words equal the reference ({})",
-                group((r.outputs.min(w * h) - r.mismatches.min(r.outputs)) as u64),
-                group((w * h) as u64),
-                if r.mismatches == 0 && r.outputs == w * h { "bit-exact" } else { "MISMATCH" }
+                group((r.outputs.min(r.expected) - r.mismatches.min(r.outputs)) as u64),
+                group(r.expected as u64),
+                if r.mismatches == 0 && r.outputs == r.expected { "bit-exact" } else { "MISMATCH" }
             ),
         );
+        if let Some((differ, border, n)) = r.whole_frame {
+            let line = match (differ, border) {
+                (0, _) => format!("the stitched depth map equals the whole frame's reference in all {} pixels", group(n as u64)),
+                (d, b) if d == b => format!(
+                    "the stitched depth map differs from the whole frame's reference in {} of {} pixels, all in the border columns where the whole frame's stream wraps (x < {}, x = {})",
+                    group(d as u64), group(n as u64), s.disparities, w - 1
+                ),
+                (d, b) => format!("the stitched depth map differs from the whole frame's reference in {} of {} pixels, {} of them off the border columns (MISMATCH)", group(d as u64), group(n as u64), group((d - b) as u64)),
+            };
+            o.line("whole", line);
+        }
         if let Some((all, masked)) = accuracy(s, &r.depth) {
             let mut line = format!("bad pixels (|d - truth| > 1): {:.2}% of {} known", pct(all.0, all.1), group(all.1 as u64));
             if let Some(m) = masked {
@@ -677,6 +998,66 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
     o.figures = figure_rows(s, r);
     o.blocks.push("\nMOPs here count executed opcodes; the paper's come from an operation count of the algorithm.\n".into());
     o
+}
+
+/// A board's lines: how the frame is split, each chip's figures, the SerDes links.
+fn board_lines(o: &mut Summary, s: &StereoScenario, r: &StereoResult) {
+    if r.chips.len() < 2 {
+        return;
+    }
+    let board = s.run.builder.board_shape();
+    let how = match s.split {
+        Some(SplitKind::Stripes) => format!("{} horizontal stripes, a chip each", s.parts.len()),
+        Some(SplitKind::Bands) => format!("{} column bands, a chip each", s.parts.len()),
+        None => format!("the PE chain over {} chips", board.chips.len()),
+    };
+    o.line("board", format!("{} chips ({}), {how}", board.chips.len(), board.chips.join(", ")));
+    for (k, c) in r.chips.iter().enumerate() {
+        let part = match (s.parts.get(k), r.part_done_ps.get(k)) {
+            (Some(p), Some(done)) => format!(
+                ", view {}x{} at ({},{}), its last depth word at step {}",
+                p.view.x1 - p.view.x0,
+                p.view.y1 - p.view.y0,
+                p.view.x0,
+                p.view.y0,
+                group(done / r.report.step_ps.max(1))
+            ),
+            _ => String::new(),
+        };
+        let busy = c.cores.iter().filter(|x| x.role.is_some()).count();
+        o.line(
+            &format!("chip {}", c.chip.clone().unwrap_or_default()),
+            format!(
+                "{} cores programmed, {:.1} mW ({:.1}% of max), {:.3} mJ a frame{part}",
+                busy,
+                c.power_mw,
+                c.power_pct_of_max,
+                c.energy_j * 1e3,
+            ),
+        );
+    }
+    let step = r.report.step_ps.max(1);
+    for (a, b) in board.links() {
+        let words: u64 = [a, b]
+            .iter()
+            .map(|&end| {
+                let port = board.port_of(end, board.serdes_side(end)).name().to_string();
+                r.report.cores[end.0 as usize].words_by_port.get(&port).map_or(0, |w| w.words_out)
+            })
+            .sum();
+        let busy_ps = words * s.run.builder.profile().serdes.transfer().0;
+        o.line(
+            "SerDes",
+            format!(
+                "{} - {}: {} words, {} steps on the wire ({:.1}% of the frame)",
+                board.name(a),
+                board.name(b),
+                group(words),
+                group(busy_ps / step),
+                if r.report.end_ps > 0 { busy_ps as f64 * 100.0 / r.report.end_ps as f64 } else { 0.0 }
+            ),
+        );
+    }
 }
 
 fn oa_summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
