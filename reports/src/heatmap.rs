@@ -171,7 +171,11 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
                 };
                 let inner = (ax + dx * (CELL.0 / 2 - 2), ay + dy * (CELL.1 / 2 - 2));
                 let outer = (inner.0 + dx * (MARGIN - 14), inner.1 + dy * (MARGIN - 14));
-                let name: Vec<&str> = r.devices.iter().filter(|d| d.core == c.id).map(|d| d.name.as_str()).collect();
+                let mut name: Vec<&str> = r.devices.iter().filter(|d| d.core == c.id).map(|d| d.name.as_str()).collect();
+                if name.is_empty() {
+                    // Words off the chip with no device there: a SerDes link.
+                    name.push("SerDes");
+                }
                 if words.words_in > 0 {
                     arrow(area, outer, inner, width(words.words_in), pal.arrow)?;
                 }
@@ -203,6 +207,48 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
             let (ex, ey) = (ax + (bx - ax) * 3 / 5 + ox, ay + (by - ay) * 3 / 5 + oy);
             arrow(area, (sx, sy), (ex, ey), width(words.words_out), pal.arrow)?;
         }
+    }
+    Ok(())
+}
+
+/// A board's heatmaps, a chip's under the other: `chips` are the chips'
+/// reports (cores numbered on their chip), `relays` each chip's relays.
+pub fn board_png(chips: &[ChipReport], grid: Grid, title: &str, relays: &[Vec<CoreId>], theme: Theme) -> Result<Vec<u8>, String> {
+    let (w, h) = size(grid);
+    let h = h * chips.len() as u32;
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw_board(&root, chips, grid, title, relays, theme).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(encode_png(w, h, &rgb))
+}
+
+/// [`board_png`] as SVG text.
+pub fn board_svg(chips: &[ChipReport], grid: Grid, title: &str, relays: &[Vec<CoreId>], theme: Theme) -> Result<String, String> {
+    let (w, h) = size(grid);
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (w, h * chips.len() as u32)).into_drawing_area();
+        draw_board(&root, chips, grid, title, relays, theme).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(s)
+}
+
+fn draw_board<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chips: &[ChipReport],
+    grid: Grid,
+    title: &str,
+    relays: &[Vec<CoreId>],
+    theme: Theme,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for (k, area) in root.split_evenly((chips.len().max(1), 1)).iter().enumerate().take(chips.len()) {
+        let r = &chips[k];
+        let name = format!("{title}, chip {}", r.chip.as_deref().unwrap_or_default());
+        draw(area, r, grid, &name, relays.get(k).map_or(&[][..], Vec::as_slice), theme)?;
     }
     Ok(())
 }

@@ -12,7 +12,7 @@ use plotters::coord::types::RangedCoordusize;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use s40_engine::{ChipReport, CoreId, Endpoint, Grid, Observer, Picos, Side, SimEvent};
+use s40_engine::{ChipReport, CoreId, Board, Endpoint, Observer, Picos, Side, SimEvent};
 use std::collections::BTreeMap;
 
 const BINS: usize = 400;
@@ -317,7 +317,7 @@ fn core_row_label(rows: &[&CoreRole], y: &SegmentValue<usize>) -> String {
 
 /// Who is on each side of a core: the role on the neighbouring core, or
 /// the devices at the edge.
-fn peer(r: &ChipReport, grid: Grid, roles: &[CoreRole], core: CoreId, side: Side) -> String {
+fn peer(r: &ChipReport, grid: &Board, roles: &[CoreRole], core: CoreId, side: Side) -> String {
     match grid.neighbour(core, side) {
         Some(n) => roles.iter().find(|x| x.core == n.0).map_or_else(|| format!("core {n}"), |x| x.role.clone()),
         None => {
@@ -327,7 +327,7 @@ fn peer(r: &ChipReport, grid: Grid, roles: &[CoreRole], core: CoreId, side: Side
     }
 }
 
-fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport, grid: Grid, roles: &[CoreRole]) -> DrawResult<DB> {
+fn draw_ports<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, r: &ChipReport, grid: &Board, roles: &[CoreRole]) -> DrawResult<DB> {
     crate::text::register_font();
     area.fill(&WHITE)?;
     let end = r.end_ps.max(1) as f64;
@@ -561,7 +561,7 @@ pub fn power(title: &str, r: &ChipReport, roles: &[CoreRole]) -> Result<(Vec<u8>
 
 /// Suspended time by compass side and direction, one row a programmed
 /// core, the dominant wait and its peer named beside each bar.
-pub fn ports(title: &str, r: &ChipReport, grid: Grid, roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
+pub fn ports(title: &str, r: &ChipReport, grid: &Board, roles: &[CoreRole]) -> Result<(Vec<u8>, String), String> {
     let h = (120 + 22 * roles.len() as u32).max(360);
     render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_ports(a, title, r, grid, roles))
 }

@@ -6,7 +6,7 @@
 
 use crate::run_summary::TableRole;
 use crate::summary::role_groups;
-use s40_engine::{ChipReport, CoreId, Grid};
+use s40_engine::{Board, ChipReport, CoreId};
 
 /// A link between roles, as the mapper routed it.
 #[derive(Clone, Debug)]
@@ -70,7 +70,7 @@ pub fn cores(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
 /// `directed`), the words it carried, the share of the run its first hop was
 /// busy moving them (`words` × the transfer cost / the run), and how long
 /// each end waited on it to read and to write.
-pub fn links(r: &ChipReport, grid: Grid, transfer_ps: u64, links: &[LinkRow]) -> Result<Vec<u8>, String> {
+pub fn links(r: &ChipReport, grid: &Board, transfer_ps: u64, links: &[LinkRow]) -> Result<Vec<u8>, String> {
     // The core at one end, the core next to it on the path, and its port's waits.
     let end = |core: CoreId, next: CoreId| -> (String, u64, u64, u64) {
         let Some(side) = grid.side_towards(core, next) else { return (String::new(), 0, 0, 0) };

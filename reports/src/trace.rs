@@ -14,7 +14,7 @@
 //! (still valid JSON) and [`ChromeTrace::cut_at`] says when. Timestamps are
 //! microseconds, as the format wants.
 
-use s40_engine::{Endpoint, Grid, Observer, Picos, SimEvent};
+use s40_engine::{Board, Endpoint, Observer, Picos, SimEvent};
 use std::io::Write;
 
 /// What the process, the tracks and the peers are called.
@@ -26,8 +26,8 @@ pub struct Tracks {
     pub cores: Vec<String>,
     /// Device names, in the builder's order.
     pub devices: Vec<String>,
-    /// The grid, for compass directions.
-    pub grid: Grid,
+    /// The chips, for compass directions.
+    pub grid: Board,
 }
 
 impl Tracks {

@@ -10,7 +10,7 @@
 //! still updates each core's state, and the window opens with a dump of it,
 //! so a window that starts late shows the state at its start. Timescale: 1 ps.
 
-use s40_engine::{Endpoint, Grid, Observer, Picos, Side, SimEvent};
+use s40_engine::{Board, Endpoint, Observer, Picos, Side, SimEvent};
 use std::io::Write;
 
 /// Signals per core.
@@ -23,7 +23,7 @@ pub struct Vcd<W: Write> {
     from: Picos,
     to: Picos,
     last: Option<u64>,
-    grid: Grid,
+    grid: Board,
     /// Per core: suspended, last word read, moved bit, side code.
     state: Vec<(bool, u32, bool, u8)>,
     opened: bool,
@@ -49,7 +49,7 @@ fn code(mut n: usize) -> String {
 impl<W: Write> Vcd<W> {
     /// A VCD of the window `[from, to)` with one scope per name, on `grid`,
     /// that stops once it has written `max_bytes`.
-    pub fn new(mut out: W, from: Picos, to: Picos, names: &[String], grid: Grid, max_bytes: u64) -> Vcd<W> {
+    pub fn new(mut out: W, from: Picos, to: Picos, names: &[String], grid: Board, max_bytes: u64) -> Vcd<W> {
         let mut head = String::from("$timescale 1ps $end\n$scope module chip $end\n");
         for (i, n) in names.iter().enumerate() {
             let scope: String = n.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();

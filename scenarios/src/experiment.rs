@@ -88,8 +88,11 @@ pub trait Scenario: std::fmt::Debug {
 /// What a run measured, ready to print and to write.
 #[derive(Debug)]
 pub struct Measured {
-    /// The chip's counters.
+    /// The chip's counters (a board's, all chips together).
     pub report: s40_engine::ChipReport,
+    /// Each chip's counters, cores numbered on their chip (one report, the
+    /// same as `report`, for a lone chip).
+    pub chips: Vec<s40_engine::ChipReport>,
     /// How the run stopped early, if it did.
     pub stop: Option<SimError>,
     /// Why the output is wrong, if it is (against the reference).
@@ -333,6 +336,7 @@ pub fn document(d: DocParts<'_>) -> serde_json::Value {
     let (status, error) = status_of(d.stop, d.mismatch);
     let relay_j: f64 = d.chip.relays.iter().map(|x| r.cores[x.core.0 as usize].energy_j).sum::<f64>() + 0.0;
     let secs = r.seconds.max(1e-18);
+    let board = d.chip.builder.board_shape();
     let cores: Vec<serde_json::Value> = r
         .cores
         .iter()
@@ -345,7 +349,11 @@ pub fn document(d: DocParts<'_>) -> serde_json::Value {
                 o.insert("relay".into(), d.chip.relays.iter().any(|x| x.core == c.id).into());
                 o.insert("power_mw".into(), (c.energy_j / secs * 1e3).into());
                 let sides: serde_json::Map<String, serde_json::Value> =
-                    s40_isa::Port::ALL.iter().map(|&p| (p.name().to_string(), d.chip.builder.profile().grid.side_of(c.id, p).name().into())).collect();
+                    s40_isa::Port::ALL.iter().map(|&p| (p.name().to_string(), board.side_of(c.id, p).name().into())).collect();
+                if board.is_board() {
+                    o.insert("chip".into(), board.chips[board.chip_of(c.id)].clone().into());
+                    o.insert("chip_core".into(), board.local(c.id).0.into());
+                }
                 o.insert("port_sides".into(), sides.into());
             }
             v
@@ -441,7 +449,7 @@ impl Scenario for PlainRun {
             sinks: &sinks,
         });
         let output = sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())).collect();
-        Measured { report, stop, mismatch: None, figures: vec![], summary, json, output, files: vec![], extra: BTreeMap::new() }
+        Measured { report, chips: sim.chip_reports(), stop, mismatch: None, figures: vec![], summary, json, output, files: vec![], extra: BTreeMap::new() }
     }
 }
 
@@ -562,6 +570,7 @@ impl Scenario for StereoScenario {
             sinks: &sinks,
         });
         Measured {
+            chips: r.chips.clone(),
             extra,
             figures,
             summary: stereo::summary(file, self, &r),

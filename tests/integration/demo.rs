@@ -90,6 +90,7 @@ impl s40_scenarios::Scenario for Pipeline {
         summary.line("sums", format!("{} of {} as expected", output.iter().zip(&expect).filter(|(a, b)| a == b).count(), expect.len()));
         s40_scenarios::Measured {
             report: sim.report(),
+            chips: sim.chip_reports(),
             stop: result.err(),
             mismatch: (output != expect).then(|| "the sums differ from the running sums of squares".to_string()),
             figures: vec![],

@@ -102,11 +102,11 @@ struct RunOpts {
 type Trace = s40_reports::trace::ChromeTrace<s40_reports::write::Stream>;
 type Vcd = s40_reports::vcd::Vcd<std::io::BufWriter<std::fs::File>>;
 
-fn core_names(grid: s40_engine::Grid, roles: &[s40_mapping::RoleInfo]) -> Vec<String> {
+fn core_names(grid: &s40_engine::Board, roles: &[s40_mapping::RoleInfo]) -> Vec<String> {
     grid.ids()
         .map(|id| match roles.iter().find(|r| r.core == id) {
-            Some(r) => format!("{id} {}", r.role),
-            None => format!("{id} (idle)"),
+            Some(r) => format!("{} {}", grid.name(id), r.role),
+            None => format!("{} (idle)", grid.name(id)),
         })
         .collect()
 }
@@ -232,7 +232,7 @@ fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, tracks: s40_repo
     let vcd = dir.temp("trace.vcd").map_err(Failure::Output)?;
     let (a, b) = o.trace;
     let (from, to) = (Picos(a.saturating_mul(step_ps)), Picos(b.saturating_mul(step_ps)));
-    let (names, grid) = (tracks.cores.clone(), tracks.grid);
+    let (names, grid) = (tracks.cores.clone(), tracks.grid.clone());
     let stream = s40_reports::write::Stream::new(json.handle().map_err(Failure::Output)?, o.trace_gz);
     let t = s40_reports::trace::ChromeTrace::new(stream, from, to, tracks, o.trace_max_bytes);
     let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(Failure::Output)?), from, to, &names, grid, o.trace_max_bytes);
@@ -264,7 +264,7 @@ fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: 
 fn write_report(
     dir: &ReportDir,
     (title, m): (&str, &Measured),
-    grid: s40_engine::Grid,
+    grid: &s40_engine::Board,
     (roles, relays): (&[s40_mapping::RoleInfo], &[s40_mapping::Relay]),
     util: Option<Utilisation>,
     theme: s40_reports::heatmap::Theme,
@@ -279,9 +279,19 @@ fn write_report(
     write_file(dir, "summary.md", s40_reports::summary::markdown(title, facts, figures, r, &roles).as_bytes())?;
     // The run document, as `--json` prints it (README, "Run documents").
     write_file(dir, "summary.json", (serde_json::to_string_pretty(&m.json)? + "\n").as_bytes())?;
-    let png = s40_reports::heatmap::png(r, grid, title, &relays, theme).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    let heat = |e: String| anyhow::anyhow!("heatmap: {e}");
+    let (png, svg) = if grid.is_board() {
+        // Each chip's map, its cores and relays numbered on the chip.
+        let local: Vec<Vec<s40_engine::CoreId>> =
+            (0..grid.chips.len()).map(|k| relays.iter().filter(|&&c| grid.chip_of(c) == k).map(|&c| grid.local(c)).collect()).collect();
+        (
+            s40_reports::heatmap::board_png(&m.chips, grid.grid, title, &local, theme).map_err(heat)?,
+            s40_reports::heatmap::board_svg(&m.chips, grid.grid, title, &local, theme).map_err(heat)?,
+        )
+    } else {
+        (s40_reports::heatmap::png(r, grid.grid, title, &relays, theme).map_err(heat)?, s40_reports::heatmap::svg(r, grid.grid, title, &relays, theme).map_err(heat)?)
+    };
     write_file(dir, "heatmap.png", &png)?;
-    let svg = s40_reports::heatmap::svg(r, grid, title, &relays, theme).map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     write_file(dir, "heatmap.svg", svg.as_bytes())?;
     let mut pictures = vec![("heatmap".to_string(), s40_reports::html::Picture::Svg(svg))];
     let plot = |e: String| anyhow::anyhow!("plot: {e}");
@@ -393,7 +403,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     sim.set_interrupt(interrupt_flag());
     let report_dir = claim_report(o)?;
     let step = sim.profile().step_ps;
-    let grid = sim.grid();
+    let grid = sim.board().clone();
     crate::logging::set_step(step);
     tracing::info!(
         target: "s40::run",
@@ -412,9 +422,9 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     }
     let tracks = || s40_reports::trace::Tracks {
         title: exp.scenario.title(),
-        cores: core_names(grid, &chip.roles),
+        cores: core_names(&grid, &chip.roles),
         devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(),
-        grid,
+        grid: grid.clone(),
     };
     let mut traced = None;
     let m = match &report_dir {
@@ -423,7 +433,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             let (trace, (vcd, util)) = obs;
             // The whole run on the engine asked for: the utilisation and each
             // core's latest transfer take events in any order.
-            let mut whole = (Progress::new(step, chip.builder.devices()), (util, LastTransfers::new(grid.ids().count())));
+            let mut whole = (Progress::new(step, chip.builder.devices()), (util, LastTransfers::new(grid.len())));
             let mut m = exp.run_on(sim, &mut whole);
             if o.trace.0 >= m.report.steps && m.stop.is_none() {
                 bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, s40_reports::group(m.report.steps));
@@ -507,7 +517,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option
     let chip = exp.scenario.chip();
     let traced = util.is_some();
     let tables = write_tables(dir, m, chip)?;
-    let mut pictures = write_report(dir, (&title, m), chip.builder.profile().grid, (&chip.roles, &chip.relays), util, theme)?;
+    let mut pictures = write_report(dir, (&title, m), chip.builder.board_shape(), (&chip.roles, &chip.relays), util, theme)?;
     for (name, bytes) in &m.files {
         let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s).to_string();
         match name.rsplit_once('.').map(|(_, e)| e) {
@@ -570,7 +580,7 @@ fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) ->
     let table = |e: String| anyhow::anyhow!("csv: {e}");
     let tables = vec![
         ("roles.csv".to_string(), s40_reports::tables::roles(&m.report, &roles).map_err(table)?),
-        ("links.csv".to_string(), s40_reports::tables::links(&m.report, profile.grid, profile.classes.memory.ps, &links).map_err(table)?),
+        ("links.csv".to_string(), s40_reports::tables::links(&m.report, chip.builder.board_shape(), profile.classes.memory.ps, &links).map_err(table)?),
         ("cores.csv".to_string(), s40_reports::tables::cores(&m.report, &roles).map_err(table)?),
     ];
     for (name, bytes) in &tables {
@@ -591,6 +601,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     let observed = exp.run().ok().map(|m| m.report);
     let chip = exp.scenario.chip();
     let profile = chip.builder.profile().clone();
+    let board = chip.builder.board_shape();
     let mut s = format!(
         "{}: valid; {}, {} on profile {}\n\n",
         i.name,
@@ -602,16 +613,16 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     s.push_str("(`~N`: a relay on core N; `.`: a core without a program)\n");
     s.push_str("\nroles:\n");
     for r in &chip.roles {
-        s.push_str(&format!("  {:<24} core {:<3} {} ({} words)\n", r.role, r.core.0, r.program, r.words));
+        s.push_str(&format!("  {:<24} core {:<4} {} ({} words)\n", r.role, board.name(r.core), r.program, r.words));
     }
     if !chip.links.is_empty() {
         s.push_str("links:\n");
         for l in &chip.links {
-            let mut cores: Vec<String> = l.path.iter().map(|c| c.0.to_string()).collect();
+            let mut cores: Vec<String> = l.path.iter().map(|&c| board.name(c)).collect();
             let relays = l.path.len().saturating_sub(2);
             let mut name = l.name.clone();
             // `>` where the link says which way words go, or the short run saw them go.
-            let sep = match (l.name.contains(" -> "), observed.as_ref().and_then(|r| written(r, profile.grid, &l.path))) {
+            let sep = match (l.name.contains(" -> "), observed.as_ref().and_then(|r| written(r, board, &l.path))) {
                 (true, _) => " > ",
                 (false, Some((true, false))) => " > ",
                 (false, Some((false, true))) => {
@@ -641,7 +652,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
                 DeviceKind::Sink { interval, .. } if interval.0 > 0 => format!("sink, one word every {} ps", s40_reports::group(interval.0)),
                 DeviceKind::Sink { .. } => "sink".to_string(),
             };
-            s.push_str(&format!("  {:<24} core {:<3} {:<6} {what}\n", d.name, d.core.0, d.side.name()));
+            s.push_str(&format!("  {:<24} core {:<4} {:<6} {what}\n", d.name, board.name(d.core), d.side.name()));
         }
     }
     out(&s)
@@ -651,7 +662,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
 const CHECK_STEPS: u64 = 200_000;
 
 /// Whether the first and the last core of a link `path` wrote into it, in a run reported by `r`.
-fn written(r: &s40_engine::ChipReport, grid: s40_engine::Grid, path: &[s40_engine::CoreId]) -> Option<(bool, bool)> {
+fn written(r: &s40_engine::ChipReport, grid: &s40_engine::Board, path: &[s40_engine::CoreId]) -> Option<(bool, bool)> {
     let wrote = |a: s40_engine::CoreId, b: s40_engine::CoreId| {
         let side = grid.side_towards(a, b)?;
         Some(r.cores[a.0 as usize].words_by_port.get(grid.port_of(a, side).name()).is_some_and(|w| w.words_out > 0))

@@ -122,6 +122,8 @@ impl Simulation {
                     // The partner parked later in time, though met first: this
                     // core waits, as the reference engine would have told.
                     obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
+                } else {
+                    self.wire_wait(c, p, t, req, obs);
                 }
                 if reading {
                     self.pass((n, q), (c, p), value, start, obs)

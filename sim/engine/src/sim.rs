@@ -552,9 +552,11 @@ impl Simulation {
                 let n = n as usize;
                 return match (req, self.nodes[n].wait.map(|w| w.req)) {
                     (PortRequest::Read { .. }, Some(PortRequest::Write { ports: wp, value })) if wp.contains(q) => {
+                        self.wire_wait(c, p, now, req, obs);
                         self.pass((n, q), (c, p), value, now, obs)
                     }
                     (PortRequest::Write { value, .. }, Some(PortRequest::Read { ports: rp, .. })) if rp.contains(q) => {
+                        self.wire_wait(c, p, now, req, obs);
                         self.pass((c, p), (n, q), value, now, obs)
                     }
                     _ => {
@@ -581,6 +583,7 @@ impl Simulation {
             }
             PortRequest::Read { ports, .. } => {
                 if let Some((port, from, theirs)) = self.find_writer(c, ports) {
+                    self.wire_wait(c, port, now, req, obs);
                     self.transfer(from, &[(c, theirs, port)], now, obs)
                 } else {
                     self.suspend(c, req, ports, obs);
@@ -594,6 +597,9 @@ impl Simulation {
                     Outcome::Done
                 } else {
                     let port = readers.items[0].1;
+                    for &(_, wp, _) in readers.as_slice() {
+                        self.wire_wait(c, wp, now, req, obs);
+                    }
                     self.transfer((Endpoint::Core(CoreId(c as u16), port), c as u32), readers.as_slice(), now, obs)
                 }
             }
@@ -697,7 +703,8 @@ impl Simulation {
     /// [`Simulation::transfer`] does for that case, in the same order,
     /// without its device and multiport cases.
     pub(crate) fn pass<O: Observer>(&mut self, (w, wp): (usize, Port), (r, rp): (usize, Port), value: Word, start: Picos, obs: &mut O) -> Outcome {
-        let done = start + self.link_cost(w, wp);
+        let start = start + self.wire(w, wp);
+        let done = start + Picos(self.profile.classes.memory.ps);
         self.nodes[w].words_out[wp.index()] += 1;
         self.settle(w, wp, start, done);
         let from = Endpoint::Core(CoreId(w as u16), wp);
@@ -709,20 +716,34 @@ impl Simulation {
         }
     }
 
-    /// A word's time on port `p` of core `c`: the memory-class cost, or a
-    /// SerDes word's when the port is a SerDes link.
+    /// Tell `obs` that core `c`, meeting its partner on port `p` at `time`,
+    /// waits for the word to cross a SerDes link: it is suspended until the
+    /// transfer starts (the partner, parked already, was told when it parked).
     #[inline(always)]
-    fn link_cost(&self, c: usize, p: Port) -> Picos {
+    pub(crate) fn wire_wait<O: Observer>(&self, c: usize, p: Port, time: Picos, request: PortRequest, obs: &mut O) {
+        if self.nodes[c].serdes & PortSet::single(p).bits() != 0 {
+            obs.on_event(&SimEvent::Suspend { time, core: CoreId(c as u16), request });
+        }
+    }
+
+    /// The time a word on port `p` of core `c` spends on the wire before
+    /// the port cycle that completes it: none on the chip; across a SerDes
+    /// link, the SerDes word's time less a memory-class cost. Both ends wait
+    /// for it, suspended, so a transfer over SerDes starts that much after
+    /// the later arrival and completes a memory-class cost after that (a
+    /// SerDes word takes at least a memory-class cost).
+    #[inline(always)]
+    fn wire(&self, c: usize, p: Port) -> Picos {
         if self.nodes[c].serdes & PortSet::single(p).bits() == 0 {
-            Picos(self.profile.classes.memory.ps)
+            Picos::ZERO
         } else {
-            self.profile.serdes.transfer()
+            Picos(self.profile.serdes.transfer().0.saturating_sub(self.profile.classes.memory.ps))
         }
     }
 
     /// Move the word from `from` to each reader (reader, the writer's name
     /// for the port, the reader's), completing at `start` + the memory-class
-    /// cost (a SerDes word's, when a reader is across a SerDes link), and
+    /// cost (after the wire time, when a reader is across a SerDes link), and
     /// resume every core involved.
     pub(crate) fn transfer<O: Observer>(
         &mut self,
@@ -731,13 +752,9 @@ impl Simulation {
         start: Picos,
         obs: &mut O,
     ) -> Outcome {
-        let cost = readers
-            .iter()
-            .filter(|&&(r, _, _)| r & DEVICE as usize == 0)
-            .map(|&(r, _, rp)| self.link_cost(r, rp))
-            .max()
-            .unwrap_or(Picos(self.profile.classes.memory.ps));
-        let done = start + cost;
+        let wire = readers.iter().filter(|&&(r, _, _)| r & DEVICE as usize == 0).map(|&(r, _, rp)| self.wire(r, rp)).max().unwrap_or(Picos::ZERO);
+        let start = start + wire;
+        let done = start + Picos(self.profile.classes.memory.ps);
         let (from_end, from_code) = from;
         let value = match from_end {
             Endpoint::Device(d) => {
