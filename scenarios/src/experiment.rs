@@ -494,7 +494,9 @@ impl Scenario for StereoScenario {
                 v.clone()
             }
             None => {
-                let scaled = Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(16)).collect(), ..r.depth.clone() };
+                // Disparity x 256/D: x16 for 16 disparities, x4 for 64.
+                let scale = (256 / self.disparities.max(1)).clamp(1, 16) as u8;
+                let scaled = Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(scale)).collect(), ..r.depth.clone() };
                 files.push(("depth.pgm".to_string(), scaled.pgm()));
                 files.push(("depth.png".to_string(), scaled.png()));
                 if r.stop.is_none() {

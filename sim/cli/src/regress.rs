@@ -16,7 +16,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 18] = [
+pub const SCENARIOS: [&str; 25] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -35,6 +35,13 @@ pub const SCENARIOS: [&str; 18] = [
     "scenarios/stereo/oa-tiles-synthetic.json",
     "scenarios/stereo/oa-stripes-tsukuba.json",
     "scenarios/stereo/oa-tiles-tsukuba.json",
+    "scenarios/stereo/sad-synthetic-4stripes.json",
+    "scenarios/stereo/sad-tsukuba-4stripes.json",
+    "scenarios/stereo/sad-synthetic-vga.json",
+    "scenarios/stereo/sad-tsukuba-bands.json",
+    "scenarios/stereo/sad-synthetic-deep32.json",
+    "scenarios/stereo/sad-tsukuba-deep32.json",
+    "scenarios/stereo/sad-synthetic-deep64.json",
 ];
 
 fn checksum(words: impl Iterator<Item = u32>) -> String {
