@@ -617,6 +617,9 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
                     place_err(file, key.clone(), format!("role `{}` sits on core {}, which has no free outward port", d.role, grid.label(core)))
                 })?,
         };
+        if let Some(peer) = grid.serdes_peer(core, side) {
+            return Err(place_err(file, format!("{key}.side"), format!("the {side} side of core {} carries the SerDes link to core {}", grid.label(core), grid.name(peer))));
+        }
         if !grid.is_outward(core, side) {
             return Err(place_err(file, format!("{key}.side"), format!("the {side} side of core {} faces another core, not the outside", grid.label(core))));
         }

@@ -132,28 +132,25 @@ pub struct Part {
 /// (module docs, "Boards") for `disparities` disparities; `Err` says why it
 /// cannot be split so, `ring` being the most columns a chip's row ring holds.
 pub fn parts(kind: SplitKind, (width, height): (usize, usize), chips: usize, disparities: usize, ring: usize) -> Result<Vec<Rect>, String> {
-    let share = |total: usize, k: usize| (k * total / chips, (k + 1) * total / chips);
+    let outs = outputs(kind, (width, height), chips, disparities);
     match kind {
         SplitKind::Stripes => {
             if height < 3 * chips {
                 return Err(format!("{height} rows cannot be cut into {chips} stripes of at least 3 rows"));
             }
-            Ok((0..chips)
-                .map(|k| {
-                    let (a, b) = share(height, k);
-                    Rect { x0: 0, x1: width, y0: a.saturating_sub(2), y1: (b + 2).min(height) }
-                })
-                .collect())
+            Ok(outs.iter().map(|o| Rect { y0: o.y0.saturating_sub(2), y1: (o.y1 + 2).min(height), ..*o }).collect())
         }
         SplitKind::Bands => {
-            let most = chips * ring - (chips - 1) * (disparities + 1);
-            let views: Vec<Rect> = (0..chips)
-                .map(|k| {
-                    let (a, b) = share(width, k);
-                    let x0 = if a == 0 { 0 } else { a.saturating_sub(disparities) };
-                    let x1 = if b == width { width } else { b + 1 };
-                    Rect { x0, x1, y0: 0, y1: height }
-                })
+            let most = (chips * ring).saturating_sub((chips - 1) * (disparities + 1));
+            if width > most || outs.iter().any(|o| o.x1 <= o.x0) {
+                return Err(format!(
+                    "{width} columns do not fit {chips} bands: a chip's row ring holds {ring}, with {} columns of overlap between bands the board holds at most {most}",
+                    disparities + 1
+                ));
+            }
+            let views: Vec<Rect> = outs
+                .iter()
+                .map(|o| Rect { x0: if o.x0 == 0 { 0 } else { o.x0 - disparities }, x1: if o.x1 == width { width } else { o.x1 + 1 }, ..*o })
                 .collect();
             if views.iter().any(|v| v.width() > ring) {
                 return Err(format!(
@@ -169,17 +166,33 @@ pub fn parts(kind: SplitKind, (width, height): (usize, usize), chips: usize, dis
     }
 }
 
-/// The depth pixels view `view` of `kind` gives: its rows or columns of the frame.
-fn out_of(kind: SplitKind, k: usize, chips: usize, (width, height): (usize, usize)) -> Rect {
-    let share = |total: usize| (k * total / chips, (k + 1) * total / chips);
+/// The depth pixels each chip gives the frame: stripes of equal height;
+/// bands whose views (with their overlap) are of equal width, so that a
+/// board holds the widest frame its row rings can.
+fn outputs(kind: SplitKind, (width, height): (usize, usize), chips: usize, disparities: usize) -> Vec<Rect> {
+    let share = |total: usize, k: usize| (k * total / chips, (k + 1) * total / chips);
     match kind {
-        SplitKind::Stripes => {
-            let (a, b) = share(height);
-            Rect { x0: 0, x1: width, y0: a, y1: b }
-        }
+        SplitKind::Stripes => (0..chips)
+            .map(|k| {
+                let (a, b) = share(height, k);
+                Rect { x0: 0, x1: width, y0: a, y1: b }
+            })
+            .collect(),
         SplitKind::Bands => {
-            let (a, b) = share(width);
-            Rect { x0: a, x1: b, y0: 0, y1: height }
+            // Band k's view starts D columns before its first output column
+            // (band 0's at 0) and ends one past its last (the last band's at
+            // W); views of equal width cover W + (chips - 1)(D + 1) columns.
+            let total = width + (chips - 1) * (disparities + 1);
+            let mut start = 0;
+            let mut out = vec![];
+            for k in 0..chips {
+                let (a, b) = share(total, k);
+                let view_start = if k == 0 { 0 } else { start - disparities.min(start) };
+                let end = if k + 1 == chips { width } else { (view_start + (b - a)).saturating_sub(1).clamp(start, width) };
+                out.push(Rect { x0: start, x1: end, y0: 0, y1: height });
+                start = end;
+            }
+            out
         }
     }
 }
@@ -504,6 +517,7 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             let spec = s40_mapping::BoardSpec::parse(board, &btext, &Relative::to(files, board))?;
             let chips = spec.board.chips.clone();
             let ring = ring_capacity(&placement);
+            let outs = outputs(kind, (left.width, left.height), chips.len(), disparities);
             let views = parts(kind, (left.width, left.height), chips.len(), disparities, ring)
                 .map_err(|m| invalid(file, "input", format!("{}x{} on {board} ({} chips): {m}", left.width, left.height, chips.len())))?;
             let mut parts = vec![];
@@ -513,7 +527,7 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
                 let mut p = placement.clone();
                 configure(&s.placement, &mut p, s.cost, (&l, &r), s.camera_fps, None)?;
                 copies.push((chip.clone(), p));
-                parts.push(Part { chip: chip.clone(), view, out: out_of(kind, k, chips.len(), (left.width, left.height)), left: l, right: r });
+                parts.push(Part { chip: chip.clone(), view, out: outs[k], left: l, right: r });
             }
             let board_rel = relative_to(base, board, &s.placement);
             let merged = Placement::on_board(&s.placement, &board_rel, copies)?;
@@ -1046,6 +1060,10 @@ fn board_lines(o: &mut Summary, s: &StereoScenario, r: &StereoResult) {
             })
             .sum();
         let busy_ps = words * s.run.builder.profile().serdes.transfer().0;
+        if words == 0 {
+            o.line("SerDes", format!("{} - {}: unused", board.name(a), board.name(b)));
+            continue;
+        }
         o.line(
             "SerDes",
             format!(

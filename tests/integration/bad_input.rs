@@ -168,6 +168,7 @@ fn stereo_tree() -> Vec<(String, Make)> {
         .collect();
     programs.sort();
     let mut files: Vec<(String, Make)> = ["scenarios/stereo/placement-wta.json", "scenarios/stereo/placement-oa.json", "programs/relay.fs"].into_iter().map(repo).collect();
+    files.extend(["scenarios/stereo/board-2.json", "scenarios/stereo/board-4.json", "scenarios/stereo/placement-deep32.json"].into_iter().map(repo));
     files.extend(programs.iter().map(String::as_str).map(repo));
     files
 }
@@ -300,10 +301,11 @@ fn json_cases() -> Vec<Case> {
             &["s.json", "`input.synthetic.width`", "invalid type"],
         ),
         case("profile: syntax error", with_profile(text("prof.json", "{ \"version\": 1,\n  \"name\": }")), "run r.json --profile prof.json", 2, &["prof.json", "line 2 column 11"]),
-        case("profile: trailing text", with_profile(profile("\"suspended-nw\": 1000.0\n}", "\"suspended-nw\": 1000.0\n}}")), "run r.json --profile prof.json", 2, &["prof.json", "trailing characters"]),
+        case("profile: trailing text", with_profile(profile("180000 }\n}", "180000 }\n}}")), "run r.json --profile prof.json", 2, &["prof.json", "trailing characters"]),
         case("profile: not an object", with_profile(text("prof.json", "[]")), "run r.json --profile prof.json", 2, &["prof.json", "object"]),
         case("profile: empty", with_profile(text("prof.json", "")), "run r.json --profile prof.json", 2, &["prof.json", "line 1 column 0"]),
-        case("profile: unknown key", with_profile(profile("\"serdes-cores\"", "\"serdes\"")), "run r.json --profile prof.json", 2, &["prof.json", "`serdes`", "unknown field"]),
+        case("profile: unknown key", with_profile(profile("\"serdes-cores\"", "\"serdes-core\"")), "run r.json --profile prof.json", 2, &["prof.json", "`serdes-core`", "unknown field"]),
+        case("profile: a SerDes word of 0 ps", with_profile(profile("\"word-ps\": 45000", "\"word-ps\": 0")), "run r.json --profile prof.json", 2, &["prof.json", "`serdes.word-ps`", "0 ps"]),
     ]
 }
 
@@ -898,8 +900,78 @@ fn success_cases() -> Vec<Case> {
     ]
 }
 
+/// Boards: SerDes links, chips, routes, frames too wide and searches too deep.
+fn board_cases() -> Vec<Case> {
+    let run = "run scenarios/stereo/s.json";
+    // A split of the one-chip placement over board `board`, the board file edited.
+    let split = |path: &'static str, kind: &str, input: &str, edit: Option<(&'static str, &'static str)>| {
+        let board = path.rsplit('/').next().unwrap_or(path);
+        let mut files = scenario(input, &format!(r#", "board": "{board}", "split": "{kind}""#));
+        if let Some((old, new)) = edit {
+            files.retain(|(name, _)| name != path);
+            files.push((path.to_string(), Make::Edited(path, old, new)));
+        }
+        files
+    };
+    let (two, four) = ("scenarios/stereo/board-2.json", "scenarios/stereo/board-4.json");
+    let stripes = |board: &'static str, edit| split(board, "stripes", &synthetic(64, 12), edit);
+    let deep = |extra: &str| scenario_on(r#""stereo""#, "placement-deep32.json", &synthetic(64, 8), extra, vec![]);
+    let edited_deep = |path: &'static str, old: &'static str, new: &'static str| {
+        let mut files = deep("");
+        files.retain(|(name, _)| name != path);
+        files.push((path.to_string(), Make::Edited(path, old, new)));
+        files
+    };
+    vec![
+        case("board: a SerDes link to a core without one", stripes(two, Some(("\"b:1\"", "\"b:2\""))), run, 2, &["board-2.json", "`serdes[0][1]`", "b:2", "core 2 has no SerDes"]),
+        case("board: two links on one SerDes", stripes(four, Some(("[\"b:31\", \"c:1\"]", "[\"a:31\", \"c:1\"]"))), run, 2, &["board-4.json", "`serdes[1][0]`", "a:31", "one link"]),
+        case("board: a SerDes link within one chip", stripes(two, Some(("\"b:1\"", "\"a:1\""))), run, 2, &["board-2.json", "`serdes[0]`", "one chip"]),
+        case("board: a SerDes link to a chip it lacks", stripes(two, Some(("\"b:1\"", "\"z:1\""))), run, 2, &["board-2.json", "`serdes[0][1]`", "no chip is named `z`"]),
+        case("board: a chip on another profile", stripes(two, Some(("{ \"name\": \"b\" }", "{ \"name\": \"b\", \"profile\": \"s40c18-db001\" }"))), run, 2, &["board-2.json", "`chips[1].profile`", "s40c18-db001", "the board's profile"]),
+        case("board: two chips of one name", stripes(two, Some(("{ \"name\": \"b\" }", "{ \"name\": \"a\" }"))), run, 2, &["board-2.json", "`chips[1].name`", "two chips are named `a`"]),
+        case(
+            "board: a route no SerDes link gives",
+            edited_deep("scenarios/stereo/board-2.json", "[[\"a:31\", \"b:1\"]]", "[]"),
+            run,
+            2,
+            &["placement-deep32.json", "`roles.pe15.ports.succ`", "chips a and b", "no SerDes link of board-2.json joins"],
+        ),
+        case("board: a role on a chip the board lacks", edited_deep("scenarios/stereo/placement-deep32.json", "\"chip\": \"b\"", "\"chip\": \"q\""), run, 2, &["placement-deep32.json", "`roles.pe16.chip`", "no chip `q`"]),
+        case(
+            "board: a chip in a placement without a board",
+            {
+                let mut files = scenario(&synthetic(64, 8), "");
+                files.retain(|(name, _)| name != "scenarios/stereo/placement-wta.json");
+                files.push(("scenarios/stereo/placement-wta.json".into(), Make::Edited("scenarios/stereo/placement-wta.json", "\"core\": 8,", "\"chip\": \"a\", \"core\": 8,")));
+                files
+            },
+            run,
+            2,
+            &["placement-wta.json", "`roles.lin.chip`", "names no `board`"],
+        ),
+        case("board: a frame too wide for its bands", split(two, "bands", &synthetic(1000, 8), None), run, 2, &["s.json", "`input`", "1000 columns do not fit 2 bands", "at most 753"]),
+        case("board: more stripes than rows", split(four, "stripes", &synthetic(64, 10), None), run, 2, &["s.json", "`input`", "10 rows cannot be cut into 4 stripes"]),
+        case("board: a search deeper than the chain", deep(r#", "disparities": 64"#), run, 2, &["s.json", "`disparities`", "64 disparities", "32 PEs"]),
+        case("board: a split without a board", scenario(&synthetic(64, 8), r#", "split": "stripes""#), run, 2, &["s.json", "`board`", "missing"]),
+        case("board: a board without a split", scenario(&synthetic(64, 8), r#", "board": "board-2.json""#), run, 2, &["s.json", "`split`", "missing"]),
+        case("board: a split of a placement on a board", deep(r#", "board": "board-2.json", "split": "stripes""#), run, 2, &["s.json", "`split`", "already on a board"]),
+        case("board: a missing board file", scenario(&synthetic(64, 8), r#", "board": "nope.json", "split": "stripes""#), run, 2, &["s.json", "`board`", "cannot read nope.json"]),
+        case(
+            "board: a frame too narrow for 32 disparities",
+            scenario_on(r#""stereo""#, "placement-deep32.json", &synthetic(30, 8), "", vec![]),
+            run,
+            2,
+            &["s.json", "`input`", "30x8 is too small", "32 disparities need at least 34x3"],
+        ),
+        case("check: a placement on a board draws every chip", deep(""), "check scenarios/stereo/s.json", 0, &["valid", "chip a", "chip b", "SerDes a:31 - b:1: 1 link(s)", "b:24"]),
+    ]
+}
+
 fn cases() -> Vec<Case> {
-    [json_cases(), placement_cases(), program_cases(), file_cases(), profile_cases(), limit_cases(), device_cases(), stereo_cases(), outcome_cases(), tool_cases(), place_cases(), success_cases()].into_iter().flatten().collect()
+    [json_cases(), placement_cases(), program_cases(), file_cases(), profile_cases(), limit_cases(), device_cases(), stereo_cases(), outcome_cases(), tool_cases(), place_cases(), board_cases(), success_cases()]
+        .into_iter()
+        .flatten()
+        .collect()
 }
 
 /// Make the case's files in `dir`; `false` when a FIFO cannot be made here.

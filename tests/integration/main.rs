@@ -1,6 +1,7 @@
 //! The integration tests: one binary, a module per behaviour.
 
 mod bad_input;
+mod boards;
 mod cli;
 mod demo;
 mod engine;

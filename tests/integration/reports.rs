@@ -25,7 +25,7 @@ fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRo
         title: "relays".into(),
         cores: sim.grid().ids().map(|i| i.to_string()).collect(),
         devices: run.builder.devices().iter().map(|d| d.name.clone()).collect(),
-        grid: sim.grid(),
+        grid: sim.board().clone(),
     };
     let mut t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), tracks, u64::MAX);
     sim.run(&mut t).unwrap();
@@ -114,10 +114,10 @@ fn trace_parses_and_is_ordered() {
 fn a_trace_at_its_size_limit_stops_and_stays_valid() {
     let (_, _, _, _, full) = relay_run();
     let mut sim = relay_placement().builder.build().unwrap();
-    let grid = sim.grid();
-    let tracks = Tracks { title: "cut".into(), cores: grid.ids().map(|i| i.to_string()).collect(), devices: vec![], grid };
+    let grid = sim.board().clone();
+    let tracks = Tracks { title: "cut".into(), cores: grid.ids().map(|i| i.to_string()).collect(), devices: vec![], grid: grid.clone() };
     let t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), tracks.clone(), 20_000);
-    let v = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &tracks.cores, grid, 20_000);
+    let v = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &tracks.cores, grid.clone(), 20_000);
     let mut obs = (t, v);
     sim.run(&mut obs).unwrap();
     assert!(obs.0.cut_at().is_some() && obs.1.cut_at().is_some());
@@ -131,7 +131,7 @@ fn a_trace_at_its_size_limit_stops_and_stays_valid() {
 #[test]
 fn plots_decode_and_vcd_parses() {
     let (r, grid, roles, _, _) = relay_run();
-    for (png, svg) in [s40_reports::plots::power("t", &r, &roles).unwrap(), s40_reports::plots::ports("t", &r, grid, &roles).unwrap()] {
+    for (png, svg) in [s40_reports::plots::power("t", &r, &roles).unwrap(), s40_reports::plots::ports("t", &r, &s40_engine::Board::single(grid), &roles).unwrap()] {
         let img = image::load_from_memory(&png).unwrap();
         assert!(img.width() >= 1000 && img.height() >= 360);
         assert!(svg.starts_with("<svg"));
@@ -145,7 +145,7 @@ fn plots_decode_and_vcd_parses() {
     let text = std::fs::read_to_string(format!("{root}/scenarios/demo/placement-relays.json")).unwrap();
     let mut sim = load_placement("p.json", &text, &files).unwrap().builder.build().unwrap();
     let names: Vec<String> = grid.ids().map(|i| format!("{i} core")).collect();
-    let vcd = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, grid, u64::MAX);
+    let vcd = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, s40_engine::Board::single(grid), u64::MAX);
     let mut obs = (vcd, s40_reports::plots::Utilisation::new(40, Picos(1600)));
     sim.run(&mut obs).unwrap();
     let report = sim.report();
@@ -303,11 +303,11 @@ fn vcd_state(text: &str, t: u64) -> std::collections::BTreeMap<String, String> {
 #[test]
 fn a_late_vcd_window_starts_from_the_true_state() {
     let mut sim = relay_placement().builder.build().unwrap();
-    let grid = sim.grid();
+    let grid = sim.board().clone();
     let names: Vec<String> = grid.ids().map(|i| i.to_string()).collect();
     let from = Picos(3000 * 1600);
-    let full = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, grid, u64::MAX);
-    let late = s40_reports::vcd::Vcd::new(Vec::new(), from, Picos(u64::MAX), &names, grid, u64::MAX);
+    let full = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, grid.clone(), u64::MAX);
+    let late = s40_reports::vcd::Vcd::new(Vec::new(), from, Picos(u64::MAX), &names, grid.clone(), u64::MAX);
     let mut obs = (full, late);
     sim.run(&mut obs).unwrap();
     let (full, late) = (String::from_utf8(obs.0.finish().unwrap()).unwrap(), String::from_utf8(obs.1.finish().unwrap()).unwrap());
@@ -351,7 +351,7 @@ fn a_trace_cut_at_the_window_end_is_the_whole_runs() {
         title: "relays".into(),
         cores: sim.grid().ids().map(|i| i.to_string()).collect(),
         devices: run.builder.devices().iter().map(|d| d.name.clone()).collect(),
-        grid: sim.grid(),
+        grid: sim.board().clone(),
     };
     let events = |bytes: Vec<u8>| {
         let doc: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
