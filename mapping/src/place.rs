@@ -144,6 +144,13 @@ impl Placement {
     /// devices on an inner core, two pinned roles with a plain link that are
     /// not neighbours, more device roles than edge cores.
     pub fn problem(&self, file: &str, files: &dyn ProgramSource) -> Result<Problem, MapError> {
+        if let Some(board) = self.board_file() {
+            return Err(key_err(
+                file,
+                "board".into(),
+                format!("the placement is on board {board}; the search places the roles of one chip (a scenario that splits its frame over a board searches its one-chip placement)"),
+            ));
+        }
         let profile = crate::runfile::load_profile(file, self.profile_name(), files)?;
         let grid = profile.grid;
         let (links, device_ports) = resolve_ports(file, self)?;

@@ -704,7 +704,9 @@ fn chip_map(profile: &ChipProfile, run: &LoadedRun, chip: usize) -> String {
             let id = board.global(chip, local);
             let cell = match run.roles.iter().find(|r| r.core == id) {
                 Some(_) if run.relays.iter().any(|rel| rel.core == id) => format!("~{local}"),
-                Some(r) => r.role.chars().take(width - 2).collect(),
+                // A copy of a one-chip placement names its roles `chip/role`;
+                // the chip's heading says the chip.
+                Some(r) => r.role.strip_prefix(&format!("{}/", board.chips[chip])).unwrap_or(&r.role).chars().take(width - 2).collect(),
                 None => ".".into(),
             };
             s.push_str(&format!("{cell:<width$}"));

@@ -963,6 +963,7 @@ fn board_cases() -> Vec<Case> {
             2,
             &["s.json", "`input`", "30x8 is too small", "32 disparities need at least 34x3"],
         ),
+        case("place: a placement on a board", deep(""), "place scenarios/stereo/s.json --free all --out o", 2, &["placement-deep32.json", "`board`", "one chip"]),
         case("check: a placement on a board draws every chip", deep(""), "check scenarios/stereo/s.json", 0, &["valid", "chip a", "chip b", "SerDes a:31 - b:1: 1 link(s)", "b:24"]),
     ]
 }

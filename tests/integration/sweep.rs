@@ -31,12 +31,14 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let d = tree("local");
     let f = spec(&d, "s.json", SPEC);
     let (code, out, err) = s40(&["sweep", &f, "--out", "all", "-j", "2"], &d);
-    assert_eq!(code, 7, "placement-oa.json is no SAD placement: its two runs fail, the sweep goes on: {out}{err}");
+    assert_eq!(code, 7, "placement-oa.json is no SAD placement, a 48-pixel frame too narrow for 64 disparities: their runs fail, the sweep goes on: {out}{err}");
     let rows = table(&d.join("all"));
-    assert_eq!(rows.len(), 1 + 6, "{rows:#?}");
+    assert_eq!(rows.len(), 1 + 10, "{rows:#?}");
     assert!(rows[0].starts_with("id,placement,profile,scene,status,error,steps,fps,mw,pct_of_max,mj_per_frame,words_moved,relays,relay_tax_pct"), "{}", rows[0]);
     let ok: Vec<&String> = rows.iter().filter(|r| r.contains(",ok,")).collect();
-    assert_eq!(ok.len(), 4, "{rows:#?}");
+    assert_eq!(ok.len(), 6, "{rows:#?}");
+    assert_eq!(ok.iter().filter(|r| r.contains("placement-deep32.json")).count(), 2, "a board placement sweeps like any: {rows:#?}");
+    assert_eq!(rows.iter().filter(|r| r.contains("placement-deep64.json") && r.contains("64 disparities need at least 66x3")).count(), 2, "{rows:#?}");
     assert!(ok.iter().all(|r| r.contains(",true")), "every ok run is bit-exact: {ok:#?}");
     assert_eq!(rows.iter().filter(|r| r.contains("placement-oa.json") && r.contains(",error,")).count(), 2, "{rows:#?}");
     for name in ["sweep.jsonl", "sweep.md", "pareto.png", "pareto.svg", "axis-placement.png", "axis-profile.svg", "sweep.meta.json"] {
@@ -55,7 +57,7 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     assert_eq!(md("merged"), md("all"), "the same head: sweep file and hash");
     // Again: every row is there, nothing runs; the table stays.
     let (_, out, _) = s40(&["sweep", &f, "--out", "all"], &d);
-    assert!(out.contains("6 of 6 runs done"), "{out}");
+    assert!(out.contains("10 of 10 runs done"), "{out}");
     assert_eq!(table(&d.join("all")), rows);
     // A folder of another sweep is refused unless --fresh.
     let g = spec(&d, "t.json", &SPEC.replace("\"width\": 48", "\"width\": 50"));
