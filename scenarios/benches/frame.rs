@@ -2,11 +2,13 @@
 //! time the stereo targets speak of, for the chain-winner mapping and for the
 //! paper's mapping, on each engine. Loading and the reference are outside the timed loop;
 //! `load_sad_frame` times loading and building the default frame alone.
+//! `board_frame` simulates the 4-stripe frame on the 4-chip board (one
+//! simulation of 160 cores) and the same 4 stripes on 4 chips one by one.
 //!
 //! `cargo bench -p s40-scenarios`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use s40_engine::Engine;
+use s40_engine::{Engine, NoObserver};
 use s40_mapping::Folder;
 use s40_scenarios::{Experiment, Inputs, Kinds};
 use std::path::Path;
@@ -24,6 +26,19 @@ fn frame(c: &mut Criterion) {
             g.bench_function(format!("{}/{engine}", name.trim_end_matches(".json")), |b| b.iter(|| exp.run().map(|m| m.report.steps).unwrap_or(0)));
         }
     }
+    g.finish();
+    let mut g = c.benchmark_group("board_frame");
+    g.sample_size(10).measurement_time(std::time::Duration::from_secs(30));
+    let name = "sad-synthetic-4stripes.json";
+    let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let files = Folder { base: dir.clone() };
+    let s = s40_scenarios::stereo::load(name, &text, &dir, None, &files).unwrap_or_else(|e| panic!("{e}"));
+    let run = |chip: &s40_mapping::LoadedRun| {
+        let mut sim = chip.build().unwrap_or_else(|e| panic!("{e}"));
+        sim.run(&mut NoObserver).map(|f| f.end.0).unwrap_or(0)
+    };
+    g.bench_function("4-stripes/board", |b| b.iter(|| run(&s.run)));
+    g.bench_function("4-stripes/4-chips-one-by-one", |b| b.iter(|| s.parts.iter().map(|p| run(&p.alone)).sum::<u64>()));
     g.finish();
     // Loading the default frame: scenario, scene, placement typed and
     // configured, programs assembled, the chip built.

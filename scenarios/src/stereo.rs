@@ -114,7 +114,7 @@ impl Rect {
 }
 
 /// One chip's part of a split frame.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Part {
     /// The chip's name.
     pub chip: String,
@@ -126,6 +126,9 @@ pub struct Part {
     pub left: Gray,
     /// See `left`.
     pub right: Gray,
+    /// The part alone on one chip: the same programs and view, for
+    /// comparing a board's simulation with its chips' one by one.
+    pub alone: LoadedRun,
 }
 
 /// The parts of a `width` x `height` frame split `kind` over `chips` chips
@@ -526,8 +529,9 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
                 let (l, r) = (crop(&left, view), crop(&right, view));
                 let mut p = placement.clone();
                 configure(&s.placement, &mut p, s.cost, (&l, &r), s.camera_fps, None)?;
+                let alone = p.load(&s.placement, &placement_files)?;
                 copies.push((chip.clone(), p));
-                parts.push(Part { chip: chip.clone(), view, out: outs[k], left: l, right: r });
+                parts.push(Part { chip: chip.clone(), view, out: outs[k], left: l, right: r, alone });
             }
             let board_rel = relative_to(base, board, &s.placement);
             let merged = Placement::on_board(&s.placement, &board_rel, copies)?;
