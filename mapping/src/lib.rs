@@ -30,7 +30,7 @@ pub mod runfile;
 
 pub use board::BoardSpec;
 pub use error::MapError;
-pub use placement::{grid_map, load_placement, LinkInfo, Placement, Relay};
+pub use placement::{grid_map, load_placement, BoardPart, LinkInfo, Placement, Relay};
 pub use runfile::{load_profile, load_run, not_a_profile, Folder, LoadedRun, ProgramSource, Relative, RoleInfo};
 
 /// What a JSON input file is, by its top-level keys.

@@ -269,11 +269,13 @@ impl Placement {
         Ok(())
     }
 
-    /// One placement for a board from one-chip placements, a chip each:
-    /// chip `c`'s copy of role or device `x` is `c/x`, on chip `c`. `board`
-    /// is the board file, relative to where the result's paths are.
-    /// Refused for a part that is itself on a board.
-    pub fn on_board(file: &str, board: &str, parts: Vec<(String, Placement)>) -> Result<Placement, MapError> {
+    /// One placement for a board from copies of placements, each on some
+    /// of its chips: part `p`'s copy of role or device `x` is `prefix/x`,
+    /// and a role on the part's chip i (the first when it names none) goes
+    /// on the board's chip `chips[i]`. `board` is the board file, relative
+    /// to where the result's paths are. A part on a board of its own names
+    /// its chips in `own`, in that board's order; a one-chip part gives none.
+    pub fn on_board(file: &str, board: &str, parts: Vec<BoardPart>) -> Result<Placement, MapError> {
         let rename = |c: &str, x: &str| format!("{c}/{x}");
         let mut out = Placement {
             version: 1,
@@ -284,29 +286,31 @@ impl Placement {
             roles: BTreeMap::new(),
             devices: BTreeMap::new(),
         };
-        for (chip, p) in parts {
-            if p.board.is_some() {
-                return Err(key_err(file, "board".into(), "a placement already on a board cannot be copied onto another board's chips".into()));
-            }
+        for BoardPart { prefix, chips, own, placement: p } in parts {
             out.step_limit = out.step_limit.max(p.step_limit);
             out.relay_program = p.relay_program;
             for (name, mut r) in p.roles {
+                let i = match &r.chip {
+                    None => 0,
+                    Some(c) => own.iter().position(|o| o == c).ok_or_else(|| key_err(file, format!("roles.{name}.chip"), format!("the part's board has no chip `{c}`")))?,
+                };
+                let chip = chips.get(i).ok_or_else(|| key_err(file, format!("roles.{name}.chip"), format!("the part has {} chips on the board, this role is on its chip {}", chips.len(), i + 1)))?;
                 r.chip = Some(chip.clone());
                 for spec in r.ports.values_mut() {
                     match spec {
-                        PortSpec::Peer(x) => *x = rename(&chip, x),
+                        PortSpec::Peer(x) => *x = rename(&prefix, x),
                         PortSpec::Directed(d) => {
                             for x in [&mut d.to, &mut d.from].into_iter().flatten() {
-                                *x = rename(&chip, x);
+                                *x = rename(&prefix, x);
                             }
                         }
                     }
                 }
-                out.roles.insert(rename(&chip, &name), r);
+                out.roles.insert(rename(&prefix, &name), r);
             }
             for (name, mut d) in p.devices {
-                d.role = rename(&chip, &d.role);
-                out.devices.insert(rename(&chip, &name), d);
+                d.role = rename(&prefix, &d.role);
+                out.devices.insert(rename(&prefix, &name), d);
             }
         }
         Ok(out)
@@ -318,6 +322,19 @@ impl Placement {
     pub fn load(&self, file: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
         load_parsed(file, self, files)
     }
+}
+
+/// A copy of a placement on some chips of a board ([`Placement::on_board`]).
+#[derive(Clone, Debug)]
+pub struct BoardPart {
+    /// What its roles and devices are called: `prefix/role`.
+    pub prefix: String,
+    /// The board's chips it takes, in the order of its own.
+    pub chips: Vec<String>,
+    /// Its own chips' names, when it is on a board of its own.
+    pub own: Vec<String>,
+    /// The placement.
+    pub placement: Placement,
 }
 
 /// Which way words go on a link, as one end declared it.

@@ -520,13 +520,17 @@ fn draw_depth<DB: DrawingBackend>(
             area.draw(&Rectangle::new([(px, py), (px + scale, py + scale)], c.filled()))?;
         }
     }
-    // The colour bar, one box a disparity, labelled.
+    // The colour bar, one box a disparity, labelled every box while the
+    // labels fit (about 24 px each), else every 2nd, 4th or 8th.
     let bar_y = top + panel.1 + 20;
-    let step = (panel.0 / (max as i32 + 1)).max(8);
+    let step = (panel.0 / (max as i32 + 1)).max(2);
+    let every = [1, 2, 4, 8, 16].into_iter().find(|k| step * k >= 24).unwrap_or(16);
     for d in 0..=max {
         let x = 20 + d as i32 * step;
         area.draw(&Rectangle::new([(x, bar_y), (x + step, bar_y + 16)], colour(d).filled()))?;
-        area.draw(&Text::new(d.to_string(), (x + step / 2 - 4, bar_y + 20), ("sans-serif", 12).into_font()))?;
+        if d as i32 % every == 0 || d == max {
+            area.draw(&Text::new(d.to_string(), (x + step / 2 - 4, bar_y + 20), ("sans-serif", 12).into_font()))?;
+        }
     }
     if let Some(err) = errors {
         let x0 = 20 + panel.0 + 60;

@@ -327,6 +327,8 @@ pub struct DocParts<'a> {
     pub results: serde_json::Map<String, serde_json::Value>,
     /// What the sinks got.
     pub sinks: &'a [SinkLog],
+    /// Each chip's counters (one for a lone chip, which the document leaves out).
+    pub chips: &'a [s40_engine::ChipReport],
 }
 
 /// The run document (schema [`DOC_SCHEMA`]): numbers as numbers, units in
@@ -364,7 +366,22 @@ pub fn document(d: DocParts<'_>) -> serde_json::Value {
         .iter()
         .map(|s| serde_json::json!({ "name": s.name, "words": s.words.iter().map(|(_, w)| w.get()).collect::<Vec<_>>(), "times_ps": s.words.iter().map(|(t, _)| t.0).collect::<Vec<_>>() }))
         .collect();
-    serde_json::json!({
+    // A board's chips, each with its own totals.
+    let chips: Vec<serde_json::Value> = match d.chips.len() {
+        0 | 1 => vec![],
+        _ => d
+            .chips
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "name": c.chip, "ops": c.ops, "words_moved": c.transfers, "energy_j": c.energy_j, "power_mw": c.power_mw,
+                    "power_pct_of_max": c.power_pct_of_max, "serdes_words": c.serdes_words,
+                    "cores_programmed": c.cores.iter().filter(|x| x.role.is_some()).count(),
+                })
+            })
+            .collect(),
+    };
+    let mut doc = serde_json::json!({
         "schema": DOC_SCHEMA,
         "file": d.file,
         "title": d.title,
@@ -382,7 +399,11 @@ pub fn document(d: DocParts<'_>) -> serde_json::Value {
         "cores": cores,
         "devices": r.devices,
         "sinks": sinks,
-    })
+    });
+    if !chips.is_empty() {
+        doc["chips"] = chips.into();
+    }
+    doc
 }
 
 /// A run file or placement run as it is: its figures are the chip's
@@ -427,6 +448,7 @@ impl Scenario for PlainRun {
 
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {
         let report = sim.report();
+        let chips = sim.chip_reports();
         let sinks: Vec<SinkLog> = sim.sinks();
         let (stop, undelivered) = match result {
             Ok(f) => (None, f.undelivered),
@@ -447,9 +469,10 @@ impl Scenario for PlainRun {
             figures: &[],
             results: serde_json::Map::new(),
             sinks: &sinks,
+            chips: &chips,
         });
         let output = sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())).collect();
-        Measured { report, chips: sim.chip_reports(), stop, mismatch: None, figures: vec![], summary, json, output, files: vec![], extra: BTreeMap::new() }
+        Measured { report, chips, stop, mismatch: None, figures: vec![], summary, json, output, files: vec![], extra: BTreeMap::new() }
     }
 }
 
@@ -570,6 +593,7 @@ impl Scenario for StereoScenario {
             figures: &figures,
             results,
             sinks: &sinks,
+            chips: &r.chips,
         });
         Measured {
             chips: r.chips.clone(),

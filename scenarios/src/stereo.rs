@@ -113,11 +113,13 @@ impl Rect {
     }
 }
 
-/// One chip's part of a split frame.
+/// One part of a split frame: a chip, or a placement's own board of chips.
 #[derive(Debug)]
 pub struct Part {
-    /// The chip's name.
+    /// Its first chip's name, which prefixes its roles and devices.
     pub chip: String,
+    /// The chips it takes (one, or as many as its placement's own board has).
+    pub chips: Vec<String>,
     /// What the chip reads: its view of the frame.
     pub view: Rect,
     /// The depth pixels it gives the frame.
@@ -249,8 +251,8 @@ pub enum Input {
         width: usize,
         /// Height.
         height: usize,
-        /// Scene: the default boxes, or an obstacle-avoidance scene
-        /// (`clear`, `left`, `right`, `centre`, `bridge`, `near`).
+        /// Scene: the default boxes, or a named scene ([`synthetic::named_scene`]:
+        /// `clear`, `left`, `right`, `centre`, `bridge`, `near`, `deep`).
         #[serde(default)]
         scene: Option<String>,
     },
@@ -274,6 +276,9 @@ pub enum Input {
         /// A reference depth map to compare the interior with (scaled).
         #[serde(default)]
         reference: Option<String>,
+        /// The reference map's scale, when not the ground truth's.
+        #[serde(default)]
+        reference_scale: Option<u8>,
     },
 }
 
@@ -420,6 +425,9 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             return Err(invalid(file, "camera-fps", format!("{fps}: a camera rate is 1/281 (a frame within the 281 s a run can simulate) to 1,000,000 frames a second")));
         }
     }
+    if let Input::Files { reference_scale: Some(0), .. } = &s.input {
+        return Err(invalid(file, "input.files.reference-scale", "0: the reference map's scale is 1 or more (disparity x scale)".into()));
+    }
     if let Input::Files { scale: 0, .. } = &s.input {
         return Err(invalid(file, "input.files.scale", "0: the ground truth's scale is 1 or more (disparity x scale)".into()));
     }
@@ -430,13 +438,13 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             }
             let scene = match scene.as_deref() {
                 None => synthetic::default_scene(*width, *height),
-                Some(name) => synthetic::oa_scene(name, *width, *height).ok_or_else(|| {
-                    invalid(file, "input.synthetic.scene", format!("unknown scene `{name}` (known: {})", synthetic::OA_SCENES.join(", ")))
+                Some(name) => synthetic::named_scene(name, *width, *height).ok_or_else(|| {
+                    invalid(file, "input.synthetic.scene", format!("unknown scene `{name}` (known: {})", synthetic::SCENES.join(", ")))
                 })?,
             };
             (scene.left, scene.right, Some((scene.disparity, 1)), None, None)
         }
-        Input::Files { dir, left, right, ground_truth, scale, mask, reference } => {
+        Input::Files { dir, left, right, ground_truth, scale, mask, reference, reference_scale } => {
             let dir: PathBuf = data_dir.map(Path::to_path_buf).unwrap_or_else(|| if dir == "." { base.to_path_buf() } else { base.join(dir) });
             let read = |key: &str, name: &str| {
                 Gray::read(&dir.join(name)).map_err(|e| match e {
@@ -448,7 +456,7 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             let r = read("right", right)?;
             let gt = ground_truth.as_deref().map(|n| read("ground-truth", n)).transpose()?.map(|g| (g, *scale));
             let m = mask.as_deref().map(|n| read("mask", n)).transpose()?;
-            let rf = reference.as_deref().map(|n| read("reference", n)).transpose()?.map(|g| (g, *scale));
+            let rf = reference.as_deref().map(|n| read("reference", n)).transpose()?.map(|g| (g, reference_scale.unwrap_or(*scale).max(1)));
             for (name, img) in [("ground-truth", gt.as_ref().map(|g| &g.0)), ("mask", m.as_ref()), ("reference", rf.as_ref().map(|g| &g.0))] {
                 if let Some(img) = img {
                     if (img.width, img.height) != (l.width, l.height) {
@@ -513,25 +521,40 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             if oa.is_some() {
                 return Err(invalid(file, "split", "obstacle avoidance runs on one chip: its stripes and bands count the whole frame".into()));
             }
-            if placement.board_file().is_some() {
-                return Err(invalid(file, "split", format!("{} is already on a board; a split copies a one-chip placement onto every chip", s.placement)));
-            }
             let btext = files.read(board).map_err(|e| invalid(file, "board", format!("cannot read {board}: {e}")))?;
             let spec = s40_mapping::BoardSpec::parse(board, &btext, &Relative::to(files, board))?;
             let chips = spec.board.chips.clone();
+            // A placement on a board of its own takes that many chips a part.
+            let own: Vec<String> = match placement.board_file() {
+                Some(b) => {
+                    let text = placement_files.read(b).map_err(|e| invalid(&s.placement, "board", format!("cannot read {b}: {e}")))?;
+                    s40_mapping::BoardSpec::parse(b, &text, &Relative::to(&placement_files, b))?.board.chips
+                }
+                None => vec![],
+            };
+            let per_part = own.len().max(1);
+            if chips.len() % per_part != 0 {
+                return Err(invalid(
+                    file,
+                    "board",
+                    format!("{board} has {} chips, but each part of the split takes the {per_part} of {}: the board needs a multiple of {per_part}", chips.len(), s.placement),
+                ));
+            }
+            let n = chips.len() / per_part;
             let ring = ring_capacity(&placement);
-            let outs = outputs(kind, (left.width, left.height), chips.len(), disparities);
-            let views = parts(kind, (left.width, left.height), chips.len(), disparities, ring)
-                .map_err(|m| invalid(file, "input", format!("{}x{} on {board} ({} chips): {m}", left.width, left.height, chips.len())))?;
+            let outs = outputs(kind, (left.width, left.height), n, disparities);
+            let views = parts(kind, (left.width, left.height), n, disparities, ring)
+                .map_err(|m| invalid(file, "input", format!("{}x{} on {board} ({n} parts of {per_part} chip(s)): {m}", left.width, left.height)))?;
             let mut parts = vec![];
             let mut copies = vec![];
-            for (k, (chip, view)) in chips.iter().zip(views).enumerate() {
+            for (k, (group, view)) in chips.chunks(per_part).zip(views).enumerate() {
                 let (l, r) = (crop(&left, view), crop(&right, view));
                 let mut p = placement.clone();
                 configure(&s.placement, &mut p, s.cost, (&l, &r), s.camera_fps, None)?;
                 let alone = p.load(&s.placement, &placement_files)?;
-                copies.push((chip.clone(), p));
-                parts.push(Part { chip: chip.clone(), view, out: outs[k], left: l, right: r, alone });
+                let prefix = group[0].clone();
+                copies.push(s40_mapping::BoardPart { prefix: prefix.clone(), chips: group.to_vec(), own: own.clone(), placement: p });
+                parts.push(Part { chip: prefix, chips: group.to_vec(), view, out: outs[k], left: l, right: r, alone });
             }
             let board_rel = relative_to(base, board, &s.placement);
             let merged = Placement::on_board(&s.placement, &board_rel, copies)?;
@@ -858,15 +881,16 @@ pub fn pixel_checks(s: &StereoScenario, depth: &Gray) -> Option<Vec<s40_reports:
     )
 }
 
-/// Interior pixels (18 ≤ x < W−18, 18 ≤ y < H−18) where the depth map differs
-/// from the scenario's reference map: (differing, compared).
+/// Interior pixels (max(18, D) ≤ x < W−18, 18 ≤ y < H−18: left of D the
+/// disparity range runs off the frame, where matchers differ) where the
+/// depth map differs from the scenario's reference map: (differing, compared).
 pub fn interior_vs_reference(s: &StereoScenario, depth: &Gray) -> Option<(usize, usize)> {
     let (rf, scale) = s.reference.as_ref()?;
     let (w, h) = (depth.width, depth.height);
     let mut diff = 0;
     let mut n = 0;
     for y in 18..h.saturating_sub(18) {
-        for x in 18..w.saturating_sub(18) {
+        for x in s.disparities.max(18)..w.saturating_sub(18) {
             n += 1;
             if depth.at(x, y) as u32 * *scale as u32 != rf.at(x, y) as u32 {
                 diff += 1;
@@ -912,7 +936,11 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
     }
     if let Some(one) = r.one_chip_steps {
         let speedup = if f.steps > 0 { one as f64 / f.steps as f64 } else { 0.0 };
-        rows.push(FigureRow::new("speedup over one chip", "speedup_over_one_chip", speedup, p.speedup, 2));
+        let label = match s.parts.first().map_or(1, |p| p.chips.len()) {
+            1 => "speedup over one chip".to_string(),
+            k => format!("speedup over one part ({k} chips)"),
+        };
+        rows.push(FigureRow::new(&label, "speedup_over_one_chip", speedup, p.speedup, 2));
     }
     if let Some((lo, hi)) = s.cost_steps {
         let (label, key) = if s.cost == Cost::Sad { ("abs. difference (steps)", "abs_difference_steps") } else { ("sq. difference (steps)", "sq_difference_steps") };
@@ -1024,14 +1052,18 @@ fn board_lines(o: &mut Summary, s: &StereoScenario, r: &StereoResult) {
         return;
     }
     let board = s.run.builder.board_shape();
+    let per_part = s.parts.first().map_or(1, |p| p.chips.len());
+    let each = if per_part == 1 { "a chip each".to_string() } else { format!("{per_part} chips each, the PE chain over them") };
     let how = match s.split {
-        Some(SplitKind::Stripes) => format!("{} horizontal stripes, a chip each", s.parts.len()),
-        Some(SplitKind::Bands) => format!("{} column bands, a chip each", s.parts.len()),
+        Some(SplitKind::Stripes) => format!("{} horizontal stripes, {each}", s.parts.len()),
+        Some(SplitKind::Bands) => format!("{} column bands, {each}", s.parts.len()),
         None => format!("the PE chain over {} chips", board.chips.len()),
     };
     o.line("board", format!("{} chips ({}), {how}", board.chips.len(), board.chips.join(", ")));
     for (k, c) in r.chips.iter().enumerate() {
-        let part = match (s.parts.get(k), r.part_done_ps.get(k)) {
+        // A part's view, on its first chip's line.
+        let first = k % per_part == 0;
+        let part = match (s.parts.get(k / per_part).filter(|_| first), r.part_done_ps.get(k / per_part)) {
             (Some(p), Some(done)) => format!(
                 ", view {}x{} at ({},{}), its last depth word at step {}",
                 p.view.x1 - p.view.x0,

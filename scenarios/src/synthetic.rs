@@ -84,16 +84,19 @@ pub fn default_scene(width: usize, height: usize) -> Scene {
 }
 
 
-/// The obstacle-avoidance test scenes, named as scenarios give them.
-pub const OA_SCENES: [&str; 6] = ["clear", "left", "right", "centre", "bridge", "near"];
+/// The named scenes, as scenarios give them (`input.synthetic.scene`).
+pub const SCENES: [&str; 7] = ["clear", "left", "right", "centre", "bridge", "near", "deep"];
 
-/// An obstacle-avoidance scene: a far textured plane (disparity 3) and, but
-/// for `clear`, near boxes: `left`, `right` and `centre` obstacles the full
-/// height at disparity 13; `bridge`, a span across the top quarter of the
-/// view (ending two rows above the quarter, so that the 3x3 window does not
-/// carry it into the next band), open on the left; `near`, a box low in the left foreground at
-/// disparity 15 (like the paper's recycle bin and leg). `None` for an unknown name.
-pub fn oa_scene(name: &str, width: usize, height: usize) -> Option<Scene> {
+/// A named scene. The obstacle-avoidance scenes: a far textured plane
+/// (disparity 3) and, but for `clear`, near boxes: `left`, `right` and
+/// `centre` obstacles the full height at disparity 13; `bridge`, a span
+/// across the top quarter of the view (ending two rows above the quarter,
+/// so that the 3x3 window does not carry it into the next band), open on
+/// the left; `near`, a box low in the left foreground at disparity 15 (like
+/// the paper's recycle bin and leg). `deep`, for searches past 16
+/// disparities: a plane at 3 and boxes at 10, 20, 28, 40 and 56 (32
+/// disparities find all but the last two, 64 all). `None` for an unknown name.
+pub fn named_scene(name: &str, width: usize, height: usize) -> Option<Scene> {
     let (w, h) = (width, height);
     let far = Surface { rect: (0, 0, w, h), disparity: 3, seed: 11 };
     let near = |rect, disparity, seed| Surface { rect, disparity, seed };
@@ -104,6 +107,14 @@ pub fn oa_scene(name: &str, width: usize, height: usize) -> Option<Scene> {
         "centre" => vec![far, near((w * 35 / 100, 0, w * 65 / 100, h), 13, 14)],
         "bridge" => vec![far, near((w / 4, 0, w, (h / 4).saturating_sub(2)), 13, 15)],
         "near" => vec![far, near((w * 5 / 100, h / 2, w * 30 / 100, h), 15, 16)],
+        "deep" => vec![
+            far,
+            near((w / 10, h / 10, w * 3 / 10, h * 4 / 10), 10, 21),
+            near((w * 4 / 10, h / 10, w * 6 / 10, h * 4 / 10), 20, 22),
+            near((w * 7 / 10, h / 10, w * 9 / 10, h * 4 / 10), 28, 23),
+            near((w * 2 / 10, h * 5 / 10, w * 45 / 100, h * 9 / 10), 40, 24),
+            near((w * 6 / 10, h * 5 / 10, w * 9 / 10, h * 9 / 10), 56, 25),
+        ],
         _ => return None,
     };
     Some(render(width, height, &surfaces))

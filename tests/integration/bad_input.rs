@@ -954,7 +954,13 @@ fn board_cases() -> Vec<Case> {
         case("board: a search deeper than the chain", deep(r#", "disparities": 64"#), run, 2, &["s.json", "`disparities`", "64 disparities", "32 PEs"]),
         case("board: a split without a board", scenario(&synthetic(64, 8), r#", "split": "stripes""#), run, 2, &["s.json", "`board`", "missing"]),
         case("board: a board without a split", scenario(&synthetic(64, 8), r#", "board": "board-2.json""#), run, 2, &["s.json", "`split`", "missing"]),
-        case("board: a split of a placement on a board", deep(r#", "board": "board-2.json", "split": "stripes""#), run, 2, &["s.json", "`split`", "already on a board"]),
+        case(
+            "board: a split whose parts do not fill the board",
+            [deep(r#", "board": "board-3.json", "split": "stripes""#), vec![text("scenarios/stereo/board-3.json", r#"{ "version": 1, "chips": [{ "name": "a" }, { "name": "b" }, { "name": "c" }] }"#)]].concat(),
+            run,
+            2,
+            &["s.json", "`board`", "board-3.json has 3 chips", "the 2 of placement-deep32.json", "a multiple of 2"],
+        ),
         case("board: a missing board file", scenario(&synthetic(64, 8), r#", "board": "nope.json", "split": "stripes""#), run, 2, &["s.json", "`board`", "cannot read nope.json"]),
         case(
             "board: a frame too narrow for 32 disparities",

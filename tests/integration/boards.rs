@@ -212,3 +212,17 @@ fn a_board_runs_its_chips_in_one_time() {
     assert!(r.chips.iter().all(|c| c.end_ps == r.report.end_ps));
     assert!(Picos(r.report.end_ps) > Picos::ZERO);
 }
+
+#[test]
+fn a_split_of_a_board_placement_gives_each_part_its_chips() {
+    // The 2-chip chain of 32 disparities, twice, in 2 bands on a 4-chip board.
+    let s = scenario("placement-deep32.json", 120, 6, r#", "board": "board-4.json", "split": "bands""#);
+    assert_eq!(s.parts.iter().map(|p| p.chips.join(",")).collect::<Vec<_>>(), ["a,b", "c,d"]);
+    let r = s.run_plain().unwrap();
+    assert!(r.stop.is_none(), "{:?}", r.stop);
+    assert_eq!((r.mismatches, r.outputs), (0, r.expected), "every band bit-exact at 32 disparities");
+    let (differ, border, _) = r.whole_frame.unwrap();
+    assert_eq!(differ, border);
+    assert!(r.chips.iter().all(|c| c.ops > 0), "all 4 chips work");
+    assert!(r.chips[1].serdes_words == 0 && r.chips[0].serdes_words > 0, "words go from a to b, c to d: {:?}", r.chips.iter().map(|c| c.serdes_words).collect::<Vec<_>>());
+}

@@ -152,7 +152,7 @@ fn stripe_cols(k: usize) -> std::ops::Range<usize> {
 
 #[test]
 fn obstacle_scenes_steer_clear_in_both_modes() {
-    // Obstacle columns of each scene (see synthetic::oa_scene), width 384.
+    // Obstacle columns of each scene (see synthetic::named_scene), width 384.
     let blocked: [(&str, std::ops::Range<usize>); 5] =
         [("left", 0..134), ("right", 249..384), ("centre", 134..249), ("near", 19..115), ("clear", 0..0)];
     for tiles in [false, true] {

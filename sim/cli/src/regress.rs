@@ -16,7 +16,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 25] = [
+pub const SCENARIOS: [&str; 26] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -42,6 +42,7 @@ pub const SCENARIOS: [&str; 25] = [
     "scenarios/stereo/sad-synthetic-deep32.json",
     "scenarios/stereo/sad-tsukuba-deep32.json",
     "scenarios/stereo/sad-synthetic-deep64.json",
+    "scenarios/stereo/sad-adirondack-12chips.json",
 ];
 
 fn checksum(words: impl Iterator<Item = u32>) -> String {
