@@ -44,6 +44,10 @@ struct ChipEntry {
     profile: Option<String>,
 }
 
+/// Most cores a board may have (core ids are 16-bit; a board of 4096
+/// cores is 102 chips of 40).
+pub const MAX_CORES: usize = 4096;
+
 /// A board, read and checked: its profile, chips and SerDes links.
 #[derive(Clone, Debug)]
 pub struct BoardSpec {
@@ -63,10 +67,17 @@ impl BoardSpec {
         if b.version != 1 {
             return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", b.version)));
         }
-        if b.chips.is_empty() || b.chips.len() > 64 {
-            return Err(key_err(file, "chips".into(), format!("{} chips: a board has 1 to 64", b.chips.len())));
+        if b.chips.is_empty() {
+            return Err(key_err(file, "chips".into(), "no chips: a board has one or more".into()));
         }
         let profile = load_profile(file, &b.profile, files)?;
+        if b.chips.len() * profile.grid.len() > MAX_CORES {
+            return Err(key_err(
+                file,
+                "chips".into(),
+                format!("{} chips of {} cores: a board has at most {MAX_CORES} cores", b.chips.len(), profile.grid.len()),
+            ));
+        }
         let mut index = HashMap::new();
         for (i, c) in b.chips.iter().enumerate() {
             let key = format!("chips[{i}]");

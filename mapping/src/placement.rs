@@ -47,8 +47,8 @@ use std::collections::{BTreeMap, HashMap, VecDeque};
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct Placement {
     version: u32,
-    #[serde(default = "default_profile")]
-    profile: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    profile: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     step_limit: Option<u64>,
     #[serde(default = "default_relay")]
@@ -60,9 +60,6 @@ pub struct Placement {
     devices: BTreeMap<String, DeviceEntry>,
 }
 
-fn default_profile() -> String {
-    "s40c18".into()
-}
 
 fn default_relay() -> String {
     "../../programs/relay.fs".into()
@@ -141,7 +138,7 @@ impl Placement {
 
     /// The profile it names (a built-in name or a file relative to it).
     pub fn profile_name(&self) -> &str {
-        &self.profile
+        self.profile.as_deref().unwrap_or("s40c18")
     }
 
     /// The board file it names, if it is placed on a board.
@@ -195,8 +192,8 @@ impl Placement {
         if let Some(b) = &mut self.board {
             *b = f(b);
         }
-        if !ChipProfile::builtin_names().any(|n| n == self.profile) {
-            self.profile = f(&self.profile);
+        if let Some(p) = self.profile.as_mut().filter(|p| !ChipProfile::builtin_names().any(|n| n == p.as_str())) {
+            *p = f(p);
         }
     }
 
@@ -279,7 +276,7 @@ impl Placement {
         let rename = |c: &str, x: &str| format!("{c}/{x}");
         let mut out = Placement {
             version: 1,
-            profile: default_profile(),
+            profile: None,
             step_limit: None,
             relay_program: default_relay(),
             board: Some(board.to_string()),
@@ -507,9 +504,19 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         }
         None => None,
     };
-    let profile = match &board {
-        Some(b) => b.profile.clone(),
-        None => crate::runfile::load_profile(file, &p.profile, files)?,
+    let profile = match (&board, &p.profile) {
+        (Some(b), None) => b.profile.clone(),
+        (Some(b), Some(name)) => {
+            if crate::runfile::load_profile(file, name, files)? != b.profile {
+                return Err(key_err(
+                    file,
+                    "profile".into(),
+                    format!("`{name}`: the placement is on board {}, whose chips run `{}`; a placement on a board runs its board's profile (leave `profile` out, or make the two agree)", b.file, b.profile.name),
+                ));
+            }
+            b.profile.clone()
+        }
+        (None, _) => crate::runfile::load_profile(file, p.profile_name(), files)?,
     };
     let chip_grid = profile.grid;
     let grid = &board.as_ref().map_or_else(|| Board::single(chip_grid), |b| b.board.clone());
@@ -579,7 +586,8 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
                 ))
             }
             None => route(grid, wc, rc, &free).ok_or_else(|| {
-                place_err(file, key.clone(), format!("no free path from core {wn} to core {rn}: every route crosses a taken core"))
+                let serdes = if grid.is_board() { " (a SerDes core that relays one link is taken for any other)" } else { "" };
+                place_err(file, key.clone(), format!("no free path from core {wn} to core {rn}: every route crosses a taken core{serdes}"))
             })?,
         };
         for (i, w) in path.windows(2).enumerate() {

@@ -528,7 +528,8 @@ fn draw_depth<DB: DrawingBackend>(
     for d in 0..=max {
         let x = 20 + d as i32 * step;
         area.draw(&Rectangle::new([(x, bar_y), (x + step, bar_y + 16)], colour(d).filled()))?;
-        if d as i32 % every == 0 || d == max {
+        // Every `every`th, and the last (its neighbour left out when too near).
+        if (d as i32 % every == 0 && (max - d) as i32 >= every) || d == max {
             area.draw(&Text::new(d.to_string(), (x + step / 2 - 4, bar_y + 20), ("sans-serif", 12).into_font()))?;
         }
     }

@@ -30,8 +30,9 @@ fn write(head: &[&str], rows: Vec<Vec<String>>) -> Result<Vec<u8>, String> {
     w.into_inner().map_err(|e| e.to_string())
 }
 
-/// `cores.csv`: every core, programmed or not.
-pub fn cores(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
+/// `cores.csv`: every core, programmed or not; on a board, cores are
+/// named `chip:core`.
+pub fn cores(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8>, String> {
     let secs = r.seconds.max(1e-18);
     let rows = r
         .cores
@@ -40,7 +41,7 @@ pub fn cores(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
             let role = roles.iter().find(|x| x.core == c.id.0);
             let (words_in, words_out) = c.words_by_port.values().fold((0, 0), |(a, b), w| (a + w.words_in, b + w.words_out));
             vec![
-                c.id.to_string(),
+                grid.name(c.id),
                 c.x.to_string(),
                 c.y.to_string(),
                 role.map(|x| x.role.clone()).unwrap_or_default(),
@@ -67,10 +68,11 @@ pub fn cores(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
 }
 
 /// `links.csv`: per link, its ends `a` and `b` (writer and reader when
-/// `directed`), the words it carried, the share of the run its first hop was
-/// busy moving them (`words` × the transfer cost / the run), and how long
-/// each end waited on it to read and to write.
-pub fn links(r: &ChipReport, grid: &Board, transfer_ps: u64, links: &[LinkRow]) -> Result<Vec<u8>, String> {
+/// `directed`), the words it carried, the share of the run its slowest hop
+/// was busy moving them (`words` × the transfer cost, a SerDes word's when
+/// the path crosses a SerDes link, / the run), and how long each end waited
+/// on it to read and to write. On a board, cores are named `chip:core`.
+pub fn links(r: &ChipReport, grid: &Board, (transfer_ps, serdes_ps): (u64, u64), links: &[LinkRow]) -> Result<Vec<u8>, String> {
     // The core at one end, the core next to it on the path, and its port's waits.
     let end = |core: CoreId, next: CoreId| -> (String, u64, u64, u64) {
         let Some(side) = grid.side_towards(core, next) else { return (String::new(), 0, 0, 0) };
@@ -88,14 +90,17 @@ pub fn links(r: &ChipReport, grid: &Board, transfer_ps: u64, links: &[LinkRow]) 
             let (a, b) = (l.path[0], l.path[n - 1]);
             let (a_side, words, a_read, a_write) = end(a, l.path[1]);
             let (b_side, _, b_read, b_write) = end(b, l.path[n - 2]);
-            let busy = if r.end_ps == 0 { 0.0 } else { (words as f64 * transfer_ps as f64 / r.end_ps as f64 * 100.0).min(100.0) };
+            // Every word crosses every hop: a path over SerDes is as busy as its SerDes hop.
+            let serdes = l.path.windows(2).any(|h| grid.side_towards(h[0], h[1]).is_some_and(|s| grid.is_serdes(h[0], s)));
+            let cost = if serdes { serdes_ps } else { transfer_ps };
+            let busy = if r.end_ps == 0 { 0.0 } else { (words as f64 * cost as f64 / r.end_ps as f64 * 100.0).min(100.0) };
             vec![
                 l.name.clone(),
                 l.name.contains("->").to_string(),
                 l.writer.clone(),
                 l.reader.clone(),
-                a.to_string(),
-                b.to_string(),
+                grid.name(a),
+                grid.name(b),
                 a_side,
                 b_side,
                 (n - 1).to_string(),

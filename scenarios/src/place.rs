@@ -291,14 +291,20 @@ impl Search {
         if stopped() {
             return Ok(None);
         }
+        // Words per link of the placement. A scenario that splits its frame
+        // over a board runs a copy of it on each chip (roles `chip/role`):
+        // the copies' words add up.
         let mut words = vec![0u64; p.links.len()];
-        let grid = p.grid;
-        for link in &probe_exp.scenario.chip().links {
-            let (Some(l), [a, b, ..]) = (p.link(&link.ends.0, &link.ends.1), link.path.as_slice()) else { continue };
-            let Some(side) = grid.side_towards(*a, *b) else { continue };
-            let port = grid.port_of(*a, side).name();
+        let chip = probe_exp.scenario.chip();
+        let board = chip.builder.board_shape();
+        let unprefixed = |role: &str| role.split_once('/').map_or(role, |(_, r)| r).to_string();
+        for link in &chip.links {
+            let (a_role, b_role) = (unprefixed(&link.ends.0), unprefixed(&link.ends.1));
+            let (Some(l), [a, b, ..]) = (p.link(&a_role, &b_role), link.path.as_slice()) else { continue };
+            let Some(side) = board.side_towards(*a, *b) else { continue };
+            let port = board.port_of(*a, side).name();
             if let Some(w) = m.report.cores[a.0 as usize].words_by_port.get(port) {
-                words[l] = w.words_in + w.words_out;
+                words[l] += w.words_in + w.words_out;
             }
         }
         let probe = Probe {

@@ -489,7 +489,10 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             return Err(invalid(
                 file,
                 "disparities",
-                format!("{d} disparities: the placement's PE chain{on} has {disparities} PEs, one a disparity; a deeper search needs a longer chain, continued over SerDes onto more chips"),
+                match d > disparities {
+                    true => format!("{d} disparities: the placement's PE chain{on} has {disparities} PEs, one a disparity; a deeper search needs a longer chain, continued over SerDes onto more chips"),
+                    false => format!("{d} disparities: the placement's PE chain{on} has {disparities} PEs, one a disparity; a shallower search needs a placement with {d} PEs"),
+                },
             ));
         }
     }

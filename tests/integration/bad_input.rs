@@ -914,6 +914,8 @@ fn board_cases() -> Vec<Case> {
         files
     };
     let (two, four) = ("scenarios/stereo/board-2.json", "scenarios/stereo/board-4.json");
+    let names: Vec<String> = (0..103).map(|i| format!(r#"{{ "name": "c{i}" }}"#)).collect();
+    let big = format!(r#"{{ "version": 1, "chips": [{}] }}"#, names.join(", "));
     let stripes = |board: &'static str, edit| split(board, "stripes", &synthetic(64, 12), edit);
     let deep = |extra: &str| scenario_on(r#""stereo""#, "placement-deep32.json", &synthetic(64, 8), extra, vec![]);
     let edited_deep = |path: &'static str, old: &'static str, new: &'static str| {
@@ -928,6 +930,13 @@ fn board_cases() -> Vec<Case> {
         case("board: a SerDes link within one chip", stripes(two, Some(("\"b:1\"", "\"a:1\""))), run, 2, &["board-2.json", "`serdes[0]`", "one chip"]),
         case("board: a SerDes link to a chip it lacks", stripes(two, Some(("\"b:1\"", "\"z:1\""))), run, 2, &["board-2.json", "`serdes[0][1]`", "no chip is named `z`"]),
         case("board: a chip on another profile", stripes(two, Some(("{ \"name\": \"b\" }", "{ \"name\": \"b\", \"profile\": \"s40c18-db001\" }"))), run, 2, &["board-2.json", "`chips[1].profile`", "s40c18-db001", "the board's profile"]),
+        case(
+            "board: more cores than a board may have",
+            [scenario(&synthetic(64, 12), r#", "board": "big.json", "split": "stripes""#), vec![text("scenarios/stereo/big.json", &big)]].concat(),
+            run,
+            2,
+            &["big.json", "`chips`", "103 chips of 40 cores", "at most 4096 cores"],
+        ),
         case("board: two chips of one name", stripes(two, Some(("{ \"name\": \"b\" }", "{ \"name\": \"a\" }"))), run, 2, &["board-2.json", "`chips[1].name`", "two chips are named `a`"]),
         case(
             "board: a route no SerDes link gives",
@@ -936,6 +945,14 @@ fn board_cases() -> Vec<Case> {
             2,
             &["placement-deep32.json", "`roles.pe15.ports.succ`", "chips a and b", "no SerDes link of board-2.json joins"],
         ),
+        case(
+            "board: a placement on another profile than its board's",
+            edited_deep("scenarios/stereo/placement-deep32.json", "\"profile\": \"s40c18\"", "\"profile\": \"s40c18-db001\""),
+            run,
+            2,
+            &["placement-deep32.json", "`profile`", "s40c18-db001", "board board-2.json", "its board's profile"],
+        ),
+        case("board: a shallower search than the chain", deep(r#", "disparities": 16"#), run, 2, &["s.json", "`disparities`", "16 disparities", "32 PEs", "a placement with 16 PEs"]),
         case("board: a role on a chip the board lacks", edited_deep("scenarios/stereo/placement-deep32.json", "\"chip\": \"b\"", "\"chip\": \"q\""), run, 2, &["placement-deep32.json", "`roles.pe16.chip`", "no chip `q`"]),
         case(
             "board: a chip in a placement without a board",

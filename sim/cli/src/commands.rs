@@ -580,8 +580,8 @@ fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) ->
     let table = |e: String| anyhow::anyhow!("csv: {e}");
     let tables = vec![
         ("roles.csv".to_string(), s40_reports::tables::roles(&m.report, &roles).map_err(table)?),
-        ("links.csv".to_string(), s40_reports::tables::links(&m.report, chip.builder.board_shape(), profile.classes.memory.ps, &links).map_err(table)?),
-        ("cores.csv".to_string(), s40_reports::tables::cores(&m.report, &roles).map_err(table)?),
+        ("links.csv".to_string(), s40_reports::tables::links(&m.report, chip.builder.board_shape(), (profile.classes.memory.ps, profile.serdes.transfer().0), &links).map_err(table)?),
+        ("cores.csv".to_string(), s40_reports::tables::cores(&m.report, &roles, chip.builder.board_shape()).map_err(table)?),
     ];
     for (name, bytes) in &tables {
         write_file(dir, name, bytes)?;

@@ -195,6 +195,9 @@ impl ChipBuilder {
             return Err(BuildError::StepLimitPastHorizon { steps: self.step_limit, max_steps });
         }
         let grid = &self.board;
+        if grid.len() > u16::MAX as usize {
+            return Err(BuildError::BoardTooLarge { cores: grid.len() });
+        }
         let mut serdes_used = std::collections::HashMap::new();
         for (a, b) in grid.links() {
             let link = format!("{} - {}", grid.name(a), grid.name(b));

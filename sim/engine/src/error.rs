@@ -111,6 +111,12 @@ pub enum BuildError {
         /// The profile's SerDes cores.
         cores: String,
     },
+    /// More cores than 16-bit core ids number.
+    #[error("a board of {cores} cores: core ids are 16-bit, so a board has at most 65535")]
+    BoardTooLarge {
+        /// Its cores.
+        cores: usize,
+    },
     /// Two SerDes links on one core, or a link with both ends on one chip.
     #[error("SerDes link {link}: {why}")]
     SerdesLink {

@@ -5,8 +5,8 @@
 //! | module | owns |
 //! | --- | --- |
 //! | [`json`] | schema-checked JSON with the failing key's path |
-//! | [`grid`] | [`CoreId`], [`Side`], [`Grid`], the port parity rule |
-//! | [`profile`] | [`ChipProfile`]: grid, I/O cores, class costs, step, power |
+//! | [`grid`] | [`CoreId`], [`Side`], [`Grid`], the port parity rule, [`Board`]: chips joined by SerDes links |
+//! | [`profile`] | [`ChipProfile`]: grid, I/O and SerDes cores, class costs, step, power, a SerDes word's cost |
 //! | [`build`] | [`ChipBuilder`]: cores, programs and devices, checked, to a [`Simulation`] |
 //! | `queue` | the pending events in (time, sequence) order |
 //! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
@@ -59,6 +59,22 @@
 //! could meet partners on more than one port, a trap, or an observer that
 //! needs events in time order ([`Observer::any_order`]; the trace and VCD
 //! writers do). [`Simulation::engine_ran`] says which ran and why.
+//!
+//! # Boards
+//!
+//! Several chips joined by SerDes links are one [`Simulation`]: a
+//! [`Board`] numbers the cores chip after chip and answers the grid's
+//! questions for all of them, a SerDes link being one more neighbour of the
+//! two cores it joins. A lone chip is a board of one, so the engine, the
+//! mapping and the reports know one shape. One simulation rather than one
+//! per chip coupled at the SerDes, because a SerDes word is a rendezvous
+//! like any other: both engines resolve it with the same code (the two ends
+//! name the port differently, so a link records the partner's own name for
+//! it), the ordering contract and the fingerprint span the board, and a
+//! board whose chips do not talk costs what its chips cost one by one (the
+//! engine's work is per opcode and per word). A SerDes word waits its wire
+//! time (`serdes` in the profile) before the usual memory-class transfer,
+//! both ends suspended.
 //!
 //! # Ordering contract
 //!
