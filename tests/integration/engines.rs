@@ -1,7 +1,9 @@
 //! The direct engine against the reference engine: random small networks
 //! (relays, computing cores, multiport readers and writers, io pollers,
-//! cores that deadlock or trap, random device rates and step limits) end the same
-//! way with the same report, fingerprint, sink logs and utilisation on both.
+//! cores that deadlock or trap, random device rates and step limits), on one
+//! chip and across a SerDes link between two chips at random word times, end
+//! the same way with the same report, fingerprint, sink logs and utilisation
+//! on both.
 
 use crate::support::same_on_both;
 use proptest::prelude::*;
@@ -139,4 +141,80 @@ fn point_to_point_networks_stay_on_the_direct_engine() {
     let mut sim = chip(&[Kind::Relay, Kind::IoPoll, Kind::Relay, Kind::Relay], 5, 0, 0, 1_000_000).build().unwrap();
     sim.run(&mut NoObserver).unwrap();
     assert_eq!(sim.report().engine, "reference (the direct engine handed over: core 1 (x1,y0) (IoPoll) reads io status)");
+}
+
+/// The pipeline over a board of two quad chips joined by SerDes a:1 - b:0:
+/// source west of a:0, then a:0 -> a:1 -> (SerDes) -> b:0 -> b:1 -> b:3 -> b:2,
+/// sink west of b:2 (board ids: chip b's core i is 4 + i). A SerDes sits on
+/// its core's first outward side: east of a:1, south of b:0.
+const BOARD_SNAKE: [(u16, Side, Side); 6] = [
+    (0, Side::West, Side::East),
+    (1, Side::West, Side::East),
+    (4, Side::South, Side::East),
+    (5, Side::West, Side::North),
+    (7, Side::South, Side::West),
+    (6, Side::East, Side::West),
+];
+
+fn board(kinds: &[Kind], words: usize, (source_ps, sink_ps, serdes_ps): (u64, u64, u64), step_limit: u64) -> ChipBuilder {
+    let text = QUAD.replace("\"suspended-nw\": 100.0", &format!("\"suspended-nw\": 100.0, \"serdes-cores\": [0, 1], \"serdes\": {{ \"word-ps\": {serdes_ps}, \"latency-ps\": 700, \"fj-per-word\": 5000 }}"));
+    let profile = ChipProfile::from_json("quad-serdes.json", &text).unwrap();
+    let mut b = ChipBuilder::new(profile).step_limit(step_limit).board(vec!["a".into(), "b".into()], &[(CoreId(1), CoreId(4))]);
+    let shape = b.board_shape().clone();
+    for (&(core, input, output), kind) in BOARD_SNAKE.iter().zip(kinds) {
+        let id = CoreId(core);
+        let (i, o) = (shape.port_of(id, input), shape.port_of(id, output));
+        let mut syms = Symbols::default();
+        syms.ports.insert("in".into(), i.addr());
+        syms.ports.insert("out".into(), o.addr());
+        syms.ports.insert("both".into(), PortSet::from_bits(PortSet::single(i).bits() | PortSet::single(o).bits()).addr());
+        let p = assemble("k.fs", &kind.source(), &syms).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+        b = b.core(CoreSetup { core: id, role: format!("{kind:?}"), image: p.image(), entry: p.entry, source: None });
+    }
+    b.device(DeviceSetup {
+        name: "in".into(),
+        core: CoreId(0),
+        side: Side::West,
+        kind: DeviceKind::Source { words: (1..=words as u32).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
+    })
+    .device(DeviceSetup { name: "out".into(), core: CoreId(6), side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_boards_run_the_same_on_both_engines(
+        kinds in proptest::collection::vec(kind(), 6),
+        words in 1usize..30,
+        source_ps in 0u64..20_000,
+        sink_ps in 0u64..30_000,
+        serdes_ps in 1u64..40_000,
+        step_limit in prop_oneof![Just(1_000_000u64), 20u64..400],
+    ) {
+        let b = board(&kinds, words, (source_ps, sink_ps, serdes_ps), step_limit);
+        let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
+        let mut direct = b.build().unwrap();
+        let (mut seen_ref, mut seen_direct) = (Utilisation::new(8, Picos(8000)), Utilisation::new(8, Picos(8000)));
+        let want = reference.run(&mut seen_ref);
+        let got = direct.run(&mut seen_direct);
+        same_on_both(&want, &reference, &got, &direct);
+        prop_assert_eq!(direct.chip_reports(), reference.chip_reports().into_iter().map(|mut r| { r.engine = direct.report().engine; r }).collect::<Vec<_>>());
+        let end = Picos(reference.report().end_ps);
+        prop_assert_eq!(seen_direct.finish(end), seen_ref.finish(end));
+    }
+}
+
+/// Relays all the way: every word crosses the SerDes link, and words reach
+/// the sink a SerDes word plus the relay loop on a:1 apart (its `@b`, a
+/// memory-class cost, and `again`, a control-class cost, 5,100 ps each).
+#[test]
+fn a_relay_board_moves_every_word_over_serdes() {
+    let mut sim = board(&[Kind::Relay; 6], 10, (0, 0, 30_000), 1_000_000).build().unwrap();
+    let f = sim.run(&mut NoObserver).unwrap();
+    assert_eq!(f.sinks[0].words.len(), 10);
+    assert_eq!(sim.chip_reports()[0].serdes_words, 10);
+    assert_eq!(sim.report().engine, "direct");
+    let gap = (f.sinks[0].words[9].0 - f.sinks[0].words[8].0).0;
+    assert_eq!(gap, 30_000 + 700 + 5_100 + 5_100);
 }
