@@ -25,9 +25,11 @@
 //! A placement on a board (its `board` key) may continue the PE chain over
 //! SerDes onto more chips: the frame then has as many disparities as the
 //! placement has roles of kind `pe` (`disparities`, when given, must agree).
-//! A scenario that names a `board` and a `split` instead copies a one-chip
-//! placement onto every chip of the board and gives each chip a part of the
-//! frame, with the overlap its window and disparity range need ([`parts`]):
+//! A scenario that names a `board` and a `split` copies its placement onto
+//! the board, a part of the frame to each copy, with the overlap its window
+//! and disparity range need ([`parts`]): a one-chip placement takes a chip a
+//! part, one on a board of its own as many chips as that board has (the
+//! scenario's board must have a multiple of them, joined the same way):
 //!
 //! * `"split": "stripes"`: horizontal stripes, frame-parallel; each stripe
 //!   reads 2 rows more above and below than it gives (the 3x3 window's row
@@ -84,9 +86,9 @@ struct ScenarioFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SplitKind {
-    /// Horizontal stripes, a chip each (frame-parallel).
+    /// Horizontal stripes, a part each (frame-parallel).
     Stripes,
-    /// Column bands, a chip each (frames wider than a chip holds).
+    /// Column bands, a part each (frames wider than a chip holds).
     Bands,
 }
 
