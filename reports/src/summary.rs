@@ -17,12 +17,15 @@ pub struct CoreRole {
     pub program: String,
 }
 
-/// The role group a role belongs to: its name without trailing digits and
-/// without a relay suffix (`pe12` → `pe`, `relay:a.out#2` → `relay`).
+/// The role group a role belongs to: its name without trailing digits,
+/// without a relay suffix, and without the `chip/` prefix of a copy of a
+/// placement on a board's chips, so the copies group together (`pe12` →
+/// `pe`, `relay:a.out#2` → `relay`, `b/pe3` → `pe`).
 pub fn group_of(role: &str) -> String {
     if role.starts_with("relay:") {
         return "relay".into();
     }
+    let role = role.split_once('/').map_or(role, |(_, r)| r);
     role.trim_end_matches(|c: char| c.is_ascii_digit()).to_string()
 }
 
