@@ -33,6 +33,7 @@ sed 's/"s40c18"/"s40c18-db001"/' "$repo/scenarios/demo/run.json" > "$corpus/runf
 
 mapfile -t placements < <(find "$repo/scenarios" -name 'placement*.json' | sort)
 put placement "${placements[@]}"
+put board "$repo"/scenarios/stereo/board-*.json
 
 mkdir -p "$corpus/scenario"
 for f in "$repo"/scenarios/stereo/*.json; do

@@ -1,4 +1,4 @@
-//! What the s40 fuzz targets share: the repository's programs and placements
+//! What the s40 fuzz targets share: the repository's programs, placements and boards
 //! as an in-memory [`ProgramSource`], small chip profiles, the decoding of
 //! fuzz bytes into RAM words, and the run check every engine target makes
 //! (the run ends one of the documented ways, the direct engine ends it as
@@ -10,9 +10,9 @@ use s40_isa::Word;
 use s40_mapping::ProgramSource;
 use std::collections::BTreeMap;
 
-/// Programs, placements and profiles by the paths run files, placements and
-/// scenarios name them with (relative to `scenarios/<folder>/`).
-const FILES: [(&str, &str); 18] = [
+/// Programs, placements, boards and profiles by the paths run files,
+/// placements and scenarios name them with (relative to `scenarios/<folder>/`).
+const FILES: [(&str, &str); 23] = [
     ("../../programs/relay.fs", include_str!("../../programs/relay.fs")),
     ("../../programs/demo/accumulate.fs", include_str!("../../programs/demo/accumulate.fs")),
     ("../../programs/demo/square.fs", include_str!("../../programs/demo/square.fs")),
@@ -28,6 +28,11 @@ const FILES: [(&str, &str); 18] = [
     ("placement-wta.json", include_str!("../../scenarios/stereo/placement-wta.json")),
     ("placement-oa.json", include_str!("../../scenarios/stereo/placement-oa.json")),
     ("placement-relays.json", include_str!("../../scenarios/demo/placement-relays.json")),
+    ("placement-deep32.json", include_str!("../../scenarios/stereo/placement-deep32.json")),
+    ("placement-deep64.json", include_str!("../../scenarios/stereo/placement-deep64.json")),
+    ("board-2.json", include_str!("../../scenarios/stereo/board-2.json")),
+    ("board-4.json", include_str!("../../scenarios/stereo/board-4.json")),
+    ("board-12.json", include_str!("../../scenarios/stereo/board-12.json")),
     ("s40c18.json", include_str!("../../sim/engine/profiles/s40c18.json")),
     ("one.json", ONE_CORE_PROFILE),
     ("quad.json", QUAD_PROFILE),
