@@ -284,6 +284,8 @@ impl Placement {
             devices: BTreeMap::new(),
         };
         for BoardPart { prefix, chips, own, placement: p } in parts {
+            // Copies of one placement: its profile (checked against the board's when loaded).
+            out.profile = out.profile.or(p.profile);
             out.step_limit = out.step_limit.max(p.step_limit);
             out.relay_program = p.relay_program;
             for (name, mut r) in p.roles {
@@ -710,6 +712,14 @@ pub fn grid_map(profile: &ChipProfile, run: &LoadedRun) -> String {
     s
 }
 
+/// `role` without the `chip/` prefix of a copy on a board's chips.
+fn unprefixed<'a>(board: &Board, role: &'a str) -> &'a str {
+    match role.split_once('/') {
+        Some((chip, rest)) if board.is_board() && board.chips.iter().any(|c| c == chip) => rest,
+        _ => role,
+    }
+}
+
 /// Chip `chip`'s map.
 fn chip_map(profile: &ChipProfile, run: &LoadedRun, chip: usize) -> String {
     let grid = profile.grid;
@@ -729,9 +739,9 @@ fn chip_map(profile: &ChipProfile, run: &LoadedRun, chip: usize) -> String {
             let id = board.global(chip, local);
             let cell = match run.roles.iter().find(|r| r.core == id) {
                 Some(_) if run.relays.iter().any(|rel| rel.core == id) => format!("~{local}"),
-                // A copy of a one-chip placement names its roles `chip/role`;
-                // the chip's heading says the chip.
-                Some(r) => r.role.strip_prefix(&format!("{}/", board.chips[chip])).unwrap_or(&r.role).chars().take(width - 2).collect(),
+                // A copy of a placement on a board's chips names its roles
+                // `chip/role` (its first chip's name); the headings say the chips.
+                Some(r) => unprefixed(board, &r.role).chars().take(width - 2).collect(),
                 None => ".".into(),
             };
             s.push_str(&format!("{cell:<width$}"));

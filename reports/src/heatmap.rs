@@ -145,10 +145,13 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
         let border = if is_relay { pal.relay } else { pal.border };
         area.draw(&Rectangle::new([(cx - w, cy - h), (cx + w, cy + h)], border.stroke_width(if is_relay { 3 } else { 1 })))?;
         let text = ("sans-serif", 15).into_font().color(&theme.text_on(c.activity));
-        // A copy of a placement on a board's chip names its roles `chip/role`;
-        // the caption says the chip.
-        let prefix = r.chip.as_ref().map(|k| format!("{k}/")).unwrap_or_default();
-        let role = c.role.clone().map(|x| if is_relay { "relay".to_string() } else { x.strip_prefix(&prefix).map_or(x.clone(), str::to_string) }).unwrap_or_else(|| "-".into());
+        // A copy of a placement on a board's chips names its roles
+        // `chip/role`; the caption says the chip.
+        let unprefixed = |x: String| match (&r.chip, x.split_once('/')) {
+            (Some(_), Some((_, rest))) => rest.to_string(),
+            _ => x,
+        };
+        let role = c.role.clone().map(|x| if is_relay { "relay".to_string() } else { unprefixed(x) }).unwrap_or_else(|| "-".into());
         area.draw(&Text::new(format!("{} {role}", c.id), (cx - w + 6, cy - h + 6), text.clone()))?;
         let pct = match c.activity * 100.0 {
             a if a > 0.0 && a < 0.05 => "<0.1%".to_string(),

@@ -297,7 +297,10 @@ impl Search {
         let mut words = vec![0u64; p.links.len()];
         let chip = probe_exp.scenario.chip();
         let board = chip.builder.board_shape();
-        let unprefixed = |role: &str| role.split_once('/').map_or(role, |(_, r)| r).to_string();
+        let unprefixed = |role: &str| match board.is_board() {
+            true => role.split_once('/').map_or(role, |(_, r)| r).to_string(),
+            false => role.to_string(),
+        };
         for link in &chip.links {
             let (a_role, b_role) = (unprefixed(&link.ends.0), unprefixed(&link.ends.1));
             let (Some(l), [a, b, ..]) = (p.link(&a_role, &b_role), link.path.as_slice()) else { continue };

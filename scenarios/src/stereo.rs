@@ -130,8 +130,9 @@ pub struct Part {
     pub left: Gray,
     /// See `left`.
     pub right: Gray,
-    /// The part alone on one chip: the same programs and view, for
-    /// comparing a board's simulation with its chips' one by one.
+    /// The part alone (on one chip, or its placement's own board): the same
+    /// programs and view, for comparing a board's simulation with its
+    /// parts' one by one.
     pub alone: LoadedRun,
 }
 
@@ -149,11 +150,14 @@ pub fn parts(kind: SplitKind, (width, height): (usize, usize), chips: usize, dis
         }
         SplitKind::Bands => {
             let most = (chips * ring).saturating_sub((chips - 1) * (disparities + 1));
-            if width > most || outs.iter().any(|o| o.x1 <= o.x0) {
+            if width > most {
                 return Err(format!(
                     "{width} columns do not fit {chips} bands: a chip's row ring holds {ring}, with {} columns of overlap between bands the board holds at most {most}",
                     disparities + 1
                 ));
+            }
+            if outs.iter().any(|o| o.x1 <= o.x0) {
+                return Err(format!("{width} columns are too few for {chips} bands of {disparities} disparities: a band would give no column"));
             }
             let views: Vec<Rect> = outs
                 .iter()
@@ -356,8 +360,9 @@ pub struct StereoScenario {
     pub parts: Vec<Part>,
     /// The board file, for summaries.
     pub board: Option<String>,
-    /// A split frame whole on one chip of the board, when it fits one:
-    /// the speedup's baseline.
+    /// A split frame whole on the placement as it is (one chip, or the
+    /// placement's own board), when it fits: the speedup's baseline, run
+    /// with each frame on the profile and engine the board ran.
     pub one_chip: Option<LoadedRun>,
 }
 
@@ -530,13 +535,14 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
             let spec = s40_mapping::BoardSpec::parse(board, &btext, &Relative::to(files, board))?;
             let chips = spec.board.chips.clone();
             // A placement on a board of its own takes that many chips a part.
-            let own: Vec<String> = match placement.board_file() {
+            let own_board = match placement.board_file() {
                 Some(b) => {
                     let text = placement_files.read(b).map_err(|e| invalid(&s.placement, "board", format!("cannot read {b}: {e}")))?;
-                    s40_mapping::BoardSpec::parse(b, &text, &Relative::to(&placement_files, b))?.board.chips
+                    Some(s40_mapping::BoardSpec::parse(b, &text, &Relative::to(&placement_files, b))?)
                 }
-                None => vec![],
+                None => None,
             };
+            let own: Vec<String> = own_board.as_ref().map(|b| b.board.chips.clone()).unwrap_or_default();
             let per_part = own.len().max(1);
             if chips.len() % per_part != 0 {
                 return Err(invalid(
@@ -546,6 +552,32 @@ pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoS
                 ));
             }
             let n = chips.len() / per_part;
+            // Each part's chips must be joined as the placement's own board joins its.
+            if let Some(ob) = &own_board {
+                let big = &spec.board;
+                for k in 0..n {
+                    for (x, y) in ob.board.links() {
+                        let at = |e: s40_engine::CoreId| big.global(k * per_part + ob.board.chip_of(e), ob.board.local(e));
+                        let (bx, by) = (at(x), at(y));
+                        if !big.links().any(|l| l == (bx, by) || l == (by, bx)) {
+                            return Err(invalid(
+                                file,
+                                "board",
+                                format!(
+                                    "{board} does not join {} and {} by SerDes, as {} joins {} and {}: part {} of the split takes chips {}",
+                                    big.name(bx),
+                                    big.name(by),
+                                    ob.file,
+                                    ob.board.name(x),
+                                    ob.board.name(y),
+                                    k + 1,
+                                    chips[k * per_part..(k + 1) * per_part].join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
             let ring = ring_capacity(&placement);
             let outs = outputs(kind, (left.width, left.height), n, disparities);
             let views = parts(kind, (left.width, left.height), n, disparities, ring)
@@ -740,10 +772,15 @@ impl StereoScenario {
                 let border = differ.iter().filter(|&&i| i % w < self.disparities || i % w == w - 1).count();
                 (differ.len(), border, w * h)
             });
-            // The baseline: the same placement, the whole frame, one chip.
-            let one_chip_steps = self.one_chip.as_ref().filter(|_| stop.is_none()).and_then(|c| c.build().ok()).and_then(|mut sim| {
-                sim.run(&mut NoObserver).ok()?;
-                Some(sim.report().steps)
+            // The baseline: the same placement on the whole frame, with the
+            // board run's profile, engine and interrupt flag.
+            let one_chip_steps = self.one_chip.as_ref().filter(|_| stop.is_none()).and_then(|c| {
+                let mut base = c.builder.clone().with_profile(sim.profile().clone()).ok()?.engine(sim.engine()).build().ok()?;
+                if let Some(flag) = sim.interrupt_flag() {
+                    base.set_interrupt(flag);
+                }
+                base.run(&mut NoObserver).ok()?;
+                Some(base.report().steps)
             });
             return StereoResult { report, depth, mismatches, outputs, stop, oa_values: None, expected, chips, whole_frame, one_chip_steps, part_done_ps };
         }
@@ -1019,7 +1056,7 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
             "exact",
             format!(
                 "{} of {} depth words equal the reference ({})",
-                group((r.outputs.min(r.expected) - r.mismatches.min(r.outputs)) as u64),
+                group(r.outputs.min(r.expected).saturating_sub(r.mismatches) as u64),
                 group(r.expected as u64),
                 if r.mismatches == 0 && r.outputs == r.expected { "bit-exact" } else { "MISMATCH" }
             ),
@@ -1100,7 +1137,7 @@ fn board_lines(o: &mut Summary, s: &StereoScenario, r: &StereoResult) {
                 r.report.cores[end.0 as usize].words_by_port.get(&port).map_or(0, |w| w.words_out)
             })
             .sum();
-        let busy_ps = words * s.run.builder.profile().serdes.transfer().0;
+        let busy_ps = words * s.run.builder.profile().serdes_word().0;
         if words == 0 {
             o.line("SerDes", format!("{} - {}: unused", board.name(a), board.name(b)));
             continue;

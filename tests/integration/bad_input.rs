@@ -967,6 +967,19 @@ fn board_cases() -> Vec<Case> {
             &["placement-wta.json", "`roles.lin.chip`", "names no `board`"],
         ),
         case("board: a frame too wide for its bands", split(two, "bands", &synthetic(1000, 8), None), run, 2, &["s.json", "`input`", "1000 columns do not fit 2 bands", "at most 753"]),
+        case("board: too few columns for its bands", split(four, "bands", &synthetic(18, 8), None), run, 2, &["s.json", "`input`", "18 columns are too few for 4 bands"]),
+        case(
+            "board: a part's chips not joined as its placement's board",
+            {
+                let mut files = deep(r#", "board": "board-4.json", "split": "bands""#);
+                files.retain(|(name, _)| name != four);
+                files.push((four.to_string(), Make::Edited(four, ", [\"c:31\", \"d:1\"]", "")));
+                files
+            },
+            run,
+            2,
+            &["s.json", "`board`", "board-4.json does not join c:31 and d:1", "as board-2.json joins a:31 and b:1", "part 2", "chips c, d"],
+        ),
         case("board: more stripes than rows", split(four, "stripes", &synthetic(64, 10), None), run, 2, &["s.json", "`input`", "10 rows cannot be cut into 4 stripes"]),
         case("board: a search deeper than the chain", deep(r#", "disparities": 64"#), run, 2, &["s.json", "`disparities`", "64 disparities", "32 PEs"]),
         case("board: a split without a board", scenario(&synthetic(64, 8), r#", "split": "stripes""#), run, 2, &["s.json", "`board`", "missing"]),

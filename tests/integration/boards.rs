@@ -226,3 +226,15 @@ fn a_split_of_a_board_placement_gives_each_part_its_chips() {
     assert!(r.chips.iter().all(|c| c.ops > 0), "all 4 chips work");
     assert!(r.chips[1].serdes_words == 0 && r.chips[0].serdes_words > 0, "words go from a to b, c to d: {:?}", r.chips.iter().map(|c| c.serdes_words).collect::<Vec<_>>());
 }
+
+#[test]
+fn the_speedups_baseline_runs_on_the_boards_profile() {
+    let s = scenario("placement-wta.json", 64, 24, r#", "board": "board-4.json", "split": "stripes""#);
+    let db001 = ChipProfile::builtin("s40c18-db001").unwrap();
+    let sim = s.run.builder.clone().with_profile(db001.clone()).unwrap().build().unwrap();
+    let r = s.run_on(sim, &mut s40_engine::NoObserver);
+    let mut one = s.one_chip.as_ref().unwrap().builder.clone().with_profile(db001).unwrap().build().unwrap();
+    one.run(&mut s40_engine::NoObserver).unwrap();
+    assert_eq!(r.one_chip_steps, Some(one.report().steps));
+    assert_eq!(r.report.profile, "s40c18-db001");
+}

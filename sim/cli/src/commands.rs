@@ -580,7 +580,7 @@ fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) ->
     let table = |e: String| anyhow::anyhow!("csv: {e}");
     let tables = vec![
         ("roles.csv".to_string(), s40_reports::tables::roles(&m.report, &roles).map_err(table)?),
-        ("links.csv".to_string(), s40_reports::tables::links(&m.report, chip.builder.board_shape(), (profile.classes.memory.ps, profile.serdes.transfer().0), &links).map_err(table)?),
+        ("links.csv".to_string(), s40_reports::tables::links(&m.report, chip.builder.board_shape(), (profile.classes.memory.ps, profile.serdes_word().0), &links).map_err(table)?),
         ("cores.csv".to_string(), s40_reports::tables::cores(&m.report, &roles, chip.builder.board_shape()).map_err(table)?),
     ];
     for (name, bytes) in &tables {
@@ -602,6 +602,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     let chip = exp.scenario.chip();
     let profile = chip.builder.profile().clone();
     let board = chip.builder.board_shape();
+    let core_width = if board.is_board() { 5 } else { 3 };
     let mut s = format!(
         "{}: valid; {}, {} on profile {}\n\n",
         i.name,
@@ -613,7 +614,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     s.push_str("(`~N`: a relay on core N; `.`: a core without a program)\n");
     s.push_str("\nroles:\n");
     for r in &chip.roles {
-        s.push_str(&format!("  {:<24} core {:<4} {} ({} words)\n", r.role, board.name(r.core), r.program, r.words));
+        s.push_str(&format!("  {:<24} core {:<w$} {} ({} words)\n", r.role, board.name(r.core), r.program, r.words, w = core_width));
     }
     if !chip.links.is_empty() {
         s.push_str("links:\n");
@@ -652,7 +653,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
                 DeviceKind::Sink { interval, .. } if interval.0 > 0 => format!("sink, one word every {} ps", s40_reports::group(interval.0)),
                 DeviceKind::Sink { .. } => "sink".to_string(),
             };
-            s.push_str(&format!("  {:<24} core {:<4} {:<6} {what}\n", d.name, board.name(d.core), d.side.name()));
+            s.push_str(&format!("  {:<24} core {:<w$} {:<6} {what}\n", d.name, board.name(d.core), d.side.name(), w = core_width));
         }
     }
     out(&s)

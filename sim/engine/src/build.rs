@@ -200,11 +200,11 @@ impl ChipBuilder {
         }
         let mut serdes_used = std::collections::HashMap::new();
         for (a, b) in grid.links() {
+            if let Some(end) = [a, b].into_iter().find(|&e| !grid.contains(e)) {
+                return Err(BuildError::SerdesLink { link: format!("{a} - {b}"), why: format!("core {end} is outside the {}-core board", grid.len()) });
+            }
             let link = format!("{} - {}", grid.name(a), grid.name(b));
             for end in [a, b] {
-                if !grid.contains(end) {
-                    return Err(BuildError::SerdesLink { link, why: format!("core {end} is outside the {}-core board", grid.len()) });
-                }
                 if !self.profile.serdes_cores.contains(&grid.local(end)) {
                     let cores = self.profile.serdes_cores.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ");
                     return Err(BuildError::NoSerdes { link, core: grid.label(end), cores: if cores.is_empty() { "none".into() } else { cores } });

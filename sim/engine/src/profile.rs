@@ -34,7 +34,9 @@
 //! A SerDes link is a blocking port like any other: a word starts when both
 //! ends have arrived and completes `word-ps + latency-ps` later, and both
 //! ends wait for it (the handshake is end to end, so a link moves at most one
-//! word per `word-ps + latency-ps`). Its energy is charged to the writing core.
+//! word per `word-ps + latency-ps`; a word takes at least a memory-class
+//! cost, the port cycle that completes it). Its energy is charged to the
+//! writing core.
 
 use crate::grid::{CoreId, Grid};
 use s40_core::{CostTable, Femtojoules, Picos};
@@ -202,11 +204,6 @@ impl ChipProfile {
                 return Err(bad(&format!("io-cores[{i}]"), format!("core {id} is not on the edge")));
             }
         }
-        for (i, id) in self.serdes_cores.iter().enumerate() {
-            if !self.grid.contains(*id) {
-                return Err(bad(&format!("serdes-cores[{i}]"), format!("core {id} is outside the grid")));
-            }
-        }
         if !(1..=limits::MAX_PS).contains(&self.step_ps) {
             return Err(bad("step-ps", format!("{} ps: a step is 1 to {} ps", self.step_ps, limits::MAX_PS)));
         }
@@ -234,6 +231,9 @@ impl ChipProfile {
             return Err(bad("serdes.fj-per-word", format!("{} fJ: a SerDes word costs 0 to {} fJ", sd.fj_per_word, limits::MAX_FJ)));
         }
         for (i, id) in self.serdes_cores.iter().enumerate() {
+            if !self.grid.contains(*id) {
+                return Err(bad(&format!("serdes-cores[{i}]"), format!("core {id} is outside the grid")));
+            }
             if !self.grid.is_edge(*id) {
                 return Err(bad(&format!("serdes-cores[{i}]"), format!("core {id} is not on the edge: a SerDes faces off the chip")));
             }
@@ -260,6 +260,13 @@ impl ChipProfile {
             Class::ALL.map(|c| Picos(self.class(c).ps)),
             Class::ALL.map(|c| Femtojoules(self.class(c).fj)),
         )
+    }
+
+    /// A SerDes word's time from start to completion: `word-ps +
+    /// latency-ps`, and at least a memory-class cost (the port cycle that
+    /// completes it).
+    pub fn serdes_word(&self) -> Picos {
+        Picos(self.serdes.transfer().0.max(self.classes.memory.ps))
     }
 
     /// The reporting step.

@@ -80,6 +80,12 @@ pub(crate) struct Node {
 }
 
 impl Node {
+    /// True when port `p` is a SerDes link to another chip.
+    #[inline(always)]
+    pub(crate) fn is_serdes(&self, p: Port) -> bool {
+        self.serdes & PortSet::single(p).bits() != 0
+    }
+
     /// Book `waited` picoseconds of suspension on `req`: to the port `p` it
     /// waited on (read or write), or as idle when it waited for code on
     /// several ports.
@@ -327,6 +333,16 @@ impl Simulation {
     /// run can be continued by calling [`Simulation::run`] again.
     pub fn set_interrupt(&mut self, flag: std::sync::Arc<std::sync::atomic::AtomicBool>) {
         self.interrupt = Some(flag);
+    }
+
+    /// The interrupt flag set with [`Simulation::set_interrupt`], if any.
+    pub fn interrupt_flag(&self) -> Option<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+        self.interrupt.clone()
+    }
+
+    /// The engine asked for.
+    pub fn engine(&self) -> Engine {
+        self.engine
     }
 
     /// The profile the chip was built with.
@@ -721,7 +737,7 @@ impl Simulation {
     /// transfer starts (the partner, parked already, was told when it parked).
     #[inline(always)]
     pub(crate) fn wire_wait<O: Observer>(&self, c: usize, p: Port, time: Picos, request: PortRequest, obs: &mut O) {
-        if self.nodes[c].serdes & PortSet::single(p).bits() != 0 {
+        if self.nodes[c].is_serdes(p) {
             obs.on_event(&SimEvent::Suspend { time, core: CoreId(c as u16), request });
         }
     }
@@ -734,10 +750,10 @@ impl Simulation {
     /// SerDes word takes at least a memory-class cost).
     #[inline(always)]
     fn wire(&self, c: usize, p: Port) -> Picos {
-        if self.nodes[c].serdes & PortSet::single(p).bits() == 0 {
-            Picos::ZERO
+        if self.nodes[c].is_serdes(p) {
+            Picos(self.profile.serdes_word().0 - self.profile.classes.memory.ps)
         } else {
-            Picos(self.profile.serdes.transfer().0.saturating_sub(self.profile.classes.memory.ps))
+            Picos::ZERO
         }
     }
 
@@ -1078,7 +1094,7 @@ pub(crate) const DEVICE: u32 = 1 << 31;
 fn describe_link(sim: &Simulation, c: usize, p: Port) -> String {
     let side: Side = sim.board.side_of(CoreId(c as u16), p);
     match sim.nodes[c].links[p.index()] {
-        Link::Core(n, _) if sim.nodes[c].serdes & PortSet::single(p).bits() != 0 => format!("{side}, SerDes to core {}", sim.board.name(CoreId(n))),
+        Link::Core(n, _) if sim.nodes[c].is_serdes(p) => format!("{side}, SerDes to core {}", sim.board.name(CoreId(n))),
         Link::Core(n, _) => format!("{side}, core {}", sim.board.name(CoreId(n))),
         Link::Device(d) => format!("{side}, device `{}`", sim.devices[d as usize].setup.name),
         Link::None => format!("{side}, nothing there"),

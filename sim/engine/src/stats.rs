@@ -141,7 +141,7 @@ impl ChipReport {
         for (i, n) in sim.nodes.iter().enumerate().filter(|(i, _)| on_chip(*i)) {
             let id = CoreId(i as u16);
             let (x, y) = board.pos(id);
-            let sent: u64 = Port::ALL.iter().filter(|q| n.serdes & s40_isa::PortSet::single(**q).bits() != 0).map(|q| n.words_out[q.index()]).sum();
+            let sent: u64 = Port::ALL.iter().filter(|&&q| n.is_serdes(q)).map(|q| n.words_out[q.index()]).sum();
             serdes_words += sent;
             let id = if chip.is_some() { board.local(id) } else { id };
             let costs = &sim.tables[n.table as usize];
