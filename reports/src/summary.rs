@@ -9,8 +9,10 @@ use std::fmt::Write as _;
 /// One programmed core for the tables: id, role, program.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct CoreRole {
-    /// Core id.
+    /// Core id (on a board, the board's).
     pub core: u16,
+    /// What tables call the core: its id, or `chip:core` on a board.
+    pub name: String,
     /// Role name.
     pub role: String,
     /// Program file.
@@ -74,7 +76,7 @@ pub fn markdown(title: &str, facts: &[(String, String)], figures: &[FigureRow], 
         let _ = writeln!(
             s,
             "| {} | ({},{}) | {} | {} | {} | {:.2} | {:.2} | {:.3} |",
-            cr.core, c.x, c.y, cr.role, cr.program, c.ops, c.activity * 100.0, susp, c.energy_j / secs * 1e3
+            cr.name, c.x, c.y, cr.role, cr.program, c.ops, c.activity * 100.0, susp, c.energy_j / secs * 1e3
         );
     }
     let groups = role_groups(r, roles.iter().map(|cr| (cr.core, cr.role.as_str())));

@@ -30,7 +30,7 @@ fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRo
     let mut t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), tracks, u64::MAX);
     sim.run(&mut t).unwrap();
     let trace = t.finish().unwrap();
-    let roles = run.roles.iter().map(|r| summary::CoreRole { core: r.core.0, role: r.role.clone(), program: r.program.clone() }).collect();
+    let roles = run.roles.iter().map(|r| summary::CoreRole { core: r.core.0, name: r.core.to_string(), role: r.role.clone(), program: r.program.clone() }).collect();
     let relays = run.relays.iter().map(|r| r.core).collect();
     (sim.report(), sim.grid(), roles, relays, trace)
 }

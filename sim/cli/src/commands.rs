@@ -271,7 +271,7 @@ fn write_report(
 ) -> Result<Vec<(String, s40_reports::html::Picture)>> {
     let roles: Vec<s40_reports::summary::CoreRole> = roles
         .iter()
-        .map(|x| s40_reports::summary::CoreRole { core: x.core.0, role: x.role.clone(), program: x.program.clone() })
+        .map(|x| s40_reports::summary::CoreRole { core: x.core.0, name: grid.name(x.core), role: x.role.clone(), program: x.program.clone() })
         .collect();
     let relays: Vec<s40_engine::CoreId> = relays.iter().map(|x| x.core).collect();
     let (figures, r) = (&m.figures, &m.report);
