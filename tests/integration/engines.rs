@@ -69,11 +69,17 @@ fn kind() -> impl Strategy<Value = Kind> {
 
 fn chip(kinds: &[Kind], words: usize, source_ps: u64, sink_ps: u64, step_limit: u64) -> ChipBuilder {
     let profile = ChipProfile::from_json("quad.json", QUAD).unwrap();
-    let grid = profile.grid;
-    let mut b = ChipBuilder::new(profile).step_limit(step_limit);
-    for (&(core, input, output), kind) in SNAKE.iter().zip(kinds) {
+    pipeline(ChipBuilder::new(profile).step_limit(step_limit), &SNAKE, kinds, words, (source_ps, sink_ps))
+}
+
+/// `b` with `kinds` on the cores of `snake` (each reading its input side and
+/// writing its output side), a source west of the first core and a sink
+/// west of the last; core ids are `b`'s (a board's, on a board).
+fn pipeline(mut b: ChipBuilder, snake: &[(u16, Side, Side)], kinds: &[Kind], words: usize, (source_ps, sink_ps): (u64, u64)) -> ChipBuilder {
+    let shape = b.board_shape().clone();
+    for (&(core, input, output), kind) in snake.iter().zip(kinds) {
         let id = CoreId(core);
-        let (i, o) = (grid.port_of(id, input), grid.port_of(id, output));
+        let (i, o) = (shape.port_of(id, input), shape.port_of(id, output));
         let mut syms = Symbols::default();
         syms.ports.insert("in".into(), i.addr());
         syms.ports.insert("out".into(), o.addr());
@@ -81,13 +87,14 @@ fn chip(kinds: &[Kind], words: usize, source_ps: u64, sink_ps: u64, step_limit: 
         let p = assemble("k.fs", &kind.source(), &syms).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
         b = b.core(CoreSetup { core: id, role: format!("{kind:?}"), image: p.image(), entry: p.entry, source: None });
     }
+    let (first, last) = (CoreId(snake[0].0), CoreId(snake[snake.len() - 1].0));
     b.device(DeviceSetup {
         name: "in".into(),
-        core: CoreId(0),
+        core: first,
         side: Side::West,
         kind: DeviceKind::Source { words: (1..=words as u32).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
     })
-    .device(DeviceSetup { name: "out".into(), core: CoreId(2), side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+    .device(DeviceSetup { name: "out".into(), core: last, side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
 }
 
 proptest! {
@@ -159,25 +166,8 @@ const BOARD_SNAKE: [(u16, Side, Side); 6] = [
 fn board(kinds: &[Kind], words: usize, (source_ps, sink_ps, serdes_ps): (u64, u64, u64), step_limit: u64) -> ChipBuilder {
     let text = QUAD.replace("\"suspended-nw\": 100.0", &format!("\"suspended-nw\": 100.0, \"serdes-cores\": [0, 1], \"serdes\": {{ \"word-ps\": {serdes_ps}, \"latency-ps\": 700, \"fj-per-word\": 5000 }}"));
     let profile = ChipProfile::from_json("quad-serdes.json", &text).unwrap();
-    let mut b = ChipBuilder::new(profile).step_limit(step_limit).board(vec!["a".into(), "b".into()], &[(CoreId(1), CoreId(4))]);
-    let shape = b.board_shape().clone();
-    for (&(core, input, output), kind) in BOARD_SNAKE.iter().zip(kinds) {
-        let id = CoreId(core);
-        let (i, o) = (shape.port_of(id, input), shape.port_of(id, output));
-        let mut syms = Symbols::default();
-        syms.ports.insert("in".into(), i.addr());
-        syms.ports.insert("out".into(), o.addr());
-        syms.ports.insert("both".into(), PortSet::from_bits(PortSet::single(i).bits() | PortSet::single(o).bits()).addr());
-        let p = assemble("k.fs", &kind.source(), &syms).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
-        b = b.core(CoreSetup { core: id, role: format!("{kind:?}"), image: p.image(), entry: p.entry, source: None });
-    }
-    b.device(DeviceSetup {
-        name: "in".into(),
-        core: CoreId(0),
-        side: Side::West,
-        kind: DeviceKind::Source { words: (1..=words as u32).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
-    })
-    .device(DeviceSetup { name: "out".into(), core: CoreId(6), side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+    let b = ChipBuilder::new(profile).step_limit(step_limit).board(vec!["a".into(), "b".into()], &[(CoreId(1), CoreId(4))]);
+    pipeline(b, &BOARD_SNAKE, kinds, words, (source_ps, sink_ps))
 }
 
 proptest! {
