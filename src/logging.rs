@@ -37,7 +37,7 @@ pub fn set_step(ps: u64) {
 }
 
 /// Install the subscriber: warnings by default, more with each `-v`;
-/// `RUST_LOG` (e.g. `s40_cli=trace`) overrides.
+/// `RUST_LOG` (e.g. `s40=trace`) overrides.
 pub fn init(verbose: u8) {
     let level = match verbose {
         0 => "warn",
