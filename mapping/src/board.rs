@@ -15,8 +15,7 @@
 //! each role on a chip (`"chip": "b"`, the first chip when it says none).
 
 use crate::error::MapError;
-use crate::placement::key_err;
-use crate::runfile::{load_profile, ProgramSource};
+use crate::loaded::{key_err, load_profile, ProgramSource};
 use s40_engine::{Board, ChipProfile, CoreId};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -63,7 +62,7 @@ impl BoardSpec {
     /// Read board `file` (text `text`); a profile file it names is read
     /// through `files`, relative to it.
     pub fn parse(file: &str, text: &str, files: &dyn ProgramSource) -> Result<BoardSpec, MapError> {
-        let b: BoardFile = crate::runfile::schema(file, text)?;
+        let b: BoardFile = crate::loaded::schema(file, text)?;
         if b.version != 1 {
             return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", b.version)));
         }

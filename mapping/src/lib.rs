@@ -3,6 +3,7 @@
 //!
 //! | module | owns |
 //! | --- | --- |
+//! | [`loaded`] | what every file loads to ([`LoadedRun`]), program sources, profiles, a role assembled, a device read |
 //! | [`runfile`] | the run file (`s40 run FILE`): cores, programs, devices listed directly |
 //! | [`placement`] | placement files: roles, symbolic links, devices, relay routing, the grid map |
 //! | [`board`] | board files: chips of one grid and the SerDes links between them |
@@ -24,14 +25,16 @@
 pub mod board;
 pub mod error;
 pub mod files;
+pub mod loaded;
 pub mod place;
 pub mod placement;
 pub mod runfile;
 
 pub use board::BoardSpec;
 pub use error::MapError;
-pub use placement::{grid_map, load_placement, BoardPart, LinkInfo, Placement, Relay};
-pub use runfile::{load_profile, load_run, not_a_profile, Folder, LoadedRun, ProgramSource, Relative, RoleInfo};
+pub use loaded::{load_profile, not_a_profile, Folder, LinkInfo, LoadedRun, ProgramSource, Relative, Relay, RoleInfo};
+pub use placement::{grid_map, load_placement, BoardPart, Placement};
+pub use runfile::load_run;
 
 /// What a JSON input file is, by its top-level keys.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

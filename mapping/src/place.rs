@@ -25,8 +25,8 @@
 //! depend on how many threads run the restarts.
 
 use crate::error::MapError;
-use crate::placement::{key_err, resolve_ports, writer_of, Placement};
-use crate::runfile::ProgramSource;
+use crate::loaded::{key_err, ProgramSource};
+use crate::placement::{resolve_ports, writer_of, Placement};
 use rand::{RngExt, SeedableRng};
 use rand_xorshift::XorShiftRng;
 use s40_engine::{CoreId, Grid, Side};
@@ -151,7 +151,7 @@ impl Placement {
                 format!("the placement is on board {board}; the search places the roles of one chip (a scenario that splits its frame over a board searches its one-chip placement)"),
             ));
         }
-        let profile = crate::runfile::load_profile(file, self.profile_name(), files)?;
+        let profile = crate::loaded::load_profile(file, self.profile_name(), files)?;
         let grid = profile.grid;
         let (links, device_ports) = resolve_ports(file, self)?;
         let roles: Vec<String> = self.roles().map(str::to_string).collect();
@@ -460,7 +460,7 @@ pub fn search(p: &Problem, w: &Weights, a: &Anneal, threads: usize, stop: Option
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::runfile::Folder;
+    use crate::loaded::Folder;
 
     fn chain(n: usize) -> (Placement, Problem) {
         let mut roles = serde_json::Map::new();

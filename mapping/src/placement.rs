@@ -34,7 +34,7 @@
 //! placement runs the board's profile.
 
 use crate::error::MapError;
-use crate::runfile::{assemble_role, device_kind, DeviceFields, DeviceKindEntry, LoadedRun, ProgramSource};
+use crate::loaded::{assemble_role, device_kind, key_err, DeviceFields, DeviceKindEntry, LinkInfo, LoadedRun, ProgramSource, Relative, Relay};
 use s40_engine::{Board, ChipBuilder, ChipProfile, CoreId, DeviceSetup, Side};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, VecDeque};
@@ -133,7 +133,7 @@ impl DeviceEntry {
 impl Placement {
     /// Parse placement `file` (text `text`); errors name the key path.
     pub fn parse(file: &str, text: &str) -> Result<Placement, MapError> {
-        crate::runfile::schema(file, text)
+        crate::loaded::schema(file, text)
     }
 
     /// The profile it names (a built-in name or a file relative to it).
@@ -352,32 +352,6 @@ pub(crate) struct End {
     dir: Dir,
 }
 
-/// A relay the mapper placed.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Relay {
-    /// Its core.
-    pub core: CoreId,
-    /// Its role name (`relay:writer.port`).
-    pub role: String,
-    /// The link it serves: "writer.port -> reader.port".
-    pub link: String,
-}
-
-/// A resolved link, for maps and reports.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct LinkInfo {
-    /// "a.out -> b.in" (or "a.x -- b.y" when undirected).
-    pub name: String,
-    /// Its roles: writer and reader (or the name-ordered pair, undirected).
-    pub ends: (String, String),
-    /// The cores it passes, from one end to the other.
-    pub path: Vec<CoreId>,
-}
-
-pub(crate) fn key_err(file: &str, key: String, message: String) -> MapError {
-    MapError::Key(s40_engine::json::KeyError::new(file, key, message))
-}
-
 /// A refusal of where the roles sit ([`MapError::Placement`]).
 fn place_err(file: &str, key: String, message: String) -> MapError {
     MapError::Placement(s40_engine::json::KeyError::new(file, key, message))
@@ -502,14 +476,14 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     let board = match &p.board {
         Some(b) => {
             let text = files.read(b).map_err(|error| MapError::Read { file: file.to_string(), key: "board".into(), path: b.clone(), error })?;
-            Some(crate::board::BoardSpec::parse(b, &text, &crate::runfile::Relative::to(files, b))?)
+            Some(crate::board::BoardSpec::parse(b, &text, &Relative::to(files, b))?)
         }
         None => None,
     };
     let profile = match (&board, &p.profile) {
         (Some(b), None) => b.profile.clone(),
         (Some(b), Some(name)) => {
-            if crate::runfile::load_profile(file, name, files)? != b.profile {
+            if crate::loaded::load_profile(file, name, files)? != b.profile {
                 return Err(key_err(
                     file,
                     "profile".into(),
@@ -518,7 +492,7 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
             }
             b.profile.clone()
         }
-        (None, _) => crate::runfile::load_profile(file, p.profile_name(), files)?,
+        (None, _) => crate::loaded::load_profile(file, p.profile_name(), files)?,
     };
     let chip_grid = profile.grid;
     let grid = &board.as_ref().map_or_else(|| Board::single(chip_grid), |b| b.board.clone());
