@@ -158,6 +158,9 @@ pub enum Command {
     },
     /// Print the opcode table.
     Isa,
+    /// Print the JSON Schema of the run document (`--json`, `summary.json`),
+    /// as `scenarios/run-document.schema.json` holds it.
+    Schema,
     /// Search placements: free roles get cores by simulated annealing on a
     /// probe run's traffic, the best candidates run in full.
     #[command(

@@ -5,13 +5,11 @@ use crate::embedded::{Embedded, DEFAULT_NAME, DEFAULT_SCENARIO, DEMO_NAME, DEMO_
 use crate::logging::{set_time, TraceEvents};
 use anyhow::{bail, Context, Result};
 use s40_asm::{assemble_with, disassemble, parse_number, AsmOptions, Symbols};
-use s40_engine::{ChipProfile, DeviceKind, Engine, NoObserver, Observer, Picos, SimError};
+use s40_engine::{ChipProfile, DeviceKind, NoObserver, Observer};
 use s40_isa::{Opcode, PortSet, Word};
-use s40_mapping::{grid_map, Folder, ProgramSource};
-use s40_scenarios::{Experiment, Inputs, Kinds, Measured};
-use s40_reports::plots::Utilisation;
-use s40_reports::trace::LastTransfers;
-use s40_reports::write::{ReportDir, TempFile};
+use s40_mapping::{grid_map, FileKind, Folder, InputFile, ProgramSource};
+use s40_scenarios::{Experiment, Inputs, Kinds};
+use s40_reports::write::ReportDir;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::io::Write;
@@ -66,6 +64,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             crate::regress::regress(&root, bless, only.as_deref(), jobs, engine.into())
         }
         Command::Isa => out(&isa_table()),
+        Command::Schema => out(&s40_scenarios::document::json_schema()),
         Command::Place(a) => crate::place::place(&a),
         Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => crate::sweep::merge(&dirs, &out),
         Command::Sweep { merge: None, spec, out, jobs, fresh, report_each, shard, slurm, shards, partition, time, wait } => {
@@ -95,20 +94,6 @@ struct RunOpts {
     trace_max_bytes: u64,
     trace_gz: bool,
     theme: s40_reports::heatmap::Theme,
-}
-
-/// The trace writers of a report folder, streaming into temporary files
-/// that [`finish_report_obs`] renames (and that vanish if the run fails).
-type Trace = s40_reports::trace::ChromeTrace<s40_reports::write::Stream>;
-type Vcd = s40_reports::vcd::Vcd<std::io::BufWriter<std::fs::File>>;
-
-fn core_names(grid: &s40_engine::Board, roles: &[s40_mapping::RoleInfo]) -> Vec<String> {
-    grid.ids()
-        .map(|id| match roles.iter().find(|r| r.core == id) {
-            Some(r) => format!("{} {}", grid.name(id), r.role),
-            None => format!("{} (idle)", grid.name(id)),
-        })
-        .collect()
 }
 
 /// Set on Ctrl-C (SIGINT), SIGTERM or SIGHUP; the handler is installed on
@@ -214,104 +199,6 @@ impl Drop for Progress {
     }
 }
 
-/// The report observers: Perfetto trace, VCD, utilisation bins.
-type ReportObs = (Trace, (Vcd, Utilisation));
-
-/// The files the trace observers stream into.
-#[derive(Debug)]
-struct Streams {
-    json: TempFile,
-    vcd: TempFile,
-    /// The trace's file name: `trace.json`, or `trace.json.gz`.
-    trace_name: &'static str,
-}
-
-fn start_report_obs(dir: &ReportDir, o: &RunOpts, step_ps: u64, tracks: s40_reports::trace::Tracks) -> Result<(ReportObs, Streams)> {
-    let trace_name = if o.trace_gz { "trace.json.gz" } else { "trace.json" };
-    let json = dir.temp(trace_name).map_err(Failure::Output)?;
-    let vcd = dir.temp("trace.vcd").map_err(Failure::Output)?;
-    let (a, b) = o.trace;
-    let (from, to) = (Picos(a.saturating_mul(step_ps)), Picos(b.saturating_mul(step_ps)));
-    let (names, grid) = (tracks.cores.clone(), tracks.grid.clone());
-    let stream = s40_reports::write::Stream::new(json.handle().map_err(Failure::Output)?, o.trace_gz);
-    let t = s40_reports::trace::ChromeTrace::new(stream, from, to, tracks, o.trace_max_bytes);
-    let v = s40_reports::vcd::Vcd::new(std::io::BufWriter::new(vcd.handle().map_err(Failure::Output)?), from, to, &names, grid, o.trace_max_bytes);
-    Ok(((t, (v, Utilisation::new(names.len(), Picos(step_ps * 100)))), Streams { json, vcd, trace_name }))
-}
-
-/// Close the trace streams and commit them; the utilisation bins, the
-/// trace's file name, and where each trace file stopped at its size limit.
-fn finish_report_obs(obs: ReportObs, streams: Streams, step_ps: u64, max_bytes: u64) -> Result<(Utilisation, &'static str, Vec<(&'static str, u64)>)> {
-    let (t, (v, u)) = obs;
-    let cuts: Vec<(&'static str, u64)> =
-        [(streams.trace_name, t.cut_at()), ("trace.vcd", v.cut_at())].into_iter().filter_map(|(name, cut)| cut.map(|at| (name, at.0 / step_ps.max(1)))).collect();
-    for (name, at) in &cuts {
-        let _ = writeln!(
-            std::io::stderr(),
-            "note: {name} stops at step {at}, where it reached --trace-max {} MB; narrow --trace-from/--trace-to or raise --trace-max",
-            max_bytes >> 20
-        );
-    }
-    let named = |name: &str, e: std::io::Error| Failure::Output(std::io::Error::new(e.kind(), format!("{name}: {e}")));
-    t.finish().and_then(s40_reports::write::Stream::close).map_err(|e| named(streams.trace_name, e))?;
-    v.finish().map_err(|e| named("trace.vcd", e))?;
-    streams.json.commit().map_err(Failure::Output)?;
-    streams.vcd.commit().map_err(Failure::Output)?;
-    Ok((u, streams.trace_name, cuts))
-}
-
-/// Write summary.md/.json, the heatmap and the plots; the pictures, for the page.
-fn write_report(
-    dir: &ReportDir,
-    (title, m): (&str, &Measured),
-    grid: &s40_engine::Board,
-    (roles, relays): (&[s40_mapping::RoleInfo], &[s40_mapping::Relay]),
-    util: Option<Utilisation>,
-    theme: s40_reports::heatmap::Theme,
-) -> Result<Vec<(String, s40_reports::html::Picture)>> {
-    let roles: Vec<s40_reports::summary::CoreRole> = roles
-        .iter()
-        .map(|x| s40_reports::summary::CoreRole { core: x.core.0, name: grid.name(x.core), role: x.role.clone(), program: x.program.clone() })
-        .collect();
-    let relays: Vec<s40_engine::CoreId> = relays.iter().map(|x| x.core).collect();
-    let (figures, r) = (&m.figures, &m.report);
-    let facts = &m.summary.lines;
-    write_file(dir, "summary.md", s40_reports::summary::markdown(title, facts, figures, r, &roles).as_bytes())?;
-    // The run document, as `--json` prints it (README, "Run documents").
-    write_file(dir, "summary.json", (serde_json::to_string_pretty(&m.json)? + "\n").as_bytes())?;
-    let heat = |e: String| anyhow::anyhow!("heatmap: {e}");
-    let (png, svg) = if grid.is_board() {
-        // Each chip's map, its cores and relays numbered on the chip.
-        let local: Vec<Vec<s40_engine::CoreId>> =
-            (0..grid.chips.len()).map(|k| relays.iter().filter(|&&c| grid.chip_of(c) == k).map(|&c| grid.local(c)).collect()).collect();
-        (
-            s40_reports::heatmap::board_png(&m.chips, grid.grid, title, &local, theme).map_err(heat)?,
-            s40_reports::heatmap::board_svg(&m.chips, grid.grid, title, &local, theme).map_err(heat)?,
-        )
-    } else {
-        (s40_reports::heatmap::png(r, grid.grid, title, &relays, theme).map_err(heat)?, s40_reports::heatmap::svg(r, grid.grid, title, &relays, theme).map_err(heat)?)
-    };
-    write_file(dir, "heatmap.png", &png)?;
-    write_file(dir, "heatmap.svg", svg.as_bytes())?;
-    let mut pictures = vec![("heatmap".to_string(), s40_reports::html::Picture::Svg(svg))];
-    let plot = |e: String| anyhow::anyhow!("plot: {e}");
-    let mut plots = vec![
-        ("power", s40_reports::plots::power(title, r, &roles).map_err(plot)?),
-        ("ports", s40_reports::plots::ports(title, r, grid, &roles).map_err(plot)?),
-    ];
-    if let Some(u) = util {
-        let u = u.finish(Picos(r.end_ps));
-        plots.push(("utilisation", s40_reports::plots::utilisation(title, r, &u, &roles).map_err(plot)?));
-        plots.push(("activity", s40_reports::plots::activity_map(title, r.step_ps, &u, &roles, theme).map_err(plot)?));
-    }
-    for (name, (png, svg)) in plots {
-        write_file(dir, &format!("{name}.png"), &png)?;
-        write_file(dir, &format!("{name}.svg"), svg.as_bytes())?;
-        pictures.push((name.to_string(), s40_reports::html::Picture::Svg(svg)));
-    }
-    Ok(pictures)
-}
-
 fn load_profile(p: &str) -> Result<ChipProfile> {
     Ok(if ChipProfile::builtin_names().any(|n| n == p) {
         ChipProfile::builtin(p)?
@@ -319,6 +206,17 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
         let text = s40_mapping::files::read_text(Path::new(p)).map_err(s40_mapping::not_a_profile).with_context(|| format!("--profile: cannot read {p}"))?;
         ChipProfile::from_json(p, &text)?
     })
+}
+
+/// The CLI's error for a report that could not be written: an output
+/// failure (exit code 1), an interruption (130), or bad input.
+pub(crate) fn report_error(e: s40_scenarios::report::ReportError) -> anyhow::Error {
+    use s40_scenarios::report::ReportError;
+    match e {
+        ReportError::Output(e) => Failure::Output(e).into(),
+        ReportError::Interrupted => Failure::Interrupted(e.to_string()).into(),
+        e => e.into(),
+    }
 }
 
 /// Write a report file atomically; the error names the path.
@@ -341,39 +239,40 @@ fn check_trace_window(o: &RunOpts) -> Result<()> {
     Ok(())
 }
 
-/// The file `s40 run` or `s40 check` was given (or the built-in one), read.
+/// The file `s40 run` or `s40 check` was given (or the built-in one), read
+/// and parsed once, and where its programs and images come from.
 struct Input {
-    name: String,
-    text: String,
+    file: InputFile,
     files: Box<dyn ProgramSource>,
     base: PathBuf,
 }
 
 fn input(file: Option<&Path>, demo: bool) -> Result<Input> {
-    Ok(match file {
+    let (name, text, files, base): (String, String, Box<dyn ProgramSource>, PathBuf) = match file {
         Some(path) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-            Input { name: path.display().to_string(), text: read(path)?, files: Box::new(Folder { base: base.clone() }), base }
+            (path.display().to_string(), read(path)?, Box::new(Folder { base: base.clone() }), base)
         }
-        None if demo => Input { name: DEMO_NAME.to_string(), text: DEMO_RUN.to_string(), files: Box::new(Embedded), base: PathBuf::new() },
-        None => Input { name: DEFAULT_NAME.to_string(), text: DEFAULT_SCENARIO.to_string(), files: Box::new(Embedded), base: PathBuf::new() },
-    })
+        None if demo => (DEMO_NAME.to_string(), DEMO_RUN.to_string(), Box::new(Embedded), PathBuf::new()),
+        None => (DEFAULT_NAME.to_string(), DEFAULT_SCENARIO.to_string(), Box::new(Embedded), PathBuf::new()),
+    };
+    Ok(Input { file: InputFile::parse(&name, text)?, files, base })
 }
 
 fn load(i: &Input, data: Option<&Path>) -> Result<Experiment> {
     let inputs = Inputs { data, ..Inputs::new(i.files.as_ref(), &i.base) };
-    Ok(Experiment::load(&i.name, &i.text, inputs, &Kinds::builtin())?)
+    Ok(Experiment::load(&i.file, inputs, &Kinds::builtin())?)
 }
 
 /// `i` with its scenario's placement replaced by `placement`.
 fn with_placement(mut i: Input, placement: &Path) -> Result<Input> {
-    if s40_mapping::file_kind(&i.name, &i.text)? != s40_mapping::FileKind::Scenario {
-        bail!("--placement replaces a scenario's placement, but {} is not a scenario", i.name);
+    if i.file.kind() != FileKind::Scenario {
+        bail!("--placement replaces a scenario's placement, but {} is not a scenario", i.file.name);
     }
     if !placement.is_file() {
         bail!("--placement {}: no such file", placement.display());
     }
-    i.text = s40_scenarios::experiment::on_placement(&i.name, &i.text, placement)?;
+    s40_scenarios::experiment::on_placement(&mut i.file, placement)?;
     Ok(i)
 }
 
@@ -396,7 +295,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     if let Some(d) = chip.builder.devices().iter().find(|d| matches!(&d.kind, DeviceKind::Source { words, .. } if words.is_empty())) {
         bail!(
             "{}: device `{}` is a source with no words, so nothing would run; a scenario fills this placement's inputs: run a scenario file that names it",
-            i.name,
+            i.file.name,
             d.name
         );
     }
@@ -408,7 +307,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     tracing::info!(
         target: "s40::run",
         "{}: {} on profile {}, {}, {}",
-        i.name,
+        i.file.name,
         plural(chip.roles.len() - chip.relays.len(), "role"),
         sim.profile().name,
         plural(chip.relays.len(), "relay"),
@@ -420,65 +319,29 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     for l in &chip.links {
         tracing::debug!(target: "s40::run", "link {} through cores {}", l.name, l.path.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" "));
     }
-    let tracks = || s40_reports::trace::Tracks {
-        title: exp.scenario.title(),
-        cores: core_names(&grid, &chip.roles),
-        devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(),
-        grid: grid.clone(),
-    };
-    let mut traced = None;
     let m = match &report_dir {
         Some(dir) => {
-            let (obs, streams) = start_report_obs(dir, o, step, tracks())?;
-            let (trace, (vcd, util)) = obs;
-            // The whole run on the engine asked for: the utilisation and each
-            // core's latest transfer take events in any order.
-            let mut whole = (Progress::new(step, chip.builder.devices()), (util, LastTransfers::new(grid.len())));
-            let mut m = exp.run_on(sim, &mut whole);
-            if o.trace.0 >= m.report.steps && m.stop.is_none() {
-                bail!("--trace-from {}: the run ended at step {}, so the trace window holds nothing; nothing written", o.trace.0, s40_reports::group(m.report.steps));
-            }
-            // The trace writers need events in time order: the run again on
-            // the reference engine, to the window's end.
-            let mut window = chip.builder.clone().engine(Engine::Reference);
-            if o.trace.1 < m.report.steps {
-                window = window.step_limit(o.trace.1);
-            }
-            let mut replay = window.build()?;
-            replay.set_interrupt(interrupt_flag());
-            let mut writers = (trace, vcd);
-            let replayed = replay.run(&mut writers);
-            // A run stopped by Ctrl-C writes its partial report, traces as far as they got;
-            // one stopped while only its trace was being written writes nothing.
-            if matches!(replayed, Err(SimError::Interrupted { .. })) && !matches!(m.stop, Some(SimError::Interrupted { .. })) {
-                return Err(Failure::Interrupted("interrupted while writing the trace; nothing written".into()).into());
-            }
-            let (mut trace, vcd) = writers;
-            let (_, (util, last)) = whole;
-            trace.close_at_window_end(|c, since| last.moves_after(c, since));
-            let (util, name, cuts) = finish_report_obs((trace, (vcd, util)), streams, step, o.trace_max_bytes)?;
-            traced = Some((util, name));
-            m
-                .summary
-                .lines
-                .extend(cuts.iter().map(|(file, at)| ("trace".to_string(), format!("{file} stops at step {}, where it reached --trace-max {} MB", s40_reports::group(*at), o.trace_max_bytes >> 20))));
-            if !cuts.is_empty() {
-                m.json["trace_cut_at_step"] = cuts.iter().map(|(file, at)| (file.to_string(), serde_json::Value::from(*at))).collect::<serde_json::Map<_, _>>().into();
+            let opts = s40_scenarios::report::ReportOptions { trace_steps: o.trace, trace_max_bytes: o.trace_max_bytes, trace_gz: o.trace_gz, theme: o.theme };
+            let mut progress = Progress::new(step, chip.builder.devices());
+            let (m, cuts) = s40_scenarios::report::run_with_report(&exp, sim, dir, &opts, &mut progress, Some(interrupt_flag())).map_err(report_error)?;
+            for c in &cuts {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "note: {} stops at step {}, where it reached --trace-max {} MB; narrow --trace-from/--trace-to or raise --trace-max",
+                    c.file,
+                    c.step,
+                    o.trace_max_bytes >> 20
+                );
             }
             m
         }
-        None if o.verbose >= 3 => {
-            exp.run_on(sim, &mut TraceEvents(tracks()))
-        }
+        None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
         None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
     };
     set_time(m.report.end_ps);
     tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}, engine {}", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint, m.report.engine);
     let text = m.summary.text();
-    if let Some(dir) = &report_dir {
-        write_outputs(dir, &exp, &m, traced, o.theme)?;
-    }
-    out(&if o.json { serde_json::to_string_pretty(&m.json)? + "\n" } else { text })?;
+    out(&if o.json { m.doc.to_json() } else { text })?;
     if let Some(dir) = &report_dir {
         let _ = writeln!(std::io::stderr(), "report written to {} (open report.html)", dir.path().display());
     }
@@ -489,110 +352,10 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     }
 }
 
-/// A run's report folder without traces (what `s40 sweep --report-each`
-/// keeps of every run).
-pub(crate) fn write_run_report(path: &Path, exp: &Experiment, m: &Measured) -> Result<()> {
-    let dir = ReportDir::claim(path).map_err(Failure::Output)?;
-    write_outputs(&dir, exp, m, None, s40_reports::heatmap::Theme::Dark)
-}
-
-/// Everything a report folder gets from a measured run: the kind's own
-/// files, the summary, the figures, the pictures.
-fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option<(Utilisation, &str)>, theme: s40_reports::heatmap::Theme) -> Result<()> {
-    let (util, trace_name) = match traced {
-        Some((u, name)) => (Some(u), name),
-        None => (None, ""),
-    };
-    for (name, bytes) in &m.files {
-        write_file(dir, name, bytes)?;
-    }
-    write_file(dir, "summary.txt", m.summary.text().as_bytes())?;
-    let status = s40_scenarios::experiment::status(m.stop.as_ref());
-    let title = match (&m.stop, exp.scenario.title()) {
-        (None, t) if t == exp.file => t,
-        (None, t) => format!("{t} ({})", exp.file),
-        (Some(_), t) if t == exp.file => format!("{t}, {status}"),
-        (Some(_), t) => format!("{t} ({}), {status}", exp.file),
-    };
-    let chip = exp.scenario.chip();
-    let traced = util.is_some();
-    let tables = write_tables(dir, m, chip)?;
-    let mut pictures = write_report(dir, (&title, m), chip.builder.board_shape(), (&chip.roles, &chip.relays), util, theme)?;
-    for (name, bytes) in &m.files {
-        let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s).to_string();
-        match name.rsplit_once('.').map(|(_, e)| e) {
-            Some("svg") => pictures.push((stem, s40_reports::html::Picture::Svg(String::from_utf8_lossy(bytes).into_owned()))),
-            Some("png") if !m.files.iter().any(|(n, _)| n == &format!("{stem}.svg")) => pictures.push((stem, s40_reports::html::Picture::Png(bytes.clone()))),
-            _ => {}
-        }
-    }
-    let mut files: Vec<(String, String)> = vec![];
-    if traced {
-        files.push((trace_name.into(), "Chrome trace: open it in ui.perfetto.dev or chrome://tracing".into()));
-        files.push(("trace.vcd".into(), "value-change dump: open it in GTKWave".into()));
-    }
-    files.push(("summary.json".into(), "the run document (schema s40-run/1)".into()));
-    files.push(("summary.md".into(), "this summary as Markdown".into()));
-    files.extend(tables.iter().map(|(n, _)| (n.clone(), "CSV".to_string())));
-    files.extend(m.files.iter().map(|(n, _)| (n.clone(), "written by the scenario".to_string())));
-    let page = s40_reports::html::page(&s40_reports::html::Page { title: &title, facts: &m.summary.lines, figures: &m.figures, pictures, tables, files });
-    write_file(dir, "report.html", page.as_bytes())?;
-    // Files an earlier run left in this folder that this one does not write
-    // would mix two runs: they go.
-    let mut written: Vec<&str> = m.files.iter().map(|(n, _)| n.as_str()).collect();
-    if traced {
-        written.extend([trace_name, "trace.vcd", "utilisation.png", "utilisation.svg", "activity.png", "activity.svg"]);
-    }
-    for stale in OPTIONAL_FILES.iter().filter(|f| !written.contains(f)) {
-        let path = dir.path().join(stale);
-        if path.is_file() {
-            std::fs::remove_file(&path).map_err(|e| Failure::Output(std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))))?;
-        }
-    }
-    Ok(())
-}
-
-/// Report files only some runs write (traces, the kind's own pictures).
-const OPTIONAL_FILES: [&str; 12] = [
-    "trace.json",
-    "trace.json.gz",
-    "trace.vcd",
-    "utilisation.png",
-    "utilisation.svg",
-    "activity.png",
-    "activity.svg",
-    "depth.pgm",
-    "depth.png",
-    "depth-map.png",
-    "obstacles.png",
-    "obstacles.svg",
-];
-
-/// Write roles.csv, links.csv and cores.csv; their names and bytes, in that order.
-fn write_tables(dir: &ReportDir, m: &Measured, chip: &s40_mapping::LoadedRun) -> Result<Vec<(String, Vec<u8>)>> {
-    let profile = chip.builder.profile();
-    let roles = s40_scenarios::experiment::table_roles(chip);
-    let links: Vec<s40_reports::tables::LinkRow> = chip
-        .links
-        .iter()
-        .map(|l| s40_reports::tables::LinkRow { name: l.name.clone(), writer: l.ends.0.clone(), reader: l.ends.1.clone(), path: l.path.clone() })
-        .collect();
-    let table = |e: String| anyhow::anyhow!("csv: {e}");
-    let tables = vec![
-        ("roles.csv".to_string(), s40_reports::tables::roles(&m.report, &roles).map_err(table)?),
-        ("links.csv".to_string(), s40_reports::tables::links(&m.report, chip.builder.board_shape(), (profile.classes.memory.ps, profile.serdes_word().0), &links).map_err(table)?),
-        ("cores.csv".to_string(), s40_reports::tables::cores(&m.report, &roles, chip.builder.board_shape()).map_err(table)?),
-    ];
-    for (name, bytes) in &tables {
-        write_file(dir, name, bytes)?;
-    }
-    Ok(tables)
-}
-
 fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     let i = input(Some(path), false)?;
-    if s40_engine::json::object(&i.name, &i.text).is_ok_and(|o| o.contains_key("base")) {
-        bail!("{}: a sweep file; `s40 sweep {}` runs it (`s40 check` takes its base and placements)", i.name, i.name);
+    if i.file.get("base").is_some() {
+        bail!("{}: a sweep file; `s40 sweep {}` runs it (`s40 check` takes its base and placements)", i.file.name, i.file.name);
     }
     let mut exp = load(&i, data)?;
     exp.build()?;
@@ -605,7 +368,7 @@ fn check(path: &Path, data: Option<&Path>) -> Result<()> {
     let core_width = if board.is_board() { 5 } else { 3 };
     let mut s = format!(
         "{}: valid; {}, {} on profile {}\n\n",
-        i.name,
+        i.file.name,
         plural(chip.roles.len() - chip.relays.len(), "role"),
         plural(chip.relays.len(), "relay"),
         profile.name

@@ -9,7 +9,6 @@
 
 use crate::commands::{out, Failure};
 use anyhow::{bail, Context, Result};
-use s40_engine::ChipReport;
 use s40_mapping::Folder;
 use s40_scenarios::{Experiment, Inputs, Kinds};
 use serde_json::{json, Value};
@@ -53,13 +52,13 @@ fn checksum(words: impl Iterator<Item = u32>) -> String {
     format!("{h:016x}")
 }
 
-fn record(r: &ChipReport, output: String) -> Value {
+fn record(doc: &s40_scenarios::RunDocument, output: String) -> Value {
     json!({
-        "steps": r.steps,
-        "ops": r.ops,
-        "fingerprint": r.fingerprint,
+        "steps": doc.chip.steps,
+        "ops": doc.chip.ops,
+        "fingerprint": doc.chip.fingerprint,
         "output": output,
-        "core-ops": r.cores.iter().map(|c| c.ops).collect::<Vec<_>>(),
+        "core-ops": doc.cores.iter().map(|c| c.counters.ops).collect::<Vec<_>>(),
     })
 }
 
@@ -67,10 +66,11 @@ fn record(r: &ChipReport, output: String) -> Value {
 fn run_one(root: &Path, rel: &str, engine: s40_engine::Engine) -> Result<Option<Value>> {
     let path = root.join(rel);
     let text = s40_mapping::files::read_text(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let input = s40_mapping::InputFile::parse(rel, text)?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let files = Folder { base: base.clone() };
     let inputs = Inputs::new(&files, &base);
-    let mut exp = match Experiment::load(rel, &text, inputs, &Kinds::builtin()) {
+    let mut exp = match Experiment::load(&input, inputs, &Kinds::builtin()) {
         Ok(exp) => exp,
         Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => {
             out(&format!("{rel}: SKIPPED, {path} is not present (needs ../shared/data)\n"))?;
@@ -80,13 +80,25 @@ fn run_one(root: &Path, rel: &str, engine: s40_engine::Engine) -> Result<Option<
     };
     exp.set_engine(engine);
     let m = exp.run()?;
+    reads_back(rel, &m.doc)?;
     if let Some(e) = m.stop {
         return Err(anyhow::Error::new(e).context(rel.to_string()));
     }
     if let Some(why) = m.mismatch {
         return Err(Failure::Mismatch(format!("{rel}: {why}")).into());
     }
-    Ok(Some(record(&m.report, checksum(m.output.into_iter()))))
+    Ok(Some(record(&m.doc, checksum(m.output.into_iter()))))
+}
+
+/// The run document, written as JSON and read back into its types, is the
+/// same value: the document holds what its schema says, no more, no less.
+fn reads_back(rel: &str, doc: &s40_scenarios::RunDocument) -> Result<()> {
+    let value = serde_json::to_value(doc)?;
+    let back: s40_scenarios::RunDocument = serde_json::from_value(value.clone()).with_context(|| format!("{rel}: the run document does not read back into its types"))?;
+    if serde_json::to_value(&back)? != value {
+        bail!("{rel}: the run document changes on its way through its types");
+    }
+    Ok(())
 }
 
 /// Which cores' opcode counts moved, and by how much: "core 1 +2, core 5 -4".

@@ -130,7 +130,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     };
     let keep = |r: &RunSpec, exp: &s40_scenarios::Experiment, m: &s40_scenarios::Measured| {
         if let Some(root) = &report_each {
-            if let Err(e) = crate::commands::write_run_report(&root.join(&r.id), exp, m) {
+            if let Err(e) = s40_scenarios::report::write_report_folder(&root.join(&r.id), exp, m).map_err(crate::commands::report_error) {
                 write_error.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(std::io::Error::other(e.to_string()));
             }
         }

@@ -7,15 +7,15 @@
 
 use libfuzzer_sys::fuzz_target;
 use s40_fuzz::{run_twice, MemFiles};
-use s40_mapping::{grid_map, load_any, load_placement, FileKind};
+use s40_mapping::{grid_map, load_any, load_placement, FileKind, InputFile};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let files = MemFiles::repo();
     let direct = load_placement("placement.json", text, &files);
     // An object with `roles` and no `kind` is a placement; one with `kind` is a scenario.
-    if s40_mapping::file_kind("placement.json", text).is_ok_and(|k| k == FileKind::Placement) {
-        let any = load_any("placement.json", text, &files);
+    if let Some(input) = InputFile::parse("placement.json", text.to_string()).ok().filter(|i| i.kind() == FileKind::Placement) {
+        let any = load_any(&input, &files);
         assert_eq!(any.as_ref().map(|r| &r.roles).map_err(|e| e.to_string()), direct.as_ref().map(|r| &r.roles).map_err(|e| e.to_string()));
     }
     match direct {

@@ -3,6 +3,7 @@
 //!
 //! | module | owns |
 //! | --- | --- |
+//! | [`input`] | [`InputFile`]: a file read and parsed once, its [`FileKind`], typed from there |
 //! | [`loaded`] | what every file loads to ([`LoadedRun`]), program sources, profiles, a role assembled, a device read |
 //! | [`runfile`] | the run file (`s40 run FILE`): cores, programs, devices listed directly |
 //! | [`placement`] | placement files: roles, symbolic links, devices, relay routing, the grid map |
@@ -25,6 +26,7 @@
 pub mod board;
 pub mod error;
 pub mod files;
+pub mod input;
 pub mod loaded;
 pub mod place;
 pub mod placement;
@@ -32,42 +34,18 @@ pub mod runfile;
 
 pub use board::BoardSpec;
 pub use error::MapError;
+pub use input::{FileKind, InputFile};
 pub use loaded::{load_profile, not_a_profile, Folder, LinkInfo, LoadedRun, ProgramSource, Relative, Relay, RoleInfo};
 pub use placement::{grid_map, load_placement, BoardPart, Placement};
 pub use runfile::load_run;
 
-/// What a JSON input file is, by its top-level keys.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FileKind {
-    /// A scenario (it has `kind`); the scenario loader checks which.
-    Scenario,
-    /// A placement (it has `roles`).
-    Placement,
-    /// A run file (anything else; its schema says what is missing).
-    Run,
-}
-
-/// Tell a scenario, a placement and a run file apart. A file that is not a
-/// JSON object is refused here, with the line and column of the syntax
-/// error, before any schema is tried.
-pub fn file_kind(file: &str, text: &str) -> Result<FileKind, MapError> {
-    let o = s40_engine::json::object(file, text)?;
-    Ok(if o.contains_key("kind") {
-        FileKind::Scenario
-    } else if o.contains_key("roles") {
-        FileKind::Placement
-    } else {
-        FileKind::Run
-    })
-}
-
 /// Load a run file or a placement: a JSON object with `roles` is a placement.
-pub fn load_any(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
-    match file_kind(file, text)? {
-        FileKind::Placement => load_placement(file, text, files),
-        FileKind::Run => load_run(file, text, files),
+pub fn load_any(input: &InputFile, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
+    match input.kind() {
+        FileKind::Placement => input.typed::<Placement>()?.load(&input.name, files),
+        FileKind::Run => runfile::load_typed(&input.name, input.typed()?, files),
         FileKind::Scenario => Err(MapError::Key(s40_engine::json::KeyError::new(
-            file,
+            &input.name,
             "kind",
             "this is a scenario; `s40 run` runs it (as a placement or run file it has no `roles` or `cores`)",
         ))),

@@ -20,9 +20,10 @@ use s40_engine::{ChipBuilder, CoreId, DeviceSetup, Side};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
+/// A run file, typed.
 #[derive(Debug, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
-struct RunFile {
+pub struct RunFile {
     version: u32,
     #[serde(default = "default_profile")]
     profile: String,
@@ -67,7 +68,11 @@ struct DeviceEntry {
 /// Parse and load a run file named `file` with contents `text`; programs and
 /// profile files are read through `files`.
 pub fn load_run(file: &str, text: &str, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
-    let run: RunFile = schema(file, text)?;
+    load_typed(file, schema(file, text)?, files)
+}
+
+/// Load run file `file`, already typed.
+pub fn load_typed(file: &str, run: RunFile, files: &dyn ProgramSource) -> Result<LoadedRun, MapError> {
     let invalid = |key: String, message: String| MapError::Key(s40_engine::json::KeyError::new(file, key, message));
     if run.version != 1 {
         return Err(invalid("version".into(), format!("version {} is not supported (1 is)", run.version)));

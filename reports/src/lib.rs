@@ -37,7 +37,7 @@ pub mod write;
 
 /// One row of a figures table: name, our value, the paper's (if the scenario
 /// names it), each as text for people and as a number for tools.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct FigureRow {
     /// What is measured, for people: "steps per frame".
     pub name: String,

@@ -20,7 +20,8 @@ fn frame(c: &mut Criterion) {
     for name in ["sad-synthetic-wta.json", "sad-synthetic.json"] {
         let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         let files = Folder { base: dir.clone() };
-        let mut exp = Experiment::load(name, &text, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+        let input = s40_mapping::InputFile::parse(name, text).unwrap_or_else(|e| panic!("{e}"));
+        let mut exp = Experiment::load(&input, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
         for (engine, which) in [("direct", Engine::Direct), ("reference", Engine::Reference)] {
             exp.set_engine(which);
             g.bench_function(format!("{}/{engine}", name.trim_end_matches(".json")), |b| b.iter(|| exp.run().map(|m| m.report.steps).unwrap_or(0)));
@@ -47,7 +48,8 @@ fn frame(c: &mut Criterion) {
     let files = Folder { base: dir.clone() };
     c.bench_function("load_sad_frame", |b| {
         b.iter(|| {
-            let exp = Experiment::load(name, &text, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+            let input = s40_mapping::InputFile::parse(name, text.clone()).unwrap_or_else(|e| panic!("{e}"));
+            let exp = Experiment::load(&input, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
             exp.build().map(|s| s.transfers()).unwrap_or(0)
         })
     });

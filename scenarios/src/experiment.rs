@@ -23,14 +23,14 @@
 //!   let kinds = Kinds::builtin().with::<MyKind>();
 //! ```
 
+use crate::document::{DocParts, Results, RunDocument};
 use crate::error::ScenarioError;
 use crate::stereo::{self, StereoScenario};
 use crate::Gray;
 use s40_engine::{ChipProfile, Finished, Observer, SimError, Simulation, SinkLog};
-use s40_mapping::{file_kind, load_any, FileKind, LoadedRun, ProgramSource};
+use s40_mapping::{load_any, FileKind, InputFile, LoadedRun, ProgramSource};
 use s40_reports::run_summary::{self, Summary, TableRole};
 use s40_reports::FigureRow;
-use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Where a scenario's files come from.
@@ -67,8 +67,8 @@ pub trait Scenario: std::fmt::Debug {
     where
         Self: Sized;
 
-    /// Load scenario `file` (text `text`).
-    fn load(file: &str, text: &str, inputs: Inputs<'_>) -> Result<Self, ScenarioError>
+    /// Load scenario `input` (a scenario file of this kind, parsed).
+    fn load(input: &InputFile, inputs: Inputs<'_>) -> Result<Self, ScenarioError>
     where
         Self: Sized;
 
@@ -101,15 +101,12 @@ pub struct Measured {
     pub figures: Vec<FigureRow>,
     /// What the run prints.
     pub summary: Summary,
-    /// What `--json` prints.
-    pub json: serde_json::Value,
+    /// The run document: what `--json` prints and `summary.json` holds.
+    pub doc: RunDocument,
     /// The words the run produced, for checksums (sink words, a depth map).
     pub output: Vec<u32>,
     /// Extra report files, by name (a depth map, an obstacle chart).
     pub files: Vec<(String, Vec<u8>)>,
-    /// Figures of this kind beyond the chip's, as numbers for tables
-    /// (`bad_pct`, `bit_exact`, `oa_winner`, ...).
-    pub extra: BTreeMap<String, serde_json::Value>,
 }
 
 /// The numbers every run gives, for tables: units in the names.
@@ -134,25 +131,23 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// The numbers of `m`, a run of `chip`.
-    pub fn of(chip: &LoadedRun, m: &Measured) -> Metrics {
-        let r = &m.report;
-        // Plus 0: an empty sum of floats is -0.
-        let relay_j: f64 = chip.relays.iter().map(|x| r.cores[x.core.0 as usize].energy_j).sum::<f64>() + 0.0;
+    /// The numbers of a run, from its document.
+    pub fn of(doc: &RunDocument) -> Metrics {
+        let c = &doc.chip;
         Metrics {
-            steps: r.steps,
-            fps: if r.seconds > 0.0 { 1.0 / r.seconds } else { 0.0 },
-            mw: r.power_mw,
-            pct_of_max: r.power_pct_of_max,
-            mj_per_frame: r.energy_j * 1e3,
-            words_moved: r.transfers,
-            relays: chip.relays.len(),
-            relay_tax_pct: if r.energy_j > 0.0 { relay_j / r.energy_j * 100.0 } else { 0.0 },
+            steps: c.steps,
+            fps: if c.seconds > 0.0 { 1.0 / c.seconds } else { 0.0 },
+            mw: c.power_mw,
+            pct_of_max: c.power_pct_of_max,
+            mj_per_frame: c.energy_j * 1e3,
+            words_moved: c.words_moved,
+            relays: c.relays,
+            relay_tax_pct: c.relay_tax_pct,
         }
     }
 }
 
-type Loader = fn(&str, &str, Inputs<'_>) -> Result<Box<dyn Scenario>, ScenarioError>;
+type Loader = fn(&InputFile, Inputs<'_>) -> Result<Box<dyn Scenario>, ScenarioError>;
 
 /// The scenario kinds a loader knows, by `kind`.
 #[derive(Clone, Debug)]
@@ -170,7 +165,7 @@ impl Kinds {
     }
 
     fn with_name<S: Scenario + 'static>(mut self, name: &'static str) -> Kinds {
-        self.0.push((name, |file, text, inputs| Ok(Box::new(S::load(file, text, inputs)?))));
+        self.0.push((name, |input, inputs| Ok(Box::new(S::load(input, inputs)?))));
         self
     }
 
@@ -194,19 +189,19 @@ pub struct Experiment {
 }
 
 impl Experiment {
-    /// Load `file` (text `text`): a scenario of one of `kinds`, a placement
-    /// or a run file.
-    pub fn load(file: &str, text: &str, inputs: Inputs<'_>, kinds: &Kinds) -> Result<Experiment, ScenarioError> {
-        let scenario: Box<dyn Scenario> = match file_kind(file, text)? {
+    /// Load `input`: a scenario of one of `kinds`, a placement or a run file.
+    pub fn load(input: &InputFile, inputs: Inputs<'_>, kinds: &Kinds) -> Result<Experiment, ScenarioError> {
+        let file = input.name.as_str();
+        let scenario: Box<dyn Scenario> = match input.kind() {
             FileKind::Scenario => {
-                let kind = s40_engine::json::object(file, text)?.get("kind").cloned().unwrap_or_default();
+                let kind = input.get("kind").cloned().unwrap_or_default();
                 let loader = kind.as_str().and_then(|k| kinds.find(k)).ok_or_else(|| {
                     let known: Vec<String> = kinds.names().iter().map(|n| format!("\"{n}\"")).collect();
                     ScenarioError::Key(s40_engine::json::KeyError::new(file, "kind", format!("{kind} is not a scenario kind ({} are)", known.join(", "))))
                 })?;
-                loader(file, text, inputs)?
+                loader(input, inputs)?
             }
-            FileKind::Placement | FileKind::Run => Box::new(PlainRun::load(file, text, inputs)?),
+            FileKind::Placement | FileKind::Run => Box::new(PlainRun::load(input, inputs)?),
         };
         Ok(Experiment { file: file.to_string(), scenario })
     }
@@ -248,16 +243,15 @@ impl Experiment {
     }
 }
 
-/// Scenario `file` (text `text`) with its placement replaced by
-/// `placement`, named by its absolute path so it reads from anywhere.
-/// Refused for a file that is not a scenario.
-pub fn on_placement(file: &str, text: &str, placement: &Path) -> Result<String, ScenarioError> {
-    if file_kind(file, text)? != FileKind::Scenario {
-        return Err(ScenarioError::Key(s40_engine::json::KeyError::new(file, "placement", "a placement replaces a scenario's, but this is not a scenario")));
+/// Scenario `input` with its placement replaced by `placement`, named by
+/// its absolute path so it reads from anywhere. Refused for a file that is
+/// not a scenario.
+pub fn on_placement(input: &mut InputFile, placement: &Path) -> Result<(), ScenarioError> {
+    if input.kind() != FileKind::Scenario {
+        return Err(ScenarioError::Key(s40_engine::json::KeyError::new(&input.name, "placement", "a placement replaces a scenario's, but this is not a scenario")));
     }
-    let mut v = serde_json::Value::Object(s40_engine::json::object(file, text)?);
-    v["placement"] = std::path::absolute(placement).unwrap_or_else(|_| placement.to_path_buf()).display().to_string().into();
-    Ok(v.to_string())
+    input.set("placement", std::path::absolute(placement).unwrap_or_else(|_| placement.to_path_buf()).display().to_string().into());
+    Ok(())
 }
 
 /// The cores of `chip` as the core table lists them.
@@ -285,127 +279,6 @@ pub fn status(stop: Option<&SimError>) -> String {
     }
 }
 
-/// The schema of the run document: what `s40 run --json` prints and what
-/// `summary.json` holds, the same for every kind of run (README, "Run
-/// documents"). A change of its keys or their meaning bumps the number.
-pub const DOC_SCHEMA: &str = "s40-run/1";
-
-/// A run's status for tables and documents, and its one-line error:
-/// `ok`, `deadlock`, `step-limit`, `trap`, `interrupted`, `error`, `mismatch`.
-pub fn status_of(stop: Option<&SimError>, mismatch: Option<&str>) -> (&'static str, Option<String>) {
-    match (stop, mismatch) {
-        (Some(SimError::Deadlock(d)), _) => ("deadlock", Some(d.to_string())),
-        (Some(e @ SimError::StepLimit { .. }), _) => ("step-limit", Some(e.to_string())),
-        (Some(e @ SimError::Trap { .. }), _) => ("trap", Some(e.to_string())),
-        (Some(e @ SimError::Interrupted { .. }), _) => ("interrupted", Some(e.to_string())),
-        (Some(e), _) => ("error", Some(e.to_string())),
-        (None, Some(why)) => ("mismatch", Some(why.to_string())),
-        (None, None) => ("ok", None),
-    }
-}
-
-/// What a run document is made of.
-#[derive(Debug)]
-pub struct DocParts<'a> {
-    /// The file run.
-    pub file: &'a str,
-    /// Its title.
-    pub title: &'a str,
-    /// `run`, `stereo` or `oa`.
-    pub kind: &'a str,
-    /// The chip it ran on.
-    pub chip: &'a LoadedRun,
-    /// The counters.
-    pub report: &'a s40_engine::ChipReport,
-    /// How it stopped early, if it did.
-    pub stop: Option<&'a SimError>,
-    /// Why the output is wrong, if it is.
-    pub mismatch: Option<&'a str>,
-    /// The figures beside the paper's.
-    pub figures: &'a [FigureRow],
-    /// The kind's results, numbers and flags (`bit_exact`, `bad_pct`, ...).
-    pub results: serde_json::Map<String, serde_json::Value>,
-    /// What the sinks got.
-    pub sinks: &'a [SinkLog],
-    /// Each chip's counters (one for a lone chip, which the document leaves out).
-    pub chips: &'a [s40_engine::ChipReport],
-}
-
-/// The run document (schema [`DOC_SCHEMA`]): numbers as numbers, units in
-/// the key names.
-pub fn document(d: DocParts<'_>) -> serde_json::Value {
-    let r = d.report;
-    let (status, error) = status_of(d.stop, d.mismatch);
-    let relay_j: f64 = d.chip.relays.iter().map(|x| r.cores[x.core.0 as usize].energy_j).sum::<f64>() + 0.0;
-    let secs = r.seconds.max(1e-18);
-    let board = d.chip.builder.board_shape();
-    let cores: Vec<serde_json::Value> = r
-        .cores
-        .iter()
-        .map(|c| {
-            let role = d.chip.roles.iter().find(|x| x.core == c.id);
-            let mut v = serde_json::to_value(c).unwrap_or_default();
-            if let Some(o) = v.as_object_mut() {
-                o.insert("program".into(), role.map(|x| x.program.clone()).into());
-                o.insert("program_words".into(), role.map(|x| x.words).into());
-                o.insert("relay".into(), d.chip.relays.iter().any(|x| x.core == c.id).into());
-                o.insert("power_mw".into(), (c.energy_j / secs * 1e3).into());
-                let sides: serde_json::Map<String, serde_json::Value> =
-                    s40_isa::Port::ALL.iter().map(|&p| (p.name().to_string(), board.side_of(c.id, p).name().into())).collect();
-                if board.is_board() {
-                    o.insert("chip".into(), board.chips[board.chip_of(c.id)].clone().into());
-                    o.insert("chip_core".into(), board.local(c.id).0.into());
-                }
-                o.insert("port_sides".into(), sides.into());
-            }
-            v
-        })
-        .collect();
-    let sinks: Vec<serde_json::Value> = d
-        .sinks
-        .iter()
-        .map(|s| serde_json::json!({ "name": s.name, "words": s.words.iter().map(|(_, w)| w.get()).collect::<Vec<_>>(), "times_ps": s.words.iter().map(|(t, _)| t.0).collect::<Vec<_>>() }))
-        .collect();
-    // A board's chips, each with its own totals.
-    let chips: Vec<serde_json::Value> = match d.chips.len() {
-        0 | 1 => vec![],
-        _ => d
-            .chips
-            .iter()
-            .map(|c| {
-                serde_json::json!({
-                    "name": c.chip, "ops": c.ops, "words_moved": c.transfers, "energy_j": c.energy_j, "power_mw": c.power_mw,
-                    "power_pct_of_max": c.power_pct_of_max, "serdes_words": c.serdes_words,
-                    "cores_programmed": c.cores.iter().filter(|x| x.role.is_some()).count(),
-                })
-            })
-            .collect(),
-    };
-    let mut doc = serde_json::json!({
-        "schema": DOC_SCHEMA,
-        "file": d.file,
-        "title": d.title,
-        "kind": d.kind,
-        "status": status,
-        "error": error.map(|e| e.lines().next().unwrap_or_default().to_string()),
-        "chip": {
-            "profile": r.profile, "step_ps": r.step_ps, "steps": r.steps, "end_ps": r.end_ps, "seconds": r.seconds,
-            "ops": r.ops, "words_moved": r.transfers, "energy_j": r.energy_j, "power_mw": r.power_mw,
-            "power_pct_of_max": r.power_pct_of_max, "fingerprint": r.fingerprint, "engine": r.engine,
-            "relays": d.chip.relays.len(), "relay_tax_pct": if r.energy_j > 0.0 { relay_j / r.energy_j * 100.0 } else { 0.0 },
-        },
-        "figures": d.figures,
-        "results": d.results,
-        "cores": cores,
-        "devices": r.devices,
-        "sinks": sinks,
-    });
-    if !chips.is_empty() {
-        doc["chips"] = chips.into();
-    }
-    doc
-}
-
 /// A run file or placement run as it is: its figures are the chip's
 /// counters and what its sinks got.
 #[derive(Debug)]
@@ -419,15 +292,16 @@ impl Scenario for PlainRun {
         "run"
     }
 
-    fn load(file: &str, text: &str, inputs: Inputs<'_>) -> Result<PlainRun, ScenarioError> {
+    fn load(input: &InputFile, inputs: Inputs<'_>) -> Result<PlainRun, ScenarioError> {
+        let file = input.name.as_str();
         if inputs.placement_keys.is_empty() {
-            return Ok(PlainRun { chip: load_any(file, text, inputs.files)? });
+            return Ok(PlainRun { chip: load_any(input, inputs.files)? });
         }
-        if file_kind(file, text)? != FileKind::Placement {
+        if input.kind() != FileKind::Placement {
             let key = &inputs.placement_keys[0].0;
             return Err(ScenarioError::Key(s40_engine::json::KeyError::new(file, key.as_str(), "a run file has no placement to set this in")));
         }
-        let mut p = s40_mapping::Placement::parse(file, text)?;
+        let mut p: s40_mapping::Placement = input.typed()?;
         for (key, value) in inputs.placement_keys {
             p.set_key(file, key, value.clone())?;
         }
@@ -458,7 +332,7 @@ impl Scenario for PlainRun {
         let mut summary = Summary::default();
         run_summary::run_lines(&mut summary, file, &status, &report);
         summary.blocks.push(run_summary::core_table(&report, &table_roles(&self.chip), &sinks, &undelivered));
-        let json = document(DocParts {
+        let doc = RunDocument::new(DocParts {
             file,
             title: file,
             kind: "run",
@@ -467,12 +341,12 @@ impl Scenario for PlainRun {
             stop: stop.as_ref(),
             mismatch: None,
             figures: &[],
-            results: serde_json::Map::new(),
+            results: Results::default(),
             sinks: &sinks,
             chips: &chips,
         });
         let output = sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())).collect();
-        Measured { report, chips, stop, mismatch: None, figures: vec![], summary, json, output, files: vec![], extra: BTreeMap::new() }
+        Measured { report, chips, stop, mismatch: None, figures: vec![], summary, doc, output, files: vec![] }
     }
 }
 
@@ -481,8 +355,8 @@ impl Scenario for StereoScenario {
         "stereo"
     }
 
-    fn load(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoScenario, ScenarioError> {
-        stereo::load_inputs(file, text, inputs)
+    fn load(input: &InputFile, inputs: Inputs<'_>) -> Result<StereoScenario, ScenarioError> {
+        stereo::load_inputs(input, inputs)
     }
 
     fn title(&self) -> String {
@@ -542,47 +416,44 @@ impl Scenario for StereoScenario {
             (false, Some((d, n))) if d > 0 => Some(format!("the depth map's interior differs from the shared reference map in {d} of {n} pixels")),
             _ => None,
         };
-        let mut extra = BTreeMap::new();
+        let mut results = Results::default();
         if r.stop.is_none() {
-            extra.insert("bit_exact".to_string(), (r.mismatches == 0).into());
+            results.bit_exact = Some(r.mismatches == 0);
         }
         match &r.oa_values {
             Some(v) => {
                 if let Some(st) = stereo::steering(self, v) {
-                    extra.insert("oa_winner_stripe".to_string(), (st.stripe + 1).into());
-                    extra.insert("oa_heading".to_string(), st.heading.into());
+                    results.oa_winner_stripe = Some(st.stripe as u64 + 1);
+                    results.oa_heading = Some(st.heading);
+                    if let Some((k, hd)) = st.lower {
+                        results.oa_lower_winner_stripe = Some(k as u64 + 1);
+                        results.oa_lower_heading = Some(hd);
+                    }
                 }
+                results.oa_values = Some(v.clone());
             }
             None if r.stop.is_none() => {
                 if let Some(((bad, n), masked)) = stereo::accuracy(self, &r.depth) {
-                    extra.insert("bad_pct".to_string(), (bad as f64 * 100.0 / n.max(1) as f64).into());
+                    results.bad_pct = Some(bad as f64 * 100.0 / n.max(1) as f64);
                     if let Some((b, m)) = masked {
-                        extra.insert("bad_nonocc_pct".to_string(), (b as f64 * 100.0 / m.max(1) as f64).into());
+                        results.bad_nonocc_pct = Some(b as f64 * 100.0 / m.max(1) as f64);
                     }
                 }
             }
             None => {}
         }
         let figures = stereo::figure_rows(self, &r);
-        let mut results: serde_json::Map<String, serde_json::Value> = extra.clone().into_iter().collect();
         let expected = if self.oa.is_some() { r.oa_values.as_ref().map_or(0, |_| if self.oa.is_some_and(|o| o.tiles) { 49 } else { 1 }) } else { r.expected };
         if r.stop.is_none() {
-            results.insert("words_expected".into(), expected.into());
-            results.insert("words_exact".into(), r.outputs.min(expected).saturating_sub(r.mismatches).into());
+            results.words_expected = Some(expected as u64);
+            results.words_exact = Some(r.outputs.min(expected).saturating_sub(r.mismatches) as u64);
         }
         if let Some((d, n)) = interior {
-            results.insert("interior_px_differing".into(), d.into());
-            results.insert("interior_px".into(), n.into());
-        }
-        if let Some(v) = &r.oa_values {
-            results.insert("oa_values".into(), v.clone().into());
-            if let Some((k, hd)) = stereo::steering(self, v).and_then(|st| st.lower) {
-                results.insert("oa_lower_winner_stripe".into(), (k + 1).into());
-                results.insert("oa_lower_heading".into(), hd.into());
-            }
+            results.interior_px_differing = Some(d as u64);
+            results.interior_px = Some(n as u64);
         }
         let sinks = sim.sinks();
-        let json = document(DocParts {
+        let doc = RunDocument::new(DocParts {
             file,
             title: &self.name,
             kind: if self.oa.is_some() { "oa" } else { "stereo" },
@@ -597,10 +468,9 @@ impl Scenario for StereoScenario {
         });
         Measured {
             chips: r.chips.clone(),
-            extra,
             figures,
             summary: stereo::summary(file, self, &r),
-            json,
+            doc,
             output,
             files,
             mismatch,

@@ -31,7 +31,7 @@ use crate::sweep::Row;
 use s40_engine::json::KeyError;
 use s40_engine::CoreId;
 use s40_mapping::place::{search, Anneal, Found, Problem, Weights};
-use s40_mapping::{file_kind, grid_map, FileKind, Folder, Placement};
+use s40_mapping::{grid_map, FileKind, Folder, InputFile, Placement};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -144,8 +144,7 @@ pub struct Options {
 pub struct Search {
     /// The base file (a scenario or a placement).
     pub base: PathBuf,
-    base_text: String,
-    kind: FileKind,
+    base_input: InputFile,
     /// The placement searched.
     pub placement_file: PathBuf,
     /// The placement, with the freed roles free.
@@ -208,17 +207,14 @@ impl Search {
     /// (`placement`, or the scenario's own), free the roles `free` and pose
     /// the problem. `data` replaces a scenario's image folder.
     pub fn load(base: &Path, placement: Option<&Path>, free: &[String], data: Option<&Path>) -> Result<Search, ScenarioError> {
-        let base_text = read(base)?;
-        let name = base.display().to_string();
-        let kind = file_kind(&name, &base_text)?;
-        let placement_file = match (kind, placement) {
+        let base_input = InputFile::parse(&base.display().to_string(), read(base)?)?;
+        let placement_file = match (base_input.kind(), placement) {
             (FileKind::Run, _) => return Err(key_err(base, "", "a run file puts programs on cores by hand; give a placement or a scenario")),
             (FileKind::Placement, Some(_)) => return Err(key_err(base, "", "--placement replaces a scenario's placement, but this is a placement")),
             (FileKind::Placement, None) => base.to_path_buf(),
             (FileKind::Scenario, Some(p)) => p.to_path_buf(),
             (FileKind::Scenario, None) => {
-                let o = s40_engine::json::object(&name, &base_text)?;
-                let p = o.get("placement").and_then(Value::as_str).ok_or_else(|| key_err(base, "placement", "missing: the scenario names no placement"))?;
+                let p = base_input.get("placement").and_then(Value::as_str).ok_or_else(|| key_err(base, "placement", "missing: the scenario names no placement"))?;
                 base.parent().unwrap_or(Path::new("")).join(p)
             }
         };
@@ -232,21 +228,20 @@ impl Search {
         if problem.free().next().is_none() {
             return Err(key_err(&placement_file, "roles", "every role has a core: nothing to search (free some with --free ROLE,... or --free all)"));
         }
-        Ok(Search { base: base.to_path_buf(), base_text, kind, placement_file, placement, given, problem, data: data.map(Path::to_path_buf) })
+        Ok(Search { base: base.to_path_buf(), base_input, placement_file, placement, given, problem, data: data.map(Path::to_path_buf) })
     }
 
     /// The base with every role on `cores`, loaded: routing it is the legality check.
     pub fn experiment(&self, cores: &[CoreId]) -> Result<Experiment, ScenarioError> {
         let keys: Vec<(String, Value)> = self.problem.roles.iter().zip(cores).map(|(r, c)| (format!("roles.{r}.core"), Value::from(c.0))).collect();
-        let name = self.base.display().to_string();
-        let text = match self.kind {
-            FileKind::Scenario => crate::experiment::on_placement(&name, &self.base_text, &self.placement_file)?,
-            _ => self.base_text.clone(),
-        };
+        let mut input = self.base_input.clone();
+        if input.kind() == FileKind::Scenario {
+            crate::experiment::on_placement(&mut input, &self.placement_file)?;
+        }
         let folder = self.base.parent().map(Path::to_path_buf).unwrap_or_default();
         let files = Folder { base: folder.clone() };
         let inputs = Inputs { placement_keys: &keys, data: self.data.as_deref(), ..Inputs::new(&files, &folder) };
-        Experiment::load(&name, &text, inputs, &Kinds::builtin())
+        Experiment::load(&input, inputs, &Kinds::builtin())
     }
 
     /// Search, probe, search again with the probe's words, and simulate the
@@ -499,7 +494,7 @@ impl Search {
                 }
                 map = grid_map(sim.profile(), exp.scenario.chip());
                 let m = exp.run_on(sim, &mut s40_engine::NoObserver);
-                row.measured(exp.scenario.chip(), &m);
+                row.measured(&m);
             }
         }
         row.wall_s = t.elapsed().as_secs_f64();

@@ -50,7 +50,7 @@ use crate::synthetic;
 use crate::experiment::{status, Inputs};
 use s40_engine::{ChipReport, Finished, NoObserver, Observer, SimError, Simulation};
 use s40_reports::run_summary::Summary;
-use s40_mapping::{LoadedRun, Placement, ProgramSource, Relative};
+use s40_mapping::{InputFile, LoadedRun, Placement, ProgramSource, Relative};
 use s40_reports::{group, FigureRow};
 use serde::Deserialize;
 use serde_json::Value;
@@ -406,19 +406,21 @@ fn invalid(file: &str, key: &str, message: String) -> ScenarioError {
 /// `base` (or `data_dir` for file inputs), programs and the placement through
 /// `files`.
 pub fn load(file: &str, text: &str, base: &Path, data_dir: Option<&Path>, files: &dyn ProgramSource) -> Result<StereoScenario, ScenarioError> {
-    load_inputs(file, text, Inputs { files, base, data: data_dir, placement_keys: &[] })
+    load_inputs(&InputFile::parse(file, text.to_string())?, Inputs { files, base, data: data_dir, placement_keys: &[] })
 }
 
-/// [`load`], with the placement's keys set from `inputs` before it is configured.
-pub fn load_inputs(file: &str, text: &str, inputs: Inputs<'_>) -> Result<StereoScenario, ScenarioError> {
+/// [`load`] of a parsed scenario, with the placement's keys set from
+/// `inputs` before it is configured.
+pub fn load_inputs(input: &InputFile, inputs: Inputs<'_>) -> Result<StereoScenario, ScenarioError> {
     let Inputs { files, base, data: data_dir, placement_keys } = inputs;
+    let file = input.name.as_str();
     // The kind first: the schema's complaints only make sense for a known one.
-    match s40_engine::json::object(file, text)?.get("kind") {
+    match input.get("kind") {
         Some(Value::String(k)) if k == "stereo" || k == "oa" => {}
         Some(other) => return Err(invalid(file, "kind", format!("{other} is not a scenario kind (\"stereo\" and \"oa\" are)"))),
         None => return Err(invalid(file, "kind", "missing: a scenario says its kind (\"stereo\" or \"oa\")".into())),
     }
-    let s: ScenarioFile = s40_engine::json::parse(file, text)?;
+    let s: ScenarioFile = input.typed()?;
     if s.version != 1 {
         return Err(invalid(file, "version", format!("version {} is not supported (1 is)", s.version)));
     }

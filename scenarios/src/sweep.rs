@@ -28,7 +28,7 @@
 use crate::experiment::{Experiment, Inputs, Kinds, Metrics};
 use s40_engine::ChipProfile;
 use s40_engine::json::KeyError;
-use s40_mapping::{file_kind, FileKind, Folder};
+use s40_mapping::{FileKind, Folder, InputFile};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -200,7 +200,7 @@ impl Sweep {
         let hash = hash(&(spec.base.clone() + &runs.iter().map(|r| r.id.as_str()).collect::<Vec<_>>().join(",")));
         let base_kind = s40_mapping::files::read_text(&base)
             .map_err(|e| e.to_string())
-            .and_then(|text| file_kind(&base.display().to_string(), &text).map_err(|e| e.to_string()));
+            .and_then(|text| InputFile::parse(&base.display().to_string(), text).map(|i| i.kind()).map_err(|e| e.to_string()));
         Ok(Sweep { file, dir, base, axes: names, runs, hash, step_limit: spec.step_limit, base_kind })
     }
 
@@ -241,21 +241,22 @@ impl Sweep {
             }
         }
         let name = base.display().to_string();
-        let mut text = s40_mapping::files::read_text(&base).map_err(|e| format!("cannot read {name}: {e}"))?;
+        let text = s40_mapping::files::read_text(&base).map_err(|e| format!("cannot read {name}: {e}"))?;
+        let mut noted = text.clone();
+        let mut input = InputFile::parse(&name, text).map_err(|e| e.to_string())?;
         if !scenario_keys.is_empty() {
-            let mut v: Value = serde_json::from_str(&text).map_err(|e| format!("{name}: {e}"))?;
-            if file_kind(&name, &text).map_err(|e| e.to_string())? != FileKind::Scenario {
+            if input.kind() != FileKind::Scenario {
                 return Err(format!("{name}: `{}` sets a scenario key, but this is not a scenario", scenario_keys[0].0));
             }
             for (k, value) in scenario_keys {
-                set_path(&mut v, &k, value);
+                set_path(input.value_mut(), &k, value);
             }
-            text = v.to_string();
+            noted = input.value().to_string();
         }
         let folder = base.parent().map(Path::to_path_buf).unwrap_or_default();
-        let files = Recording { files: Folder { base: folder.clone() }, read: Mutex::new(text.clone()) };
+        let files = Recording { files: Folder { base: folder.clone() }, read: Mutex::new(noted) };
         let inputs = Inputs { placement_keys: &placement_keys, ..Inputs::new(&files, &folder) };
-        let mut exp = Experiment::load(&name, &text, inputs, &Kinds::builtin()).map_err(|e| e.to_string())?;
+        let mut exp = Experiment::load(&input, inputs, &Kinds::builtin()).map_err(|e| e.to_string())?;
         if let Some(p) = profile {
             let profiles = Recording { files: Folder { base: self.dir.clone() }, read: Mutex::new(String::new()) };
             let profile = s40_mapping::load_profile(&self.file, &p, &profiles).map_err(|e| e.to_string())?;
@@ -294,7 +295,7 @@ impl Sweep {
                 if let Some(k) = keep {
                     k(r, &exp, &m);
                 }
-                row.measured(exp.scenario.chip(), &m);
+                row.measured(&m);
             }
         }
         row.wall_s = t.elapsed().as_secs_f64();
@@ -492,13 +493,12 @@ pub struct Row {
 }
 
 impl Row {
-    /// Take the figures, kind figures, status and one-line error of `m`, a run of `chip`.
-    pub fn measured(&mut self, chip: &s40_mapping::LoadedRun, m: &crate::experiment::Measured) {
-        self.metrics = Some(Metrics::of(chip, m));
-        self.extra.extend(m.extra.clone());
-        let (status, error) = crate::experiment::status_of(m.stop.as_ref(), m.mismatch.as_deref());
-        self.status = status.into();
-        self.error = error.map(|e| first_line(&e));
+    /// Take the figures, kind figures, status and one-line error of `m`, from its document.
+    pub fn measured(&mut self, m: &crate::experiment::Measured) {
+        self.metrics = Some(Metrics::of(&m.doc));
+        self.extra.extend(m.doc.results.table());
+        self.status = m.doc.status.clone();
+        self.error = m.doc.error.clone();
     }
 }
 

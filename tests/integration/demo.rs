@@ -56,8 +56,8 @@ impl s40_scenarios::Scenario for Pipeline {
         "pipeline"
     }
 
-    fn load(file: &str, text: &str, inputs: s40_scenarios::Inputs<'_>) -> Result<Pipeline, s40_scenarios::ScenarioError> {
-        let f: PipelineFile = s40_engine::json::parse(file, text)?;
+    fn load(input: &s40_mapping::InputFile, inputs: s40_scenarios::Inputs<'_>) -> Result<Pipeline, s40_scenarios::ScenarioError> {
+        let f: PipelineFile = input.typed()?;
         let run_text = inputs.files.read(&f.run).unwrap();
         let mut v: serde_json::Value = serde_json::from_str(&run_text).unwrap();
         v["devices"][0]["words"] = (1..=f.numbers).collect::<Vec<u64>>().into();
@@ -88,18 +88,22 @@ impl s40_scenarios::Scenario for Pipeline {
         let mut summary = s40_reports::run_summary::Summary::default();
         summary.line("pipeline", format!("{} ({file})", self.title()));
         summary.line("sums", format!("{} of {} as expected", output.iter().zip(&expect).filter(|(a, b)| a == b).count(), expect.len()));
-        s40_scenarios::Measured {
-            report: sim.report(),
-            chips: sim.chip_reports(),
-            stop: result.err(),
-            mismatch: (output != expect).then(|| "the sums differ from the running sums of squares".to_string()),
-            figures: vec![],
-            summary,
-            json: serde_json::json!({ "sums": output }),
-            output,
-            files: vec![],
-            extra: Default::default(),
-        }
+        let (report, chips, stop) = (sim.report(), sim.chip_reports(), result.err());
+        let mismatch = (output != expect).then(|| "the sums differ from the running sums of squares".to_string());
+        let doc = s40_scenarios::RunDocument::new(s40_scenarios::document::DocParts {
+            file,
+            title: &self.title(),
+            kind: "pipeline",
+            chip: &self.chip,
+            report: &report,
+            stop: stop.as_ref(),
+            mismatch: mismatch.as_deref(),
+            figures: &[],
+            results: Default::default(),
+            sinks: &sim.sinks(),
+            chips: &chips,
+        });
+        s40_scenarios::Measured { report, chips, stop, mismatch, figures: vec![], summary, doc, output, files: vec![] }
     }
 }
 
@@ -111,12 +115,13 @@ fn a_new_scenario_kind_is_one_trait() {
     let inputs = s40_scenarios::Inputs::new(&files, &base);
     let kinds = s40_scenarios::Kinds::builtin().with::<Pipeline>();
     let text = r#"{ "kind": "pipeline", "run": "run.json", "numbers": 40 }"#;
-    let exp = s40_scenarios::Experiment::load("squares.json", text, inputs, &kinds).unwrap_or_else(|e| panic!("{e}"));
+    let input = s40_mapping::InputFile::parse("squares.json", text.to_string()).unwrap();
+    let exp = s40_scenarios::Experiment::load(&input, inputs, &kinds).unwrap_or_else(|e| panic!("{e}"));
     let m = exp.run().unwrap();
     assert!(m.stop.is_none() && m.mismatch.is_none(), "{:?} {:?}", m.stop, m.mismatch);
     assert_eq!(m.output.len(), 40);
     assert!(m.summary.text().starts_with("pipeline  squares of 1..40 (squares.json)\nsums      40 of 40 as expected\n"), "{}", m.summary.text());
     // Without the kind registered, the file is refused, naming the kinds known.
-    let e = s40_scenarios::Experiment::load("squares.json", text, inputs, &s40_scenarios::Kinds::builtin()).unwrap_err().to_string();
+    let e = s40_scenarios::Experiment::load(&input, inputs, &s40_scenarios::Kinds::builtin()).unwrap_err().to_string();
     assert_eq!(e, r#"squares.json: `kind`: "pipeline" is not a scenario kind ("stereo", "oa" are)"#);
 }

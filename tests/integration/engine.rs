@@ -343,7 +343,8 @@ fn the_shipped_pipelines_never_hand_over() {
     let name = "sad-synthetic-wta.json";
     let text = std::fs::read_to_string(root.join(name)).unwrap();
     let files = s40_mapping::Folder { base: root.clone() };
-    let exp = s40_scenarios::Experiment::load(name, &text, s40_scenarios::Inputs::new(&files, &root), &s40_scenarios::Kinds::builtin()).unwrap();
+    let input = s40_mapping::InputFile::parse(name, text).unwrap();
+    let exp = s40_scenarios::Experiment::load(&input, s40_scenarios::Inputs::new(&files, &root), &s40_scenarios::Kinds::builtin()).unwrap();
     let m = exp.run().unwrap();
     assert!(m.stop.is_none() && m.mismatch.is_none());
     assert_eq!(m.report.engine, "direct");

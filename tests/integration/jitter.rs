@@ -60,7 +60,8 @@ fn perturbed(b: ChipBuilder, seed: u64) -> ChipBuilder {
 /// Steps and output words of a run file or placement, with jitter or without.
 fn run_file(path: &Path, seed: Option<u64>) -> (u64, Vec<Vec<u32>>) {
     let text = std::fs::read_to_string(path).unwrap();
-    let loaded = load_any(&path.display().to_string(), &text, &Folder { base: path.parent().unwrap().to_path_buf() }).unwrap();
+    let input = s40_mapping::InputFile::parse(&path.display().to_string(), text).unwrap();
+    let loaded = load_any(&input, &Folder { base: path.parent().unwrap().to_path_buf() }).unwrap();
     let b = match seed {
         Some(s) => perturbed(loaded.builder, s),
         None => loaded.builder,

@@ -4,6 +4,7 @@ mod bad_input;
 mod boards;
 mod cli;
 mod demo;
+mod document;
 mod engine;
 mod engines;
 mod jitter;

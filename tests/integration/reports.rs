@@ -283,11 +283,9 @@ fn a_gzip_trace_holds_the_plain_trace() {
 /// Every signal's value in a VCD after the changes stamped at or before `t`.
 fn vcd_state(text: &str, t: u64) -> std::collections::BTreeMap<String, String> {
     let mut state = std::collections::BTreeMap::new();
-    let mut now = 0;
     for line in text.lines().skip_while(|l| !l.starts_with("$dumpvars")).skip(1) {
         if let Some(stamp) = line.strip_prefix('#') {
-            now = stamp.parse().unwrap();
-            if now > t {
+            if stamp.parse::<u64>().unwrap() > t {
                 break;
             }
         } else if let Some((v, code)) = line.strip_prefix('b').and_then(|l| l.split_once(' ')) {

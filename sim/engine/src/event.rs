@@ -99,6 +99,22 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     }
 }
 
+/// An observer lent to a run watches it as it would itself.
+impl<O: Observer + ?Sized> Observer for &mut O {
+    #[inline]
+    fn on_event(&mut self, event: &SimEvent) {
+        (**self).on_event(event);
+    }
+
+    fn any_order(&self) -> bool {
+        (**self).any_order()
+    }
+
+    fn restart(&mut self) {
+        (**self).restart();
+    }
+}
+
 /// A 64-bit FNV-1a-style hash of every transfer (completion time, both ends,
 /// the word), mixing one 64-bit value per step rather than one byte, which
 /// keeps it off the engine's profile. Two runs with equal fingerprints moved

@@ -46,6 +46,20 @@ pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, KeyError>
     Ok(value)
 }
 
+/// Type `value` (the object `text`, named `file`, parsed) as `T`. A schema
+/// failure names its key path and, from `text`, its line and column, as
+/// [`parse`] gives them: the text is read again only on that error path.
+pub fn typed<T: DeserializeOwned>(file: &str, text: &str, value: &serde_json::Value) -> Result<T, KeyError> {
+    match serde_path_to_error::deserialize::<_, T>(value) {
+        Ok(v) => Ok(v),
+        Err(e) => Err(match parse::<T>(file, text) {
+            Err(located) => located,
+            // The value differs from the text (a key set since): its own error.
+            Ok(_) => KeyError::new(file, Some(e.path().to_string()).filter(|p| p != ".").unwrap_or_default(), e.inner().to_string()),
+        }),
+    }
+}
+
 /// The JSON object `text` is, for looking at a field before the schema is
 /// known; a syntax error names its line and column.
 pub fn object(file: &str, text: &str) -> Result<serde_json::Map<String, serde_json::Value>, KeyError> {

@@ -13,11 +13,11 @@ use crate::grid::CoreId;
 use crate::sim::Simulation;
 use crate::build::DeviceKind;
 use s40_isa::{Opcode, Port};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Suspended time on one port.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PortWait {
     /// Waiting to read, ps.
     pub read_ps: u64,
@@ -26,7 +26,7 @@ pub struct PortWait {
 }
 
 /// Words through one port.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PortWords {
     /// Words read.
     pub words_in: u64,
@@ -35,7 +35,7 @@ pub struct PortWords {
 }
 
 /// One core's counters.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CoreReport {
     /// Core id.
     pub id: CoreId,
@@ -68,12 +68,12 @@ pub struct CoreReport {
 }
 
 /// One device's log summary.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DeviceReport {
     /// Name.
     pub name: String,
     /// "source" or "sink".
-    pub kind: &'static str,
+    pub kind: String,
     /// Core and side.
     pub core: CoreId,
     /// Words moved.
@@ -194,7 +194,7 @@ impl ChipReport {
             .filter(|d| on_chip(d.core as usize))
             .map(|d| DeviceReport {
                 name: d.setup.name.clone(),
-                kind: if matches!(d.setup.kind, DeviceKind::Source { .. }) { "source" } else { "sink" },
+                kind: if matches!(d.setup.kind, DeviceKind::Source { .. }) { "source" } else { "sink" }.to_string(),
                 core: if chip.is_some() { board.local(d.setup.core) } else { d.setup.core },
                 words: if matches!(d.setup.kind, DeviceKind::Source { .. }) { d.next as u64 } else { d.log.len() as u64 },
             })
