@@ -81,6 +81,10 @@ struct Fixup {
     at: (u32, u32),
 }
 
+/// An open `[if]`: whether this branch is taken, whether any branch was
+/// taken, and where the `[if]` stands.
+type Cond = (bool, bool, (u32, u32));
+
 #[derive(Debug)]
 enum Ctl {
     Begin(usize),
@@ -406,161 +410,209 @@ impl<'s> Asm<'s> {
         }
     }
 
+    /// Assemble `toks` in order, skipping what conditional assembly leaves
+    /// out, then report each `[if]` left open.
     fn run(&mut self, toks: &[Token<'_>]) {
         let mut i = 0;
-        // Conditional assembly: one entry per open `[if]`: (this branch taken, any branch taken).
-        let mut conds: Vec<(bool, bool, (u32, u32))> = vec![];
+        let mut conds: Vec<Cond> = vec![];
         while i < toks.len() {
             let t = &toks[i];
-            let at = (t.line, t.col);
-            let next = toks.get(i + 1);
-            i += 1;
             let active = conds.iter().all(|c| c.0);
-            match t.text {
-                "[if]" => {
-                    i += 1;
-                    let taken = active && self.condition(next, t);
-                    conds.push((taken, !active || taken, at));
-                    continue;
-                }
-                "[else]" => {
-                    match conds.last_mut() {
-                        Some(c) => {
-                            c.0 = !c.1;
-                            c.1 = true;
-                        }
-                        None => self.error(at, AsmErrorKind::Unmatched { word: t.text.into(), expected: "[if]" }),
-                    }
-                    continue;
-                }
-                "[then]" => {
-                    if conds.pop().is_none() {
-                        self.error(at, AsmErrorKind::Unmatched { word: t.text.into(), expected: "[if]" });
-                    }
-                    continue;
-                }
-                _ if !active => continue,
-                _ => {}
-            }
-            if is_number(t.text) {
-                let w = self.word(parse_number(t.text), Value::Number(t.text.to_string()), at);
-                if next.is_some_and(|n| n.text == ",") {
-                    i += 1;
-                    self.boundary();
-                    if let Some(w) = w {
-                        self.put(self.lc, w, WordKind::Data, t.line);
-                    }
-                    self.lc += 1;
-                } else if let Some(w) = w {
-                    self.literal(Lit::Value(w), t.line);
-                }
-                continue;
-            }
-            match t.text {
-                ":" | "org" | "'" | "jump" | "call" | "needs" | "zeros" => {
-                    let Some(arg) = next else {
-                        self.error(at, AsmErrorKind::MissingArgument(t.text.to_string()));
-                        continue;
-                    };
-                    i += 1;
-                    self.directive(t, arg);
-                }
-                "{" => {
-                    let close = toks[i..].iter().position(|x| x.text == "}");
-                    let Some(len) = close else {
-                        self.error(at, AsmErrorKind::Unclosed("{".into()));
-                        return;
-                    };
-                    self.raw_word(t, &toks[i..i + len]);
-                    i += len + 1;
-                }
-                ";" => {
-                    if let (Some(addr), None) = (self.last_call, &self.cur) {
-                        let b = Bundle::parse(self.words[addr].unwrap_or(Word::ZERO));
-                        let mut ops = b.ops().to_vec();
-                        if let Some(last) = ops.last_mut() {
-                            *last = Opcode::Jump;
-                        }
-                        if let Ok(nb) = Bundle::new(&ops, b.field()) {
-                            self.words[addr] = Some(nb.emit());
-                        }
-                        self.last_call = None;
-                    } else {
-                        self.op(Opcode::Ret, t.line);
-                    }
-                }
-                "begin" => {
-                    self.boundary();
-                    self.ctl.push((Ctl::Begin(self.lc), t.text.into(), at));
-                }
-                "again" | "until" | "-until" => {
-                    let op = match t.text {
-                        "again" => Opcode::Jump,
-                        "until" => Opcode::If,
-                        _ => Opcode::MinusIf,
-                    };
-                    match self.ctl.pop() {
-                        Some((Ctl::Begin(a), ..)) => {
-                            self.last_call = None;
-                            self.branch(op, Target::Known(a as u32), t);
-                        }
-                        other => self.unmatched(other, t, "begin"),
-                    }
-                }
-                "for" => {
-                    self.op(Opcode::ToR, t.line);
-                    self.boundary();
-                    self.ctl.push((Ctl::For(self.lc), t.text.into(), at));
-                }
-                "next" => match self.ctl.pop() {
-                    Some((Ctl::For(a), ..)) => {
-                        self.last_call = None;
-                        self.branch(Opcode::Next, Target::Known(a as u32), t);
-                    }
-                    other => self.unmatched(other, t, "for"),
+            let used = match self.conditional(&mut conds, active, t, toks.get(i + 1)) {
+                Some(used) => used,
+                None if !active => 1,
+                None => match self.token(toks, i) {
+                    Some(used) => used,
+                    None => return,
                 },
-                "unext" => match self.ctl.pop() {
-                    Some((Ctl::For(a), ..)) => {
-                        let same_word = self.cur.as_ref().is_some_and(|c| c.addr == a);
-                        if !same_word {
-                            self.error(at, AsmErrorKind::UnextBodyTooLong);
-                        }
-                        self.op(Opcode::Unext, t.line);
-                    }
-                    other => self.unmatched(other, t, "for"),
-                },
-                "if" | "-if" => {
-                    let op = if t.text == "if" { Opcode::If } else { Opcode::MinusIf };
-                    self.last_call = None;
-                    if let (_, Some(f)) = self.branch(op, Target::Later, t) {
-                        self.ctl.push((Ctl::If(f), t.text.into(), at));
-                    }
-                }
-                "else" => match self.ctl.pop() {
-                    Some((Ctl::If(f), ..)) => {
-                        self.last_call = None;
-                        let (_, skip) = self.branch(Opcode::Jump, Target::Later, t);
-                        self.boundary();
-                        self.fixups[f].dest = Some(self.lc as u32);
-                        if let Some(s) = skip {
-                            self.ctl.push((Ctl::Else(s), t.text.into(), at));
-                        }
-                    }
-                    other => self.unmatched(other, t, "if"),
-                },
-                "then" => match self.ctl.pop() {
-                    Some((Ctl::If(f) | Ctl::Else(f), ..)) => {
-                        self.boundary();
-                        self.fixups[f].dest = Some(self.lc as u32);
-                    }
-                    other => self.unmatched(other, t, "if"),
-                },
-                "," => self.error(at, AsmErrorKind::MissingArgument(",".into())),
-                name => self.name(name, t),
-            }
+            };
+            i += used;
         }
         for (_, _, at) in conds {
             self.error(at, AsmErrorKind::Unclosed("[if]".into()));
+        }
+    }
+
+    /// `[if]` (testing `arg`), `[else]` or `[then]` at `t`, `active` when
+    /// every open `[if]` takes its branch: update `conds` and return how many
+    /// tokens it used; `None` for any other token.
+    fn conditional(&mut self, conds: &mut Vec<Cond>, active: bool, t: &Token<'_>, arg: Option<&Token<'_>>) -> Option<usize> {
+        let at = (t.line, t.col);
+        match t.text {
+            "[if]" => {
+                let taken = active && self.condition(arg, t);
+                conds.push((taken, !active || taken, at));
+                Some(2)
+            }
+            "[else]" => {
+                match conds.last_mut() {
+                    Some(c) => {
+                        c.0 = !c.1;
+                        c.1 = true;
+                    }
+                    None => self.error(at, AsmErrorKind::Unmatched { word: t.text.into(), expected: "[if]" }),
+                }
+                Some(1)
+            }
+            "[then]" => {
+                if conds.pop().is_none() {
+                    self.error(at, AsmErrorKind::Unmatched { word: t.text.into(), expected: "[if]" });
+                }
+                Some(1)
+            }
+            _ => None,
+        }
+    }
+
+    /// The token at `toks[i]`, assembled: how many tokens it used, or `None`
+    /// when an unclosed `{` leaves nothing more to read.
+    fn token(&mut self, toks: &[Token<'_>], i: usize) -> Option<usize> {
+        let t = &toks[i];
+        let at = (t.line, t.col);
+        let next = toks.get(i + 1);
+        if is_number(t.text) {
+            return Some(self.number(t, next));
+        }
+        match t.text {
+            ":" | "org" | "'" | "jump" | "call" | "needs" | "zeros" => {
+                let Some(arg) = next else {
+                    self.error(at, AsmErrorKind::MissingArgument(t.text.to_string()));
+                    return Some(1);
+                };
+                self.directive(t, arg);
+                return Some(2);
+            }
+            "{" => {
+                let body = &toks[i + 1..];
+                let Some(len) = body.iter().position(|x| x.text == "}") else {
+                    self.error(at, AsmErrorKind::Unclosed("{".into()));
+                    return None;
+                };
+                self.raw_word(t, &body[..len]);
+                return Some(len + 2);
+            }
+            ";" => self.semicolon(t),
+            "begin" | "again" | "until" | "-until" | "for" | "next" | "unext" => self.loop_word(t),
+            "if" | "-if" | "else" | "then" => self.if_word(t),
+            "," => self.error(at, AsmErrorKind::MissingArgument(",".into())),
+            name => self.name(name, t),
+        }
+        Some(1)
+    }
+
+    /// A number at `t`: a data word of its own when `next` is a `,`, else a
+    /// literal. Returns how many tokens it used.
+    fn number(&mut self, t: &Token<'_>, next: Option<&Token<'_>>) -> usize {
+        let w = self.word(parse_number(t.text), Value::Number(t.text.to_string()), (t.line, t.col));
+        if next.is_some_and(|n| n.text == ",") {
+            self.boundary();
+            if let Some(w) = w {
+                self.put(self.lc, w, WordKind::Data, t.line);
+            }
+            self.lc += 1;
+            return 2;
+        }
+        if let Some(w) = w {
+            self.literal(Lit::Value(w), t.line);
+        }
+        1
+    }
+
+    /// `;`: a call just before it becomes a jump (a tail call); else a `ret`.
+    fn semicolon(&mut self, t: &Token<'_>) {
+        if let (Some(addr), None) = (self.last_call, &self.cur) {
+            let b = Bundle::parse(self.words[addr].unwrap_or(Word::ZERO));
+            let mut ops = b.ops().to_vec();
+            if let Some(last) = ops.last_mut() {
+                *last = Opcode::Jump;
+            }
+            if let Ok(nb) = Bundle::new(&ops, b.field()) {
+                self.words[addr] = Some(nb.emit());
+            }
+            self.last_call = None;
+        } else {
+            self.op(Opcode::Ret, t.line);
+        }
+    }
+
+    /// The loop words: `begin` with `again`, `until` or `-until`, and `for`
+    /// with `next` or `unext`.
+    fn loop_word(&mut self, t: &Token<'_>) {
+        let at = (t.line, t.col);
+        match t.text {
+            "begin" => {
+                self.boundary();
+                self.ctl.push((Ctl::Begin(self.lc), t.text.into(), at));
+            }
+            "again" | "until" | "-until" => {
+                let op = match t.text {
+                    "again" => Opcode::Jump,
+                    "until" => Opcode::If,
+                    _ => Opcode::MinusIf,
+                };
+                match self.ctl.pop() {
+                    Some((Ctl::Begin(a), ..)) => {
+                        self.last_call = None;
+                        self.branch(op, Target::Known(a as u32), t);
+                    }
+                    other => self.unmatched(other, t, "begin"),
+                }
+            }
+            "for" => {
+                self.op(Opcode::ToR, t.line);
+                self.boundary();
+                self.ctl.push((Ctl::For(self.lc), t.text.into(), at));
+            }
+            "next" => match self.ctl.pop() {
+                Some((Ctl::For(a), ..)) => {
+                    self.last_call = None;
+                    self.branch(Opcode::Next, Target::Known(a as u32), t);
+                }
+                other => self.unmatched(other, t, "for"),
+            },
+            _ => match self.ctl.pop() {
+                Some((Ctl::For(a), ..)) => {
+                    let same_word = self.cur.as_ref().is_some_and(|c| c.addr == a);
+                    if !same_word {
+                        self.error(at, AsmErrorKind::UnextBodyTooLong);
+                    }
+                    self.op(Opcode::Unext, t.line);
+                }
+                other => self.unmatched(other, t, "for"),
+            },
+        }
+    }
+
+    /// The branch words: `if` or `-if`, then an optional `else`, then `then`.
+    fn if_word(&mut self, t: &Token<'_>) {
+        let at = (t.line, t.col);
+        match t.text {
+            "if" | "-if" => {
+                let op = if t.text == "if" { Opcode::If } else { Opcode::MinusIf };
+                self.last_call = None;
+                if let (_, Some(f)) = self.branch(op, Target::Later, t) {
+                    self.ctl.push((Ctl::If(f), t.text.into(), at));
+                }
+            }
+            "else" => match self.ctl.pop() {
+                Some((Ctl::If(f), ..)) => {
+                    self.last_call = None;
+                    let (_, skip) = self.branch(Opcode::Jump, Target::Later, t);
+                    self.boundary();
+                    self.fixups[f].dest = Some(self.lc as u32);
+                    if let Some(s) = skip {
+                        self.ctl.push((Ctl::Else(s), t.text.into(), at));
+                    }
+                }
+                other => self.unmatched(other, t, "if"),
+            },
+            _ => match self.ctl.pop() {
+                Some((Ctl::If(f) | Ctl::Else(f), ..)) => {
+                    self.boundary();
+                    self.fixups[f].dest = Some(self.lc as u32);
+                }
+                other => self.unmatched(other, t, "if"),
+            },
         }
     }
 

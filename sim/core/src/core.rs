@@ -528,158 +528,184 @@ impl Core {
         counts[cu] += k;
     }
 
+    /// Run `op`, the opcode in `slot` of the current word. `Err` carries the
+    /// step to report when it parks or traps.
+    ///
+    /// One arm per opcode, the bodies in the helpers below (control flow,
+    /// memory and ports, ALU, stacks), all inlined: each of
+    /// [`Core::step_unparked`]'s sites is then one jump table, where a
+    /// `match` over the classes with a `match` per class dispatches twice.
     #[inline(always)]
     fn exec(&mut self, op: Opcode, slot: u8) -> Result<(), Step> {
         use Opcode::*;
         match op {
-            Ret => {
-                self.p = self.rpop() & 0x3FF;
-                self.slot = FETCH;
-            }
-            Ex => {
-                let p = self.p;
-                self.p = self.r & 0x3FF;
-                self.r = p;
-                self.slot = FETCH;
-            }
-            Jump => {
-                self.p = self.dest(slot);
-                self.slot = FETCH;
-            }
-            Call => {
-                let d = self.dest(slot);
-                self.rpush(self.p);
-                self.p = d;
-                self.slot = FETCH;
-            }
-            Unext => {
-                if self.r == 0 {
-                    self.rpop();
-                    self.next_slot();
-                } else {
-                    self.r = (self.r - 1) & MASK;
-                    self.slot = 0;
-                }
-            }
-            Next => {
-                if self.r == 0 {
-                    self.rpop();
-                } else {
-                    self.r = (self.r - 1) & MASK;
-                    self.p = self.dest(slot);
-                }
-                self.slot = FETCH;
-            }
-            If => {
-                if self.t == 0 {
-                    self.p = self.dest(slot);
-                }
-                self.slot = FETCH;
-            }
-            MinusIf => {
-                if self.t & SIGN == 0 {
-                    self.p = self.dest(slot);
-                }
-                self.slot = FETCH;
-            }
-            FetchP => {
-                let v = self.read_at(self.p, op)?;
-                self.finish_read(op, v, false);
-            }
-            FetchPlus | Fetch => {
-                let v = self.read_at(self.a, op)?;
-                self.finish_read(op, v, false);
-            }
-            FetchB => {
-                let v = self.read_at(self.b, op)?;
-                self.finish_read(op, v, false);
-            }
-            StoreP => {
-                self.write_at(self.p, op)?;
-                self.finish_write(op, false);
-            }
-            StorePlus | Store => {
-                self.write_at(self.a, op)?;
-                self.finish_write(op, false);
-            }
-            StoreB => {
-                self.write_at(self.b, op)?;
-                self.finish_write(op, false);
-            }
+            Ret => self.ret(),
+            Ex => self.ex(),
+            Jump => self.jump(slot),
+            Call => self.call(slot),
+            Unext => self.unext(),
+            Next => self.next(slot),
+            If => self.jump_if(self.t == 0, slot),
+            MinusIf => self.jump_if(self.t & SIGN == 0, slot),
+            FetchP => self.load(self.p, op)?,
+            FetchPlus | Fetch => self.load(self.a, op)?,
+            FetchB => self.load(self.b, op)?,
+            StoreP => self.store(self.p, op)?,
+            StorePlus | Store => self.store(self.a, op)?,
+            StoreB => self.store(self.b, op)?,
             MulStep => {
                 self.mul_step();
                 self.next_slot();
             }
-            TwoStar => {
-                self.t = (self.t << 1) & MASK;
-                self.next_slot();
-            }
-            TwoSlash => {
-                self.t = (self.t >> 1) | (self.t & SIGN);
-                self.next_slot();
-            }
-            Inv => {
-                self.t = !self.t & MASK;
-                self.next_slot();
-            }
-            Add => {
-                let sum = self.s + self.t + u32::from(self.extended() && self.carry);
-                if self.extended() {
-                    self.carry = sum >> 18 != 0;
-                }
-                self.pop();
-                self.t = sum & MASK;
-                self.next_slot();
-            }
-            And => {
-                let v = self.s & self.t;
-                self.pop();
-                self.t = v;
-                self.next_slot();
-            }
-            Xor => {
-                let v = self.s ^ self.t;
-                self.pop();
-                self.t = v;
-                self.next_slot();
-            }
+            TwoStar => self.unary((self.t << 1) & MASK),
+            TwoSlash => self.unary((self.t >> 1) | (self.t & SIGN)),
+            Inv => self.unary(!self.t & MASK),
+            Add => self.add(),
+            And => self.binary(self.s & self.t),
+            Xor => self.binary(self.s ^ self.t),
             Drop => {
-                self.pop();
-                self.next_slot();
+                self.pop_next();
             }
-            Dup => {
-                self.push(self.t);
-                self.next_slot();
-            }
+            Dup => self.push_next(self.t),
             FromR => {
                 let v = self.rpop();
-                self.push(v);
-                self.next_slot();
+                self.push_next(v);
             }
-            Over => {
-                self.push(self.s);
-                self.next_slot();
-            }
-            A => {
-                self.push(self.a);
-                self.next_slot();
-            }
+            Over => self.push_next(self.s),
+            A => self.push_next(self.a),
             Nop => self.next_slot(),
             ToR => {
-                let v = self.pop();
+                let v = self.pop_next();
                 self.rpush(v);
-                self.next_slot();
             }
-            BStore => {
-                self.b = self.pop() & 0x1FF;
-                self.next_slot();
-            }
-            AStore => {
-                self.a = self.pop();
-                self.next_slot();
-            }
+            BStore => self.b = self.pop_next() & 0x1FF,
+            AStore => self.a = self.pop_next(),
         }
         Ok(())
+    }
+
+    /// `;`: P from R, which pops; the word ends.
+    #[inline(always)]
+    fn ret(&mut self) {
+        self.p = self.rpop() & 0x3FF;
+        self.slot = FETCH;
+    }
+
+    /// `ex`: swap P and R; the word ends.
+    #[inline(always)]
+    fn ex(&mut self) {
+        let p = self.p;
+        self.p = self.r & 0x3FF;
+        self.r = p;
+        self.slot = FETCH;
+    }
+
+    /// `jump` from `slot`: P from the address field; the word ends.
+    #[inline(always)]
+    fn jump(&mut self, slot: u8) {
+        self.p = self.dest(slot);
+        self.slot = FETCH;
+    }
+
+    /// `call` from `slot`: P onto the return stack, then as `jump`.
+    #[inline(always)]
+    fn call(&mut self, slot: u8) {
+        let d = self.dest(slot);
+        self.rpush(self.p);
+        self.p = d;
+        self.slot = FETCH;
+    }
+
+    /// `unext`: at R = 0 pop R and go on; else count R down and restart the
+    /// word at slot 0.
+    #[inline(always)]
+    fn unext(&mut self) {
+        if self.r == 0 {
+            self.rpop();
+            self.next_slot();
+        } else {
+            self.r = (self.r - 1) & MASK;
+            self.slot = 0;
+        }
+    }
+
+    /// `next` from `slot`: at R = 0 pop R; else count R down and jump. The
+    /// word ends either way.
+    #[inline(always)]
+    fn next(&mut self, slot: u8) {
+        if self.r == 0 {
+            self.rpop();
+        } else {
+            self.r = (self.r - 1) & MASK;
+            self.p = self.dest(slot);
+        }
+        self.slot = FETCH;
+    }
+
+    /// `if` or `-if` from `slot`: jump when `taken`; the word ends either way.
+    #[inline(always)]
+    fn jump_if(&mut self, taken: bool, slot: u8) {
+        if taken {
+            self.p = self.dest(slot);
+        }
+        self.slot = FETCH;
+    }
+
+    /// A read opcode `op` (`@p`, `@+`, `@`, `@b`) from `addr`.
+    #[inline(always)]
+    fn load(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
+        let v = self.read_at(addr, op)?;
+        self.finish_read(op, v, false);
+        Ok(())
+    }
+
+    /// A write opcode `op` (`!p`, `!+`, `!`, `!b`) to `addr`.
+    #[inline(always)]
+    fn store(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
+        self.write_at(addr, op)?;
+        self.finish_write(op, false);
+        Ok(())
+    }
+
+    /// An ALU opcode on T alone (`2*`, `2/`, `inv`): T becomes `t`.
+    #[inline(always)]
+    fn unary(&mut self, t: u32) {
+        self.t = t;
+        self.next_slot();
+    }
+
+    /// An ALU opcode on S and T (`+`, `and`, `xor`): the stack pops and T
+    /// becomes `t`.
+    #[inline(always)]
+    fn binary(&mut self, t: u32) {
+        self.pop();
+        self.t = t;
+        self.next_slot();
+    }
+
+    /// `+`, with the carry in and out of extended arithmetic (P9 set).
+    #[inline(always)]
+    fn add(&mut self) {
+        let sum = self.s + self.t + u32::from(self.extended() && self.carry);
+        if self.extended() {
+            self.carry = sum >> 18 != 0;
+        }
+        self.binary(sum & MASK);
+    }
+
+    /// Push `v` and go on to the next slot.
+    #[inline(always)]
+    fn push_next(&mut self, v: u32) {
+        self.push(v);
+        self.next_slot();
+    }
+
+    /// Pop T and go on to the next slot; returns the old T.
+    #[inline(always)]
+    fn pop_next(&mut self) -> u32 {
+        let v = self.pop();
+        self.next_slot();
+        v
     }
 
     fn extended(&self) -> bool {
