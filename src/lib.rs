@@ -1,4 +1,8 @@
-//! The `s40` command line. The binary's `main` only calls [`main`].
+//! The `s40` command line, the top layer: it parses arguments, calls the
+//! libraries below it and prints. The binary's `main` only calls [`main`].
+//! It sits at the root of the workspace, above `scenarios`, `reports`,
+//! `mapping` and `sim`, so every dependency between the top folders points
+//! down (the machine in `sim/` knows nothing of what runs on it).
 //!
 //! | module | owns |
 //! | --- | --- |
@@ -14,10 +18,11 @@
 //! errors inside them to the documented exit codes.
 //!
 //! ```text
-//!   args (clap) ─► commands::dispatch ─► s40_scenarios::Experiment: load ─► build ─► run (observers) ─► Measured
-//!                        │                                                                           │
-//!                        ├─ sweep: s40_scenarios::sweep (runs, rows, tables) ◄────────────────────────┤
-//!                        └─ prints Measured.summary (rendered by s40-reports), writes the report folder ◄┘
+//!   args (clap) ─► commands::dispatch ─► InputFile::parse ─► s40_scenarios::Experiment: load ─► build ─► run (observers) ─► Measured
+//!                        │                                                                                               │
+//!                        ├─ --report: s40_scenarios::report::run_with_report (the run, the trace window, the folder) ◄┤
+//!                        ├─ sweep: s40_scenarios::sweep (runs, rows, tables) ◄───────────────────────────────────────────┤
+//!                        └─ prints Measured.summary or the RunDocument (--json) ◄─────────────────────────────────────────┘
 //! ```
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 

@@ -4,11 +4,16 @@
 //! the [`Scenario`] trait.
 //!
 //! ```text
-//!   file ─load─► Experiment { Scenario } ─build─► Simulation ─run(observers)─► Result<Finished, SimError>
+//!   InputFile ─load─► Experiment { Scenario } ─build─► Simulation ─run(observers)─► Result<Finished, SimError>
 //!                   │ chip(): LoadedRun (builder, roles, relays, links)              │
 //!                   │ chip_mut(): profile, step limit                                 ▼
-//!                   └──────────────────────────── measure(sim, result) ─► Measured { figures, Summary, output, files }
+//!                   └──────────────── measure(sim, result) ─► Measured { RunDocument, figures, Summary, output, files }
 //! ```
+//!
+//! The file arrives parsed ([`InputFile`]: read and parsed once, by the
+//! caller); [`Experiment::load`] dispatches on its kind and the loader types
+//! it. This module knows no scenario kind: each kind registers itself
+//! ([`crate::stereo::register`] adds `stereo` and `oa` to [`Kinds::builtin`]).
 //!
 //! Files are resolved against the file that names them: a scenario's
 //! placement against the scenario, the placement's programs against the
@@ -16,7 +21,8 @@
 //!
 //! A scenario file names its kind (`"kind": "stereo"`); run files and
 //! placements have none and are [`PlainRun`]s. A new kind is a type that
-//! implements [`Scenario`], registered in a [`Kinds`] table:
+//! implements [`Scenario`] (its `measure` builds the [`RunDocument`] from
+//! [`DocParts`]), registered in a [`Kinds`] table:
 //!
 //! ```text
 //!   impl Scenario for MyKind { fn kind() -> &'static str { "my-kind" } fn load(..) .. fn measure(..) .. }
@@ -25,8 +31,6 @@
 
 use crate::document::{DocParts, Results, RunDocument};
 use crate::error::ScenarioError;
-use crate::stereo::{self, StereoScenario};
-use crate::Gray;
 use s40_engine::{ChipProfile, Finished, Observer, SimError, Simulation, SinkLog};
 use s40_mapping::{load_any, FileKind, InputFile, LoadedRun, ProgramSource};
 use s40_reports::run_summary::{self, Summary, TableRole};
@@ -154,9 +158,15 @@ type Loader = fn(&InputFile, Inputs<'_>) -> Result<Box<dyn Scenario>, ScenarioEr
 pub struct Kinds(Vec<(&'static str, Loader)>);
 
 impl Kinds {
-    /// The built-in kinds: `stereo` and `oa`.
+    /// No kinds: only placements and run files load.
+    pub fn none() -> Kinds {
+        Kinds(vec![])
+    }
+
+    /// The built-in kinds, each registered by its own module: `stereo` and
+    /// `oa` ([`crate::stereo::register`]).
     pub fn builtin() -> Kinds {
-        Kinds(vec![]).with::<StereoScenario>().with_name::<StereoScenario>("oa")
+        crate::stereo::register(Kinds::none())
     }
 
     /// Add kind `S`.
@@ -164,7 +174,8 @@ impl Kinds {
         self.with_name::<S>(S::kind())
     }
 
-    fn with_name<S: Scenario + 'static>(mut self, name: &'static str) -> Kinds {
+    /// Add kind `S` under another name (a kind whose files differ only in their parameters).
+    pub fn with_name<S: Scenario + 'static>(mut self, name: &'static str) -> Kinds {
         self.0.push((name, |input, inputs| Ok(Box::new(S::load(input, inputs)?))));
         self
     }
@@ -347,135 +358,5 @@ impl Scenario for PlainRun {
         });
         let output = sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())).collect();
         Measured { report, chips, stop, mismatch: None, figures: vec![], summary, doc, output, files: vec![] }
-    }
-}
-
-impl Scenario for StereoScenario {
-    fn kind() -> &'static str {
-        "stereo"
-    }
-
-    fn load(input: &InputFile, inputs: Inputs<'_>) -> Result<StereoScenario, ScenarioError> {
-        stereo::load_inputs(input, inputs)
-    }
-
-    fn title(&self) -> String {
-        self.name.clone()
-    }
-
-    fn chip(&self) -> &LoadedRun {
-        &self.run
-    }
-
-    fn chip_mut(&mut self) -> &mut LoadedRun {
-        &mut self.run
-    }
-
-    fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {
-        let r = self.result_of(sim, result);
-        let mut files = vec![];
-        let output = match &r.oa_values {
-            Some(v) => {
-                if !v.is_empty() {
-                    let tiles = (v.len() == 49).then(|| &v[..48]);
-                    let totals: Vec<u32> = match tiles {
-                        Some(t) => (0..12).map(|k| (0..4).map(|b| t[12 * b + k]).sum()).collect(),
-                        None => vec![0; 12],
-                    };
-                    let winner = *v.last().unwrap_or(&0) as usize;
-                    if let Ok((png, svg)) = s40_reports::plots::obstacles(&self.name, tiles, &totals, winner) {
-                        files.push(("obstacles.png".to_string(), png));
-                        files.push(("obstacles.svg".to_string(), svg.into_bytes()));
-                    }
-                }
-                v.clone()
-            }
-            None => {
-                // Disparity x 256/D: x16 for 16 disparities, x4 for 64.
-                let scale = (256 / self.disparities.max(1)).clamp(1, 16) as u8;
-                let scaled = Gray { pixels: r.depth.pixels.iter().map(|d| d.saturating_mul(scale)).collect(), ..r.depth.clone() };
-                files.push(("depth.pgm".to_string(), scaled.pgm()));
-                files.push(("depth.png".to_string(), scaled.png()));
-                if r.stop.is_none() {
-                    let checks = stereo::pixel_checks(self, &r.depth);
-                    let (w, h) = (r.depth.width, r.depth.height);
-                    let disparities = self.disparities.min(255) as u8;
-                    if let Ok(png) = s40_reports::plots::depth_figure(&format!("{}: depth", self.name), (w, h), &r.depth.pixels, disparities, checks.as_deref()) {
-                        files.push(("depth-map.png".to_string(), png));
-                    }
-                }
-                r.depth.pixels.iter().map(|&p| p as u32).collect()
-            }
-        };
-        let interior = if r.stop.is_none() && self.oa.is_none() { stereo::interior_vs_reference(self, &r.depth) } else { None };
-        let mismatch = match (r.stop.is_none() && r.mismatches > 0, interior) {
-            (true, _) => Some(match self.oa {
-                Some(_) => format!("the obstacle-avoidance values differ from the reference in {} words", r.mismatches),
-                None => format!("the depth map differs from the reference in {} words", r.mismatches),
-            }),
-            (false, Some((d, n))) if d > 0 => Some(format!("the depth map's interior differs from the shared reference map in {d} of {n} pixels")),
-            _ => None,
-        };
-        let mut results = Results::default();
-        if r.stop.is_none() {
-            results.bit_exact = Some(r.mismatches == 0);
-        }
-        match &r.oa_values {
-            Some(v) => {
-                if let Some(st) = stereo::steering(self, v) {
-                    results.oa_winner_stripe = Some(st.stripe as u64 + 1);
-                    results.oa_heading = Some(st.heading);
-                    if let Some((k, hd)) = st.lower {
-                        results.oa_lower_winner_stripe = Some(k as u64 + 1);
-                        results.oa_lower_heading = Some(hd);
-                    }
-                }
-                results.oa_values = Some(v.clone());
-            }
-            None if r.stop.is_none() => {
-                if let Some(((bad, n), masked)) = stereo::accuracy(self, &r.depth) {
-                    results.bad_pct = Some(bad as f64 * 100.0 / n.max(1) as f64);
-                    if let Some((b, m)) = masked {
-                        results.bad_nonocc_pct = Some(b as f64 * 100.0 / m.max(1) as f64);
-                    }
-                }
-            }
-            None => {}
-        }
-        let figures = stereo::figure_rows(self, &r);
-        let expected = if self.oa.is_some() { r.oa_values.as_ref().map_or(0, |_| if self.oa.is_some_and(|o| o.tiles) { 49 } else { 1 }) } else { r.expected };
-        if r.stop.is_none() {
-            results.words_expected = Some(expected as u64);
-            results.words_exact = Some(r.outputs.min(expected).saturating_sub(r.mismatches) as u64);
-        }
-        if let Some((d, n)) = interior {
-            results.interior_px_differing = Some(d as u64);
-            results.interior_px = Some(n as u64);
-        }
-        let sinks = sim.sinks();
-        let doc = RunDocument::new(DocParts {
-            file,
-            title: &self.name,
-            kind: if self.oa.is_some() { "oa" } else { "stereo" },
-            chip: &self.run,
-            report: &r.report,
-            stop: r.stop.as_ref(),
-            mismatch: mismatch.as_deref(),
-            figures: &figures,
-            results,
-            sinks: &sinks,
-            chips: &r.chips,
-        });
-        Measured {
-            chips: r.chips.clone(),
-            figures,
-            summary: stereo::summary(file, self, &r),
-            doc,
-            output,
-            files,
-            mismatch,
-            report: r.report,
-            stop: r.stop,
-        }
     }
 }
