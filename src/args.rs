@@ -103,6 +103,20 @@ pub enum Command {
         /// time-ordered queue the direct one is checked against).
         #[arg(long, default_value = "direct")]
         engine: EngineArg,
+        /// Record the run's happens-before graph and print its critical path
+        /// (by kind, role and link), the roles without slack, and every role's
+        /// sensitivity (the frame time with its opcode costs at 0.5 and 0.9).
+        #[arg(long, conflicts_with_all = ["json", "report"])]
+        critical_path: bool,
+        /// A what-if, NAME=FACTOR (repeatable): a factor on the time of a role
+        /// (`pe3`; `pe*` for every role starting `pe`), a core (`core:12`,
+        /// `core:b:12`), `serdes` (a SerDes word) or `camera` (between a
+        /// camera's words); the frame time estimated from the recorded graph.
+        #[arg(long = "what-if", value_name = "NAME=FACTOR", conflicts_with_all = ["json", "report"])]
+        what_if: Vec<String>,
+        /// With --what-if: also rerun with the changed costs and print the difference.
+        #[arg(long, requires = "what_if")]
+        verify: bool,
     },
     /// Assemble a program and print its listing and size.
     #[command(after_help = "Examples:\n  s40 asm programs/relay.fs --port in=right --port out=left\n  s40 asm pe.fs --const width=384 --words")]

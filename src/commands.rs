@@ -8,6 +8,8 @@ use s40_asm::{assemble_with, disassemble, parse_number, AsmOptions, Symbols};
 use s40_engine::{ChipProfile, DeviceKind, NoObserver, Observer};
 use s40_isa::{Opcode, PortSet, Word};
 use s40_mapping::{grid_map, FileKind, Folder, InputFile, ProgramSource};
+use s40_engine::Picos;
+use s40_scenarios::analysis::WhatIf;
 use s40_scenarios::{Experiment, Inputs, Kinds};
 use s40_reports::write::ReportDir;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -46,10 +48,12 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit, engine } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit, engine, critical_path, what_if, verify } => {
             let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
             let traced = trace_from.is_some() || trace_to.is_some();
-            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme };
+            let what_if = what_if.iter().map(|w| w.parse()).collect::<Result<Vec<WhatIf>, _>>()?;
+            let analysis = (critical_path || !what_if.is_empty()).then_some(Analysis { critical_path, what_if, verify });
+            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
@@ -94,6 +98,15 @@ struct RunOpts {
     trace_max_bytes: u64,
     trace_gz: bool,
     theme: s40_reports::heatmap::Theme,
+    analysis: Option<Analysis>,
+}
+
+/// What `--critical-path` and `--what-if` ask of a run.
+#[derive(Debug)]
+struct Analysis {
+    critical_path: bool,
+    what_if: Vec<WhatIf>,
+    verify: bool,
 }
 
 /// Set on Ctrl-C (SIGINT), SIGTERM or SIGHUP; the handler is installed on
@@ -206,6 +219,65 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
         let text = s40_mapping::files::read_text(Path::new(p)).map_err(s40_mapping::not_a_profile).with_context(|| format!("--profile: cannot read {p}"))?;
         ChipProfile::from_json(p, &text)?
     })
+}
+
+/// Run `sim` with its graph recorded; print the summary, then the critical
+/// path and sensitivity, or the what-if estimates (and their reruns).
+fn analyse(a: Option<(&Analysis, &Experiment)>, sim: s40_engine::Simulation) -> Result<()> {
+    let Some((a, exp)) = a else { return Ok(()) };
+    let chip = exp.scenario.chip();
+    s40_scenarios::analysis::check(chip, &a.what_if)?;
+    let t0 = std::time::Instant::now();
+    let (m, graph) = exp.run_recorded(sim, &mut NoObserver);
+    let recorded_s = t0.elapsed().as_secs_f64();
+    let graph = match (&m.stop, graph) {
+        (None, Some(g)) => g,
+        (Some(e), _) => bail!("{}: the run stopped ({}), so it has no end to explain or re-time; --critical-path and --what-if need a run that finishes", exp.file, e.to_string().lines().next().unwrap_or("stopped")),
+        (None, None) => bail!("{}: no graph was recorded", exp.file),
+    };
+    let step = m.report.step_ps.max(1);
+    let steps = |t: Picos| s40_reports::group(t.0.div_ceil(step));
+    let mut s = m.summary.text();
+    if let Some(why) = graph.inexact() {
+        s += &format!("note      the estimates below are not exact: {why}; a rerun can differ\n");
+    }
+    s += &format!("graph     {} accesses recorded, {} MB, in {recorded_s:.2} s\n", s40_reports::group(graph.accesses() as u64), graph.bytes() >> 20);
+    if a.critical_path {
+        let t = std::time::Instant::now();
+        let path = s40_scenarios::analysis::PathReport::new(chip, &graph.critical_path());
+        for (k, v) in path.lines(chip, &m.report) {
+            s += &format!("{k:<15} {v}\n");
+        }
+        s += &format!("  (path and slack in {:.2} s)\n", t.elapsed().as_secs_f64());
+        let t = std::time::Instant::now();
+        let threads = std::thread::available_parallelism().map_or(1, usize::from);
+        let rows = s40_scenarios::analysis::sensitivity(chip, &graph, threads);
+        s += &format!("sensitivity    the run's steps with one role's opcode costs scaled, most gained first ({:.2} s)\n", t.elapsed().as_secs_f64());
+        s += &format!("  {:<24} {:>14} {:>14} {:>14}\n", "role", "x0.5", "x0.9", "x1.1");
+        for (role, [half, nine, slower]) in &rows {
+            s += &format!("  {role:<24} {:>14} {:>14} {:>14}\n", steps(*half), steps(*nine), steps(*slower));
+        }
+    }
+    if !a.what_if.is_empty() {
+        let changed = s40_scenarios::analysis::apply(chip, &a.what_if)?;
+        let t = std::time::Instant::now();
+        let estimate = graph.end_with(&changed.costs());
+        let specs: Vec<&str> = a.what_if.iter().map(|w| w.spec.as_str()).collect();
+        let gain = (estimate.0 as f64 / graph.end().0.max(1) as f64 - 1.0) * 100.0;
+        s += &format!("what-if   {}: {} steps ({gain:+.2} %), estimated from the graph in {:.3} s\n", specs.join(" "), steps(estimate), t.elapsed().as_secs_f64());
+        if a.verify {
+            let mut rerun = changed.build().map_err(|error| s40_mapping::MapError::Build { file: chip.file.clone(), error })?;
+            rerun.set_interrupt(interrupt_flag());
+            let ran = rerun.run(&mut NoObserver);
+            let end = rerun.report().end_ps;
+            if let Err(e) = ran {
+                bail!("{}: the rerun with {} stopped: {}", exp.file, specs.join(" "), e.to_string().lines().next().unwrap_or("stopped"));
+            }
+            let diff = end as i128 - estimate.0 as i128;
+            s += &format!("  rerun   {} steps, {} ps; the estimate {}\n", steps(Picos(end)), s40_reports::group(end), if diff == 0 { "is exact".to_string() } else { format!("is off by {diff} ps") });
+        }
+    }
+    out(&s)
 }
 
 /// The CLI's error for a report that could not be written: an output
@@ -334,6 +406,10 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
                 );
             }
             m
+        }
+        None if o.analysis.is_some() => {
+            let a = o.analysis.as_ref().map(|a| (a, &exp));
+            return analyse(a, sim);
         }
         None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
         None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),

@@ -248,6 +248,15 @@ impl Experiment {
         self.scenario.measure(&self.file, &sim, result)
     }
 
+    /// Run `sim` with its happens-before graph recorded
+    /// ([`Simulation::record_graph`]), measured; the graph, once it ran.
+    pub fn run_recorded<O: Observer>(&self, mut sim: Simulation, obs: &mut O) -> (Measured, Option<s40_engine::Graph>) {
+        sim.record_graph();
+        let result = sim.run(obs);
+        let m = self.scenario.measure(&self.file, &sim, result);
+        (m, sim.take_graph())
+    }
+
     /// Build and run with no observer.
     pub fn run(&self) -> Result<Measured, ScenarioError> {
         Ok(self.run_on(self.build()?, &mut s40_engine::NoObserver))

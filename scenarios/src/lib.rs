@@ -5,6 +5,7 @@
 //! | [`gray`] | [`Gray`] images: PGM/PNG in and out (the `image` crate) |
 //! | [`synthetic`] | stereo pairs made in code, with their true disparity |
 //! | [`reference`](mod@reference) | the chip's stereo computation in plain Rust, bit for bit |
+//! | [`analysis`] | why a run takes its time: the critical path by kind, role, core and link, slack, exact what-if estimates, each role's sensitivity |
 //! | [`document`] | [`RunDocument`]: the run document's types, and its JSON Schema |
 //! | [`experiment`] | [`Experiment`]: every kind of run, load → build → run → measure; the [`Scenario`] trait |
 //! | [`stereo`] | the stereo kinds (`stereo`, `oa`), a module each for loading, configuring a placement, splits over a board, running, figures, summary, measuring |
@@ -32,6 +33,7 @@
 //! printing, exit codes).
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
+pub mod analysis;
 pub mod document;
 pub mod error;
 pub mod experiment;

@@ -11,6 +11,7 @@
 //! | `queue` | the pending events in (time, sequence) order |
 //! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
 //! | `direct` | the direct engine: rendezvous from the two local clocks, no queue |
+//! | [`record`] | the run's happens-before graph: exact re-timing under other costs (what-if), the critical path, each core's slack |
 //! | [`event`] | [`SimEvent`], [`Observer`], the event-stream [`Fingerprint`] |
 //! | [`stats`] | [`ChipReport`], [`CoreReport`]: what a run measured |
 //! | [`error`] | [`BuildError`], [`SimError`], [`DeadlockReport`] |
@@ -103,6 +104,7 @@ pub mod grid;
 pub mod json;
 pub mod profile;
 mod queue;
+pub mod record;
 pub mod sim;
 pub mod stats;
 
@@ -111,6 +113,7 @@ pub use error::{BlockedCore, BuildError, DeadlockReport, SimError};
 pub use event::{Endpoint, Fingerprint, NoObserver, Observer, SimEvent};
 pub use grid::{Board, CoreId, Grid, Side};
 pub use profile::{ChipProfile, ProfileError, SerdesCost};
+pub use record::{Costs, CriticalPath, DeviceTiming, Graph, Segment};
 pub use s40_core::{CostTable, Femtojoules, Picos};
 pub use sim::{Engine, Finished, Ran, SinkLog, Simulation};
 pub use stats::{ChipReport, CoreReport, DeviceReport};

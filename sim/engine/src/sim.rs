@@ -6,6 +6,7 @@
 
 use crate::build::{ChipBuilder, DeviceKind, DeviceSetup, SourceMap};
 use crate::error::{BlockedCore, DeadlockReport, SimError};
+use crate::record::End;
 use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
 use crate::grid::{Board, CoreId, Grid, Side};
 use crate::profile::ChipProfile;
@@ -190,6 +191,8 @@ pub struct Simulation {
     pub(crate) preempted: bool,
     /// Where a run stopped on its step limit: reports end there.
     pub(crate) stopped_at: Option<Picos>,
+    /// The happens-before graph being recorded, when asked for ([`Simulation::record_graph`]).
+    pub(crate) recorder: Option<Box<crate::record::Recorder>>,
 }
 
 /// Opcodes a computing core runs between looks at the interrupt flag (at the
@@ -324,6 +327,7 @@ impl Simulation {
             slice: Picos(SLICE_OPS * cheapest),
             preempted: false,
             stopped_at: None,
+            recorder: None,
         }
     }
 
@@ -427,6 +431,9 @@ impl Simulation {
     /// after each; once it is set, the core posts its continuation instead
     /// (handled as a core with nothing pending).
     pub(crate) fn resume(&mut self, c: usize) -> Outcome {
+        if let Some(r) = self.recorder.as_mut() {
+            r.enter(c, &self.nodes[c].counts);
+        }
         let node = &mut self.nodes[c];
         let step = loop {
             let until = match &self.interrupt {
@@ -443,6 +450,9 @@ impl Simulation {
                 step => break step,
             }
         };
+        if let Some(r) = self.recorder.as_mut() {
+            r.leave(c, &self.nodes[c].counts);
+        }
         match step {
             // Retired: past the limit (the event posted below ends the run),
             // or preempted (the event continues the core).
@@ -590,6 +600,9 @@ impl Simulation {
     fn arrive_general<O: Observer>(&mut self, c: usize, req: PortRequest, now: Picos, obs: &mut O) -> Outcome {
         match req {
             PortRequest::IoRead => {
+                if let Some(r) = self.recorder.as_mut() {
+                    r.inexact(format!("core {} reads io status, which depends on global time", self.board.label(CoreId(c as u16))));
+                }
                 let v = self.io_status(c);
                 self.complete(c, now, Some(v))
             }
@@ -618,6 +631,22 @@ impl Simulation {
                     }
                     self.transfer((Endpoint::Core(CoreId(c as u16), port), c as u32), readers.as_slice(), now, obs)
                 }
+            }
+        }
+    }
+
+    /// A recorded run in which core `c` meets a partner on an access that
+    /// names several live ports (which partner it meets depends on global
+    /// time) is an estimate.
+    fn note_multiport(&mut self, c: usize) {
+        let ports = match self.nodes[c].wait.map(|w| w.req) {
+            Some(PortRequest::Read { ports, .. } | PortRequest::Write { ports, .. }) => ports,
+            _ => return,
+        };
+        if (ports.bits() & self.nodes[c].linked).count_ones() > 1 {
+            let why = format!("core {} met a partner on an access to several live ports, which depends on global time", self.board.label(CoreId(c as u16)));
+            if let Some(r) = self.recorder.as_mut() {
+                r.inexact(why);
             }
         }
     }
@@ -719,6 +748,14 @@ impl Simulation {
     /// [`Simulation::transfer`] does for that case, in the same order,
     /// without its device and multiport cases.
     pub(crate) fn pass<O: Observer>(&mut self, (w, wp): (usize, Port), (r, rp): (usize, Port), value: Word, start: Picos, obs: &mut O) -> Outcome {
+        if self.recorder.is_some() {
+            self.note_multiport(w);
+            self.note_multiport(r);
+            let serdes = self.nodes[w].is_serdes(wp);
+            if let Some(rec) = self.recorder.as_mut() {
+                rec.access(End::Core(w), End::Core(r), serdes);
+            }
+        }
         let start = start + self.wire(w, wp);
         let done = start + Picos(self.profile.classes.memory.ps);
         self.nodes[w].words_out[wp.index()] += 1;
@@ -769,6 +806,9 @@ impl Simulation {
         obs: &mut O,
     ) -> Outcome {
         let wire = readers.iter().filter(|&&(r, _, _)| r & DEVICE as usize == 0).map(|&(r, _, rp)| self.wire(r, rp)).max().unwrap_or(Picos::ZERO);
+        if self.recorder.is_some() {
+            self.record_transfer(from.0, from.1, readers, wire > Picos::ZERO);
+        }
         let start = start + wire;
         let done = start + Picos(self.profile.classes.memory.ps);
         let (from_end, from_code) = from;
@@ -859,6 +899,30 @@ impl Simulation {
         }
     }
 
+    /// Record a transfer from `from` (`code`: its core, or `DEVICE | d`) to `readers`.
+    #[cold]
+    fn record_transfer(&mut self, from: Endpoint, code: u32, readers: &[(usize, Port, Port)], serdes: bool) {
+        let end = |x: usize| if x & DEVICE as usize != 0 { End::Device(x & !(DEVICE as usize)) } else { End::Core(x) };
+        let writer = match from {
+            Endpoint::Device(d) => End::Device(d),
+            Endpoint::Core(..) => End::Core(code as usize),
+        };
+        let reader = readers.first().map_or(End::None, |&(r, _, _)| end(r));
+        if let End::Core(w) = writer {
+            self.note_multiport(w);
+        }
+        for &(r, _, _) in readers {
+            if r & DEVICE as usize == 0 {
+                self.note_multiport(r);
+            }
+        }
+        let Some(rec) = self.recorder.as_mut() else { return };
+        if readers.len() > 1 {
+            rec.inexact("a write met several readers at once".into());
+        }
+        rec.access(writer, reader, serdes);
+    }
+
     /// Close a core's wait on `p`: book the suspended time and set its clock to `done`.
     #[inline(always)]
     fn settle(&mut self, c: usize, p: Port, start: Picos, done: Picos) {
@@ -871,6 +935,9 @@ impl Simulation {
 
     /// Finish an io access of `c` that needs no partner.
     pub(crate) fn complete(&mut self, c: usize, start: Picos, read: Option<Word>) -> Outcome {
+        if let Some(r) = self.recorder.as_mut() {
+            r.access(End::Core(c), End::None, false);
+        }
         let done = start + Picos(self.profile.classes.memory.ps);
         let node = &mut self.nodes[c];
         node.wait = None;
