@@ -106,16 +106,16 @@ pub enum Command {
         /// Record the run's happens-before graph and print its critical path
         /// (by kind, role and link), the roles without slack, and every role's
         /// sensitivity (the frame time with its opcode costs at 0.5 and 0.9).
-        #[arg(long, conflicts_with_all = ["json", "report"])]
+        #[arg(long)]
         critical_path: bool,
         /// A what-if, NAME=FACTOR (repeatable): a factor on the time of a role
         /// (`pe3`; `pe*` for every role starting `pe`), a core (`core:12`,
         /// `core:b:12`), `serdes` (a SerDes word) or `camera` (between a
         /// camera's words); the frame time estimated from the recorded graph.
-        #[arg(long = "what-if", value_name = "NAME=FACTOR", conflicts_with_all = ["json", "report"])]
+        #[arg(long = "what-if", value_name = "NAME=FACTOR")]
         what_if: Vec<String>,
         /// With --what-if: also rerun with the changed costs and print the difference.
-        #[arg(long, requires = "what_if")]
+        #[arg(long)]
         verify: bool,
     },
     /// Assemble a program and print its listing and size.

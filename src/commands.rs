@@ -53,6 +53,12 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             let traced = trace_from.is_some() || trace_to.is_some();
             let what_if = what_if.iter().map(|w| w.parse()).collect::<Result<Vec<WhatIf>, _>>()?;
             let analysis = (critical_path || !what_if.is_empty()).then_some(Analysis { critical_path, what_if, verify });
+            if verify && analysis.as_ref().is_none_or(|a| a.what_if.is_empty()) {
+                bail!("--verify reruns a --what-if: give one");
+            }
+            if analysis.is_some() && (json || report.is_some()) {
+                bail!("--critical-path and --what-if print their own summary: they do not go with --json or --report (run those separately)");
+            }
             let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {

@@ -832,6 +832,21 @@ fn outcome_cases() -> Vec<Case> {
             &["out.txt/rep"],
         ),
         case("report: refused run file", vec![text("r.json", "{")], "run r.json --report rep", 2, &["r.json", "line 1 column 1"]),
+        case(
+            "what-if: a run that deadlocks",
+            vec![text("rd.fs", "needs in\n: main in b! @b\n"), run_file(r#"{ "core": 5, "role": "r", "program": "rd.fs", "ports": { "in": "east" } }"#, "")],
+            "run r.json --what-if r=0.5",
+            2,
+            &["r.json", "deadlock", "--what-if need a run that finishes"],
+        ),
+        case("what-if: an unknown role", demo(), "run scenarios/demo/placement.json --what-if zz=0.5", 2, &["--what-if `zz=0.5`", "no role or core `zz`", "square"]),
+        case("what-if: an unknown core", demo(), "run scenarios/demo/placement.json --what-if core:99=0.5", 2, &["--what-if `core:99=0.5`", "no role or core `core:99`"]),
+        case("what-if: a factor of 0", demo(), "run scenarios/demo/placement.json --what-if square=0", 2, &["--what-if `square=0`", "above 0"]),
+        case("what-if: a negative factor", demo(), "run scenarios/demo/placement.json --what-if square=-1", 2, &["--what-if `square=-1`", "above 0"]),
+        case("what-if: a factor that is not a number", demo(), "run scenarios/demo/placement.json --what-if square=fast", 2, &["--what-if `square=fast`", "`fast` is not a number"]),
+        case("what-if: no factor", demo(), "run scenarios/demo/placement.json --what-if square", 2, &["--what-if `square`", "NAME=FACTOR"]),
+        case("what-if: with --report", demo(), "run scenarios/demo/placement.json --what-if square=0.5 --report rep", 2, &["--what-if", "--report"]),
+        case("critical path: a run that stops at its step limit", spinner(), "run r.json --step-limit 500 --critical-path", 2, &["r.json", "step limit", "need a run that finishes"]),
     ]
 }
 

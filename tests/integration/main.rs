@@ -1,5 +1,6 @@
 //! The integration tests: one binary, a module per behaviour.
 
+mod analysis;
 mod bad_input;
 mod boards;
 mod cli;

@@ -1,0 +1,222 @@
+//! The recorded happens-before graph: its critical path is as long as the
+//! run, it names the stage a delay sits in and follows the delay when it
+//! moves, and its what-if estimates equal the reruns to the picosecond, on
+//! random pipelines and on every pinned scenario; a multiport race says the
+//! estimate is not exact.
+
+use proptest::prelude::*;
+use s40_asm::{assemble, Symbols};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, CostTable, DeviceKind, DeviceSetup, NoObserver, Picos, Segment, Side};
+use s40_isa::{PortSet, Word};
+use std::path::Path;
+
+/// A 2x2 chip, every core I/O-capable, with DB001-like class costs: the
+/// classes cost differently, so the graph's counts by class matter.
+const QUAD: &str = include_str!("../data/quad.json");
+
+/// Source west of core 0, then 0 -> 1 -> 3 -> 2, sink west of 2.
+const SNAKE: [(u16, Side, Side); 4] = [(0, Side::West, Side::East), (1, Side::West, Side::North), (3, Side::South, Side::West), (2, Side::East, Side::West)];
+
+/// A stage: pass words on after a delay loop of `n` (`unext` rounds) and `m` ALU steps.
+fn stage(n: u8, m: u8) -> String {
+    format!(": main in b! out a! begin @b {n} for . unext {m} for 2* unext ! again")
+}
+
+/// Four stages of `programs` (source text) on the snake; a source of `words`
+/// words one every `source_ps`, a sink one every `sink_ps`.
+fn pipeline(programs: &[String], words: u32, source_ps: u64, sink_ps: u64) -> ChipBuilder {
+    let profile = ChipProfile::from_json("quad.json", QUAD).unwrap();
+    let mut b = ChipBuilder::new(profile);
+    let shape = b.board_shape().clone();
+    for (&(core, input, output), src) in SNAKE.iter().zip(programs) {
+        let id = CoreId(core);
+        let (i, o) = (shape.port_of(id, input), shape.port_of(id, output));
+        let mut syms = Symbols::default();
+        syms.ports.insert("in".into(), i.addr());
+        syms.ports.insert("out".into(), o.addr());
+        syms.ports.insert("both".into(), PortSet::from_bits(PortSet::single(i).bits() | PortSet::single(o).bits()).addr());
+        let p = assemble("stage.fs", src, &syms).unwrap_or_else(|e| panic!("{src}: {e}"));
+        b = b.core(CoreSetup { core: id, role: format!("stage{core}"), image: p.image(), entry: p.entry, source: None });
+    }
+    b.device(DeviceSetup {
+        name: "in".into(),
+        core: CoreId(0),
+        side: Side::West,
+        kind: DeviceKind::Source { words: (1..=words).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
+    })
+    .device(DeviceSetup { name: "out".into(), core: CoreId(2), side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+}
+
+/// Run `b` with its graph recorded: the graph and the run's end.
+fn recorded(b: &ChipBuilder) -> (s40_engine::Graph, Picos) {
+    let mut sim = b.clone().build().unwrap();
+    sim.record_graph();
+    sim.run(&mut NoObserver).unwrap_or_else(|e| panic!("{e}"));
+    let end = Picos(sim.report().end_ps);
+    (sim.take_graph().unwrap(), end)
+}
+
+/// `b` with core `c`'s opcode times scaled by `f` (at least 1 ps each).
+fn scaled(b: &ChipBuilder, c: CoreId, f: f64) -> ChipBuilder {
+    let mut t: CostTable = b.core_cost_table(c);
+    for x in &mut t.time {
+        x.0 = ((x.0 as f64 * f).round() as u64).max(1);
+    }
+    b.clone().core_costs(c, t)
+}
+
+/// The end a rerun of `b` gives.
+fn rerun(b: &ChipBuilder) -> Picos {
+    let mut sim = b.clone().build().unwrap();
+    sim.run(&mut NoObserver).unwrap_or_else(|e| panic!("{e}"));
+    Picos(sim.report().end_ps)
+}
+
+/// Computing time on the critical path, by core.
+fn computing(g: &s40_engine::Graph) -> Vec<(u16, u64)> {
+    let mut by = std::collections::BTreeMap::new();
+    for (s, t) in g.critical_path().segments {
+        if let Segment::Compute(c) = s {
+            *by.entry(c.0).or_insert(0u64) += t.0;
+        }
+    }
+    let mut v: Vec<(u16, u64)> = by.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1));
+    v
+}
+
+#[test]
+fn the_path_names_the_delayed_stage_and_follows_the_delay() {
+    for (slow, core) in [(1, 1u16), (3, 2u16)] {
+        let programs: Vec<String> = (0..4).map(|k| if k == slow { stage(60, 4) } else { stage(2, 1) }).collect();
+        let b = pipeline(&programs, 200, 1_000, 1_000);
+        let (g, end) = recorded(&b);
+        assert_eq!(g.inexact(), None);
+        let path = g.critical_path();
+        assert_eq!(path.length, end, "the path is as long as the run");
+        assert_eq!(path.segments.iter().map(|(_, t)| t.0).sum::<u64>(), end.0, "its pieces add up to the run");
+        let top = computing(&g);
+        assert_eq!(top[0].0, core, "the delayed stage (core {core}) computes most on the path: {top:?}");
+        assert_eq!(path.slack[core as usize], Picos::ZERO);
+        let half = scaled(&b, CoreId(core), 0.5);
+        let estimate = g.end_with(&half.costs());
+        assert!(estimate < end, "halving the slow stage's costs speeds the run");
+        assert_eq!(estimate, rerun(&half), "the estimate is the rerun's end, to the picosecond");
+    }
+}
+
+#[test]
+fn a_camera_bound_pipeline_waits_for_its_camera() {
+    let programs: Vec<String> = (0..4).map(|_| stage(1, 1)).collect();
+    let b = pipeline(&programs, 50, 2_000_000, 1_000);
+    let (g, end) = recorded(&b);
+    let path = g.critical_path();
+    assert_eq!(path.length, end);
+    let camera: u64 = path.segments.iter().filter(|(s, _)| matches!(s, Segment::Source(_))).map(|(_, t)| t.0).sum();
+    assert!(camera * 10 > end.0 * 9, "nine tenths of the path waits for the camera: {camera} of {end}");
+    let faster = b.clone().device_interval(0, Picos(1_000_000));
+    assert_eq!(g.end_with(&faster.costs()), rerun(&faster));
+}
+
+#[test]
+fn a_multiport_race_says_the_estimate_is_not_exact() {
+    let programs = vec![stage(1, 1), ": main both b! out a! begin @b ! again".to_string(), stage(1, 1), stage(1, 1)];
+    let b = pipeline(&programs, 20, 1_000, 1_000);
+    let mut sim = b.build().unwrap();
+    sim.record_graph();
+    let _ = sim.run(&mut NoObserver);
+    let g = sim.take_graph().unwrap();
+    let why = g.inexact().expect("a read from two live ports depends on global time");
+    assert!(why.contains("several live ports"), "{why}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// Random point-to-point pipelines, random factors on random cores,
+    /// camera and sink rates: the re-timed graph equals the rerun.
+    #[test]
+    fn what_ifs_on_random_pipelines_equal_their_reruns(
+        delays in proptest::collection::vec((0u8..30, 0u8..10), 4),
+        words in 1u32..40,
+        source_ps in 0u64..20_000,
+        sink_ps in 0u64..20_000,
+        factors in proptest::collection::vec(0.1f64..3.0, 4),
+        camera in 0.2f64..4.0,
+    ) {
+        let programs: Vec<String> = delays.iter().map(|&(n, m)| stage(n, m)).collect();
+        let b = pipeline(&programs, words, source_ps, sink_ps);
+        let (g, end) = recorded(&b);
+        prop_assert_eq!(g.critical_path().length, end);
+        let mut changed = b.clone();
+        for (k, &f) in factors.iter().enumerate() {
+            changed = scaled(&changed, CoreId(SNAKE[k].0), f);
+        }
+        changed = changed.device_interval(0, Picos((source_ps as f64 * camera).round() as u64));
+        prop_assert_eq!(g.end_with(&changed.costs()), rerun(&changed));
+    }
+}
+
+/// The scenarios `s40 regress` pins.
+fn scenarios() -> Vec<String> {
+    let v: serde_json::Value = serde_json::from_str(include_str!("../../scenarios/goldens.json")).unwrap();
+    v.as_object().unwrap().keys().cloned().collect()
+}
+
+/// Every pinned scenario: the critical path is as long as the run, and a
+/// what-if at 0.8 on its busiest role equals the rerun. Scenarios whose
+/// images are in `../shared/data` are skipped, saying so, without it. The
+/// scenarios on Tsukuba and Adirondack map as their synthetic twins do and
+/// take minutes more: they run with `S40_ANALYSIS_ALL=1` (and are skipped,
+/// saying so, without it).
+#[test]
+fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let all = std::env::var("S40_ANALYSIS_ALL").is_ok_and(|v| v == "1");
+    let (files, twins): (Vec<String>, Vec<String>) = scenarios().into_iter().partition(|f| all || !(f.contains("tsukuba") || f.contains("adirondack")));
+    for f in &twins {
+        eprintln!("SKIPPED {f}: a synthetic twin maps the same; S40_ANALYSIS_ALL=1 runs it");
+    }
+    let check = |rel: &str| -> Option<String> {
+        let path = root.join(rel);
+        let base = path.parent().unwrap().to_path_buf();
+        let folder = s40_mapping::Folder { base: base.clone() };
+        let input = s40_mapping::InputFile::parse(rel, std::fs::read_to_string(&path).unwrap()).unwrap();
+        let exp = match s40_scenarios::Experiment::load(&input, s40_scenarios::Inputs::new(&folder, &base), &s40_scenarios::Kinds::builtin()) {
+            Ok(e) => e,
+            Err(s40_scenarios::ScenarioError::Image { path, .. }) if path.contains("shared/data") => return Some(format!("SKIPPED {rel}: {path} is not present (needs ../shared/data)")),
+            Err(e) => panic!("{rel}: {e}"),
+        };
+        let (m, g) = exp.run_recorded(exp.build().unwrap(), &mut NoObserver);
+        assert!(m.stop.is_none(), "{rel}: {:?}", m.stop);
+        let g = g.unwrap();
+        assert_eq!(g.inexact(), None, "{rel}");
+        assert_eq!(g.critical_path().length, Picos(m.report.end_ps), "{rel}: the path is the run");
+        let busiest = m.report.cores.iter().filter(|c| c.role.is_some()).max_by_key(|c| c.active_ps).unwrap();
+        let role = busiest.role.clone().unwrap();
+        let w: s40_scenarios::analysis::WhatIf = format!("{role}=0.8").parse().unwrap();
+        let changed = s40_scenarios::analysis::apply(exp.scenario.chip(), &[w]).unwrap();
+        let estimate = g.end_with(&changed.costs());
+        assert_eq!(estimate, rerun(&changed), "{rel}: {role}=0.8");
+        None
+    };
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let notes: Vec<String> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..2)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut notes = vec![];
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(rel) = files.get(i) else { break notes };
+                        notes.extend(check(rel));
+                    }
+                })
+            })
+            .collect();
+        workers.into_iter().flat_map(|w| w.join().unwrap()).collect()
+    });
+    for n in notes {
+        eprintln!("{n}");
+    }
+}
