@@ -26,10 +26,10 @@
 
 use crate::error::MapError;
 use crate::loaded::{key_err, ProgramSource};
-use crate::placement::{resolve_ports, writer_of, Placement};
+use crate::placement::{resolve_ports, writer_of, Links, Placement};
 use rand::{RngExt, SeedableRng};
 use rand_xorshift::XorShiftRng;
-use s40_engine::{CoreId, Grid, Side};
+use s40_engine::{ChipProfile, CoreId, Grid, Side};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What one broken rule costs in the proxy, in units of a link's mean traffic.
@@ -155,10 +155,22 @@ impl Placement {
         let grid = profile.grid;
         let (links, device_ports) = resolve_ports(file, self)?;
         let roles: Vec<String> = self.roles().map(str::to_string).collect();
-        let index = |name: &str| roles.iter().position(|r| r == name).unwrap_or(0);
         if roles.len() > grid.len() {
             return Err(key_err(file, "roles".into(), format!("{} roles, but the chip has {} cores", roles.len(), grid.len())));
         }
+        let pinned = self.pins(file, grid, &roles)?;
+        let devices = self.role_devices(&roles, &device_ports);
+        let (search_links, by_role) = search_links(file, grid, &roles, &pinned, &links)?;
+        check_plain_chains(file, grid, &roles, &pinned, &search_links)?;
+        let allowed = allowed_cores(file, &profile, &roles, &pinned, &devices)?;
+        check_edge_room(file, &profile, &devices.count)?;
+        let may_take = allowed.iter().map(|cores| (0..grid.len()).map(|c| cores.contains(&CoreId(c as u16))).collect()).collect();
+        Ok(Problem { grid, roles, pinned, links: search_links, devices: devices.count, allowed, may_take, by_role })
+    }
+
+    /// Each role's pinned core (`roles` in order), if it has one; refused
+    /// for a pin off the grid or on a core another role is pinned to.
+    fn pins(&self, file: &str, grid: Grid, roles: &[String]) -> Result<Vec<Option<CoreId>>, MapError> {
         let mut pinned = vec![None; roles.len()];
         let mut taken: Vec<Option<usize>> = vec![None; grid.len()];
         for (i, r) in roles.iter().enumerate() {
@@ -173,86 +185,19 @@ impl Placement {
             taken[c as usize] = Some(i);
             pinned[i] = Some(CoreId(c));
         }
-        let mut devices = vec![0; roles.len()];
-        let mut sides: Vec<Vec<Side>> = vec![vec![]; roles.len()];
-        for (role, _, dev) in &device_ports {
-            devices[index(role)] += 1;
+        Ok(pinned)
+    }
+
+    /// The devices of each of `roles`, from the device ports (role, port, device).
+    fn role_devices(&self, roles: &[String], device_ports: &[(String, String, String)]) -> RoleDevices {
+        let mut devices = RoleDevices { count: vec![0; roles.len()], sides: vec![vec![]; roles.len()] };
+        for (role, _, dev) in device_ports {
+            devices.count[index_of(roles, role)] += 1;
             if let Some(s) = self.device_side(dev) {
-                sides[index(role)].push(s);
+                devices.sides[index_of(roles, role)].push(s);
             }
         }
-        let mut search_links = vec![];
-        let mut by_role = vec![vec![]; roles.len()];
-        for ((a, b), ends) in &links {
-            let w = writer_of(file, a, b, ends)?;
-            let (wa, wb) = if w == Some(b.as_str()) { (b, a) } else { (a, b) };
-            let (ia, ib) = (index(wa), index(wb));
-            if let (Some(ca), Some(cb), None) = (pinned[ia], pinned[ib], w) {
-                if distance(grid, ca, cb) != 1 {
-                    let port = ends[0].port.clone();
-                    return Err(key_err(
-                        file,
-                        format!("roles.{}.ports.{port}", ends[0].role),
-                        format!("`{a}` (core {ca}) and `{b}` (core {cb}) are pinned apart, but a plain link joins neighbours"),
-                    ));
-                }
-            }
-            by_role[ia].push(search_links.len());
-            by_role[ib].push(search_links.len());
-            search_links.push(SearchLink { a: ia, b: ib, directed: w.is_some() });
-        }
-        // Pinned roles joined by a chain of k plain links must sit within k steps.
-        for (i, ci) in pinned.iter().enumerate() {
-            let Some(ci) = *ci else { continue };
-            let mut hops = vec![usize::MAX; roles.len()];
-            hops[i] = 0;
-            let mut queue = std::collections::VecDeque::from([i]);
-            while let Some(r) = queue.pop_front() {
-                for l in search_links.iter().filter(|l| !l.directed && (l.a == r || l.b == r)) {
-                    let o = if l.a == r { l.b } else { l.a };
-                    if hops[o] == usize::MAX {
-                        hops[o] = hops[r] + 1;
-                        queue.push_back(o);
-                    }
-                }
-            }
-            for (j, cj) in pinned.iter().enumerate().skip(i + 1) {
-                if let (Some(cj), true) = (*cj, hops[j] != usize::MAX) {
-                    if distance(grid, ci, cj) as usize > hops[j] {
-                        return Err(key_err(
-                            file,
-                            format!("roles.{}.core", roles[j]),
-                            format!(
-                                "`{}` (core {ci}) and `{}` (core {cj}) are {} steps apart, but {} plain link(s) join them: no placement can satisfy these pins",
-                                roles[i], roles[j], distance(grid, ci, cj), hops[j]
-                            ),
-                        ));
-                    }
-                }
-            }
-        }
-        let mut allowed = vec![];
-        for (i, r) in roles.iter().enumerate() {
-            let ok: Vec<CoreId> = grid
-                .ids()
-                .filter(|&c| devices[i] == 0 || (grid.is_edge(c) && profile.is_io_core(c)))
-                .filter(|&c| sides[i].iter().all(|&s| grid.is_outward(c, s)))
-                .collect();
-            if let Some(c) = pinned[i] {
-                if !ok.contains(&c) {
-                    let why = if sides[i].is_empty() { "an inner core" } else { "a core without the outward side its device names" };
-                    return Err(key_err(file, format!("roles.{r}.core"), format!("core {c} is {why}, but role `{r}` has a device")));
-                }
-            }
-            allowed.push(ok);
-        }
-        let device_roles = devices.iter().filter(|&&d| d > 0).count();
-        let edges = grid.ids().filter(|&c| grid.is_edge(c) && profile.is_io_core(c)).count();
-        if device_roles > edges {
-            return Err(key_err(file, "devices".into(), format!("{device_roles} roles have devices, but the chip has {edges} edge cores for them")));
-        }
-        let may_take = allowed.iter().map(|cores| (0..grid.len()).map(|c| cores.contains(&CoreId(c as u16))).collect()).collect();
-        Ok(Problem { grid, roles, pinned, links: search_links, devices, allowed, may_take, by_role })
+        devices
     }
 
     /// This placement with every role of `p` on the core `cores` gives it.
@@ -263,6 +208,123 @@ impl Placement {
         }
         out
     }
+}
+
+/// The devices of each role, by role index.
+struct RoleDevices {
+    /// How many.
+    count: Vec<usize>,
+    /// The sides they name.
+    sides: Vec<Vec<Side>>,
+}
+
+/// Role `name`'s index in `roles` (0 for a name it lacks).
+fn index_of(roles: &[String], name: &str) -> usize {
+    roles.iter().position(|r| r == name).unwrap_or(0)
+}
+
+/// The links as the search sees them (writer first), and the links of each
+/// role; refused for a plain link between pinned roles that are not
+/// neighbours.
+fn search_links(file: &str, grid: Grid, roles: &[String], pinned: &[Option<CoreId>], links: &Links) -> Result<(Vec<SearchLink>, Vec<Vec<usize>>), MapError> {
+    let mut search_links = vec![];
+    let mut by_role = vec![vec![]; roles.len()];
+    for ((a, b), ends) in links {
+        let w = writer_of(file, a, b, ends)?;
+        let (wa, wb) = if w == Some(b.as_str()) { (b, a) } else { (a, b) };
+        let (ia, ib) = (index_of(roles, wa), index_of(roles, wb));
+        if let (Some(ca), Some(cb), None) = (pinned[ia], pinned[ib], w) {
+            if distance(grid, ca, cb) != 1 {
+                let port = ends[0].port.clone();
+                return Err(key_err(
+                    file,
+                    format!("roles.{}.ports.{port}", ends[0].role),
+                    format!("`{a}` (core {ca}) and `{b}` (core {cb}) are pinned apart, but a plain link joins neighbours"),
+                ));
+            }
+        }
+        by_role[ia].push(search_links.len());
+        by_role[ib].push(search_links.len());
+        search_links.push(SearchLink { a: ia, b: ib, directed: w.is_some() });
+    }
+    Ok((search_links, by_role))
+}
+
+/// The fewest plain links of `links` between role `from` and each of the
+/// `roles` roles (`usize::MAX` where no chain of them reaches).
+fn plain_hops(links: &[SearchLink], roles: usize, from: usize) -> Vec<usize> {
+    let mut hops = vec![usize::MAX; roles];
+    hops[from] = 0;
+    let mut queue = std::collections::VecDeque::from([from]);
+    while let Some(r) = queue.pop_front() {
+        for l in links.iter().filter(|l| !l.directed && (l.a == r || l.b == r)) {
+            let o = if l.a == r { l.b } else { l.a };
+            if hops[o] == usize::MAX {
+                hops[o] = hops[r] + 1;
+                queue.push_back(o);
+            }
+        }
+    }
+    hops
+}
+
+/// Pinned roles joined by a chain of k plain links must sit within k steps;
+/// refused, naming the later role's pin, when two do not.
+fn check_plain_chains(file: &str, grid: Grid, roles: &[String], pinned: &[Option<CoreId>], links: &[SearchLink]) -> Result<(), MapError> {
+    for (i, ci) in pinned.iter().enumerate() {
+        let Some(ci) = *ci else { continue };
+        let hops = plain_hops(links, roles.len(), i);
+        for (j, cj) in pinned.iter().enumerate().skip(i + 1) {
+            if let (Some(cj), true) = (*cj, hops[j] != usize::MAX) {
+                if distance(grid, ci, cj) as usize > hops[j] {
+                    return Err(key_err(
+                        file,
+                        format!("roles.{}.core", roles[j]),
+                        format!(
+                            "`{}` (core {ci}) and `{}` (core {cj}) are {} steps apart, but {} plain link(s) join them: no placement can satisfy these pins",
+                            roles[i], roles[j], distance(grid, ci, cj), hops[j]
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The cores each role may take: any, or for a role with devices an edge
+/// I/O core with every outward side they name; refused for a pinned role
+/// on a core it may not take.
+fn allowed_cores(file: &str, profile: &ChipProfile, roles: &[String], pinned: &[Option<CoreId>], devices: &RoleDevices) -> Result<Vec<Vec<CoreId>>, MapError> {
+    let grid = profile.grid;
+    let mut allowed = vec![];
+    for (i, r) in roles.iter().enumerate() {
+        let ok: Vec<CoreId> = grid
+            .ids()
+            .filter(|&c| devices.count[i] == 0 || (grid.is_edge(c) && profile.is_io_core(c)))
+            .filter(|&c| devices.sides[i].iter().all(|&s| grid.is_outward(c, s)))
+            .collect();
+        if let Some(c) = pinned[i] {
+            if !ok.contains(&c) {
+                let why = if devices.sides[i].is_empty() { "an inner core" } else { "a core without the outward side its device names" };
+                return Err(key_err(file, format!("roles.{r}.core"), format!("core {c} is {why}, but role `{r}` has a device")));
+            }
+        }
+        allowed.push(ok);
+    }
+    Ok(allowed)
+}
+
+/// Refused when more roles have devices (`devices` per role) than the chip
+/// has edge I/O cores.
+fn check_edge_room(file: &str, profile: &ChipProfile, devices: &[usize]) -> Result<(), MapError> {
+    let grid = profile.grid;
+    let device_roles = devices.iter().filter(|&&d| d > 0).count();
+    let edges = grid.ids().filter(|&c| grid.is_edge(c) && profile.is_io_core(c)).count();
+    if device_roles > edges {
+        return Err(key_err(file, "devices".into(), format!("{device_roles} roles have devices, but the chip has {edges} edge cores for them")));
+    }
+    Ok(())
 }
 
 fn distance(grid: Grid, a: CoreId, b: CoreId) -> u32 {

@@ -33,9 +33,10 @@
 //! link is one more neighbour of the two SerDes cores it joins), and the
 //! placement runs the board's profile.
 
+use crate::board::BoardSpec;
 use crate::error::MapError;
 use crate::loaded::{assemble_role, device_kind, key_err, DeviceFields, DeviceKindEntry, LinkInfo, LoadedRun, ProgramSource, Relative, Relay};
-use s40_engine::{Board, ChipBuilder, ChipProfile, CoreId, DeviceSetup, Side};
+use s40_engine::{Board, ChipBuilder, ChipProfile, CoreId, DeviceSetup, Grid, Side};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 
@@ -473,15 +474,28 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     if p.version != 1 {
         return Err(key_err(file, "version".into(), format!("version {} is not supported (1 is)", p.version)));
     }
-    let board = match &p.board {
-        Some(b) => {
-            let text = files.read(b).map_err(|error| MapError::Read { file: file.to_string(), key: "board".into(), path: b.clone(), error })?;
-            Some(crate::board::BoardSpec::parse(b, &text, &Relative::to(files, b))?)
-        }
-        None => None,
-    };
-    let profile = match (&board, &p.profile) {
-        (Some(b), None) => b.profile.clone(),
+    let board = read_board(file, p, files)?;
+    let profile = profile_of(file, p, board.as_ref(), files)?;
+    let grid = &board.as_ref().map_or_else(|| Board::single(profile.grid), |b| b.board.clone());
+    let mut layout = Layout::place_roles(file, p, board.as_ref(), profile.grid, grid)?;
+    let (links, device_ports) = resolve_ports(file, p)?;
+    layout.route_links(&links, board.as_ref().map_or("", |b| b.file.as_str()))?;
+    let builder = layout.attach_devices(p, &device_ports, chip_builder(&profile, grid, p))?;
+    layout.assemble(p, files, builder)
+}
+
+/// The board the placement names, read and parsed; `None` off a board.
+fn read_board(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<Option<BoardSpec>, MapError> {
+    let Some(b) = &p.board else { return Ok(None) };
+    let text = files.read(b).map_err(|error| MapError::Read { file: file.to_string(), key: "board".into(), path: b.clone(), error })?;
+    Ok(Some(BoardSpec::parse(b, &text, &Relative::to(files, b))?))
+}
+
+/// The profile the placement runs: on a board the board's (refused when
+/// the placement names another), else the one it names.
+fn profile_of(file: &str, p: &Placement, board: Option<&BoardSpec>, files: &dyn ProgramSource) -> Result<ChipProfile, MapError> {
+    match (board, &p.profile) {
+        (Some(b), None) => Ok(b.profile.clone()),
         (Some(b), Some(name)) => {
             if crate::loaded::load_profile(file, name, files)? != b.profile {
                 return Err(key_err(
@@ -490,109 +504,27 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
                     format!("`{name}`: the placement is on board {}, whose chips run `{}`; a placement on a board runs its board's profile (leave `profile` out, or make the two agree)", b.file, b.profile.name),
                 ));
             }
-            b.profile.clone()
+            Ok(b.profile.clone())
         }
-        (None, _) => crate::loaded::load_profile(file, p.profile_name(), files)?,
-    };
-    let chip_grid = profile.grid;
-    let grid = &board.as_ref().map_or_else(|| Board::single(chip_grid), |b| b.board.clone());
-
-    // Roles on cores.
-    let mut owner: Vec<Option<String>> = vec![None; grid.len()];
-    let mut core_of: BTreeMap<&str, CoreId> = BTreeMap::new();
-    for (name, r) in &p.roles {
-        let Some(core) = r.core else {
-            return Err(key_err(file, format!("roles.{name}.core"), "missing: give the role a core, or let `s40 place` choose one".into()));
-        };
-        if !chip_grid.contains(CoreId(core)) {
-            return Err(key_err(file, format!("roles.{name}.core"), format!("core {core} is outside the {}-core grid", chip_grid.len())));
-        }
-        let chip = match (&r.chip, &board) {
-            (None, _) => 0,
-            (Some(c), Some(b)) => b.chip(c).ok_or_else(|| {
-                key_err(file, format!("roles.{name}.chip"), format!("board {} has no chip `{c}` (it has {})", b.file, b.board.chips.join(", ")))
-            })?,
-            (Some(_), None) => return Err(key_err(file, format!("roles.{name}.chip"), "the placement names no `board` to put the role on".into())),
-        };
-        let id = grid.global(chip, CoreId(core));
-        if let Some(other) = &owner[id.0 as usize] {
-            return Err(key_err(file, format!("roles.{name}.core"), format!("core {} is already taken by role `{other}`", grid.name(id))));
-        }
-        owner[id.0 as usize] = Some(name.clone());
-        core_of.insert(name, id);
+        (None, _) => crate::loaded::load_profile(file, p.profile_name(), files),
     }
-    let (links, device_ports) = resolve_ports(file, p)?;
+}
 
-    let mut free: Vec<bool> = owner.iter().map(Option::is_none).collect();
-    let mut addr: BTreeMap<(String, String), u16> = BTreeMap::new();
-    let mut used: HashMap<(CoreId, Side), String> = HashMap::new();
-    let mut relays: Vec<Relay> = vec![];
-    let mut relay_ports: Vec<(CoreId, Side, Side)> = vec![];
-    let mut link_info = vec![];
-    let claim = |used: &mut HashMap<(CoreId, Side), String>, core: CoreId, side: Side, what: String, key: String| {
-        match used.insert((core, side), what.clone()) {
-            Some(prev) => Err(place_err(file, key, format!("the {side} port of core {} carries both {prev} and {what}", grid.label(core)))),
-            None => Ok(()),
-        }
-    };
-    for ((a, b), ends) in &links {
-        let (ca, cb) = (core_of[a.as_str()], core_of[b.as_str()]);
-        let w = writer_of(file, a, b, ends)?;
-        let (writer, reader) = if w == Some(b.as_str()) { (b, a) } else { (a, b) };
-        let directed = w.is_some();
-        let end_of = |role: &str| ends.iter().find(|e| e.role == role).map(|e| e.port.clone()).unwrap_or_default();
-        let (wc, rc) = if writer == a { (ca, cb) } else { (cb, ca) };
-        let name = format!("{writer}.{} {} {reader}.{}", end_of(writer), if directed { "->" } else { "--" }, end_of(reader));
-        let key = format!("roles.{writer}.ports.{}", end_of(writer));
-        let (wn, rn) = (grid.name(wc), grid.name(rc));
-        let path = match grid.side_towards(wc, rc) {
-            Some(_) => vec![wc, rc],
-            None if route(grid, wc, rc, &vec![true; grid.len()]).is_none() => {
-                let (a, b) = (&grid.chips[grid.chip_of(wc)], &grid.chips[grid.chip_of(rc)]);
-                let file_name = board.as_ref().map_or("", |b| b.file.as_str());
-                return Err(place_err(file, key, format!("`{writer}` (core {wn}) and `{reader}` (core {rn}) are on chips {a} and {b}, which no SerDes link of {file_name} joins")));
-            }
-            None if !directed => {
-                return Err(place_err(
-                    file,
-                    key,
-                    format!(
-                        "`{writer}` (core {wn}) and `{reader}` (core {rn}) are not neighbours; write {{\"to\": \"{reader}\"}} or {{\"from\": \"{writer}\"}} so relays can carry the link"
-                    ),
-                ))
-            }
-            None => route(grid, wc, rc, &free).ok_or_else(|| {
-                let serdes = if grid.is_board() { " (a SerDes core that relays one link is taken for any other)" } else { "" };
-                place_err(file, key.clone(), format!("no free path from core {wn} to core {rn}: every route crosses a taken core{serdes}"))
-            })?,
-        };
-        for (i, w) in path.windows(2).enumerate() {
-            let out = grid.side_towards(w[0], w[1]).unwrap_or(Side::North);
-            let back = grid.side_towards(w[1], w[0]).unwrap_or(Side::North);
-            claim(&mut used, w[0], out, format!("`{name}`"), key.clone())?;
-            claim(&mut used, w[1], back, format!("`{name}`"), key.clone())?;
-            if i == 0 {
-                for e in ends.iter().filter(|e| &e.role == writer) {
-                    addr.insert((writer.to_string(), e.port.clone()), grid.port_of(w[0], out).addr());
-                }
-            }
-            if i + 2 == path.len() {
-                for e in ends.iter().filter(|e| &e.role == reader) {
-                    addr.insert((reader.to_string(), e.port.clone()), grid.port_of(w[1], back).addr());
-                }
-            }
-        }
-        for (k, &core) in path.iter().enumerate().skip(1).take(path.len().saturating_sub(2)) {
-            free[core.0 as usize] = false;
-            let input = grid.side_towards(core, path[k - 1]).unwrap_or(Side::North);
-            let output = grid.side_towards(core, path[k + 1]).unwrap_or(Side::North);
-            relays.push(Relay { core, role: format!("relay:{writer}.{}#{k}", end_of(writer)), link: name.clone() });
-            relay_ports.push((core, input, output));
-        }
-        link_info.push(LinkInfo { name, ends: (writer.clone(), reader.clone()), path });
+/// The index on the board of the chip role `name` names (0 when it names
+/// none); refused for a chip the board lacks, or any chip when the
+/// placement names no board.
+fn chip_index(file: &str, name: &str, r: &RoleEntry, board: Option<&BoardSpec>) -> Result<usize, MapError> {
+    match (&r.chip, board) {
+        (None, _) => Ok(0),
+        (Some(c), Some(b)) => b.chip(c).ok_or_else(|| {
+            key_err(file, format!("roles.{name}.chip"), format!("board {} has no chip `{c}` (it has {})", b.file, b.board.chips.join(", ")))
+        }),
+        (Some(_), None) => Err(key_err(file, format!("roles.{name}.chip"), "the placement names no `board` to put the role on".into())),
     }
+}
 
-    // Devices: a free outward side of their role's core.
+/// The chip's (or board's) builder for `profile`, with the placement's step limit.
+fn chip_builder(profile: &ChipProfile, grid: &Board, p: &Placement) -> ChipBuilder {
     let mut builder = ChipBuilder::new(profile.clone());
     if grid.is_board() {
         builder = builder.board(grid.chips.clone(), &grid.links().collect::<Vec<_>>());
@@ -600,12 +532,202 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
     if let Some(limit) = p.step_limit {
         builder = builder.step_limit(limit);
     }
-    for (dname, d) in &p.devices {
-        let key = format!("devices.{dname}");
-        if !p.roles.contains_key(&d.role) {
-            return Err(key_err(file, format!("{key}.role"), format!("unknown role `{}`", d.role)));
+    builder
+}
+
+/// A placement being laid on the grid: where each role sits, which cores
+/// are still free, what each core's sides carry, the ports' addresses, and
+/// the relays and links routed so far.
+struct Layout<'a> {
+    /// The placement file, which errors name.
+    file: &'a str,
+    grid: &'a Board,
+    core_of: BTreeMap<&'a str, CoreId>,
+    /// Cores that hold no role and no relay, by board core id.
+    free: Vec<bool>,
+    /// Each role port's address, by (role, port).
+    addr: BTreeMap<(String, String), u16>,
+    /// What each side of a core carries, in words for errors.
+    used: HashMap<(CoreId, Side), String>,
+    relays: Vec<Relay>,
+    /// Each relay's core and its input and output sides.
+    relay_ports: Vec<(CoreId, Side, Side)>,
+    links: Vec<LinkInfo>,
+}
+
+/// A role-to-role link with its writer and reader decided (for a plain
+/// link, the name-ordered pair), as it is routed.
+struct OrientedLink<'l> {
+    writer: &'l String,
+    reader: &'l String,
+    /// The writer's and the reader's cores.
+    wc: CoreId,
+    rc: CoreId,
+    /// Whether an end says which way words go, so relays may carry it.
+    directed: bool,
+    ends: &'l [End],
+    writer_port: String,
+    /// `writer.port -> reader.port` (`--` for a plain link).
+    name: String,
+    /// The writer's port key, which errors name.
+    key: String,
+}
+
+impl<'a> Layout<'a> {
+    /// Every role on its core (on its chip, on a board), nothing routed yet;
+    /// refused for a role with no core, a core off the grid, a chip the
+    /// board lacks, or a core another role has.
+    fn place_roles(file: &'a str, p: &'a Placement, board: Option<&BoardSpec>, chip_grid: Grid, grid: &'a Board) -> Result<Layout<'a>, MapError> {
+        let mut owner: Vec<Option<String>> = vec![None; grid.len()];
+        let mut core_of: BTreeMap<&str, CoreId> = BTreeMap::new();
+        for (name, r) in &p.roles {
+            let Some(core) = r.core else {
+                return Err(key_err(file, format!("roles.{name}.core"), "missing: give the role a core, or let `s40 place` choose one".into()));
+            };
+            if !chip_grid.contains(CoreId(core)) {
+                return Err(key_err(file, format!("roles.{name}.core"), format!("core {core} is outside the {}-core grid", chip_grid.len())));
+            }
+            let id = grid.global(chip_index(file, name, r, board)?, CoreId(core));
+            if let Some(other) = &owner[id.0 as usize] {
+                return Err(key_err(file, format!("roles.{name}.core"), format!("core {} is already taken by role `{other}`", grid.name(id))));
+            }
+            owner[id.0 as usize] = Some(name.clone());
+            core_of.insert(name, id);
         }
-        let core = core_of[d.role.as_str()];
+        Ok(Layout {
+            file,
+            grid,
+            core_of,
+            free: owner.iter().map(Option::is_none).collect(),
+            addr: BTreeMap::new(),
+            used: HashMap::new(),
+            relays: vec![],
+            relay_ports: vec![],
+            links: vec![],
+        })
+    }
+
+    /// Route every link, in role-name order: claim the sides its path
+    /// uses, give its ports their addresses and put relays on its inner
+    /// cores. `board_file` names the board in errors.
+    fn route_links(&mut self, links: &Links, board_file: &str) -> Result<(), MapError> {
+        for ((a, b), ends) in links {
+            let link = self.orient(a, b, ends)?;
+            let path = self.path(&link, board_file)?;
+            self.claim_path(&link, &path)?;
+            self.add_relays(&link, &path);
+            self.links.push(LinkInfo { name: link.name, ends: (link.writer.clone(), link.reader.clone()), path });
+        }
+        Ok(())
+    }
+
+    /// The link between roles `a` and `b` (`ends` the ports naming each
+    /// other), its writer and reader decided.
+    fn orient<'l>(&self, a: &'l String, b: &'l String, ends: &'l [End]) -> Result<OrientedLink<'l>, MapError> {
+        let (ca, cb) = (self.core_of[a.as_str()], self.core_of[b.as_str()]);
+        let w = writer_of(self.file, a, b, ends)?;
+        let (writer, reader) = if w == Some(b.as_str()) { (b, a) } else { (a, b) };
+        let directed = w.is_some();
+        let end_of = |role: &str| ends.iter().find(|e| e.role == role).map(|e| e.port.clone()).unwrap_or_default();
+        let (wc, rc) = if writer == a { (ca, cb) } else { (cb, ca) };
+        let name = format!("{writer}.{} {} {reader}.{}", end_of(writer), if directed { "->" } else { "--" }, end_of(reader));
+        let key = format!("roles.{writer}.ports.{}", end_of(writer));
+        Ok(OrientedLink { writer, reader, wc, rc, directed, ends, writer_port: end_of(writer), name, key })
+    }
+
+    /// The cores `link` passes, writer first: its two ends when they are
+    /// neighbours, else the shortest path over free cores. Refused for
+    /// chips no SerDes link of `board_file` joins, a plain link between
+    /// cores that are not neighbours, or no free path.
+    fn path(&self, link: &OrientedLink, board_file: &str) -> Result<Vec<CoreId>, MapError> {
+        let (grid, file) = (self.grid, self.file);
+        let (writer, reader, wc, rc) = (link.writer, link.reader, link.wc, link.rc);
+        let (wn, rn) = (grid.name(wc), grid.name(rc));
+        match grid.side_towards(wc, rc) {
+            Some(_) => Ok(vec![wc, rc]),
+            None if route(grid, wc, rc, &vec![true; grid.len()]).is_none() => {
+                let (a, b) = (&grid.chips[grid.chip_of(wc)], &grid.chips[grid.chip_of(rc)]);
+                Err(place_err(file, link.key.clone(), format!("`{writer}` (core {wn}) and `{reader}` (core {rn}) are on chips {a} and {b}, which no SerDes link of {board_file} joins")))
+            }
+            None if !link.directed => Err(place_err(
+                file,
+                link.key.clone(),
+                format!("`{writer}` (core {wn}) and `{reader}` (core {rn}) are not neighbours; write {{\"to\": \"{reader}\"}} or {{\"from\": \"{writer}\"}} so relays can carry the link"),
+            )),
+            None => route(grid, wc, rc, &self.free).ok_or_else(|| {
+                let serdes = if grid.is_board() { " (a SerDes core that relays one link is taken for any other)" } else { "" };
+                place_err(file, link.key.clone(), format!("no free path from core {wn} to core {rn}: every route crosses a taken core{serdes}"))
+            }),
+        }
+    }
+
+    /// Claim the sides every step of `path` leaves and enters for `link`,
+    /// and give the writer's ports the address of the first step's side,
+    /// the reader's that of the last.
+    fn claim_path(&mut self, link: &OrientedLink, path: &[CoreId]) -> Result<(), MapError> {
+        let grid = self.grid;
+        for (i, w) in path.windows(2).enumerate() {
+            let out = grid.side_towards(w[0], w[1]).unwrap_or(Side::North);
+            let back = grid.side_towards(w[1], w[0]).unwrap_or(Side::North);
+            self.claim(w[0], out, format!("`{}`", link.name), link.key.clone())?;
+            self.claim(w[1], back, format!("`{}`", link.name), link.key.clone())?;
+            if i == 0 {
+                for e in link.ends.iter().filter(|e| &e.role == link.writer) {
+                    self.addr.insert((link.writer.to_string(), e.port.clone()), grid.port_of(w[0], out).addr());
+                }
+            }
+            if i + 2 == path.len() {
+                for e in link.ends.iter().filter(|e| &e.role == link.reader) {
+                    self.addr.insert((link.reader.to_string(), e.port.clone()), grid.port_of(w[1], back).addr());
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Book `core`'s `side` for `what`; refused (at `key`) when it already
+    /// carries something.
+    fn claim(&mut self, core: CoreId, side: Side, what: String, key: String) -> Result<(), MapError> {
+        match self.used.insert((core, side), what.clone()) {
+            Some(prev) => Err(place_err(self.file, key, format!("the {side} port of core {} carries both {prev} and {what}", self.grid.label(core)))),
+            None => Ok(()),
+        }
+    }
+
+    /// A relay of `link` on every inner core of `path`, which it takes.
+    fn add_relays(&mut self, link: &OrientedLink, path: &[CoreId]) {
+        for (k, &core) in path.iter().enumerate().skip(1).take(path.len().saturating_sub(2)) {
+            self.free[core.0 as usize] = false;
+            let input = self.grid.side_towards(core, path[k - 1]).unwrap_or(Side::North);
+            let output = self.grid.side_towards(core, path[k + 1]).unwrap_or(Side::North);
+            self.relays.push(Relay { core, role: format!("relay:{}.{}#{k}", link.writer, link.writer_port), link: link.name.clone() });
+            self.relay_ports.push((core, input, output));
+        }
+    }
+
+    /// Attach every device to `builder`, each on a side of its role's core
+    /// ([`Layout::attach`]); refused for a device no port names.
+    fn attach_devices(&mut self, p: &Placement, device_ports: &[(String, String, String)], mut builder: ChipBuilder) -> Result<ChipBuilder, MapError> {
+        for (dname, d) in &p.devices {
+            builder = builder.device(self.attach(dname, d, device_ports)?);
+        }
+        for (dname, d) in &p.devices {
+            if !device_ports.iter().any(|(_, _, dev)| dev == dname) {
+                return Err(key_err(self.file, format!("devices.{dname}"), format!("no port of role `{}` names this device", d.role)));
+            }
+        }
+        Ok(builder)
+    }
+
+    /// Device `dname` on its role's core, an edge core, on the side it
+    /// names or the first free outward one, which it claims; the role's
+    /// ports that name it get that side's address.
+    fn attach(&mut self, dname: &str, d: &DeviceEntry, device_ports: &[(String, String, String)]) -> Result<DeviceSetup, MapError> {
+        let (file, grid) = (self.file, self.grid);
+        let key = format!("devices.{dname}");
+        let Some(&core) = self.core_of.get(d.role.as_str()) else {
+            return Err(key_err(file, format!("{key}.role"), format!("unknown role `{}`", d.role)));
+        };
         if !grid.is_edge(core) {
             return Err(place_err(file, key, format!("role `{}` sits on core {}, an inner core; devices attach to edge cores", d.role, grid.label(core))));
         }
@@ -613,10 +735,8 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
             Some(s) => s,
             None => Side::ALL
                 .into_iter()
-                .find(|&s| grid.is_outward(core, s) && !used.contains_key(&(core, s)))
-                .ok_or_else(|| {
-                    place_err(file, key.clone(), format!("role `{}` sits on core {}, which has no free outward port", d.role, grid.label(core)))
-                })?,
+                .find(|&s| grid.is_outward(core, s) && !self.used.contains_key(&(core, s)))
+                .ok_or_else(|| place_err(file, key.clone(), format!("role `{}` sits on core {}, which has no free outward port", d.role, grid.label(core))))?,
         };
         if let Some(peer) = grid.serdes_peer(core, side) {
             return Err(place_err(file, format!("{key}.side"), format!("the {side} side of core {} carries the SerDes link to core {}", grid.label(core), grid.name(peer))));
@@ -624,47 +744,46 @@ fn load_parsed(file: &str, p: &Placement, files: &dyn ProgramSource) -> Result<L
         if !grid.is_outward(core, side) {
             return Err(place_err(file, format!("{key}.side"), format!("the {side} side of core {} faces another core, not the outside", grid.label(core))));
         }
-        claim(&mut used, core, side, format!("device `{dname}`"), key.clone())?;
+        self.claim(core, side, format!("device `{dname}`"), key.clone())?;
         for (r, port, _) in device_ports.iter().filter(|(_, _, dev)| dev == dname) {
-            addr.insert((r.clone(), port.clone()), grid.port_of(core, side).addr());
+            self.addr.insert((r.clone(), port.clone()), grid.port_of(core, side).addr());
         }
         let kind = device_kind(file, &key, d.fields())?;
-        builder = builder.device(DeviceSetup { name: dname.clone(), core, side, kind });
-    }
-    for (dname, d) in &p.devices {
-        if !device_ports.iter().any(|(_, _, dev)| dev == dname) {
-            return Err(key_err(file, format!("devices.{dname}"), format!("no port of role `{}` names this device", d.role)));
-        }
+        Ok(DeviceSetup { name: dname.to_string(), core, side, kind })
     }
 
-    // Assemble every role and relay for its position.
-    let mut roles = vec![];
-    let mut errors = vec![];
-    for (name, r) in &p.roles {
-        let ports = r.ports.keys().filter_map(|port| addr.get(&(name.clone(), port.clone())).map(|&a| (port.clone(), a))).collect();
-        match assemble_role(file, &format!("roles.{name}.program"), name, core_of[name.as_str()], &r.program, &r.constants, ports, files) {
-            Ok((setup, info)) => {
-                builder = builder.core(setup);
-                roles.push(info);
+    /// Assemble every role and relay for its position into `builder`: the
+    /// loaded run. The roles' assembler errors are refused together, each once.
+    fn assemble(self, p: &Placement, files: &dyn ProgramSource, mut builder: ChipBuilder) -> Result<LoadedRun, MapError> {
+        let file = self.file;
+        let mut roles = vec![];
+        let mut errors = vec![];
+        for (name, r) in &p.roles {
+            let ports = r.ports.keys().filter_map(|port| self.addr.get(&(name.clone(), port.clone())).map(|&a| (port.clone(), a))).collect();
+            match assemble_role(file, &format!("roles.{name}.program"), name, self.core_of[name.as_str()], &r.program, &r.constants, ports, files) {
+                Ok((setup, info)) => {
+                    builder = builder.core(setup);
+                    roles.push(info);
+                }
+                Err(MapError::Asm(e)) => errors.extend(e.0),
+                Err(e) => return Err(e),
             }
-            Err(MapError::Asm(e)) => errors.extend(e.0),
-            Err(e) => return Err(e),
         }
+        for (relay, &(core, input, output)) in self.relays.iter().zip(&self.relay_ports) {
+            let ports = BTreeMap::from([("in".to_string(), self.grid.port_of(core, input).addr()), ("out".to_string(), self.grid.port_of(core, output).addr())]);
+            let (setup, info) = assemble_role(file, "relay-program", &relay.role, core, &p.relay_program, &BTreeMap::new(), ports, files)?;
+            builder = builder.core(setup);
+            roles.push(info);
+        }
+        if !errors.is_empty() {
+            // Roles sharing a program repeat its errors; report each once.
+            let mut seen = std::collections::HashSet::new();
+            errors.retain(|e| seen.insert(e.to_string()));
+            return Err(MapError::Asm(s40_asm::AsmErrors(errors)));
+        }
+        roles.sort_by_key(|r| r.core);
+        Ok(LoadedRun { file: file.to_string(), builder, roles, relays: self.relays, links: self.links })
     }
-    for (relay, &(core, input, output)) in relays.iter().zip(&relay_ports) {
-        let ports = BTreeMap::from([("in".to_string(), grid.port_of(core, input).addr()), ("out".to_string(), grid.port_of(core, output).addr())]);
-        let (setup, info) = assemble_role(file, "relay-program", &relay.role, core, &p.relay_program, &BTreeMap::new(), ports, files)?;
-        builder = builder.core(setup);
-        roles.push(info);
-    }
-    if !errors.is_empty() {
-        // Roles sharing a program repeat its errors; report each once.
-        let mut seen = std::collections::HashSet::new();
-        errors.retain(|e| seen.insert(e.to_string()));
-        return Err(MapError::Asm(s40_asm::AsmErrors(errors)));
-    }
-    roles.sort_by_key(|r| r.core);
-    Ok(LoadedRun { file: file.to_string(), builder, roles, relays, links: link_info })
 }
 
 /// The placement as a map of the grid: role names in cells, relays as `~`;

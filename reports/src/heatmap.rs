@@ -10,7 +10,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use crate::group;
-use s40_engine::{ChipReport, CoreId, Grid, Side};
+use s40_engine::stats::PortWords;
+use s40_engine::{ChipReport, CoreId, CoreReport, Grid, Side};
 
 /// Cell size in pixels.
 const CELL: (i32, i32) = (150, 100);
@@ -104,50 +105,102 @@ fn arrow<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, (sx, sy): (i32, i32)
     area.draw(&Polygon::new(head, c.filled()))
 }
 
-fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Theme) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+/// What drawing on backend `DB` gives.
+type Drawn<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Theme) -> Drawn<DB> {
     crate::text::register_font();
-    let pal = theme.palette();
-    area.fill(&pal.ground)?;
-    let caption = format!("{title}: {} steps, {:.1}% of max power ({:.1} mW)", group(r.steps), r.power_pct_of_max, r.power_mw);
-    let pt = crate::text::caption_size(area, &caption, 2 * MARGIN)?;
-    area.draw(&Text::new(caption, (MARGIN, 14), ("sans-serif", pt).into_font().color(&pal.ink)))?;
-    // Legends: the colour bar with ticks, arrow widths, the relay outline.
-    let (w, _) = size(grid);
-    let legend = ("sans-serif", 13).into_font().color(&pal.ink);
-    let bar_x = w as i32 - MARGIN - 300;
-    area.draw(&Text::new("active", (bar_x - 52, 48), legend.clone()))?;
-    for k in 0..50 {
-        let x = bar_x + k * 5;
-        area.draw(&Rectangle::new([(x, 46), (x + 5, 60)], theme.colour((k as f64 + 0.5) / 50.0).filled()))?;
-    }
-    area.draw(&Rectangle::new([(bar_x, 46), (bar_x + 250, 60)], pal.border.stroke_width(1)))?;
-    for t in 0..=4 {
-        let x = bar_x + t * 250 / 4;
-        area.draw(&PathElement::new(vec![(x, 60), (x, 65)], pal.ink.stroke_width(1)))?;
-        area.draw(&Text::new(format!("{}%", t * 25), (x - 10, 66), ("sans-serif", 11).into_font().color(&pal.ink)))?;
-    }
     let max = r.cores.iter().flat_map(|c| c.words_by_port.values().map(|w| w.words_out.max(w.words_in))).max().unwrap_or(0).max(1);
-    let width = |words: u64| 1 + (words as f64 / max as f64 * 7.0).round() as u32;
-    area.draw(&Text::new("arrows: words written", (MARGIN, 44), legend.clone()))?;
-    arrow(area, (MARGIN + 160, 51), (MARGIN + 185, 51), width(max / 8), pal.arrow)?;
-    // Spaces between thousands: at this size a comma reads as a decimal point.
-    let spaced = |n: u64| group(n).replace(',', " ");
-    area.draw(&Text::new(spaced(max / 8), (MARGIN + 198, 44), legend.clone()))?;
-    arrow(area, (MARGIN + 290, 51), (MARGIN + 315, 51), width(max), pal.arrow)?;
-    area.draw(&Text::new(format!("{} words", spaced(max)), (MARGIN + 328, 44), legend.clone()))?;
-    area.draw(&Rectangle::new([(MARGIN + 470, 44), (MARGIN + 490, 58)], pal.relay.stroke_width(3)))?;
-    area.draw(&Text::new("relay", (MARGIN + 496, 44), legend))?;
+    let map = Heatmap { area, r, grid, theme, pal: theme.palette(), max };
+    area.fill(&map.pal.ground)?;
+    map.caption(title)?;
+    map.colour_bar()?;
+    map.key()?;
     for c in &r.cores {
-        let (cx, cy) = centre(grid, c.id);
+        map.cell(c, relays.contains(&c.id))?;
+    }
+    map.arrows()
+}
+
+/// One chip's heatmap as it is drawn: the area, the report and its grid,
+/// the look, and the scale of the arrows.
+struct Heatmap<'a, DB: DrawingBackend> {
+    area: &'a DrawingArea<DB, Shift>,
+    r: &'a ChipReport,
+    grid: Grid,
+    theme: Theme,
+    pal: Palette,
+    /// The most words a port moved one way (at least 1): the widest arrow.
+    max: u64,
+}
+
+impl<DB: DrawingBackend> Heatmap<'_, DB> {
+    /// An arrow's width for `words`: 1 to 8 pixels.
+    fn width(&self, words: u64) -> u32 {
+        1 + (words as f64 / self.max as f64 * 7.0).round() as u32
+    }
+
+    /// The legends' font.
+    fn legend(&self) -> TextStyle<'static> {
+        ("sans-serif", 13).into_font().color(&self.pal.ink)
+    }
+
+    /// The caption: `title`, the steps and the share of maximum power, in
+    /// a size that fits.
+    fn caption(&self, title: &str) -> Drawn<DB> {
+        let r = self.r;
+        let caption = format!("{title}: {} steps, {:.1}% of max power ({:.1} mW)", group(r.steps), r.power_pct_of_max, r.power_mw);
+        let pt = crate::text::caption_size(self.area, &caption, 2 * MARGIN)?;
+        self.area.draw(&Text::new(caption, (MARGIN, 14), ("sans-serif", pt).into_font().color(&self.pal.ink)))
+    }
+
+    /// The colour bar at the top right, with ticks every 25 %.
+    fn colour_bar(&self) -> Drawn<DB> {
+        let (area, pal) = (self.area, &self.pal);
+        let (w, _) = size(self.grid);
+        let bar_x = w as i32 - MARGIN - 300;
+        area.draw(&Text::new("active", (bar_x - 52, 48), self.legend()))?;
+        for k in 0..50 {
+            let x = bar_x + k * 5;
+            area.draw(&Rectangle::new([(x, 46), (x + 5, 60)], self.theme.colour((k as f64 + 0.5) / 50.0).filled()))?;
+        }
+        area.draw(&Rectangle::new([(bar_x, 46), (bar_x + 250, 60)], pal.border.stroke_width(1)))?;
+        for t in 0..=4 {
+            let x = bar_x + t * 250 / 4;
+            area.draw(&PathElement::new(vec![(x, 60), (x, 65)], pal.ink.stroke_width(1)))?;
+            area.draw(&Text::new(format!("{}%", t * 25), (x - 10, 66), ("sans-serif", 11).into_font().color(&pal.ink)))?;
+        }
+        Ok(())
+    }
+
+    /// The key at the top left: two arrows with the words they stand for,
+    /// and the relay outline.
+    fn key(&self) -> Drawn<DB> {
+        let (area, pal, max) = (self.area, &self.pal, self.max);
+        area.draw(&Text::new("arrows: words written", (MARGIN, 44), self.legend()))?;
+        arrow(area, (MARGIN + 160, 51), (MARGIN + 185, 51), self.width(max / 8), pal.arrow)?;
+        // Spaces between thousands: at this size a comma reads as a decimal point.
+        let spaced = |n: u64| group(n).replace(',', " ");
+        area.draw(&Text::new(spaced(max / 8), (MARGIN + 198, 44), self.legend()))?;
+        arrow(area, (MARGIN + 290, 51), (MARGIN + 315, 51), self.width(max), pal.arrow)?;
+        area.draw(&Text::new(format!("{} words", spaced(max)), (MARGIN + 328, 44), self.legend()))?;
+        area.draw(&Rectangle::new([(MARGIN + 470, 44), (MARGIN + 490, 58)], pal.relay.stroke_width(3)))?;
+        area.draw(&Text::new("relay", (MARGIN + 496, 44), self.legend()))
+    }
+
+    /// Core `c`'s cell: coloured by its activity, outlined (more boldly for
+    /// a relay), labelled with its id, role and activity.
+    fn cell(&self, c: &CoreReport, is_relay: bool) -> Drawn<DB> {
+        let (area, pal, theme) = (self.area, &self.pal, self.theme);
+        let (cx, cy) = centre(self.grid, c.id);
         let (w, h) = (CELL.0 / 2 - 4, CELL.1 / 2 - 4);
         area.draw(&Rectangle::new([(cx - w, cy - h), (cx + w, cy + h)], theme.colour(c.activity).filled()))?;
-        let is_relay = relays.contains(&c.id);
         let border = if is_relay { pal.relay } else { pal.border };
         area.draw(&Rectangle::new([(cx - w, cy - h), (cx + w, cy + h)], border.stroke_width(if is_relay { 3 } else { 1 })))?;
         let text = ("sans-serif", 15).into_font().color(&theme.text_on(c.activity));
         // A copy of a placement on a board's chips names its roles
         // `chip/role`; the caption says the chip.
-        let unprefixed = |x: String| match (&r.chip, x.split_once('/')) {
+        let unprefixed = |x: String| match (&self.r.chip, x.split_once('/')) {
             (Some(_), Some((_, rest))) => rest.to_string(),
             _ => x,
         };
@@ -157,64 +210,78 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid:
             a if a > 0.0 && a < 0.05 => "<0.1%".to_string(),
             a => format!("{a:.1}%"),
         };
-        area.draw(&Text::new(pct, (cx - w + 6, cy - h + 26), text))?;
+        area.draw(&Text::new(pct, (cx - w + 6, cy - h + 26), text))
     }
-    // Arrows: words each core wrote through each port, to the neighbour there,
-    // and words to and from the devices at the edge.
-    let small = ("sans-serif", 11).into_font().color(&pal.ink);
-    for c in &r.cores {
-        for (port, words) in &c.words_by_port {
-            let Some(p) = s40_isa::Port::ALL.into_iter().find(|p| p.name() == port) else { continue };
-            let side = grid.side_of(c.id, p);
-            let (ax, ay) = centre(grid, c.id);
-            let Some(n) = grid.neighbour(c.id, side) else {
-                // A device: an arrow across the margin, in or out, and its name.
-                let (dx, dy) = match side {
-                    Side::East => (1, 0),
-                    Side::West => (-1, 0),
-                    Side::North => (0, -1),
-                    Side::South => (0, 1),
-                };
-                let inner = (ax + dx * (CELL.0 / 2 - 2), ay + dy * (CELL.1 / 2 - 2));
-                let outer = (inner.0 + dx * (MARGIN - 14), inner.1 + dy * (MARGIN - 14));
-                let mut name: Vec<&str> = r.devices.iter().filter(|d| d.core == c.id).map(|d| d.name.as_str()).collect();
-                if name.is_empty() {
-                    // Words off the chip with no device there: a SerDes link.
-                    name.push("SerDes");
+
+    /// Arrows: words each core wrote through each port, to the neighbour
+    /// there, and words to and from the devices at the edge.
+    fn arrows(&self) -> Drawn<DB> {
+        for c in &self.r.cores {
+            for (port, words) in &c.words_by_port {
+                let Some(p) = s40_isa::Port::ALL.into_iter().find(|p| p.name() == port) else { continue };
+                let side = self.grid.side_of(c.id, p);
+                match self.grid.neighbour(c.id, side) {
+                    Some(n) => self.link_arrow(c.id, n, side, words)?,
+                    None => self.device_arrows(c.id, side, words)?,
                 }
-                if words.words_in > 0 {
-                    arrow(area, outer, inner, width(words.words_in), pal.arrow)?;
-                }
-                if words.words_out > 0 {
-                    arrow(area, inner, outer, width(words.words_out), pal.arrow)?;
-                }
-                if words.words_in + words.words_out > 0 {
-                    let at = match side {
-                        Side::East | Side::West => (inner.0.min(outer.0), inner.1 + 12),
-                        _ => (inner.0 + 12, inner.1.min(outer.1)),
-                    };
-                    area.draw(&Text::new(name.join("/"), at, small.clone()))?;
-                }
-                continue;
-            };
-            if words.words_out == 0 {
-                continue;
             }
-            let (bx, by) = centre(grid, n);
-            // Across the boundary between the two cells, below the labels; the
-            // two directions of a link side by side.
-            let (ox, oy) = match side {
-                Side::East => (0, 16),
-                Side::West => (0, 32),
-                Side::North => (-12, 0),
-                Side::South => (12, 0),
-            };
-            let (sx, sy) = (ax + (bx - ax) * 2 / 5 + ox, ay + (by - ay) * 2 / 5 + oy);
-            let (ex, ey) = (ax + (bx - ax) * 3 / 5 + ox, ay + (by - ay) * 3 / 5 + oy);
-            arrow(area, (sx, sy), (ex, ey), width(words.words_out), pal.arrow)?;
         }
+        Ok(())
     }
-    Ok(())
+
+    /// The arrow for the words core `id` wrote to neighbour `n` on its
+    /// `side`, if it wrote any.
+    fn link_arrow(&self, id: CoreId, n: CoreId, side: Side, words: &PortWords) -> Drawn<DB> {
+        if words.words_out == 0 {
+            return Ok(());
+        }
+        let (ax, ay) = centre(self.grid, id);
+        let (bx, by) = centre(self.grid, n);
+        // Across the boundary between the two cells, below the labels; the
+        // two directions of a link side by side.
+        let (ox, oy) = match side {
+            Side::East => (0, 16),
+            Side::West => (0, 32),
+            Side::North => (-12, 0),
+            Side::South => (12, 0),
+        };
+        let (sx, sy) = (ax + (bx - ax) * 2 / 5 + ox, ay + (by - ay) * 2 / 5 + oy);
+        let (ex, ey) = (ax + (bx - ax) * 3 / 5 + ox, ay + (by - ay) * 3 / 5 + oy);
+        arrow(self.area, (sx, sy), (ex, ey), self.width(words.words_out), self.pal.arrow)
+    }
+
+    /// A device at core `id`'s outward `side`: an arrow across the margin
+    /// each way words went, and its name (`SerDes` where no device is).
+    fn device_arrows(&self, id: CoreId, side: Side, words: &PortWords) -> Drawn<DB> {
+        let (ax, ay) = centre(self.grid, id);
+        let (dx, dy) = match side {
+            Side::East => (1, 0),
+            Side::West => (-1, 0),
+            Side::North => (0, -1),
+            Side::South => (0, 1),
+        };
+        let inner = (ax + dx * (CELL.0 / 2 - 2), ay + dy * (CELL.1 / 2 - 2));
+        let outer = (inner.0 + dx * (MARGIN - 14), inner.1 + dy * (MARGIN - 14));
+        let mut name: Vec<&str> = self.r.devices.iter().filter(|d| d.core == id).map(|d| d.name.as_str()).collect();
+        if name.is_empty() {
+            // Words off the chip with no device there: a SerDes link.
+            name.push("SerDes");
+        }
+        if words.words_in > 0 {
+            arrow(self.area, outer, inner, self.width(words.words_in), self.pal.arrow)?;
+        }
+        if words.words_out > 0 {
+            arrow(self.area, inner, outer, self.width(words.words_out), self.pal.arrow)?;
+        }
+        if words.words_in + words.words_out > 0 {
+            let at = match side {
+                Side::East | Side::West => (inner.0.min(outer.0), inner.1 + 12),
+                _ => (inner.0 + 12, inner.1.min(outer.1)),
+            };
+            self.area.draw(&Text::new(name.join("/"), at, ("sans-serif", 11).into_font().color(&self.pal.ink)))?;
+        }
+        Ok(())
+    }
 }
 
 /// A board's heatmaps, a chip's under the other: `chips` are the chips'

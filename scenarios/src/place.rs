@@ -26,7 +26,7 @@
 //! | `steps=A,energy=B,relays=C` | A × steps/best + B × mJ/best + C × relays | A + B | A/4 + B + C |
 
 use crate::error::ScenarioError;
-use crate::experiment::{Experiment, Inputs, Kinds, Metrics};
+use crate::experiment::{Experiment, Inputs, Kinds, Measured, Metrics};
 use crate::sweep::Row;
 use s40_engine::json::KeyError;
 use s40_engine::CoreId;
@@ -250,47 +250,28 @@ impl Search {
     /// turns up. `say` hears a line as each phase ends. Once `interrupt` is
     /// set, the phase under way stops and the result is `None`.
     pub fn run(&self, o: &Options, interrupt: Option<&Arc<AtomicBool>>, say: &dyn Fn(String)) -> Result<Option<Outcome>, ScenarioError> {
-        let p = &self.problem;
-        let stopped = || interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
-        let t = std::time::Instant::now();
-        let pname = self.placement_file.display().to_string();
-        let no_start = || key_err(&self.placement_file, "roles", "the free roles do not fit the cores the pins leave them");
-        let stop = interrupt.map(|f| f.as_ref());
-        let uniform = search(p, &o.objective.weights(&vec![1; p.links.len()]), &o.anneal, o.jobs, stop).ok_or_else(no_start)?;
-        if stopped() {
-            return Ok(None);
-        }
-        let (start, illegal0) = self.legal(&uniform, 1);
-        let Some(start_cores) = start.first() else {
-            return Err(self.none_found(&pname, &uniform, o));
-        };
-        let start_exp = self.experiment(start_cores)?;
-        let search_s0 = t.elapsed().as_secs_f64();
-        say(format!(
-            "search    {} restarts x {} moves, every link alike: {search_s0:.2} s; {} distinct end states, {} legal\n",
-            o.anneal.restarts,
-            s40_reports::group(o.anneal.moves),
-            uniform.len(),
-            uniform.len() - illegal0
-        ));
+        let phases = Phases { search: self, o, interrupt, say };
+        let Some((start, search_s0)) = phases.uniform_search()? else { return Ok(None) };
+        let Some((probe, words, probe_s)) = phases.probe(start)? else { return Ok(None) };
+        let weights = o.objective.weights(&words);
+        let Some(weighted) = phases.weighted_search(&weights)? else { return Ok(None) };
+        let Some(full) = phases.full_runs(&weighted.found, weighted.legal, &weights) else { return Ok(None) };
+        let candidates = self.ranked(o.objective, &full);
+        Ok(Some(Outcome { candidates, probe, seconds: [search_s0 + weighted.seconds, probe_s, full.seconds] }))
+    }
 
-        // The probe: a short run of the first legal state, words per link.
-        let t = std::time::Instant::now();
-        let mut probe_exp = start_exp;
-        probe_exp.set_step_limit(o.probe_steps);
-        let mut sim = probe_exp.build()?;
-        if let Some(f) = interrupt {
-            sim.set_interrupt(f.clone());
-        }
-        let m = probe_exp.run_on(sim, &mut s40_engine::NoObserver);
-        if stopped() {
-            return Ok(None);
-        }
-        // Words per link of the placement. A scenario that splits its frame
-        // over a board runs a copy of it on each chip (roles `chip/role`):
-        // the copies' words add up.
+    /// The refusal when no search can start: the free roles do not fit.
+    fn no_start(&self) -> ScenarioError {
+        key_err(&self.placement_file, "roles", "the free roles do not fit the cores the pins leave them")
+    }
+
+    /// Words per link of the problem, as run `m` of `exp` counted them. A
+    /// scenario that splits its frame over a board runs a copy of the
+    /// placement on each chip (roles `chip/role`): the copies' words add up.
+    fn link_words(&self, exp: &Experiment, m: &Measured) -> Vec<u64> {
+        let p = &self.problem;
         let mut words = vec![0u64; p.links.len()];
-        let chip = probe_exp.scenario.chip();
+        let chip = exp.scenario.chip();
         let board = chip.builder.board_shape();
         let unprefixed = |role: &str| match board.is_board() {
             true => role.split_once('/').map_or(role, |(_, r)| r).to_string(),
@@ -305,60 +286,14 @@ impl Search {
                 words[l] += w.words_in + w.words_out;
             }
         }
-        let probe = Probe {
-            steps: m.report.steps,
-            words: p.links.iter().zip(&words).map(|(l, &w)| (format!("{} -- {}", p.roles[l.a], p.roles[l.b]), w)).collect(),
-        };
-        let probe_s = t.elapsed().as_secs_f64();
-        let (lo, hi) = probe.words.iter().fold((u64::MAX, 0), |(a, b), (_, w)| (a.min(*w), b.max(*w)));
-        say(format!(
-            "probe     the first legal placement for {} steps (limit {}): {} to {} words a link, {probe_s:.2} s\n",
-            s40_reports::group(probe.steps),
-            s40_reports::group(o.probe_steps),
-            s40_reports::group(if lo == u64::MAX { 0 } else { lo }),
-            s40_reports::group(hi)
-        ));
+        words
+    }
 
-        let t = std::time::Instant::now();
-        let weights = o.objective.weights(&words);
-        let weighted = search(p, &weights, &o.anneal, o.jobs, stop).ok_or_else(no_start)?;
-        if stopped() {
-            return Ok(None);
-        }
-        let (legal, illegal) = self.legal(&weighted, o.candidates);
-        if legal.is_empty() {
-            return Err(self.none_found(&pname, &weighted, o));
-        }
-        let search_s = t.elapsed().as_secs_f64();
-        say(format!(
-            "search    again, links weighted by the probe's words: {search_s:.2} s; {} distinct end states, {} legal\n",
-            weighted.len(),
-            weighted.len() - illegal
-        ));
-
-        let t = std::time::Instant::now();
-        let mut runs: Vec<(String, Vec<CoreId>, f64)> = vec![];
-        for (k, cores) in legal.into_iter().enumerate() {
-            let proxy = weighted.iter().find(|f| f.cores == cores).map(|f| f.proxy).unwrap_or_default();
-            runs.push((format!("{}", k + 1), cores, proxy));
-        }
-        let legal_count = runs.len();
-        if let Some(g) = self.given.as_ref().filter(|g| self.experiment(g).is_ok()) {
-            runs.push(("given".into(), g.clone(), s40_mapping::place::proxy(p, &weights, g)));
-        }
-        let rows = self.run_all(&runs, o.jobs, interrupt);
-        if stopped() {
-            return Ok(None);
-        }
-        let runs_s = t.elapsed().as_secs_f64();
-        say(format!(
-            "runs      {} candidate(s){} in full on {} thread(s): {runs_s:.2} s\n",
-            legal_count,
-            if runs.len() > legal_count { " and the given placement" } else { "" },
-            o.jobs
-        ));
-
-        let scores = o.objective.scores(&rows.iter().map(|(r, _)| if r.status == "ok" { r.metrics.clone() } else { None }).collect::<Vec<_>>());
+    /// The candidates `full` ran, best by `objective` first (failed runs
+    /// last, ties in run order), numbered in that order but for `given`.
+    fn ranked(&self, objective: Objective, full: &FullRuns) -> Vec<Candidate> {
+        let (runs, rows) = (&full.runs, &full.rows);
+        let scores = objective.scores(&rows.iter().map(|(r, _)| if r.status == "ok" { r.metrics.clone() } else { None }).collect::<Vec<_>>());
         let mut order: Vec<usize> = (0..runs.len()).collect();
         order.sort_by(|&a, &b| {
             let (sa, sb) = (scores[a].unwrap_or(f64::MAX), scores[b].unwrap_or(f64::MAX));
@@ -376,9 +311,9 @@ impl Search {
             };
             let (mut row, map) = rows[k].clone();
             row.settings.insert("candidate".into(), Value::from(label.clone()));
-            candidates.push(Candidate { label, placement: self.placement.with_cores(p, cores), row, map });
+            candidates.push(Candidate { label, placement: self.placement.with_cores(&self.problem, cores), row, map });
         }
-        Ok(Some(Outcome { candidates, probe, seconds: [search_s0 + search_s, probe_s, runs_s] }))
+        candidates
     }
 
     /// The first `k` states of `found` that keep every rule and route, and
@@ -396,7 +331,7 @@ impl Search {
         (out, illegal)
     }
 
-    fn none_found(&self, pname: &str, found: &[Found], o: &Options) -> ScenarioError {
+    fn none_found(&self, found: &[Found], o: &Options) -> ScenarioError {
         let why = match found.first() {
             Some(f) if f.broken > 0 => format!("the closest breaks {} rule(s): {}", f.broken, self.broken(f).join("; ")),
             Some(f) => match self.experiment(&f.cores) {
@@ -408,7 +343,7 @@ impl Search {
             None => "no restart ran".into(),
         };
         ScenarioError::Key(KeyError::new(
-            pname,
+            &self.placement_file.display().to_string(),
             "roles",
             format!(
                 "no legal placement found in {} restarts of {} moves ({why}); try more --moves or --restarts, or fewer pins",
@@ -450,6 +385,156 @@ impl Search {
     }
 }
 
+/// A candidate to simulate: its label, each role's core, its proxy cost.
+type CandidateRun = (String, Vec<CoreId>, f64);
+
+/// What the second search found.
+struct Weighted {
+    /// Its end states, as [`search`] orders them.
+    found: Vec<Found>,
+    /// The first legal ones, as many as the candidates asked for.
+    legal: Vec<Vec<CoreId>>,
+    /// The seconds it took.
+    seconds: f64,
+}
+
+/// The candidates run in full.
+struct FullRuns {
+    /// The runs, in their order.
+    runs: Vec<CandidateRun>,
+    /// Each run's row and grid map, alike in order.
+    rows: Vec<(Row, String)>,
+    /// The seconds they took.
+    seconds: f64,
+}
+
+/// A search as [`Search::run`] goes through its phases: the options, the
+/// interrupt that stops the phase under way, and where each phase's line goes.
+struct Phases<'a> {
+    search: &'a Search,
+    o: &'a Options,
+    interrupt: Option<&'a Arc<AtomicBool>>,
+    say: &'a dyn Fn(String),
+}
+
+impl Phases<'_> {
+    /// Whether the interrupt is set.
+    fn stopped(&self) -> bool {
+        self.interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// The first search, every link alike: the first legal state, loaded,
+    /// and the seconds it took. Refused when no state is legal; `None` once
+    /// interrupted.
+    fn uniform_search(&self) -> Result<Option<(Experiment, f64)>, ScenarioError> {
+        let (s, o, p) = (self.search, self.o, &self.search.problem);
+        let t = std::time::Instant::now();
+        let stop = self.interrupt.map(|f| f.as_ref());
+        let uniform = search(p, &o.objective.weights(&vec![1; p.links.len()]), &o.anneal, o.jobs, stop).ok_or_else(|| s.no_start())?;
+        if self.stopped() {
+            return Ok(None);
+        }
+        let (start, illegal0) = s.legal(&uniform, 1);
+        let Some(start_cores) = start.first() else {
+            return Err(s.none_found(&uniform, o));
+        };
+        let start_exp = s.experiment(start_cores)?;
+        let search_s0 = t.elapsed().as_secs_f64();
+        (self.say)(format!(
+            "search    {} restarts x {} moves, every link alike: {search_s0:.2} s; {} distinct end states, {} legal\n",
+            o.anneal.restarts,
+            s40_reports::group(o.anneal.moves),
+            uniform.len(),
+            uniform.len() - illegal0
+        ));
+        Ok(Some((start_exp, search_s0)))
+    }
+
+    /// The probe: a short run of `exp` (the first legal state) that counts
+    /// each link's words. The probe, the words per link, and the seconds it
+    /// took; `None` once interrupted.
+    fn probe(&self, mut exp: Experiment) -> Result<Option<(Probe, Vec<u64>, f64)>, ScenarioError> {
+        let (o, p) = (self.o, &self.search.problem);
+        let t = std::time::Instant::now();
+        exp.set_step_limit(o.probe_steps);
+        let mut sim = exp.build()?;
+        if let Some(f) = self.interrupt {
+            sim.set_interrupt(f.clone());
+        }
+        let m = exp.run_on(sim, &mut s40_engine::NoObserver);
+        if self.stopped() {
+            return Ok(None);
+        }
+        let words = self.search.link_words(&exp, &m);
+        let probe = Probe {
+            steps: m.report.steps,
+            words: p.links.iter().zip(&words).map(|(l, &w)| (format!("{} -- {}", p.roles[l.a], p.roles[l.b]), w)).collect(),
+        };
+        let probe_s = t.elapsed().as_secs_f64();
+        let (lo, hi) = probe.words.iter().fold((u64::MAX, 0), |(a, b), (_, w)| (a.min(*w), b.max(*w)));
+        (self.say)(format!(
+            "probe     the first legal placement for {} steps (limit {}): {} to {} words a link, {probe_s:.2} s\n",
+            s40_reports::group(probe.steps),
+            s40_reports::group(o.probe_steps),
+            s40_reports::group(if lo == u64::MAX { 0 } else { lo }),
+            s40_reports::group(hi)
+        ));
+        Ok(Some((probe, words, probe_s)))
+    }
+
+    /// The second search, links weighted by `weights`. Refused when no
+    /// state it ends in is legal; `None` once interrupted.
+    fn weighted_search(&self, weights: &Weights) -> Result<Option<Weighted>, ScenarioError> {
+        let (s, o, p) = (self.search, self.o, &self.search.problem);
+        let t = std::time::Instant::now();
+        let stop = self.interrupt.map(|f| f.as_ref());
+        let weighted = search(p, weights, &o.anneal, o.jobs, stop).ok_or_else(|| s.no_start())?;
+        if self.stopped() {
+            return Ok(None);
+        }
+        let (legal, illegal) = s.legal(&weighted, o.candidates);
+        if legal.is_empty() {
+            return Err(s.none_found(&weighted, o));
+        }
+        let search_s = t.elapsed().as_secs_f64();
+        (self.say)(format!(
+            "search    again, links weighted by the probe's words: {search_s:.2} s; {} distinct end states, {} legal\n",
+            weighted.len(),
+            weighted.len() - illegal
+        ));
+        Ok(Some(Weighted { found: weighted, legal, seconds: search_s }))
+    }
+
+    /// The full runs: the `legal` states (their proxies as `weighted` has
+    /// them) labelled `1`, `2`, ..., and the given placement when it routes
+    /// (its proxy under `weights`); `None` once interrupted.
+    fn full_runs(&self, weighted: &[Found], legal: Vec<Vec<CoreId>>, weights: &Weights) -> Option<FullRuns> {
+        let (s, o) = (self.search, self.o);
+        let t = std::time::Instant::now();
+        let mut runs: Vec<CandidateRun> = vec![];
+        for (k, cores) in legal.into_iter().enumerate() {
+            let proxy = weighted.iter().find(|f| f.cores == cores).map(|f| f.proxy).unwrap_or_default();
+            runs.push((format!("{}", k + 1), cores, proxy));
+        }
+        let legal_count = runs.len();
+        if let Some(g) = s.given.as_ref().filter(|g| s.experiment(g).is_ok()) {
+            runs.push(("given".into(), g.clone(), s40_mapping::place::proxy(&s.problem, weights, g)));
+        }
+        let rows = s.run_all(&runs, o.jobs, self.interrupt);
+        if self.stopped() {
+            return None;
+        }
+        let runs_s = t.elapsed().as_secs_f64();
+        (self.say)(format!(
+            "runs      {} candidate(s){} in full on {} thread(s): {runs_s:.2} s\n",
+            legal_count,
+            if runs.len() > legal_count { " and the given placement" } else { "" },
+            o.jobs
+        ));
+        Some(FullRuns { runs, rows, seconds: runs_s })
+    }
+}
+
 /// Whether `e` is a refusal of where the roles sit (routing, ports,
 /// devices), which another placement may avoid, rather than of the files.
 fn is_routing(e: &ScenarioError) -> bool {
@@ -462,7 +547,7 @@ fn is_routing(e: &ScenarioError) -> bool {
 
 impl Search {
     /// Run every candidate on `jobs` threads into rows and grid maps, in their order.
-    fn run_all(&self, runs: &[(String, Vec<CoreId>, f64)], jobs: usize, interrupt: Option<&Arc<AtomicBool>>) -> Vec<(Row, String)> {
+    fn run_all(&self, runs: &[CandidateRun], jobs: usize, interrupt: Option<&Arc<AtomicBool>>) -> Vec<(Row, String)> {
         let next = AtomicUsize::new(0);
         let rows: Mutex<Vec<(Row, String)>> = Mutex::new(vec![Default::default(); runs.len()]);
         std::thread::scope(|s| {

@@ -9,8 +9,8 @@
 //! stop, where reports end at the limit and the opcode that crossed it may
 //! reach past it).
 
-use crate::grid::CoreId;
-use crate::sim::Simulation;
+use crate::grid::{Board, CoreId};
+use crate::sim::{Node, Simulation};
 use crate::build::DeviceKind;
 use s40_isa::{Opcode, Port};
 use serde::{Deserialize, Serialize};
@@ -134,71 +134,10 @@ impl ChipReport {
         let p = &sim.profile;
         let board = &sim.board;
         let end = sim.stopped_at.unwrap_or_else(|| sim.end_time().max(sim.now)).0;
-        let mem = p.classes.memory;
-        let mut cores = vec![];
-        let mut serdes_words = 0;
-        let on_chip = |i: usize| chip.is_none_or(|k| board.chip_of(CoreId(i as u16)) == k);
-        for (i, n) in sim.nodes.iter().enumerate().filter(|(i, _)| on_chip(*i)) {
-            let id = CoreId(i as u16);
-            let (x, y) = board.pos(id);
-            let sent: u64 = Port::ALL.iter().filter(|&&q| n.is_serdes(q)).map(|q| n.words_out[q.index()]).sum();
-            serdes_words += sent;
-            let id = if chip.is_some() { board.local(id) } else { id };
-            let costs = &sim.tables[n.table as usize];
-            let ops: u64 = n.counts.iter().sum();
-            // 128-bit sums: counts times costs cannot wrap, whatever the profile.
-            let sum = |each: &dyn Fn(usize) -> u64, fetch: u64| -> u128 {
-                (0..32).map(|c| n.counts[c] as u128 * each(c) as u128).sum::<u128>() + n.port_fetches as u128 * fetch as u128
-            };
-            let active = u64::try_from(sum(&|c| costs.time[c].0, mem.ps)).unwrap_or(u64::MAX);
-            let active_fj = sum(&|c| costs.energy[c].0, mem.fj);
-            let suspended: u64 = n.suspended.iter().map(|[r, w]| r + w).sum();
-            let parked = end.saturating_sub(active);
-            let serdes_fj = sent as u128 * p.serdes.fj_per_word as u128;
-            let energy_j = (active_fj + serdes_fj) as f64 * 1e-15 + parked as f64 * 1e-12 * p.suspended_nw * 1e-9;
-            let ops_by_opcode = Opcode::ALL
-                .iter()
-                .filter(|op| n.counts[op.code() as usize] > 0)
-                .map(|op| (op.name().to_string(), n.counts[op.code() as usize]))
-                .collect();
-            let wait_by_port = Port::ALL
-                .iter()
-                .filter(|q| n.suspended[q.index()] != [0, 0])
-                .map(|q| (q.name().to_string(), PortWait { read_ps: n.suspended[q.index()][0], write_ps: n.suspended[q.index()][1] }))
-                .collect();
-            let words_by_port = Port::ALL
-                .iter()
-                .filter(|q| n.words_in[q.index()] + n.words_out[q.index()] > 0)
-                .map(|q| (q.name().to_string(), PortWords { words_in: n.words_in[q.index()], words_out: n.words_out[q.index()] }))
-                .collect();
-            cores.push(CoreReport {
-                id,
-                x,
-                y,
-                role: n.role.clone(),
-                ops,
-                ops_by_opcode,
-                port_fetches: n.port_fetches,
-                active_ps: active,
-                suspended_ps: suspended,
-                idle_ps: n.idle,
-                wait_by_port,
-                words_by_port,
-                activity: if end == 0 { 0.0 } else { (active as f64 / end as f64).min(1.0) },
-                energy_j,
-            });
-        }
-        let devices: Vec<DeviceReport> = sim
-            .devices
-            .iter()
-            .filter(|d| on_chip(d.core as usize))
-            .map(|d| DeviceReport {
-                name: d.setup.name.clone(),
-                kind: if matches!(d.setup.kind, DeviceKind::Source { .. }) { "source" } else { "sink" }.to_string(),
-                core: if chip.is_some() { board.local(d.setup.core) } else { d.setup.core },
-                words: if matches!(d.setup.kind, DeviceKind::Source { .. }) { d.next as u64 } else { d.log.len() as u64 },
-            })
-            .collect();
+        let nodes = || sim.nodes.iter().enumerate().filter(|(i, _)| on_chip(board, chip, *i));
+        let serdes_words = nodes().map(|(_, n)| serdes_sent(n)).sum();
+        let cores: Vec<CoreReport> = nodes().map(|(i, n)| core_report(sim, n, CoreId(i as u16), chip, end)).collect();
+        let devices = device_reports(sim, chip);
         let energy_j: f64 = cores.iter().map(|c| c.energy_j).sum();
         let seconds = end as f64 * 1e-12;
         let power_mw = if end == 0 { 0.0 } else { energy_j / seconds * 1e3 };
@@ -227,4 +166,96 @@ impl ChipReport {
             devices,
         }
     }
+}
+
+/// Whether core `i` (a board core id) is on chip `chip`; every core is, for `None`.
+fn on_chip(board: &Board, chip: Option<usize>, i: usize) -> bool {
+    chip.is_none_or(|k| board.chip_of(CoreId(i as u16)) == k)
+}
+
+/// Words node `n` wrote over SerDes links to other chips.
+fn serdes_sent(n: &Node) -> u64 {
+    Port::ALL.iter().filter(|&&q| n.is_serdes(q)).map(|q| n.words_out[q.index()]).sum()
+}
+
+/// Node `n`'s counters (board core `id`, numbered on its chip for a report
+/// of one `chip`) for a run that ended at `end`, ps.
+fn core_report(sim: &Simulation, n: &Node, id: CoreId, chip: Option<usize>, end: u64) -> CoreReport {
+    let board = &sim.board;
+    let (x, y) = board.pos(id);
+    let (active, energy_j) = active_and_energy(sim, n, end);
+    CoreReport {
+        id: if chip.is_some() { board.local(id) } else { id },
+        x,
+        y,
+        role: n.role.clone(),
+        ops: n.counts.iter().sum(),
+        ops_by_opcode: ops_by_opcode(n),
+        port_fetches: n.port_fetches,
+        active_ps: active,
+        suspended_ps: n.suspended.iter().map(|[r, w]| r + w).sum(),
+        idle_ps: n.idle,
+        wait_by_port: wait_by_port(n),
+        words_by_port: words_by_port(n),
+        activity: if end == 0 { 0.0 } else { (active as f64 / end as f64).min(1.0) },
+        energy_j,
+    }
+}
+
+/// Node `n`'s time executing, ps, and its energy, joules, for a run that
+/// ended at `end`: its opcodes and port fetches, the words it wrote over
+/// SerDes, and leakage for the rest of the run.
+fn active_and_energy(sim: &Simulation, n: &Node, end: u64) -> (u64, f64) {
+    let p = &sim.profile;
+    let mem = p.classes.memory;
+    let costs = &sim.tables[n.table as usize];
+    // 128-bit sums: counts times costs cannot wrap, whatever the profile.
+    let sum = |each: &dyn Fn(usize) -> u64, fetch: u64| -> u128 {
+        (0..32).map(|c| n.counts[c] as u128 * each(c) as u128).sum::<u128>() + n.port_fetches as u128 * fetch as u128
+    };
+    let active = u64::try_from(sum(&|c| costs.time[c].0, mem.ps)).unwrap_or(u64::MAX);
+    let active_fj = sum(&|c| costs.energy[c].0, mem.fj);
+    let parked = end.saturating_sub(active);
+    let serdes_fj = serdes_sent(n) as u128 * p.serdes.fj_per_word as u128;
+    let energy_j = (active_fj + serdes_fj) as f64 * 1e-15 + parked as f64 * 1e-12 * p.suspended_nw * 1e-9;
+    (active, energy_j)
+}
+
+/// Node `n`'s opcodes retired, by name (only those that ran).
+fn ops_by_opcode(n: &Node) -> BTreeMap<String, u64> {
+    Opcode::ALL.iter().filter(|op| n.counts[op.code() as usize] > 0).map(|op| (op.name().to_string(), n.counts[op.code() as usize])).collect()
+}
+
+/// Node `n`'s suspended time by port name (only ports it waited on).
+fn wait_by_port(n: &Node) -> BTreeMap<String, PortWait> {
+    Port::ALL
+        .iter()
+        .filter(|q| n.suspended[q.index()] != [0, 0])
+        .map(|q| (q.name().to_string(), PortWait { read_ps: n.suspended[q.index()][0], write_ps: n.suspended[q.index()][1] }))
+        .collect()
+}
+
+/// Node `n`'s words by port name (only ports that moved any).
+fn words_by_port(n: &Node) -> BTreeMap<String, PortWords> {
+    Port::ALL
+        .iter()
+        .filter(|q| n.words_in[q.index()] + n.words_out[q.index()] > 0)
+        .map(|q| (q.name().to_string(), PortWords { words_in: n.words_in[q.index()], words_out: n.words_out[q.index()] }))
+        .collect()
+}
+
+/// The devices on chip `chip` (every device, for `None`), their cores
+/// numbered on the chip for a report of one chip.
+fn device_reports(sim: &Simulation, chip: Option<usize>) -> Vec<DeviceReport> {
+    let board = &sim.board;
+    sim.devices
+        .iter()
+        .filter(|d| on_chip(board, chip, d.core as usize))
+        .map(|d| DeviceReport {
+            name: d.setup.name.clone(),
+            kind: if matches!(d.setup.kind, DeviceKind::Source { .. }) { "source" } else { "sink" }.to_string(),
+            core: if chip.is_some() { board.local(d.setup.core) } else { d.setup.core },
+            words: if matches!(d.setup.kind, DeviceKind::Source { .. }) { d.next as u64 } else { d.log.len() as u64 },
+        })
+        .collect()
 }
