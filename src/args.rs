@@ -237,7 +237,7 @@ pub struct PlaceArgs {
     /// Free these roles (comma-separated, or `all`): the search chooses their cores. Roles without `core` are free anyway.
     #[arg(long, value_delimiter = ',')]
     pub free: Vec<String>,
-    /// What to choose for: steps, energy, relays, or a mix like steps=1,energy=0.5,relays=0.1.
+    /// What to choose for: steps, energy, relays, critical (steps, the links weighed by the words the probe's critical path moves on them), or a mix like steps=1,energy=0.5,relays=0.1.
     #[arg(long, default_value = "steps")]
     pub objective: String,
     /// Seed of the search (same seed, same result).

@@ -56,8 +56,11 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             if verify && analysis.as_ref().is_none_or(|a| a.what_if.is_empty()) {
                 bail!("--verify reruns a --what-if: give one");
             }
-            if analysis.is_some() && (json || report.is_some()) {
-                bail!("--critical-path and --what-if print their own summary: they do not go with --json or --report (run those separately)");
+            if analysis.as_ref().is_some_and(|a| !a.what_if.is_empty()) && (json || report.is_some()) {
+                bail!("--what-if prints its own summary: it does not go with --json or --report (run those separately)");
+            }
+            if critical_path && json {
+                bail!("--critical-path prints its own summary: it does not go with --json (with --report it goes into the report folder)");
             }
             let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis };
             check_trace_window(&opts)?;
@@ -229,8 +232,7 @@ fn load_profile(p: &str) -> Result<ChipProfile> {
 
 /// Run `sim` with its graph recorded; print the summary, then the critical
 /// path and sensitivity, or the what-if estimates (and their reruns).
-fn analyse(a: Option<(&Analysis, &Experiment)>, sim: s40_engine::Simulation) -> Result<()> {
-    let Some((a, exp)) = a else { return Ok(()) };
+fn analyse(a: &Analysis, exp: &Experiment, sim: s40_engine::Simulation) -> Result<()> {
     let chip = exp.scenario.chip();
     s40_scenarios::analysis::check(chip, &a.what_if)?;
     let t0 = std::time::Instant::now();
@@ -244,25 +246,18 @@ fn analyse(a: Option<(&Analysis, &Experiment)>, sim: s40_engine::Simulation) -> 
     let step = m.report.step_ps.max(1);
     let steps = |t: Picos| s40_reports::group(t.0.div_ceil(step));
     let mut s = m.summary.text();
-    if let Some(why) = graph.inexact() {
+    if let (Some(why), false) = (graph.inexact(), a.critical_path) {
         s += &format!("note      the estimates below are not exact: {why}; a rerun can differ\n");
     }
     s += &format!("graph     {} accesses recorded, {} MB, in {recorded_s:.2} s\n", s40_reports::group(graph.accesses() as u64), graph.bytes() >> 20);
     if a.critical_path {
         let t = std::time::Instant::now();
-        let path = s40_scenarios::analysis::PathReport::new(chip, &graph.critical_path());
-        for (k, v) in path.lines(chip, &m.report) {
+        let threads = std::thread::available_parallelism().map_or(1, usize::from);
+        let (lines, _) = s40_scenarios::analysis::explain(chip, &m.report, &graph, threads);
+        for (k, v) in lines {
             s += &format!("{k:<15} {v}\n");
         }
-        s += &format!("  (path and slack in {:.2} s)\n", t.elapsed().as_secs_f64());
-        let t = std::time::Instant::now();
-        let threads = std::thread::available_parallelism().map_or(1, usize::from);
-        let rows = s40_scenarios::analysis::sensitivity(chip, &graph, threads);
-        s += &format!("sensitivity    the run's steps with one role's opcode costs scaled, most gained first ({:.2} s)\n", t.elapsed().as_secs_f64());
-        s += &format!("  {:<24} {:>14} {:>14} {:>14}\n", "role", "x0.5", "x0.9", "x1.1");
-        for (role, [half, nine, slower]) in &rows {
-            s += &format!("  {role:<24} {:>14} {:>14} {:>14}\n", steps(*half), steps(*nine), steps(*slower));
-        }
+        s += &format!("  (path, slack and sensitivity in {:.2} s)\n", t.elapsed().as_secs_f64());
     }
     if !a.what_if.is_empty() {
         let changed = s40_scenarios::analysis::apply(chip, &a.what_if)?;
@@ -399,7 +394,8 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     }
     let m = match &report_dir {
         Some(dir) => {
-            let opts = s40_scenarios::report::ReportOptions { trace_steps: o.trace, trace_max_bytes: o.trace_max_bytes, trace_gz: o.trace_gz, theme: o.theme };
+            let critical_path = o.analysis.as_ref().is_some_and(|a| a.critical_path);
+            let opts = s40_scenarios::report::ReportOptions { trace_steps: o.trace, trace_max_bytes: o.trace_max_bytes, trace_gz: o.trace_gz, theme: o.theme, critical_path };
             let mut progress = Progress::new(step, chip.builder.devices());
             let (m, cuts) = s40_scenarios::report::run_with_report(&exp, sim, dir, &opts, &mut progress, Some(interrupt_flag())).map_err(report_error)?;
             for c in &cuts {
@@ -413,12 +409,11 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             }
             m
         }
-        None if o.analysis.is_some() => {
-            let a = o.analysis.as_ref().map(|a| (a, &exp));
-            return analyse(a, sim);
-        }
-        None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
-        None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
+        None => match &o.analysis {
+            Some(a) => return analyse(a, &exp, sim),
+            None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
+            None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
+        },
     };
     set_time(m.report.end_ps);
     tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}, engine {}", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint, m.report.engine);

@@ -791,3 +791,51 @@ mod sweep_tests {
         assert_eq!(pareto_front(&pts), [0, 1, 3]);
     }
 }
+
+/// One role's bar pair in [`critical_path`]: its name, its share of the
+/// critical path and its busy share of the run, both %.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathShare {
+    /// The role.
+    pub role: String,
+    /// Its time on the critical path, % of the path.
+    pub critical_pct: f64,
+    /// Its time executing, % of the run.
+    pub busy_pct: f64,
+}
+
+fn draw_critical_path<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, rows: &[PathShare]) -> DrawResult<DB> {
+    crate::text::register_font();
+    area.fill(&WHITE)?;
+    let n = rows.len().max(1);
+    let label = |y: &SegmentValue<usize>| centre_label(y, |i| rows.get(n - 1 - i).map(|r| r.role.clone()).unwrap_or_default());
+    let caption = format!("{title}: critical path by role (red) beside busy time (grey)");
+    let mut chart = captioned(area, &caption)?.x_label_area_size(40).y_label_area_size(150).build_cartesian_2d(0f64..100f64, slots(n))?;
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .x_desc("% of the critical path (red), % of the run busy (grey)")
+        .y_labels(n)
+        .y_label_formatter(&label)
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    let bar = |i: usize, upper: bool, v: f64, colour: RGBColor| {
+        let k = n - 1 - i;
+        let (y0, y1) = if upper { (SegmentValue::Exact(k), SegmentValue::CenterOf(k)) } else { (SegmentValue::CenterOf(k), SegmentValue::Exact(k + 1)) };
+        let mut r = Rectangle::new([(0.0, y0), (v.clamp(0.0, 100.0), y1)], colour.filled());
+        r.set_margin(if upper { 0 } else { 3 }, if upper { 3 } else { 0 }, 0, 0);
+        r
+    };
+    chart.draw_series(rows.iter().enumerate().map(|(i, r)| bar(i, false, r.critical_pct, RGBColor(200, 30, 30))))?;
+    chart.draw_series(rows.iter().enumerate().map(|(i, r)| bar(i, true, r.busy_pct, RGBColor(150, 150, 150))))?;
+    let right = ("sans-serif", 11).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+    chart.draw_series(rows.iter().enumerate().map(|(i, r)| Text::new(format!(" {:.1} % / {:.1} %", r.critical_pct, r.busy_pct), (r.critical_pct.max(r.busy_pct).min(80.0), SegmentValue::CenterOf(n - 1 - i)), right.clone())))?;
+    Ok(())
+}
+
+/// Each role's share of the critical path beside its busy share of the
+/// run, one row a role, in the order given.
+pub fn critical_path(title: &str, rows: &[PathShare]) -> Result<(Vec<u8>, String), String> {
+    let h = (120 + 24 * rows.len() as u32).max(360);
+    render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_critical_path(a, title, rows))
+}

@@ -380,3 +380,39 @@ pub fn sensitivity(chip: &LoadedRun, graph: &Graph, threads: usize) -> Vec<(Stri
     rows.sort_by(|a, b| a.1.cmp(&b.1).then(a.0.cmp(&b.0)));
     rows
 }
+
+/// The critical path and every role's sensitivity as summary lines, and
+/// the path's report (for its table and picture).
+pub fn explain(chip: &LoadedRun, report: &ChipReport, graph: &Graph, threads: usize) -> (Vec<(String, String)>, PathReport) {
+    let step = report.step_ps.max(1);
+    let steps = |t: Picos| group(t.0.div_ceil(step));
+    let mut lines = vec![];
+    if let Some(why) = graph.inexact() {
+        lines.push(("note".to_string(), format!("the estimates below are not exact: {why}; a rerun can differ")));
+    }
+    let path = PathReport::new(chip, &graph.critical_path());
+    lines.extend(path.lines(chip, report));
+    lines.push(("sensitivity".into(), "the run's steps with one role's opcode costs scaled, most gained first".into()));
+    lines.push(("".into(), format!("{:<24} {:>14} {:>14} {:>14}", "role", "x0.5", "x0.9", "x1.1")));
+    for (role, [half, nine, slower]) in sensitivity(chip, graph, threads) {
+        lines.push(("".into(), format!("{role:<24} {:>14} {:>14} {:>14}", steps(half), steps(nine), steps(slower))));
+    }
+    (lines, path)
+}
+
+/// Each role's share of the path beside its busy share, most critical first.
+pub fn shares(chip: &LoadedRun, report: &ChipReport, path: &PathReport) -> Vec<s40_reports::plots::PathShare> {
+    let len = path.length.0.max(1) as f64;
+    let end = report.end_ps.max(1) as f64;
+    let mut rows: Vec<s40_reports::plots::PathShare> = chip
+        .roles
+        .iter()
+        .map(|r| s40_reports::plots::PathShare {
+            role: r.role.clone(),
+            critical_pct: path.by_core[r.core.0 as usize].0 as f64 * 100.0 / len,
+            busy_pct: report.cores.get(r.core.0 as usize).map_or(0.0, |c| c.active_ps as f64 * 100.0 / end),
+        })
+        .collect();
+    rows.sort_by(|a, b| b.critical_pct.total_cmp(&a.critical_pct).then(a.role.cmp(&b.role)));
+    rows
+}

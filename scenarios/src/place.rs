@@ -47,6 +47,9 @@ pub enum Objective {
     Energy,
     /// Fewest relays.
     Relays,
+    /// Fewest steps, links weighed by the words the probe's critical path
+    /// moves on them rather than by all their words.
+    Critical,
     /// A weighted mix.
     Mix {
         /// Weight of steps (over the best candidate's).
@@ -66,10 +69,11 @@ impl std::str::FromStr for Objective {
             "steps" => return Ok(Objective::Steps),
             "energy" => return Ok(Objective::Energy),
             "relays" => return Ok(Objective::Relays),
+            "critical" => return Ok(Objective::Critical),
             _ => {}
         }
         let (mut steps, mut energy, mut relays) = (0.0, 0.0, 0.0);
-        let known = "steps, energy, relays, or a mix like steps=1,energy=0.5,relays=0.1";
+        let known = "steps, energy, relays, critical, or a mix like steps=1,energy=0.5,relays=0.1";
         for part in s.split(',') {
             let (k, v) = part.split_once('=').ok_or_else(|| format!("`{s}`: `{part}` is not an objective ({known})"))?;
             let v: f64 = v
@@ -96,7 +100,7 @@ impl Objective {
     /// The proxy's weights from the words the probe counted per link.
     fn weights(self, words: &[u64]) -> Weights {
         match self {
-            Objective::Steps => Weights::from_words(words, 1.0, 0.25),
+            Objective::Steps | Objective::Critical => Weights::from_words(words, 1.0, 0.25),
             Objective::Energy => Weights::from_words(words, 1.0, 1.0),
             Objective::Relays => Weights::from_words(words, 0.0, 1.0),
             Objective::Mix { steps, energy, relays } => Weights::from_words(words, steps + energy, steps / 4.0 + energy + relays),
@@ -113,7 +117,7 @@ impl Objective {
                     let (s, e, r) = (m.steps as f64 / s0, m.mj_per_frame / e0, m.relays as f64);
                     match self {
                         // The second figure breaks ties only.
-                        Objective::Steps => s + e * 1e-9,
+                        Objective::Steps | Objective::Critical => s + e * 1e-9,
                         Objective::Energy => e + s * 1e-9,
                         Objective::Relays => r + s * 1e-9,
                         Objective::Mix { steps, energy, relays } => steps * s + energy * e + relays * r,
@@ -284,6 +288,35 @@ impl Search {
             let port = board.port_of(*a, side).name();
             if let Some(w) = m.report.cores[a.0 as usize].words_by_port.get(port) {
                 words[l] += w.words_in + w.words_out;
+            }
+        }
+        words
+    }
+
+    /// Words per link of the problem on the critical path of the probe's
+    /// graph `g` (a run stopped at its step limit: the path of what ran).
+    fn critical_words(&self, exp: &Experiment, g: &s40_engine::Graph) -> Vec<u64> {
+        let p = &self.problem;
+        let chip = exp.scenario.chip();
+        let board = chip.builder.board_shape();
+        let unprefixed = |role: &str| match board.is_board() {
+            true => role.split_once('/').map_or(role, |(_, r)| r).to_string(),
+            false => role.to_string(),
+        };
+        let mut of_pair: BTreeMap<(u16, u16), usize> = BTreeMap::new();
+        for link in &chip.links {
+            if let Some(l) = p.link(&unprefixed(&link.ends.0), &unprefixed(&link.ends.1)) {
+                for w in link.path.windows(2) {
+                    of_pair.insert((w[0].0.min(w[1].0), w[0].0.max(w[1].0)), l);
+                }
+            }
+        }
+        let mut words = vec![0u64; p.links.len()];
+        for (seg, _) in g.critical_path().segments {
+            if let s40_engine::Segment::Transfer(a, b) = seg {
+                if let Some(&l) = of_pair.get(&(a.min(b), a.max(b))) {
+                    words[l] += 1;
+                }
             }
         }
         words
@@ -461,11 +494,17 @@ impl Phases<'_> {
         if let Some(f) = self.interrupt {
             sim.set_interrupt(f.clone());
         }
-        let m = exp.run_on(sim, &mut s40_engine::NoObserver);
+        let (m, graph) = match o.objective {
+            Objective::Critical => exp.run_recorded(sim, &mut s40_engine::NoObserver),
+            _ => (exp.run_on(sim, &mut s40_engine::NoObserver), None),
+        };
         if self.stopped() {
             return Ok(None);
         }
-        let words = self.search.link_words(&exp, &m);
+        let words = match graph {
+            Some(g) => self.search.critical_words(&exp, &g),
+            None => self.search.link_words(&exp, &m),
+        };
         let probe = Probe {
             steps: m.report.steps,
             words: p.links.iter().zip(&words).map(|(l, &w)| (format!("{} -- {}", p.roles[l.a], p.roles[l.b]), w)).collect(),

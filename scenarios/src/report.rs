@@ -41,6 +41,9 @@ pub struct ReportOptions {
     pub trace_gz: bool,
     /// Colours of the heatmap and the activity map.
     pub theme: Theme,
+    /// Record the run's graph and write its critical path: summary lines,
+    /// `critical-path.csv` and `critical-path.png/.svg`.
+    pub critical_path: bool,
 }
 
 /// Why a report could not be written. Nothing of the report is left.
@@ -154,7 +157,10 @@ pub fn run_with_report<O: Observer>(
     // The whole run on the engine asked for: the utilisation and each
     // core's latest transfer take events in any order.
     let mut whole = (watch, (Utilisation::new(grid_len, Picos(step * 100)), LastTransfers::new(grid_len)));
-    let mut m = exp.run_on(sim, &mut whole);
+    let (mut m, graph) = match o.critical_path {
+        true => exp.run_recorded(sim, &mut whole),
+        false => (exp.run_on(sim, &mut whole), None),
+    };
     let (_, (util, last)) = whole;
     if o.trace_steps.0 >= m.report.steps && m.stop.is_none() {
         return Err(ReportError::EmptyWindow { from: o.trace_steps.0, steps: m.report.steps });
@@ -181,8 +187,29 @@ pub fn run_with_report<O: Observer>(
     if !cuts.is_empty() {
         m.doc.trace_cut_at_step = Some(cuts.iter().map(|c| (c.file.to_string(), c.step)).collect());
     }
+    if let (Some(g), None) = (graph, &m.stop) {
+        explain(exp, &mut m, &g)?;
+    }
     write_outputs(dir, exp, &m, Some((util, trace_name)), o.theme)?;
     Ok((m, cuts))
+}
+
+/// The critical path of `m`'s run from its graph `g`: lines in the
+/// summary, its table and its picture among the report's files.
+fn explain(exp: &Experiment, m: &mut Measured, g: &s40_engine::Graph) -> Result<(), ReportError> {
+    let chip = exp.scenario.chip();
+    let threads = std::thread::available_parallelism().map_or(1, usize::from);
+    let (lines, path) = crate::analysis::explain(chip, &m.report, g, threads);
+    m.summary.lines.extend(lines);
+    let shares = crate::analysis::shares(chip, &m.report, &path);
+    let len = path.length.0.max(1) as f64;
+    let kinds: Vec<String> = path.by_kind.iter().map(|(k, t)| format!("{} {:.1} %", k.name(), t.0 as f64 * 100.0 / len)).collect();
+    let title = format!("{} (path: {})", exp.scenario.title(), kinds.join(", "));
+    let (png, svg) = s40_reports::plots::critical_path(&title, &shares).map_err(|e| ReportError::Picture(format!("plot: {e}")))?;
+    m.files.push(("critical-path.csv".into(), path.csv(chip, &m.report).into_bytes()));
+    m.files.push(("critical-path.png".into(), png));
+    m.files.push(("critical-path.svg".into(), svg.into_bytes()));
+    Ok(())
 }
 
 /// A run's report folder without traces (what `s40 sweep --report-each`
@@ -234,7 +261,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option
     files.push(("summary.json".into(), format!("the run document (schema {})", crate::document::DOC_SCHEMA)));
     files.push(("summary.md".into(), "this summary as Markdown".into()));
     files.extend(tables.iter().map(|(n, _)| (n.clone(), "CSV".to_string())));
-    files.extend(m.files.iter().map(|(n, _)| (n.clone(), "written by the scenario".to_string())));
+    files.extend(m.files.iter().map(|(n, _)| (n.clone(), if n.starts_with("critical-path") { "the critical path (--critical-path)" } else { "written by the scenario" }.to_string())));
     let page = s40_reports::html::page(&s40_reports::html::Page { title: &title, facts: &m.summary.lines, figures: &m.figures, pictures, tables, files });
     dir.write("report.html", page.as_bytes()).map_err(output)?;
     let mut written: Vec<&str> = m.files.iter().map(|(n, _)| n.as_str()).collect();
@@ -245,7 +272,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option
 }
 
 /// Report files only some runs write (traces, the kind's own pictures).
-const OPTIONAL_FILES: [&str; 12] = [
+const OPTIONAL_FILES: [&str; 15] = [
     "trace.json",
     "trace.json.gz",
     "trace.vcd",
@@ -258,6 +285,9 @@ const OPTIONAL_FILES: [&str; 12] = [
     "depth-map.png",
     "obstacles.png",
     "obstacles.svg",
+    "critical-path.csv",
+    "critical-path.png",
+    "critical-path.svg",
 ];
 
 /// Files an earlier run left in this folder that this one does not write
