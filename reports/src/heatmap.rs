@@ -359,3 +359,55 @@ pub fn svg(r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Th
     }
     Ok(s)
 }
+
+/// The critical path to draw over a heatmap: the pairs of cores whose words
+/// it crosses, and the cores it computes on, each with its share of the
+/// path (0 to 1).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PathOverlay {
+    /// Pairs of neighbouring cores and the share of the path their words take.
+    pub links: Vec<(CoreId, CoreId, f64)>,
+    /// Cores and the share of the path they compute.
+    pub cores: Vec<(CoreId, f64)>,
+}
+
+/// Yellow: the path over the heatmap's black-to-red cells.
+const PATH: RGBColor = RGBColor(255, 215, 0);
+
+fn draw_path<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Theme, path: &PathOverlay) -> Drawn<DB> {
+    draw(area, r, grid, title, relays, theme)?;
+    // Widths scale with the share, the largest share drawn widest.
+    let most_core = path.cores.iter().map(|c| c.1).fold(0.0, f64::max).max(1e-12);
+    let most_link = path.links.iter().map(|l| l.2).fold(0.0, f64::max).max(1e-12);
+    for &(id, share) in path.cores.iter().filter(|(_, s)| *s >= 0.005) {
+        let (x, y) = centre(grid, id);
+        let (hw, hh) = (CELL.0 / 2 - 4, CELL.1 / 2 - 4);
+        let w = 1 + (share / most_core * 7.0).round() as u32;
+        area.draw(&Rectangle::new([(x - hw, y - hh), (x + hw, y + hh)], PATH.stroke_width(w)))?;
+    }
+    for &(a, b, share) in path.links.iter().filter(|(_, _, s)| *s >= 0.001) {
+        let w = 1 + (share / most_link * 9.0).round() as u32;
+        area.draw(&PathElement::new(vec![centre(grid, a), centre(grid, b)], PATH.stroke_width(w)))?;
+    }
+    Ok(())
+}
+
+/// The heatmap with the critical path drawn over it (yellow: a frame on
+/// each core it computes on and a line along each link it crosses, wider
+/// for a larger share), as PNG bytes and SVG text.
+pub fn with_path(r: &ChipReport, grid: Grid, title: &str, relays: &[CoreId], theme: Theme, path: &PathOverlay) -> Result<(Vec<u8>, String), String> {
+    let (w, h) = size(grid);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw_path(&root, r, grid, title, relays, theme, path).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (w, h)).into_drawing_area();
+        draw_path(&root, r, grid, title, relays, theme, path).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok((encode_png(w, h, &rgb), s))
+}

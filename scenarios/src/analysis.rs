@@ -217,6 +217,8 @@ pub struct PathReport {
     pub by_core: Vec<Picos>,
     /// Links the path crosses: name, words on the path, time (transfer and wire), most time first.
     pub links: Vec<(String, u64, Picos)>,
+    /// The same by pair of ends (core ids, `0x8000 | d` for a device): time on the path.
+    pub pairs: Vec<(u16, u16, Picos)>,
     /// Each core's slack.
     pub slack: Vec<Picos>,
     /// Pieces on the path.
@@ -283,6 +285,7 @@ impl PathReport {
                 pairs.insert((w[0].0.min(w[1].0), w[0].0.max(w[1].0)), l.name.clone());
             }
         }
+        let pairs_on_path: Vec<(u16, u16, Picos)> = links.iter().map(|(&(a, b), &(_, t))| (a, b, Picos(t))).collect();
         let mut named: BTreeMap<String, (u64, u64)> = BTreeMap::new();
         for ((a, b), (words, t)) in links {
             let e = named.entry(link_name(chip, &pairs, a, b)).or_default();
@@ -296,6 +299,7 @@ impl PathReport {
             by_kind: by_kind.into_iter().map(|(k, t)| (k, Picos(t))).collect(),
             by_core: by_core.into_iter().map(Picos).collect(),
             links,
+            pairs: pairs_on_path,
             slack: p.slack.clone(),
             pieces: p.segments.len(),
         }
@@ -317,7 +321,7 @@ impl PathReport {
         let roles: Vec<String> = roles.iter().map(|(r, t)| format!("{r} {:.1} %", pct(*t))).collect();
         out.push(("  by role".into(), roles.join(", ")));
         for (name, words, t) in self.links.iter().take(5) {
-            out.push(("  link".into(), format!("{name}: {} words on the path, {:.1} %", group(*words), pct(*t))));
+            out.push(("  link".into(), format!("{name}: {} word{} on the path, {:.1} %", group(*words), if *words == 1 { "" } else { "s" }, pct(*t))));
         }
         let tight: Vec<String> = chip.roles.iter().filter(|r| self.slack[r.core.0 as usize] == Picos::ZERO).map(|r| r.role.clone()).collect();
         out.push(("  no slack".into(), if tight.is_empty() { "no role".to_string() } else { tight.join(", ") }));
@@ -415,4 +419,14 @@ pub fn shares(chip: &LoadedRun, report: &ChipReport, path: &PathReport) -> Vec<s
         .collect();
     rows.sort_by(|a, b| b.critical_pct.total_cmp(&a.critical_pct).then(a.role.cmp(&b.role)));
     rows
+}
+
+/// The path to draw over the heatmap: links between cores and the cores
+/// it computes on, as shares of the path.
+pub fn overlay(path: &PathReport) -> s40_reports::heatmap::PathOverlay {
+    let len = path.length.0.max(1) as f64;
+    s40_reports::heatmap::PathOverlay {
+        links: path.pairs.iter().filter(|(a, b, _)| a & 0x8000 == 0 && b & 0x8000 == 0 && a != b).map(|&(a, b, t)| (CoreId(a), CoreId(b), t.0 as f64 / len)).collect(),
+        cores: path.by_core.iter().enumerate().filter(|(_, t)| t.0 > 0).map(|(c, t)| (CoreId(c as u16), t.0 as f64 / len)).collect(),
+    }
 }

@@ -209,6 +209,14 @@ fn explain(exp: &Experiment, m: &mut Measured, g: &s40_engine::Graph) -> Result<
     m.files.push(("critical-path.csv".into(), path.csv(chip, &m.report).into_bytes()));
     m.files.push(("critical-path.png".into(), png));
     m.files.push(("critical-path.svg".into(), svg.into_bytes()));
+    let board = chip.builder.board_shape();
+    if !board.is_board() {
+        let relays: Vec<s40_engine::CoreId> = chip.relays.iter().map(|x| x.core).collect();
+        let (png, svg) = s40_reports::heatmap::with_path(&m.report, board.grid, &format!("{}: the critical path", exp.scenario.title()), &relays, Theme::Dark, &crate::analysis::overlay(&path))
+            .map_err(|e| ReportError::Picture(format!("heatmap: {e}")))?;
+        m.files.push(("critical-path-heatmap.png".into(), png));
+        m.files.push(("critical-path-heatmap.svg".into(), svg.into_bytes()));
+    }
     Ok(())
 }
 
@@ -272,7 +280,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option
 }
 
 /// Report files only some runs write (traces, the kind's own pictures).
-const OPTIONAL_FILES: [&str; 15] = [
+const OPTIONAL_FILES: [&str; 17] = [
     "trace.json",
     "trace.json.gz",
     "trace.vcd",
@@ -288,6 +296,8 @@ const OPTIONAL_FILES: [&str; 15] = [
     "critical-path.csv",
     "critical-path.png",
     "critical-path.svg",
+    "critical-path-heatmap.png",
+    "critical-path-heatmap.svg",
 ];
 
 /// Files an earlier run left in this folder that this one does not write

@@ -220,3 +220,33 @@ fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() 
         eprintln!("{n}");
     }
 }
+
+/// What `--critical-path` prints of the relay demo (from the `critical
+/// path` line on, without the seconds it took), as a golden file people
+/// read: `tests/golden/critical-path-relays.txt`, recorded from a real run;
+/// `S40_BLESS=1` records it again.
+#[test]
+fn the_critical_path_of_the_relay_demo_reads_as_its_golden() {
+    let d = crate::support::tree("critical-path");
+    let (code, out, err) = crate::support::s40(&["run", "scenarios/demo/placement-relays.json", "--critical-path"], &d);
+    assert_eq!(code, 0, "{err}");
+    let from = out.find("critical path").expect("a critical path section");
+    let text: String = out[from..].lines().filter(|l| !l.contains(" s)")).map(|l| format!("{l}\n")).collect();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/critical-path-relays.txt");
+    if std::env::var_os("S40_BLESS").is_some() {
+        std::fs::write(&path, &text).unwrap();
+    }
+    assert_eq!(text, std::fs::read_to_string(&path).unwrap(), "the critical path's text changed; S40_BLESS=1 records it again");
+    // With a report folder: its lines in summary.txt, the table and the picture beside them.
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/placement-relays.json", "--critical-path", "--report", "rep"], &d);
+    assert_eq!(code, 0, "{err}");
+    let summary = std::fs::read_to_string(d.join("rep/summary.txt")).unwrap();
+    assert!(summary.contains("critical path") && summary.contains("sensitivity"), "{summary}");
+    let csv = std::fs::read_to_string(d.join("rep/critical-path.csv")).unwrap();
+    assert!(csv.starts_with("core,role,critical_ns,critical_pct,busy_ns,slack_ns\n") && csv.contains(",square,"), "{csv}");
+    assert!(d.join("rep/critical-path.png").is_file() && d.join("rep/critical-path.svg").is_file());
+    // A later report without it leaves none of its files behind.
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/placement-relays.json", "--report", "rep"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(!d.join("rep/critical-path.csv").exists());
+}
