@@ -81,7 +81,7 @@ fn computing(g: &s40_engine::Graph) -> Vec<(u16, u64)> {
         }
     }
     let mut v: Vec<(u16, u64)> = by.into_iter().collect();
-    v.sort_by(|a, b| b.1.cmp(&a.1));
+    v.sort_by_key(|x| std::cmp::Reverse(x.1));
     v
 }
 

@@ -887,7 +887,7 @@ fn place_cases() -> Vec<Case> {
         case("place: two roles pinned to one core", vec![relay(), placement(&pinned(0, 0), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.b.core", "already pinned for role `a`"]),
         case("place: a plain link pinned apart", vec![relay(), placement(&pinned(0, 5), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.a.ports.out", "pinned apart"]),
         case("place: a device role pinned inside", vec![relay(), placement(&pinned(9, 10), chain_devices)], "place p.json --out o", 2, &["p.json", "roles.a.core", "inner core", "has a device"]),
-        case("place: pins further apart than their links", vec![relay(), placement(&far, chain_devices)], "place p.json --out o", 2, &["p.json", "roles.c.core", "no placement can satisfy these pins"]),
+        case("place: pins further apart than their links", vec![relay(), placement(far, chain_devices)], "place p.json --out o", 2, &["p.json", "roles.c.core", "no placement can satisfy these pins"]),
         case("place: --out is a file", [free(), vec![text("o", "x")]].concat(), "place p.json --out o", 1, &["o: a file, not a folder"]),
         case("place: nothing free", vec![relay(), placement(PAIR, &pair_devices(WORDS))], "place p.json --out o", 2, &["p.json", "every role has a core", "--free"]),
         case("place: --free an unknown role", free(), "place p.json --free zz --out o", 2, &["p.json", "roles.zz", "no such role"]),

@@ -216,7 +216,7 @@ fn check_chain(file: &str, s: &ScenarioFile, placement: &Placement, left: &Gray,
             format!("{}x{} is too small: the 3x3 window and {disparities} disparities need at least {min_width}x3", left.width, left.height),
         ));
     }
-    if oa.is_some() && (left.width < 373 || left.height % 4 != 0) {
+    if oa.is_some() && (left.width < 373 || !left.height.is_multiple_of(4)) {
         return Err(invalid(
             file,
             "input",

@@ -98,8 +98,8 @@ impl Recorder {
     /// Core `c` stops computing (at an access, or preempted) with `counts`.
     pub(crate) fn leave(&mut self, c: usize, counts: &[u64; 32]) {
         let now = self.by_class(counts);
-        for k in 0..4 {
-            self.pending[c][k] = self.pending[c][k].saturating_add((now[k] - self.entered[c][k]) as u32);
+        for ((p, n), e) in self.pending[c].iter_mut().zip(now).zip(self.entered[c]) {
+            *p = p.saturating_add((n - e) as u32);
         }
     }
 
