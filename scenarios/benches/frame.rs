@@ -4,6 +4,9 @@
 //! `load_sad_frame` times loading and building the default frame alone.
 //! `board_frame` simulates the 4-stripe frame on the 4-chip board (one
 //! simulation of 160 cores) and the same 4 stripes on 4 chips one by one.
+//! `analysis` times the chain-winner frame with its happens-before graph
+//! recorded (against `sad_frame/sad-synthetic-wta/direct`, the plain run),
+//! its critical path and slack from the graph, and one what-if re-timing.
 //!
 //! `cargo bench -p s40-scenarios`
 
@@ -40,6 +43,19 @@ fn frame(c: &mut Criterion) {
     };
     g.bench_function("4-stripes/board", |b| b.iter(|| run(&s.run)));
     g.bench_function("4-stripes/4-chips-one-by-one", |b| b.iter(|| s.parts.iter().map(|p| run(&p.alone)).sum::<u64>()));
+    g.finish();
+    let name = "sad-synthetic-wta.json";
+    let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let input = s40_mapping::InputFile::parse(name, text).unwrap_or_else(|e| panic!("{e}"));
+    let exp = Experiment::load(&input, Inputs::new(&files, &dir), &Kinds::builtin()).unwrap_or_else(|e| panic!("{e}"));
+    let mut g = c.benchmark_group("analysis");
+    g.sample_size(10).measurement_time(std::time::Duration::from_secs(40));
+    g.bench_function("sad-synthetic-wta/recorded", |b| b.iter(|| exp.run_recorded(exp.build().unwrap_or_else(|e| panic!("{e}")), &mut NoObserver).1.map_or(0, |g| g.accesses())));
+    let graph = exp.run_recorded(exp.build().unwrap_or_else(|e| panic!("{e}")), &mut NoObserver).1.unwrap_or_else(|| panic!("no graph"));
+    g.bench_function("sad-synthetic-wta/critical-path", |b| b.iter(|| graph.critical_path().length));
+    let what_if: s40_scenarios::analysis::WhatIf = "pe3=0.8".parse().unwrap_or_else(|e| panic!("{e}"));
+    let changed = s40_scenarios::analysis::apply(exp.scenario.chip(), &[what_if]).unwrap_or_else(|e| panic!("{e}")).costs();
+    g.bench_function("sad-synthetic-wta/what-if", |b| b.iter(|| graph.end_with(&changed)));
     g.finish();
     // Loading the default frame: scenario, scene, placement typed and
     // configured, programs assembled, the chip built.

@@ -187,7 +187,7 @@ pub enum Kind {
     Transfer,
     /// A word on a SerDes wire.
     SerdesWire,
-    /// Waiting for a camera's (a source's) word.
+    /// Waiting for a source's word (a camera, on a stereo chip).
     Camera,
     /// Waiting for a sink to take a word.
     Sink,
@@ -200,7 +200,7 @@ impl Kind {
             Kind::Computing => "computing",
             Kind::Transfer => "transfer",
             Kind::SerdesWire => "SerDes wire",
-            Kind::Camera => "waiting for a camera",
+            Kind::Camera => "waiting for a source",
             Kind::Sink => "waiting for a sink",
         }
     }
@@ -315,16 +315,14 @@ impl PathReport {
             format!("{} steps, the run's end ({} ps, {} pieces)", group(self.length.0.div_ceil(step)), group(self.length.0), group(self.pieces as u64)),
         )];
         let kinds: Vec<String> = self.by_kind.iter().map(|(k, t)| format!("{} {:.1} %", k.name(), pct(*t))).collect();
-        out.push(("  by kind".into(), kinds.join(", ")));
+        out.push(("path by kind".into(), kinds.join(", ")));
         let mut roles: Vec<(String, Picos)> = role_times(chip, &self.by_core);
         roles.truncate(8);
         let roles: Vec<String> = roles.iter().map(|(r, t)| format!("{r} {:.1} %", pct(*t))).collect();
-        out.push(("  by role".into(), roles.join(", ")));
+        out.push(("path by role".into(), roles.join(", ")));
         for (name, words, t) in self.links.iter().take(5) {
-            out.push(("  link".into(), format!("{name}: {} word{} on the path, {:.1} %", group(*words), if *words == 1 { "" } else { "s" }, pct(*t))));
+            out.push(("path link".into(), format!("{name}: {} word{} on the path, {:.1} %", group(*words), if *words == 1 { "" } else { "s" }, pct(*t))));
         }
-        let tight: Vec<String> = chip.roles.iter().filter(|r| self.slack[r.core.0 as usize] == Picos::ZERO).map(|r| r.role.clone()).collect();
-        out.push(("  no slack".into(), if tight.is_empty() { "no role".to_string() } else { tight.join(", ") }));
         out
     }
 
@@ -346,9 +344,6 @@ impl PathReport {
                 busy as f64 / 1e3,
                 self.slack[c].0 as f64 / 1e3
             ));
-        }
-        for (k, t) in &self.by_kind {
-            s.push_str(&format!("kind,{},{:.3},{:.3},,\n", k.name(), t.0 as f64 / 1e3, t.0 as f64 * 100.0 / len));
         }
         s
     }
@@ -397,9 +392,12 @@ pub fn explain(chip: &LoadedRun, report: &ChipReport, graph: &Graph, threads: us
     let path = PathReport::new(chip, &graph.critical_path());
     lines.extend(path.lines(chip, report));
     lines.push(("sensitivity".into(), "the run's steps with one role's opcode costs scaled, most gained first".into()));
-    lines.push(("".into(), format!("{:<24} {:>14} {:>14} {:>14}", "role", "x0.5", "x0.9", "x1.1")));
+    lines.push(("".into(), format!("{:<24} {:>22} {:>22} {:>22}", "role", "x0.5", "x0.9", "x1.1")));
+    let end = graph.end().0.max(1) as f64;
+    // Rounded first, plus 0: a change below 0.005 % reads +0.00, not -0.00.
+    let cell = |t: Picos| format!("{} ({:+.2} %)", steps(t), ((t.0 as f64 / end - 1.0) * 1e4).round() / 100.0 + 0.0);
     for (role, [half, nine, slower]) in sensitivity(chip, graph, threads) {
-        lines.push(("".into(), format!("{role:<24} {:>14} {:>14} {:>14}", steps(half), steps(nine), steps(slower))));
+        lines.push(("".into(), format!("{role:<24} {:>22} {:>22} {:>22}", cell(half), cell(nine), cell(slower))));
     }
     (lines, path)
 }

@@ -537,7 +537,8 @@ impl Phases<'_> {
         }
         let search_s = t.elapsed().as_secs_f64();
         (self.say)(format!(
-            "search    again, links weighted by the probe's words: {search_s:.2} s; {} distinct end states, {} legal\n",
+            "search    again, links weighted by the probe's words{}: {search_s:.2} s; {} distinct end states, {} legal\n",
+            if o.objective == Objective::Critical { " on its critical path" } else { "" },
             weighted.len(),
             weighted.len() - illegal
         ));

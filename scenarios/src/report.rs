@@ -212,7 +212,7 @@ fn explain(exp: &Experiment, m: &mut Measured, g: &s40_engine::Graph) -> Result<
     let board = chip.builder.board_shape();
     if !board.is_board() {
         let relays: Vec<s40_engine::CoreId> = chip.relays.iter().map(|x| x.core).collect();
-        let (png, svg) = s40_reports::heatmap::with_path(&m.report, board.grid, &format!("{}: the critical path", exp.scenario.title()), &relays, Theme::Dark, &crate::analysis::overlay(&path))
+        let (png, svg) = s40_reports::heatmap::with_path(&m.report, board.grid, &format!("{}: the critical path in yellow, wider for a larger share (cores from 0.5 %, links from 0.1 % of it)", exp.scenario.title()), &relays, Theme::Dark, &crate::analysis::overlay(&path))
             .map_err(|e| ReportError::Picture(format!("heatmap: {e}")))?;
         m.files.push(("critical-path-heatmap.png".into(), png));
         m.files.push(("critical-path-heatmap.svg".into(), svg.into_bytes()));

@@ -8,6 +8,7 @@ use proptest::prelude::*;
 use s40_asm::{assemble, Symbols};
 use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, CostTable, DeviceKind, DeviceSetup, NoObserver, Picos, Segment, Side};
 use s40_isa::{PortSet, Word};
+use std::io::Write;
 use std::path::Path;
 
 /// A 2x2 chip, every core I/O-capable, with DB001-like class costs: the
@@ -175,7 +176,8 @@ fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() 
     let all = std::env::var("S40_ANALYSIS_ALL").is_ok_and(|v| v == "1");
     let (files, twins): (Vec<String>, Vec<String>) = scenarios().into_iter().partition(|f| all || !(f.contains("tsukuba") || f.contains("adirondack")));
     for f in &twins {
-        eprintln!("SKIPPED {f}: a synthetic twin maps the same; S40_ANALYSIS_ALL=1 runs it");
+        // Straight to stderr: the test harness captures eprintln!, and a skip must show.
+        let _ = writeln!(std::io::stderr(), "SKIPPED {f}: a synthetic twin maps the same; S40_ANALYSIS_ALL=1 runs it");
     }
     let check = |rel: &str| -> Option<String> {
         let path = root.join(rel);
@@ -217,7 +219,7 @@ fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() 
         workers.into_iter().flat_map(|w| w.join().unwrap()).collect()
     });
     for n in notes {
-        eprintln!("{n}");
+        let _ = writeln!(std::io::stderr(), "{n}");
     }
 }
 

@@ -230,7 +230,8 @@ fn chromium() -> Option<&'static str> {
 fn the_html_report_renders_in_a_headless_browser() {
     let Some(browser) = chromium() else {
         assert!(std::env::var_os("S40_REQUIRE_CHROMIUM").is_none(), "S40_REQUIRE_CHROMIUM is set but no chromium is on the PATH");
-        eprintln!("SKIPPED: no chromium on the PATH (Debian: apt-get install chromium); .ci/run installs it");
+        // Straight to stderr: the test harness captures eprintln!, and a skip must show.
+        let _ = std::io::Write::write_all(&mut std::io::stderr(), b"SKIPPED: no chromium on the PATH (Debian: apt-get install chromium); .ci/run installs it\n");
         return;
     };
     let d = crate::support::tree("html");
