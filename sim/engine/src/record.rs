@@ -59,10 +59,10 @@ struct Access {
 /// What the engine records while a run goes on.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Recorder {
-    /// Each opcode's class index.
-    class_of: [u8; 32],
-    /// Per core: its opcode counts by class when the current resume began.
-    entered: Vec<[u64; 4]>,
+    /// Per class, a mask over the opcodes: all ones where the opcode is of the class.
+    class_mask: [[u64; 32]; 4],
+    /// Per core: its opcode counts when the current resume began.
+    entered: Vec<[u64; 32]>,
     /// Per core: the opcode counts by class of the stretch so far.
     pending: Vec<[u32; 4]>,
     /// Per core: its last two stretches and their ids.
@@ -75,31 +75,31 @@ pub(crate) struct Recorder {
 
 impl Recorder {
     pub(crate) fn new(cores: usize) -> Recorder {
-        let mut class_of = [0u8; 32];
+        let mut class_mask = [[0u64; 32]; 4];
         for op in Opcode::ALL {
-            class_of[op.code() as usize] = op.class().index() as u8;
+            class_mask[op.class().index()][op.code() as usize] = u64::MAX;
         }
-        Recorder { class_of, entered: vec![[0; 4]; cores], pending: vec![[0; 4]; cores], recent: vec![[([u32::MAX; 4], 0); 2]; cores], ..Recorder::default() }
-    }
-
-    fn by_class(&self, counts: &[u64; 32]) -> [u64; 4] {
-        let mut c = [0u64; 4];
-        for (op, &n) in counts.iter().enumerate() {
-            c[self.class_of[op] as usize] += n;
-        }
-        c
+        Recorder { class_mask, entered: vec![[0; 32]; cores], pending: vec![[0; 4]; cores], recent: vec![[([u32::MAX; 4], 0); 2]; cores], ..Recorder::default() }
     }
 
     /// Core `c` starts computing with opcode counts `counts`.
+    #[inline]
     pub(crate) fn enter(&mut self, c: usize, counts: &[u64; 32]) {
-        self.entered[c] = self.by_class(counts);
+        self.entered[c] = *counts;
     }
 
-    /// Core `c` stops computing (at an access, or preempted) with `counts`.
+    /// Core `c` stops computing (at an access, or preempted) with `counts`:
+    /// what it ran since [`Recorder::enter`], by class (masked sums, which
+    /// the compiler vectorises: this is on every resume of a recorded run).
+    #[inline]
     pub(crate) fn leave(&mut self, c: usize, counts: &[u64; 32]) {
-        let now = self.by_class(counts);
-        for ((p, n), e) in self.pending[c].iter_mut().zip(now).zip(self.entered[c]) {
-            *p = p.saturating_add((n - e) as u32);
+        let mut delta = [0u64; 32];
+        for ((d, n), e) in delta.iter_mut().zip(counts).zip(&self.entered[c]) {
+            *d = n - e;
+        }
+        for (p, mask) in self.pending[c].iter_mut().zip(&self.class_mask) {
+            let ran: u64 = delta.iter().zip(mask).map(|(d, m)| d & m).sum();
+            *p = p.saturating_add(ran as u32);
         }
     }
 
