@@ -93,6 +93,8 @@ fn the_path_names_the_delayed_stage_and_follows_the_delay() {
         let b = pipeline(&programs, 200, 1_000, 1_000);
         let (g, end) = recorded(&b);
         assert_eq!(g.inexact(), None);
+        assert_eq!(g.costs(), &b.costs(), "the builder's costs are the ones the run had");
+        assert_eq!(g.end(), end);
         let path = g.critical_path();
         assert_eq!(path.length, end, "the path is as long as the run");
         assert_eq!(path.segments.iter().map(|(_, t)| t.0).sum::<u64>(), end.0, "its pieces add up to the run");
