@@ -33,6 +33,10 @@ pub enum Failure {
     /// A sweep ran, but some of its runs failed (their rows say why): exit code 7.
     #[error("{0}")]
     RunsFailed(String),
+    /// A sweep's table lacks rows of some of its runs (a shard not merged,
+    /// an array task that never ran): exit code 9.
+    #[error("{0}")]
+    RowsMissing(String),
     /// A sweep was stopped by Ctrl-C or SIGTERM: exit code 130.
     #[error("{0}")]
     Interrupted(String),

@@ -56,6 +56,8 @@ pub const EXIT_MISMATCH: u8 = 6;
 pub const EXIT_CHANGED: u8 = 8;
 /// Exit code: a sweep finished, but some of its runs failed (their rows say why).
 pub const EXIT_RUNS_FAILED: u8 = 7;
+/// Exit code: a sweep's table lacks the rows of some of its runs.
+pub const EXIT_ROWS_MISSING: u8 = 9;
 /// Exit code: interrupted by Ctrl-C, SIGTERM or SIGHUP (the summary printed
 /// is partial).
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -73,6 +75,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             Some(commands::Failure::Mismatch(_)) => EXIT_MISMATCH,
             Some(commands::Failure::Changed(_)) => EXIT_CHANGED,
             Some(commands::Failure::RunsFailed(_)) => EXIT_RUNS_FAILED,
+            Some(commands::Failure::RowsMissing(_)) => EXIT_ROWS_MISSING,
             Some(commands::Failure::Interrupted(_)) => EXIT_INTERRUPTED,
             None => EXIT_BAD_INPUT,
         },

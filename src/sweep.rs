@@ -154,6 +154,13 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
         write_file(dir, &name, &bytes)?;
     }
     let total = (0..meta.runs.len()).filter(|k| k % meta.shard[1] == meta.shard[0]).count();
+    let missing: Vec<&str> = meta
+        .runs
+        .iter()
+        .enumerate()
+        .filter(|(k, id)| k % meta.shard[1] == meta.shard[0] && !rows.iter().any(|r| &r.id == *id))
+        .map(|(_, id)| id.as_str())
+        .collect();
     let failed: Vec<&Row> = rows.iter().filter(|r| r.status != "ok").collect();
     let mut text = format!(
         "sweep {} ({}), shard {}/{}: {} of {} runs done, {} ok, {} failed\n",
@@ -169,10 +176,28 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
     for r in &failed {
         text += &format!("  {} {:<11} {}\n", r.id, r.status, r.error.as_deref().unwrap_or(""));
     }
-    text += &format!("results in {}: sweep.csv, sweep.jsonl, sweep.md, pareto.png, axis-*.png\n", dir.path().display());
+    for id in &missing {
+        text += &format!("  {id} missing\n");
+    }
+    // The folder says which runs it lacks, or that it lacks none.
+    let list: String = missing.iter().map(|id| format!("{id}\n")).collect();
+    write_file(dir, "missing.txt", list.as_bytes())?;
+    text += &format!("results in {}: sweep.csv, sweep.jsonl, sweep.md, pareto.png, axis-*.png, missing.txt\n", dir.path().display());
     out(&text)?;
     if interrupted {
         return Err(Failure::Interrupted(format!("interrupted: {} of {total} runs done; run the sweep again to go on", rows.len())).into());
+    }
+    if !missing.is_empty() {
+        let shown: Vec<&str> = missing.iter().take(8).copied().collect();
+        return Err(Failure::RowsMissing(format!(
+            "{} of {total} runs have no row ({}{}; their ids are in {}); {} failed",
+            missing.len(),
+            shown.join(", "),
+            if missing.len() > shown.len() { ", ..." } else { "" },
+            dir.path().join("missing.txt").display(),
+            failed.len()
+        ))
+        .into());
     }
     if !failed.is_empty() {
         return Err(Failure::RunsFailed(format!("{} of {} runs failed; their rows in sweep.md say why", failed.len(), rows.len())).into());

@@ -55,6 +55,14 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     assert_eq!(table(&d.join("merged")), rows);
     let md = |p: &str| std::fs::read_to_string(d.join(p).join("sweep.md")).unwrap().lines().take(3).collect::<Vec<_>>().join("\n");
     assert_eq!(md("merged"), md("all"), "the same head: sweep file and hash");
+    assert_eq!(std::fs::read_to_string(d.join("merged/missing.txt")).unwrap(), "", "a whole table lacks no row");
+    // One of the two shards alone is not the sweep: its missing runs are named, exit 9.
+    let (code, out, err) = s40(&["sweep", "merge", "part0", "--out", "half"], &d);
+    assert_eq!(code, 9, "{out}{err}");
+    let missing = std::fs::read_to_string(d.join("half/missing.txt")).unwrap();
+    assert_eq!(missing.lines().count(), 5, "{missing}");
+    assert!(missing.lines().all(|id| out.contains(&format!("{id} missing")) && table(&d.join("part1")).iter().any(|r| r.starts_with(id))), "{missing}\n{out}");
+    assert!(err.contains("5 of 10 runs have no row") && err.lines().count() == 1, "{err}");
     // Again: every row is there, nothing runs; the table stays.
     let (_, out, _) = s40(&["sweep", &f, "--out", "all"], &d);
     assert!(out.contains("10 of 10 runs done"), "{out}");
