@@ -217,6 +217,12 @@ fn progress(len: u64, skipped: usize) -> indicatif::ProgressBar {
 
 /// `s40 sweep merge DIR... --out OUT`.
 pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<()> {
+    merge_all(dirs, out_dir, None)
+}
+
+/// Merge the shards in `dirs` into `out_dir`; `whole`, the sweep's meta
+/// when known (a job array's), counts its runs even where no shard holds them.
+fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>) -> Result<()> {
     let mut metas: Vec<Meta> = vec![];
     let mut rows: Vec<Row> = vec![];
     for d in dirs {
@@ -237,7 +243,7 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<()> {
         metas.push(meta);
     }
     let Some(first) = metas.first() else { bail!("no shard folders to merge") };
-    let meta = Meta { shard: [0, 1], ..first.clone() };
+    let meta = whole.cloned().unwrap_or_else(|| Meta { shard: [0, 1], ..first.clone() });
     let dir = ReportDir::claim(out_dir).map_err(Failure::Output)?;
     write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     let title = meta.sweep.clone();
@@ -292,6 +298,14 @@ fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
         out(&format!("when it ends: s40 sweep merge {}/shard-* --out {}\n", o.out.display(), o.out.display()))?;
         return Ok(());
     }
-    let dirs: Vec<PathBuf> = (0..shards).map(|k| o.out.join(format!("shard-{k}"))).collect();
-    merge(&dirs, &o.out)
+    // A task that never ran (cancelled, failed before its first row) left
+    // no shard: the merge goes on without it, and names the runs it lacks.
+    let (dirs, lost): (Vec<PathBuf>, Vec<PathBuf>) = (0..shards).map(|k| o.out.join(format!("shard-{k}"))).partition(|d| d.join("sweep.meta.json").is_file());
+    for d in &lost {
+        out(&format!("{}: no shard: its task did not run or ended before writing one\n", d.display()))?;
+    }
+    if dirs.is_empty() {
+        return Err(Failure::RowsMissing(format!("no task of job array {job} wrote its shard: all {} runs have no row", sw.runs.len())).into());
+    }
+    merge_all(&dirs, &o.out, Some(&Meta::of(sw, [0, 1])))
 }

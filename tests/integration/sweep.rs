@@ -154,6 +154,18 @@ fn a_slurm_job_array_gives_the_local_table() {
         assert!(d.join(format!("array/shard-{k}/sweep.jsonl")).is_file(), "shard {k}");
     }
     assert_eq!(table(&d.join("array")), table(&d.join("local")));
+    // A task that cannot write its shard (a file stands where its folder goes):
+    // the merge names that shard's runs, lists them in missing.txt, exits 9.
+    std::fs::create_dir_all(d.join("lost")).unwrap();
+    std::fs::write(d.join("lost/shard-1"), "in the way\n").unwrap();
+    let (code, out, err) = s40(&["sweep", &f, "--out", "lost", "--slurm", "--shards", "4", "--wait"], &d);
+    assert_eq!(code, 9, "{out}{err}");
+    assert!(out.contains("lost/shard-1: no shard"), "{out}");
+    let missing = std::fs::read_to_string(d.join("lost/missing.txt")).unwrap();
+    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("local/sweep.meta.json")).unwrap()).unwrap();
+    let shard1: Vec<&str> = meta["runs"].as_array().unwrap().iter().enumerate().filter(|(k, _)| k % 4 == 1).map(|(_, id)| id.as_str().unwrap()).collect();
+    assert_eq!(missing.lines().collect::<Vec<_>>(), shard1, "the runs of the task that never wrote");
+    assert!(err.contains(&format!("{} of {} runs have no row", shard1.len(), meta["runs"].as_array().unwrap().len())), "{err}");
 }
 
 /// The axes run in the order written, and a row is reused only while the
