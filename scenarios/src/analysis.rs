@@ -305,6 +305,13 @@ impl PathReport {
         }
     }
 
+    /// Each kind's share of the path: "computing 91.1 %, transfer 8.9 %".
+    pub fn kinds(&self) -> String {
+        let len = self.length.0.max(1) as f64;
+        let kinds: Vec<String> = self.by_kind.iter().map(|(k, t)| format!("{} {:.1} %", k.name(), t.0 as f64 * 100.0 / len)).collect();
+        kinds.join(", ")
+    }
+
     /// The report's lines: `(label, text)`, as a summary prints them.
     pub fn lines(&self, chip: &LoadedRun, report: &ChipReport) -> Vec<(String, String)> {
         let step = report.step_ps.max(1);
@@ -314,8 +321,7 @@ impl PathReport {
             "critical path".to_string(),
             format!("{} steps, the run's end ({} ps, {} pieces)", group(self.length.0.div_ceil(step)), group(self.length.0), group(self.pieces as u64)),
         )];
-        let kinds: Vec<String> = self.by_kind.iter().map(|(k, t)| format!("{} {:.1} %", k.name(), pct(*t))).collect();
-        out.push(("path by kind".into(), kinds.join(", ")));
+        out.push(("path by kind".into(), self.kinds()));
         let mut roles: Vec<(String, Picos)> = role_times(chip, &self.by_core);
         roles.truncate(8);
         let roles: Vec<String> = roles.iter().map(|(r, t)| format!("{r} {:.1} %", pct(*t))).collect();

@@ -202,9 +202,7 @@ fn explain(exp: &Experiment, m: &mut Measured, g: &s40_engine::Graph) -> Result<
     let (lines, path) = crate::analysis::explain(chip, &m.report, g, threads);
     m.summary.lines.extend(lines);
     let shares = crate::analysis::shares(chip, &m.report, &path);
-    let len = path.length.0.max(1) as f64;
-    let kinds: Vec<String> = path.by_kind.iter().map(|(k, t)| format!("{} {:.1} %", k.name(), t.0 as f64 * 100.0 / len)).collect();
-    let title = format!("{} (path: {})", exp.scenario.title(), kinds.join(", "));
+    let title = format!("{} (path: {})", exp.scenario.title(), path.kinds());
     let (png, svg) = s40_reports::plots::critical_path(&title, &shares).map_err(|e| ReportError::Picture(format!("plot: {e}")))?;
     m.files.push(("critical-path.csv".into(), path.csv(chip, &m.report).into_bytes()));
     m.files.push(("critical-path.png".into(), png));

@@ -5,47 +5,24 @@
 //! estimate is not exact.
 
 use proptest::prelude::*;
-use s40_asm::{assemble, Symbols};
-use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, CostTable, DeviceKind, DeviceSetup, NoObserver, Picos, Segment, Side};
-use s40_isa::{PortSet, Word};
+use crate::support::{QUAD, SNAKE};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, CostTable, NoObserver, Picos, Segment};
 use std::io::Write;
 use std::path::Path;
 
-/// A 2x2 chip, every core I/O-capable, with DB001-like class costs: the
-/// classes cost differently, so the graph's counts by class matter.
-const QUAD: &str = include_str!("../data/quad.json");
-
-/// Source west of core 0, then 0 -> 1 -> 3 -> 2, sink west of 2.
-const SNAKE: [(u16, Side, Side); 4] = [(0, Side::West, Side::East), (1, Side::West, Side::North), (3, Side::South, Side::West), (2, Side::East, Side::West)];
+// The 2x2 chip's classes cost differently, so the graph's counts by class matter.
 
 /// A stage: pass words on after a delay loop of `n` (`unext` rounds) and `m` ALU steps.
 fn stage(n: u8, m: u8) -> String {
     format!(": main in b! out a! begin @b {n} for . unext {m} for 2* unext ! again")
 }
 
-/// Four stages of `programs` (source text) on the snake; a source of `words`
-/// words one every `source_ps`, a sink one every `sink_ps`.
+/// Four stages of `programs` (source text) on the 2x2 chip's snake; a
+/// source of `words` words one every `source_ps`, a sink one every `sink_ps`.
 fn pipeline(programs: &[String], words: u32, source_ps: u64, sink_ps: u64) -> ChipBuilder {
     let profile = ChipProfile::from_json("quad.json", QUAD).unwrap();
-    let mut b = ChipBuilder::new(profile);
-    let shape = b.board_shape().clone();
-    for (&(core, input, output), src) in SNAKE.iter().zip(programs) {
-        let id = CoreId(core);
-        let (i, o) = (shape.port_of(id, input), shape.port_of(id, output));
-        let mut syms = Symbols::default();
-        syms.ports.insert("in".into(), i.addr());
-        syms.ports.insert("out".into(), o.addr());
-        syms.ports.insert("both".into(), PortSet::from_bits(PortSet::single(i).bits() | PortSet::single(o).bits()).addr());
-        let p = assemble("stage.fs", src, &syms).unwrap_or_else(|e| panic!("{src}: {e}"));
-        b = b.core(CoreSetup { core: id, role: format!("stage{core}"), image: p.image(), entry: p.entry, source: None });
-    }
-    b.device(DeviceSetup {
-        name: "in".into(),
-        core: CoreId(0),
-        side: Side::West,
-        kind: DeviceKind::Source { words: (1..=words).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
-    })
-    .device(DeviceSetup { name: "out".into(), core: CoreId(2), side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+    let stages: Vec<(String, String)> = SNAKE.iter().zip(programs).map(|(&(core, _, _), src)| (format!("stage{core}"), src.clone())).collect();
+    crate::support::pipeline(ChipBuilder::new(profile), &SNAKE, &stages, words as usize, (source_ps, sink_ps))
 }
 
 /// Run `b` with its graph recorded: the graph and the run's end.

@@ -7,19 +7,10 @@
 
 use crate::support::same_on_both;
 use proptest::prelude::*;
-use s40_asm::{assemble, Symbols};
-use s40_engine::{ChipBuilder, ChipProfile, CoreId, CoreSetup, DeviceKind, DeviceSetup, Engine, NoObserver, Picos, Side};
-use s40_isa::{PortSet, Word};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, Engine, NoObserver, Picos, Side};
 use s40_reports::plots::Utilisation;
 
-/// A 2x2 chip, every core I/O-capable, with DB001-like class costs so that
-/// cores drift apart in time (the fuzz targets use it too).
-const QUAD: &str = include_str!("../data/quad.json");
-
-/// The pipeline: source west of core 0, then 0 -> 1 -> 3 -> 2, sink west of 2.
-/// Each core with the side it reads from and the side it writes to.
-const SNAKE: [(u16, Side, Side); 4] =
-    [(0, Side::West, Side::East), (1, Side::West, Side::North), (3, Side::South, Side::West), (2, Side::East, Side::West)];
+use crate::support::{QUAD, SNAKE};
 
 /// What a core of the pipeline runs; `d` is a delay loop count.
 #[derive(Clone, Copy, Debug)]
@@ -72,29 +63,10 @@ fn chip(kinds: &[Kind], words: usize, source_ps: u64, sink_ps: u64, step_limit: 
     pipeline(ChipBuilder::new(profile).step_limit(step_limit), &SNAKE, kinds, words, (source_ps, sink_ps))
 }
 
-/// `b` with `kinds` on the cores of `snake` (each reading its input side and
-/// writing its output side), a source west of the first core and a sink
-/// west of the last; core ids are `b`'s (a board's, on a board).
-fn pipeline(mut b: ChipBuilder, snake: &[(u16, Side, Side)], kinds: &[Kind], words: usize, (source_ps, sink_ps): (u64, u64)) -> ChipBuilder {
-    let shape = b.board_shape().clone();
-    for (&(core, input, output), kind) in snake.iter().zip(kinds) {
-        let id = CoreId(core);
-        let (i, o) = (shape.port_of(id, input), shape.port_of(id, output));
-        let mut syms = Symbols::default();
-        syms.ports.insert("in".into(), i.addr());
-        syms.ports.insert("out".into(), o.addr());
-        syms.ports.insert("both".into(), PortSet::from_bits(PortSet::single(i).bits() | PortSet::single(o).bits()).addr());
-        let p = assemble("k.fs", &kind.source(), &syms).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
-        b = b.core(CoreSetup { core: id, role: format!("{kind:?}"), image: p.image(), entry: p.entry, source: None });
-    }
-    let (first, last) = (CoreId(snake[0].0), CoreId(snake[snake.len() - 1].0));
-    b.device(DeviceSetup {
-        name: "in".into(),
-        core: first,
-        side: Side::West,
-        kind: DeviceKind::Source { words: (1..=words as u32).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
-    })
-    .device(DeviceSetup { name: "out".into(), core: last, side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+/// `b` with `kinds` on the cores of `snake` ([`crate::support::pipeline`]).
+fn pipeline(b: ChipBuilder, snake: &[(u16, Side, Side)], kinds: &[Kind], words: usize, rates: (u64, u64)) -> ChipBuilder {
+    let stages: Vec<(String, String)> = kinds.iter().map(|k| (format!("{k:?}"), k.source())).collect();
+    crate::support::pipeline(b, snake, &stages, words, rates)
 }
 
 proptest! {

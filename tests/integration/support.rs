@@ -110,3 +110,43 @@ pub fn tree(name: &str) -> PathBuf {
     std::fs::create_dir_all(d.join("scenarios/sweeps")).unwrap();
     d
 }
+
+/// A 2x2 chip, every core I/O-capable, with DB001-like class costs so that
+/// cores drift apart in time (the fuzz targets use it too).
+pub const QUAD: &str = include_str!("../data/quad.json");
+
+/// A pipeline on the 2x2 chip: source west of core 0, then 0 -> 1 -> 3 -> 2,
+/// sink west of 2. Each core with the side it reads from and the side it writes to.
+pub const SNAKE: [(u16, s40_engine::Side, s40_engine::Side); 4] = {
+    use s40_engine::Side::{East, North, South, West};
+    [(0, West, East), (1, West, North), (3, South, West), (2, East, West)]
+};
+
+/// `b` with `stages` (role, program source) on the cores of `snake` (each
+/// reading its input side as `in`, writing its output side as `out`, both as
+/// `both`), a source of `words` words west of the first core (one every
+/// `source_ps`, from `source_ps / 3`) and a sink west of the last (one every
+/// `sink_ps`); core ids are `b`'s (a board's, on a board).
+pub fn pipeline(mut b: s40_engine::ChipBuilder, snake: &[(u16, s40_engine::Side, s40_engine::Side)], stages: &[(String, String)], words: usize, (source_ps, sink_ps): (u64, u64)) -> s40_engine::ChipBuilder {
+    use s40_engine::{CoreId, CoreSetup, DeviceKind, DeviceSetup, Side};
+    use s40_isa::{PortSet, Word};
+    let shape = b.board_shape().clone();
+    for (&(core, input, output), (role, src)) in snake.iter().zip(stages) {
+        let id = CoreId(core);
+        let (i, o) = (shape.port_of(id, input), shape.port_of(id, output));
+        let mut syms = s40_asm::Symbols::default();
+        syms.ports.insert("in".into(), i.addr());
+        syms.ports.insert("out".into(), o.addr());
+        syms.ports.insert("both".into(), PortSet::from_bits(PortSet::single(i).bits() | PortSet::single(o).bits()).addr());
+        let p = s40_asm::assemble("stage.fs", src, &syms).unwrap_or_else(|e| panic!("{role}: {e}"));
+        b = b.core(CoreSetup { core: id, role: role.clone(), image: p.image(), entry: p.entry, source: None });
+    }
+    let (first, last) = (CoreId(snake[0].0), CoreId(snake[snake.len() - 1].0));
+    b.device(DeviceSetup {
+        name: "in".into(),
+        core: first,
+        side: Side::West,
+        kind: DeviceKind::Source { words: (1..=words as u32).map(|w| Word::masked(w * 7919)).collect(), interval: Picos(source_ps), start: Picos(source_ps / 3) },
+    })
+    .device(DeviceSetup { name: "out".into(), core: last, side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
+}

@@ -175,6 +175,22 @@ pub struct Costs {
     pub devices: Vec<DeviceTiming>,
 }
 
+impl Costs {
+    /// The costs of a chip of `profile` whose cores cost `class_ps` and
+    /// whose devices are `devices`: one reading for a simulation's graph
+    /// and for a builder, so a what-if sees what a run has.
+    fn new<'a>(profile: &crate::ChipProfile, class_ps: Vec<[u64; 4]>, devices: impl Iterator<Item = &'a crate::DeviceKind>) -> Costs {
+        let devices = devices
+            .map(|kind| match kind {
+                crate::DeviceKind::Source { interval, start, .. } => DeviceTiming { source: true, start_ps: start.0, interval_ps: interval.0 },
+                crate::DeviceKind::Sink { interval } => DeviceTiming { source: false, start_ps: 0, interval_ps: interval.0 },
+            })
+            .collect();
+        let memory_ps = profile.classes.memory.ps;
+        Costs { class_ps, memory_ps, wire_ps: profile.serdes_word().0 - memory_ps, devices }
+    }
+}
+
 /// A run's happens-before graph.
 #[derive(Clone, Debug)]
 pub struct Graph {
@@ -460,16 +476,7 @@ impl Simulation {
                 r.inexact = Some(format!("core {} has opcode costs that differ within a class", self.board.label(CoreId(c as u16))));
             }
         }
-        let devices = self
-            .devices
-            .iter()
-            .map(|d| match &d.setup.kind {
-                crate::DeviceKind::Source { interval, start, .. } => DeviceTiming { source: true, start_ps: start.0, interval_ps: interval.0 },
-                crate::DeviceKind::Sink { interval } => DeviceTiming { source: false, start_ps: 0, interval_ps: interval.0 },
-            })
-            .collect();
-        let memory_ps = self.profile.classes.memory.ps;
-        let costs = Costs { class_ps, memory_ps, wire_ps: self.profile.serdes_word().0 - memory_ps, devices };
+        let costs = Costs::new(&self.profile, class_ps, self.devices.iter().map(|d| &d.setup.kind));
         Some(Graph { accesses: r.accesses, stretches: r.stretches, finals, costs, inexact: r.inexact, end: self.end_time() })
     }
 }
@@ -484,16 +491,7 @@ impl crate::ChipBuilder {
         for (core, table) in &self.core_costs {
             class_ps[core.0 as usize] = class_costs(table);
         }
-        let devices = self
-            .devices
-            .iter()
-            .map(|d| match &d.kind {
-                crate::DeviceKind::Source { interval, start, .. } => DeviceTiming { source: true, start_ps: start.0, interval_ps: interval.0 },
-                crate::DeviceKind::Sink { interval } => DeviceTiming { source: false, start_ps: 0, interval_ps: interval.0 },
-            })
-            .collect();
-        let memory_ps = self.profile.classes.memory.ps;
-        Costs { class_ps, memory_ps, wire_ps: self.profile.serdes_word().0 - memory_ps, devices }
+        Costs::new(&self.profile, class_ps, self.devices.iter().map(|d| &d.kind))
     }
 
     /// The opcode costs core `c` runs with: its own table, if it was given
