@@ -117,6 +117,14 @@ pub enum Command {
         /// With --what-if: also rerun with the changed costs and print the difference.
         #[arg(long)]
         verify: bool,
+        /// Record every port access of every core into this file, for
+        /// `s40 replay` and `s40 debug --replay` (gzip, a few bytes an access).
+        #[arg(long, value_name = "REC")]
+        record: Option<PathBuf>,
+        /// When the run stops on a deadlock, a trap, the step limit or Ctrl-C,
+        /// write every core's state to DUMP.json and DUMP.txt.
+        #[arg(long, value_name = "DUMP")]
+        dump_on_stop: Option<PathBuf>,
     },
     /// Assemble a program and print its listing and size.
     #[command(after_help = "Examples:\n  s40 asm programs/relay.fs --port in=right --port out=left\n  s40 asm pe.fs --const width=384 --words")]
@@ -169,6 +177,67 @@ pub enum Command {
         /// The engine: direct (the default) or reference (the goldens hold on both).
         #[arg(long, default_value = "direct")]
         engine: EngineArg,
+    },
+    /// Stop a run and look inside: breakpoints on steps, source lines, RAM
+    /// words, stores and links; stepping; every core's state (`help` inside).
+    #[command(after_help = "Examples:\n  s40 debug scenarios/demo/run.json\n  s40 debug scenarios/stereo/sad-synthetic-wta.json --commands session.txt\n  echo 'break pe3 pe.fs:30\nc\nshow' | s40 debug scenarios/stereo/sad-synthetic-wta.json --json")]
+    Debug {
+        /// The run file, placement or scenario (not with --replay).
+        #[arg(required_unless_present = "replay", conflicts_with = "replay")]
+        file: Option<PathBuf>,
+        /// Read the commands from this file (default: the terminal, or stdin when it is not one).
+        #[arg(long, value_name = "FILE")]
+        commands: Option<PathBuf>,
+        /// Answer each command with one JSON object a line.
+        #[arg(long)]
+        json: bool,
+        /// Folder of a stereo scenario's image files.
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// Run a scenario on this placement instead of its own.
+        #[arg(long, value_name = "FILE")]
+        placement: Option<PathBuf>,
+        /// Override the chip profile.
+        #[arg(long)]
+        profile: Option<String>,
+        /// Override the step limit.
+        #[arg(long)]
+        step_limit: Option<u64>,
+        /// Debug one core of this recording, run alone against its traffic.
+        #[arg(long, value_name = "REC")]
+        replay: Option<PathBuf>,
+        /// With --replay: the core, by role.
+        #[arg(long, requires = "replay")]
+        role: Option<String>,
+        /// With --replay: the core, by number (`b:12` on a board).
+        #[arg(long, requires = "replay")]
+        core: Option<String>,
+        /// With --replay: take the core's program from this run file or scenario (a changed program).
+        #[arg(long, value_name = "FILE", requires = "replay")]
+        with: Option<PathBuf>,
+    },
+    /// Run one core of a recording (`s40 run --record`) alone against its
+    /// traffic: the same opcodes, steps and words as in the full run, or
+    /// where a changed program's traffic departs from it.
+    #[command(after_help = "Examples:\n  s40 run scenarios/stereo/sad-synthetic-wta.json --record frame.rec\n  s40 replay frame.rec --role pe3\n  s40 replay frame.rec --role pe3 --with my-changed-scenario.json")]
+    Replay {
+        /// The recording.
+        recording: PathBuf,
+        /// The core, by role.
+        #[arg(long, required_unless_present = "core")]
+        role: Option<String>,
+        /// The core, by number (`b:12` on a board).
+        #[arg(long, conflicts_with = "role")]
+        core: Option<String>,
+        /// Take the core's program from this run file or scenario (a changed program).
+        #[arg(long, value_name = "FILE")]
+        with: Option<PathBuf>,
+        /// Print the result as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Folder of a stereo scenario's image files (for --with).
+        #[arg(long)]
+        data: Option<PathBuf>,
     },
     /// Print the opcode table.
     Isa,

@@ -52,7 +52,7 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit, engine, critical_path, what_if, verify } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit, engine, critical_path, what_if, verify, record, dump_on_stop } => {
             let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
             let traced = trace_from.is_some() || trace_to.is_some();
             let what_if = what_if.iter().map(|w| w.parse()).collect::<Result<Vec<WhatIf>, _>>()?;
@@ -66,7 +66,10 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             if critical_path && json {
                 bail!("--critical-path prints its own summary: it does not go with --json (with --report it goes into the report folder)");
             }
-            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis };
+            if (record.is_some() || dump_on_stop.is_some()) && (report.is_some() || analysis.is_some()) {
+                bail!("--record and --dump-on-stop go with a plain run: not with --report, --critical-path or --what-if (run those separately)");
+            }
+            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis, record, dump_on_stop };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
@@ -80,6 +83,14 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
             crate::regress::regress(&root, bless, only.as_deref(), jobs, engine.into())
         }
+        Command::Debug { file, commands, json, data, placement, profile, step_limit, replay, role, core, with } => {
+            let opts = crate::debug::DebugOpts { file, commands, json, data, placement, profile, step_limit };
+            match replay {
+                Some(rec) => crate::debug::debug_replay(&rec, &crate::debug::Pick { role, core, with }, &opts),
+                None => crate::debug::debug(&opts),
+            }
+        }
+        Command::Replay { recording, role, core, with, json, data } => crate::debug::replay(&recording, &crate::debug::Pick { role, core, with }, json, data.as_deref()),
         Command::Isa => out(&isa_table()),
         Command::Schema => out(&s40_scenarios::document::json_schema()),
         Command::Place(a) => crate::place::place(&a),
@@ -92,7 +103,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-fn read(path: &Path) -> Result<String> {
+pub(crate) fn read(path: &Path) -> Result<String> {
     s40_mapping::files::read_text(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
@@ -112,6 +123,10 @@ struct RunOpts {
     trace_gz: bool,
     theme: s40_reports::heatmap::Theme,
     analysis: Option<Analysis>,
+    /// Record every port access here (`s40 replay` reads it).
+    record: Option<PathBuf>,
+    /// On a bad stop, write every core's state to these files (.json, .txt).
+    dump_on_stop: Option<PathBuf>,
 }
 
 /// What `--critical-path` and `--what-if` ask of a run.
@@ -141,7 +156,7 @@ pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
 /// be estimated (paced sources: the last word's time), else a spinner with
 /// the simulated step.
 #[derive(Debug)]
-struct Progress {
+pub(crate) struct Progress {
     bar: indicatif::ProgressBar,
     events: u64,
     step_ps: u64,
@@ -225,7 +240,7 @@ impl Drop for Progress {
     }
 }
 
-fn load_profile(p: &str) -> Result<ChipProfile> {
+pub(crate) fn load_profile(p: &str) -> Result<ChipProfile> {
     Ok(if ChipProfile::builtin_names().any(|n| n == p) {
         ChipProfile::builtin(p)?
     } else {
@@ -318,13 +333,13 @@ fn check_trace_window(o: &RunOpts) -> Result<()> {
 
 /// The file `s40 run` or `s40 check` was given (or the built-in one), read
 /// and parsed once, and where its programs and images come from.
-struct Input {
-    file: InputFile,
+pub(crate) struct Input {
+    pub(crate) file: InputFile,
     files: Box<dyn ProgramSource>,
     base: PathBuf,
 }
 
-fn input(file: Option<&Path>, demo: bool) -> Result<Input> {
+pub(crate) fn input(file: Option<&Path>, demo: bool) -> Result<Input> {
     let (name, text, files, base): (String, String, Box<dyn ProgramSource>, PathBuf) = match file {
         Some(path) => {
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -336,13 +351,13 @@ fn input(file: Option<&Path>, demo: bool) -> Result<Input> {
     Ok(Input { file: InputFile::parse(&name, text)?, files, base })
 }
 
-fn load(i: &Input, data: Option<&Path>) -> Result<Experiment> {
+pub(crate) fn load(i: &Input, data: Option<&Path>) -> Result<Experiment> {
     let inputs = Inputs { data, ..Inputs::new(i.files.as_ref(), &i.base) };
     Ok(Experiment::load(&i.file, inputs, &Kinds::builtin())?)
 }
 
 /// `i` with its scenario's placement replaced by `placement`.
-fn with_placement(mut i: Input, placement: &Path) -> Result<Input> {
+pub(crate) fn with_placement(mut i: Input, placement: &Path) -> Result<Input> {
     if i.file.kind() != FileKind::Scenario {
         bail!("--placement replaces a scenario's placement, but {} is not a scenario", i.file.name);
     }
@@ -353,18 +368,25 @@ fn with_placement(mut i: Input, placement: &Path) -> Result<Input> {
     Ok(i)
 }
 
-fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
+/// Read and load `file` (or the built-in default, or the demo) with the
+/// overrides `s40 run` and `s40 debug` take.
+pub(crate) fn prepare(file: Option<&Path>, demo: bool, placement: Option<&Path>, data: Option<&Path>, profile: Option<&str>, step_limit: Option<u64>) -> Result<(Input, Experiment)> {
     let mut i = input(file, demo)?;
-    if let Some(p) = &o.placement {
+    if let Some(p) = placement {
         i = with_placement(i, p)?;
     }
-    let mut exp = load(&i, o.data.as_deref())?;
-    if let Some(p) = &o.profile {
+    let mut exp = load(&i, data)?;
+    if let Some(p) = profile {
         exp.set_profile(load_profile(p)?)?;
     }
-    if let Some(n) = o.step_limit {
+    if let Some(n) = step_limit {
         exp.set_step_limit(n);
     }
+    Ok((i, exp))
+}
+
+fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
+    let (i, mut exp) = prepare(file, demo, o.placement.as_deref(), o.data.as_deref(), o.profile.as_deref(), o.step_limit)?;
     exp.set_engine(o.engine);
     // Built before the report folder is taken, so refused input writes nothing.
     let mut sim = exp.build()?;
@@ -413,6 +435,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             }
             m
         }
+        None if o.record.is_some() || o.dump_on_stop.is_some() => crate::debug::run_kept(&exp, sim, o.record.as_deref(), o.dump_on_stop.as_deref(), &mut Progress::new(step, chip.builder.devices()))?,
         None => match &o.analysis {
             Some(a) => return analyse(a, &exp, sim),
             None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),

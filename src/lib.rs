@@ -28,6 +28,7 @@
 
 pub mod args;
 pub mod commands;
+pub mod debug;
 pub mod embedded;
 pub mod logging;
 pub mod place;

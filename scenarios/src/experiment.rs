@@ -244,8 +244,14 @@ impl Experiment {
 
     /// Run `sim` (from [`Experiment::build`]) to its end with `obs` watching, and measure it.
     pub fn run_on<O: Observer>(&self, mut sim: Simulation, obs: &mut O) -> Measured {
+        self.run_in(&mut sim, obs)
+    }
+
+    /// [`Experiment::run_on`], leaving `sim` to look at afterwards (its
+    /// state where it stopped, a traffic log).
+    pub fn run_in<O: Observer>(&self, sim: &mut Simulation, obs: &mut O) -> Measured {
         let result = sim.run(obs);
-        self.scenario.measure(&self.file, &sim, result)
+        self.scenario.measure(&self.file, sim, result)
     }
 
     /// Run `sim` with its happens-before graph recorded

@@ -241,6 +241,10 @@ impl Core {
     pub fn return_stack(&self) -> [Word; 8] {
         std::array::from_fn(|k| Word::masked(self.rs[(self.rsp + 8 - k) & 7]))
     }
+    /// I: the instruction word being run.
+    pub fn i(&self) -> Word {
+        Word::masked(self.i)
+    }
     /// Address the current instruction word was fetched from (for mapping a
     /// stopped core back to its source line).
     pub fn word_addr(&self) -> u16 {

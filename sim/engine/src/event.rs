@@ -66,6 +66,12 @@ pub trait Observer {
     /// reference engine): forget every event seen. Called only on observers
     /// that take events in any order.
     fn restart(&mut self) {}
+
+    /// Asked after each event [`crate::Simulation::run_until`] handles: true
+    /// pauses the run there (a debugger's breakpoint on a transfer).
+    fn wants_pause(&mut self) -> bool {
+        false
+    }
 }
 
 /// An observer that ignores everything.
@@ -97,6 +103,10 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.restart();
         self.1.restart();
     }
+
+    fn wants_pause(&mut self) -> bool {
+        self.0.wants_pause() | self.1.wants_pause()
+    }
 }
 
 /// An observer lent to a run watches it as it would itself.
@@ -112,6 +122,10 @@ impl<O: Observer + ?Sized> Observer for &mut O {
 
     fn restart(&mut self) {
         (**self).restart();
+    }
+
+    fn wants_pause(&mut self) -> bool {
+        (**self).wants_pause()
     }
 }
 

@@ -11,6 +11,7 @@
 //! | `queue` | the pending events in (time, sequence) order |
 //! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
 //! | `direct` | the direct engine: rendezvous from the two local clocks, no queue |
+//! | [`debug`] | a run that pauses, each core's state and last resume state, the traffic log a replay runs against |
 //! | [`record`] | the run's happens-before graph: exact re-timing under other costs (what-if), the critical path, each core's slack |
 //! | [`event`] | [`SimEvent`], [`Observer`], the event-stream [`Fingerprint`] |
 //! | [`stats`] | [`ChipReport`], [`CoreReport`]: what a run measured |
@@ -97,6 +98,7 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod build;
+pub mod debug;
 mod direct;
 pub mod error;
 pub mod event;
@@ -108,6 +110,7 @@ pub mod record;
 pub mod sim;
 pub mod stats;
 
+pub use debug::{Access, AccessKind, CoreState, Partner, Progress, Resumed, Traffic, TrafficError};
 pub use build::{ChipBuilder, CoreSetup, DeviceKind, DeviceSetup, SourceMap};
 pub use error::{BlockedCore, BuildError, DeadlockReport, SimError};
 pub use event::{Endpoint, Fingerprint, NoObserver, Observer, SimEvent};

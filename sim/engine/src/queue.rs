@@ -66,17 +66,35 @@ impl EventQueue {
         keys[later] = key;
     }
 
-    /// Take the earliest event.
+    /// Take the earliest event, unless it is after `until`.
     #[inline]
-    pub(crate) fn pop(&mut self) -> Option<(Picos, u32)> {
+    pub(crate) fn pop_until(&mut self, until: Picos) -> Option<(Picos, u32)> {
         if let Some((t, target)) = self.staged {
             if self.keys.last().is_none_or(|&first| t < first >> 16) {
+                if t > until.0 {
+                    return None;
+                }
                 self.staged = None;
                 return Some((Picos(t), target));
             }
         }
-        let k = self.keys.pop()?;
+        let k = *self.keys.last()?;
+        if k >> 16 > until.0 {
+            return None;
+        }
+        self.keys.pop();
         Some((Picos(k >> 16), (k & 0xFFFF) as u32))
+    }
+
+    /// Time of the earliest event.
+    #[inline]
+    pub(crate) fn peek_time(&self) -> Option<Picos> {
+        let vec = self.keys.last().map(|&k| k >> 16);
+        let staged = self.staged.map(|(t, _)| t);
+        match (staged, vec) {
+            (Some(a), Some(b)) => Some(Picos(a.min(b))),
+            (a, b) => a.or(b).map(Picos),
+        }
     }
 
     /// How many events are pending.
@@ -110,13 +128,17 @@ mod tests {
                 heap.push(Reverse((time, seq, target)));
             } else {
                 let want = heap.pop().map(|Reverse((t, _, target))| (Picos(t), target));
-                assert_eq!(q.pop(), want);
+                assert_eq!(q.pop_until(Picos(u64::MAX)), want);
             }
             assert_eq!(q.len(), heap.len());
         }
         while let Some(Reverse((t, _, target))) = heap.pop() {
-            assert_eq!(q.pop(), Some((Picos(t), target)));
+            assert_eq!(q.pop_until(Picos(u64::MAX)), Some((Picos(t), target)));
         }
-        assert_eq!(q.pop(), None);
+        assert_eq!(q.pop_until(Picos(u64::MAX)), None);
+        q.push(Picos(5), 1);
+        assert_eq!(q.pop_until(Picos(4)), None);
+        assert_eq!(q.peek_time(), Some(Picos(5)));
+        assert_eq!(q.pop_until(Picos(5)), Some((Picos(5), 1)));
     }
 }

@@ -163,7 +163,7 @@ pub struct Simulation {
     pub(crate) nodes: Vec<Node>,
     pub(crate) devices: Vec<Device>,
     /// Pending events, by target: a core id, or `ncores` + a device index.
-    queue: EventQueue,
+    pub(crate) queue: EventQueue,
     pub(crate) now: Picos,
     pub(crate) limit: Picos,
     pub(crate) step_limit: u64,
@@ -193,6 +193,10 @@ pub struct Simulation {
     pub(crate) stopped_at: Option<Picos>,
     /// The happens-before graph being recorded, when asked for ([`Simulation::record_graph`]).
     pub(crate) recorder: Option<Box<crate::record::Recorder>>,
+    /// Each core's state at its last resume, for a debugger ([`Simulation::keep_resumes`]).
+    pub(crate) resumes: Option<Box<crate::debug::Resumes>>,
+    /// Every access of every core, when asked for ([`Simulation::record_traffic`]).
+    pub(crate) traffic: Option<Box<crate::debug::Traffic>>,
 }
 
 /// Opcodes a computing core runs between looks at the interrupt flag (at the
@@ -328,6 +332,8 @@ impl Simulation {
             preempted: false,
             stopped_at: None,
             recorder: None,
+            resumes: None,
+            traffic: None,
         }
     }
 
@@ -434,6 +440,10 @@ impl Simulation {
         if let Some(r) = self.recorder.as_mut() {
             r.enter(c, &self.nodes[c].counts);
         }
+        if let Some(r) = self.resumes.as_mut() {
+            let n = &self.nodes[c];
+            r.note(c, n.now, &n.core, &n.counts);
+        }
         let node = &mut self.nodes[c];
         let step = loop {
             let until = match &self.interrupt {
@@ -524,6 +534,17 @@ impl Simulation {
 
     /// [`Simulation::run`] on the reference engine.
     fn run_reference<O: Observer>(&mut self, obs: &mut O) -> Result<Finished, SimError> {
+        loop {
+            if let Some(f) = self.drive(obs, Picos(u64::MAX))? {
+                return Ok(f);
+            }
+        }
+    }
+
+    /// The reference event loop, up to the first event after `until`, or up
+    /// to a pause a watched core or `obs` asks for ([`Simulation::run_until`]):
+    /// `None` when it paused.
+    pub(crate) fn drive<O: Observer>(&mut self, obs: &mut O, until: Picos) -> Result<Option<Finished>, SimError> {
         if !self.started {
             self.started = true;
             for c in 0..self.nodes.len() {
@@ -531,13 +552,16 @@ impl Simulation {
                     return Err(*e);
                 }
             }
+            if self.take_resume_hit() {
+                return Ok(None);
+            }
         }
         if std::mem::take(&mut self.preempted) {
             return Err(SimError::Interrupted { time: self.end_time().max(self.now) });
         }
         let ncores = self.nodes.len() as u32;
         let mut handled: u32 = 0;
-        while let Some((t, target)) = self.queue.pop() {
+        while let Some((t, target)) = self.queue.pop_until(until) {
             handled = handled.wrapping_add(1);
             if handled.is_multiple_of(4096) && self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                 self.post(t, target);
@@ -560,8 +584,14 @@ impl Simulation {
             if std::mem::take(&mut self.preempted) {
                 return Err(SimError::Interrupted { time: self.end_time().max(self.now) });
             }
+            if self.take_resume_hit() | obs.wants_pause() {
+                return Ok(None);
+            }
         }
-        self.finish()
+        match self.queue.peek_time() {
+            Some(_) => Ok(None),
+            None => self.finish().map(Some),
+        }
     }
 
     /// Handle core `c` arriving at its pending request at `self.now`.
@@ -758,6 +788,9 @@ impl Simulation {
         }
         let start = start + self.wire(w, wp);
         let done = start + Picos(self.profile.classes.memory.ps);
+        if self.traffic.is_some() {
+            self.log_write(w, wp, value, done);
+        }
         self.nodes[w].words_out[wp.index()] += 1;
         self.settle(w, wp, start, done);
         let from = Endpoint::Core(CoreId(w as u16), wp);
@@ -829,6 +862,9 @@ impl Simulation {
         let mut resumes = 0;
         if let Endpoint::Core(_, p) = from_end {
             let w = from_code as usize;
+            if self.traffic.is_some() {
+                self.log_write(w, p, value, done);
+            }
             for &(_, wp, _) in readers {
                 self.nodes[w].words_out[wp.index()] += 1;
             }
@@ -869,6 +905,11 @@ impl Simulation {
     #[inline(always)]
     fn deliver<O: Observer>(&mut self, from: Endpoint, r: usize, p: Port, value: Word, start: Picos, done: Picos, obs: &mut O) {
         self.nodes[r].words_in[p.index()] += 1;
+        if self.traffic.is_some() {
+            if let Some(req) = self.nodes[r].core.pending() {
+                self.log_access(r, req, p, value, done);
+            }
+        }
         self.settle(r, p, start, done);
         let node = &mut self.nodes[r];
         match node.core.complete_read(value) {
@@ -888,6 +929,14 @@ impl Simulation {
         Fingerprint::transfer(taken, done, from, value);
         self.transfers += 1;
         obs.on_event(&SimEvent::Transfer { start, done, from, to, value });
+    }
+
+    /// Log the write core `w` completes at `done` (with a traffic log).
+    #[cold]
+    fn log_write(&mut self, w: usize, p: Port, value: Word, done: Picos) {
+        if let Some(req) = self.nodes[w].core.pending() {
+            self.log_access(w, req, p, value, done);
+        }
     }
 
     /// Finish the pending write of core `w` once its word is taken.
@@ -939,6 +988,15 @@ impl Simulation {
             r.access(End::Core(c), End::None, false);
         }
         let done = start + Picos(self.profile.classes.memory.ps);
+        if self.traffic.is_some() {
+            if let Some(req) = self.nodes[c].core.pending() {
+                let value = match (req, read) {
+                    (PortRequest::IoWrite(v), _) => v,
+                    (_, v) => v.unwrap_or(Word::ZERO),
+                };
+                self.log_access(c, req, Port::Right, value, done);
+            }
+        }
         let node = &mut self.nodes[c];
         node.wait = None;
         node.now = done;
