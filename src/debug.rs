@@ -151,11 +151,9 @@ pub(crate) fn run_kept<O: Observer>(exp: &Experiment, mut sim: Simulation, recor
     }
     if let (Some(path), Some(stop)) = (dump, &m.stop) {
         let (text, json) = s40_debug::dump(&sim, &exp.file, stop);
-        let base = match path.extension().and_then(|e| e.to_str()) {
-            Some("json" | "txt") => path.with_extension(""),
-            _ => path.to_path_buf(),
-        };
-        let (jp, tp) = (base.with_extension("json"), base.with_extension("txt"));
+        let name = path.display().to_string();
+        let base = name.strip_suffix(".json").or_else(|| name.strip_suffix(".txt")).unwrap_or(&name);
+        let (jp, tp) = (PathBuf::from(format!("{base}.json")), PathBuf::from(format!("{base}.txt")));
         let json = serde_json::to_string_pretty(&json)? + "\n";
         write_file(&jp, json.as_bytes())?;
         write_file(&tp, text.as_bytes())?;

@@ -8,6 +8,7 @@
 //! | --- | --- |
 //! | [`args`] | clap definitions (raw arguments, no loading) |
 //! | [`commands`] | each subcommand: load, check, run, print |
+//! | [`debug`] | `s40 debug` (a session from a terminal, a file or stdin), `s40 replay`, what `run --record` and `--dump-on-stop` write |
 //! | [`regress`] | `s40 regress`: pinned expectations of every scenario |
 //! | [`place`] | `s40 place`: placement search, candidates run in full, best placement written |
 //! | [`sweep`] | `s40 sweep`: runs, shards, Slurm job arrays, `merge` |

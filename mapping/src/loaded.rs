@@ -175,7 +175,12 @@ pub(crate) fn assemble_role(
         role: role.to_string(),
         image: p.image(),
         entry: p.entry,
-        source: Some(SourceMap { file: program.to_string(), slots: p.slot_lines.clone(), text: src.lines().map(str::to_string).collect() }),
+        source: Some(SourceMap {
+            file: program.to_string(),
+            slots: p.slot_lines.clone(),
+            data: p.kinds.iter().map(|k| k.is_some_and(|k| k != s40_asm::WordKind::Code)).collect(),
+            text: src.lines().map(str::to_string).collect(),
+        }),
     };
     Ok((setup, RoleInfo { core, role: role.to_string(), program: program.to_string(), words: p.size() }))
 }

@@ -389,10 +389,13 @@ fn route(grid: &Board, a: CoreId, b: CoreId, free: &[bool]) -> Option<Vec<CoreId
     None
 }
 
+/// Ports wired to devices: (role, port, device).
+pub(crate) type DevicePorts = Vec<(String, String, String)>;
+
 /// The links between roles (keyed by the name-ordered pair, with every end
-/// that names the other) and the device ports (role, port, device), each
-/// end checked against the other.
-pub(crate) fn resolve_ports(file: &str, p: &Placement) -> Result<(Links, Vec<(String, String, String)>), MapError> {
+/// that names the other) and the device ports, each end checked against
+/// the other.
+pub(crate) fn resolve_ports(file: &str, p: &Placement) -> Result<(Links, DevicePorts), MapError> {
     for name in p.roles.keys() {
         if p.devices.contains_key(name) {
             return Err(key_err(file, format!("roles.{name}"), format!("`{name}` names both a role and a device")));

@@ -213,11 +213,7 @@ fn the_critical_path_of_the_relay_demo_reads_as_its_golden() {
     assert_eq!(code, 0, "{err}");
     let from = out.find("critical path").expect("a critical path section");
     let text: String = out[from..].lines().filter(|l| !l.contains(" s)")).map(|l| format!("{l}\n")).collect();
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/critical-path-relays.txt");
-    if std::env::var_os("S40_BLESS").is_some() {
-        std::fs::write(&path, &text).unwrap();
-    }
-    assert_eq!(text, std::fs::read_to_string(&path).unwrap(), "the critical path's text changed; S40_BLESS=1 records it again");
+    crate::support::golden("critical-path-relays.txt", &text);
     // With a report folder: its lines in summary.txt, the table and the picture beside them.
     let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/placement-relays.json", "--critical-path", "--report", "rep"], &d);
     assert_eq!(code, 0, "{err}");

@@ -4,6 +4,7 @@ mod analysis;
 mod bad_input;
 mod boards;
 mod cli;
+mod debug;
 mod demo;
 mod document;
 mod engine;

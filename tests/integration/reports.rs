@@ -5,7 +5,6 @@ use s40_engine::Picos;
 use s40_mapping::load_placement;
 use s40_reports::trace::{ChromeTrace, Tracks};
 use s40_reports::{heatmap, summary};
-use std::path::Path;
 
 /// The demo pipeline with its roles far apart, loaded.
 fn relay_placement() -> s40_mapping::LoadedRun {
@@ -39,11 +38,7 @@ fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRo
 fn summary_markdown_golden() {
     let (r, _, roles, _, _) = relay_run();
     let md = summary::markdown("placement-relays.json", &[], &[], &r, &roles);
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/summary-relays.md");
-    if std::env::var_os("S40_BLESS").is_some() {
-        std::fs::write(&path, &md).unwrap();
-    }
-    assert_eq!(md, std::fs::read_to_string(&path).unwrap(), "summary.md changed; S40_BLESS=1 records it again");
+    crate::support::golden("summary-relays.md", &md);
 }
 
 #[test]

@@ -150,3 +150,14 @@ pub fn pipeline(mut b: s40_engine::ChipBuilder, snake: &[(u16, s40_engine::Side,
     })
     .device(DeviceSetup { name: "out".into(), core: last, side: Side::West, kind: DeviceKind::Sink { interval: Picos(sink_ps) } })
 }
+
+/// Compare `text` with `tests/golden/NAME`, a file recorded from a real
+/// run; `S40_BLESS=1` records it again.
+pub fn golden(name: &str, text: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden").join(name);
+    if std::env::var_os("S40_BLESS").is_some() {
+        std::fs::write(&path, text).unwrap();
+    }
+    let want = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}; S40_BLESS=1 records it", path.display()));
+    assert_eq!(text, want, "{name} changed; S40_BLESS=1 records it again");
+}

@@ -48,6 +48,8 @@ pub struct SourceRecord {
     pub file: String,
     /// Line of each slot of each word.
     pub slots: Vec<[Option<u32>; 4]>,
+    /// Which words are literals or data.
+    pub data: Vec<bool>,
     /// The program's lines.
     pub text: Vec<String>,
 }
@@ -127,7 +129,7 @@ impl CoreRecord {
 
     /// Its source map.
     pub fn source_map(&self) -> Option<SourceMap> {
-        self.source.as_ref().map(|s| SourceMap { file: s.file.clone(), slots: s.slots.clone(), text: s.text.clone() })
+        self.source.as_ref().map(|s| SourceMap { file: s.file.clone(), slots: s.slots.clone(), data: s.data.clone(), text: s.text.clone() })
     }
 
     /// "12 `pe3`".
@@ -167,7 +169,7 @@ impl Recording {
                     ram,
                     p,
                     costs_ps: sim.costs(c).time.iter().map(|t| t.0).collect(),
-                    source: st.source.map(|s| SourceRecord { file: s.file.clone(), slots: s.slots.clone(), text: s.text.clone() }),
+                    source: st.source.map(|s| SourceRecord { file: s.file.clone(), slots: s.slots.clone(), data: s.data.clone(), text: s.text.clone() }),
                     accesses: traffic.accesses[i],
                     bytes: traffic.cores[i].len() as u64,
                     opcodes: st.counts.iter().sum(),

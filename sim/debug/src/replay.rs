@@ -86,18 +86,22 @@ impl Replay {
             PortRequest::Write { value, .. } | PortRequest::IoWrite(value) => value == a.value,
             _ => true,
         };
-        if AccessKind::of(req) != a.kind || !port_ok || !value_ok || a.done < self.cur.now {
+        let at = format!("traffic departs from the recording at access {n} (step {}){}", steps(self.cur.now, self.step_ps), self.site());
+        if AccessKind::of(req) != a.kind || !port_ok || !value_ok {
             let want = describe(a.kind, Some(a.port), Some(a.value));
             let got = match req {
                 PortRequest::Read { ports, .. } => format!("a {} on {}", AccessKind::of(req), ports.iter().map(Port::name).collect::<Vec<_>>().join("/")),
                 PortRequest::Write { ports, value } => format!("a write of 0x{:05X} to {}", value.get(), ports.iter().map(Port::name).collect::<Vec<_>>().join("/")),
                 other => describe(AccessKind::of(other), None, None),
             };
-            let when = match a.done < self.cur.now {
-                true => format!(", and reaches it at step {}, after the recorded one completed (step {})", steps(self.cur.now, self.step_ps), steps(a.done, self.step_ps)),
-                false => String::new(),
-            };
-            return Err(format!("traffic departs from the recording at access {n} (step {}){}: the recording has {want}, the program asks for {got}{when}", steps(self.cur.now, self.step_ps), self.site()));
+            return Err(format!("{at}: the recording has {want}, the program asks for {got}"));
+        }
+        if a.done < self.cur.now {
+            return Err(format!(
+                "{at}: the program reaches {} only after the recorded one completed (step {}), so its neighbours would have waited otherwise",
+                describe(a.kind, Some(a.port), Some(a.value)),
+                steps(a.done, self.step_ps)
+            ));
         }
         self.next += 1;
         self.cur.now = a.done;

@@ -179,10 +179,12 @@ impl<T: Target> Session<T> {
             .slots
             .iter()
             .enumerate()
+            .filter(|(a, _)| !map.data.get(*a).copied().unwrap_or(false))
             .flat_map(|(a, slots)| slots.iter().enumerate().filter(|(_, l)| **l == Some(line)).map(move |(s, _)| (a, s as u8)))
             .collect();
         if at.is_empty() {
-            let mut lines: Vec<u32> = map.slots.iter().flatten().flatten().copied().collect();
+            let code = map.slots.iter().enumerate().filter(|(a, _)| !map.data.get(*a).copied().unwrap_or(false));
+            let mut lines: Vec<u32> = code.flat_map(|(_, s)| s.iter().flatten().copied()).collect();
             lines.sort();
             lines.dedup();
             let near: Vec<String> = lines.iter().filter(|&&l| l.abs_diff(line) <= 3).map(|l| l.to_string()).collect();
@@ -295,6 +297,9 @@ impl<T: Target> Session<T> {
             Reason::Step => "the step's end".to_string(),
             Reason::Until => "the time asked for".to_string(),
             Reason::Link { id, from, to, value } => {
+                if let Some(b) = self.stops.breaks.iter_mut().find(|b| b.id == *id) {
+                    b.hits += 1;
+                }
                 format!("breakpoint {id}: 0x{:05X} moved from {} to {}", value.get(), self.endpoint(*from), self.endpoint(*to))
             }
             Reason::Finished => "the end: the run finished".to_string(),

@@ -192,7 +192,12 @@ impl CoreView {
             let w = self.core.ram(a);
             let mark = if usize::from(here) & 0x1C0 == 0 && usize::from(here) & 0x3F == a { '>' } else { ' ' };
             let line = (0..4).find_map(|slot| self.site(a as u16, slot)).map(|l| format!("  {l}")).unwrap_or_default();
-            let _ = writeln!(s, "  {mark} {a:02X} {:05X} {}{line}", w.get(), Bundle::parse(w));
+            let data = self.source.as_ref().is_some_and(|m| m.data.get(a).copied().unwrap_or(false));
+            let text = match data {
+                true => "(data)".to_string(),
+                false => Bundle::parse(w).to_string(),
+            };
+            let _ = writeln!(s, "  {mark} {a:02X} {:05X} {text:<24}{line}", w.get());
         }
         if used < 64 {
             let _ = writeln!(s, "    ({} words past the program not shown)", 64 - used);

@@ -16,6 +16,8 @@ pub struct SourceMap {
     pub file: String,
     /// Line number (1-based) of each slot of the word at each address.
     pub slots: Vec<[Option<u32>; 4]>,
+    /// Which words are not code: literals `@p` reads and data words.
+    pub data: Vec<bool>,
     /// The program's source lines.
     pub text: Vec<String>,
 }
