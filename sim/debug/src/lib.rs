@@ -40,3 +40,6 @@ pub use session::{Answer, CommandError, Session, HELP};
 pub use stops::Stops;
 pub use target::{Reason, Stop, Target};
 pub use view::CoreView;
+
+#[cfg(test)]
+mod tests;
