@@ -180,7 +180,7 @@ pub enum Command {
     },
     /// Stop a run and look inside: breakpoints on steps, source lines, RAM
     /// words, stores and links; stepping; every core's state (`help` inside).
-    #[command(after_help = "Examples:\n  s40 debug scenarios/demo/run.json\n  s40 debug scenarios/stereo/sad-synthetic-wta.json --commands session.txt\n  echo 'break pe3 pe.fs:30\nc\nshow' | s40 debug scenarios/stereo/sad-synthetic-wta.json --json")]
+    #[command(after_help = "Examples:\n  s40 debug scenarios/demo/run.json\n  s40 debug scenarios/stereo/sad-synthetic-wta.json --commands session.txt\n  printf 'break pe3 pe.fs:34\\nc\\nshow\\n' | s40 debug scenarios/stereo/sad-synthetic-wta.json --json\n  s40 debug --replay frame.rec --role pe3")]
     Debug {
         /// The run file, placement or scenario (not with --replay).
         #[arg(required_unless_present = "replay", conflicts_with = "replay")]
@@ -219,12 +219,15 @@ pub enum Command {
     /// Run one core of a recording (`s40 run --record`) alone against its
     /// traffic: the same opcodes, steps and words as in the full run, or
     /// where a changed program's traffic departs from it.
-    #[command(after_help = "Examples:\n  s40 run scenarios/stereo/sad-synthetic-wta.json --record frame.rec\n  s40 replay frame.rec --role pe3\n  s40 replay frame.rec --role pe3 --with my-changed-scenario.json")]
+    #[command(
+        after_help = "Examples:\n  s40 run scenarios/stereo/sad-synthetic-wta.json --record frame.rec\n  s40 replay frame.rec --role pe3\n  s40 replay frame.rec --role pe3 --with my-changed-scenario.json",
+        group(clap::ArgGroup::new("which").required(true).args(["role", "core"]))
+    )]
     Replay {
         /// The recording.
         recording: PathBuf,
         /// The core, by role.
-        #[arg(long, required_unless_present = "core")]
+        #[arg(long)]
         role: Option<String>,
         /// The core, by number (`b:12` on a board).
         #[arg(long, conflicts_with = "role")]
@@ -289,9 +292,31 @@ pub enum Command {
         /// Slurm time limit per task (e.g. 00:10:00).
         #[arg(long)]
         time: Option<String>,
-        /// With --slurm: wait for the array to end, then merge the shards into OUT.
+        /// With --slurm: wait for the array to end (the job id is printed at
+        /// submission), then merge the shards into OUT.
         #[arg(long)]
         wait: bool,
+        /// With --slurm: CPUs a task (its runs at once, unless -j says otherwise).
+        #[arg(long, value_name = "N")]
+        cpus_per_task: Option<u32>,
+        /// With --slurm: memory a task (as sbatch takes it: 4G, 500M).
+        #[arg(long)]
+        mem: Option<String>,
+        /// With --slurm: the account to charge.
+        #[arg(long)]
+        account: Option<String>,
+        /// With --slurm: the quality of service.
+        #[arg(long)]
+        qos: Option<String>,
+        /// With --slurm: another `#SBATCH` line for the script, as `--sbatch=--constraint=avx2` (repeatable).
+        #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+        sbatch: Vec<String>,
+        /// List the runs (id and settings) and their count, and run nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Refuse a sweep of more runs than this (counted before any is made).
+        #[arg(long, default_value_t = s40_scenarios::sweep::MAX_RUNS)]
+        max_runs: usize,
     },
 }
 

@@ -35,7 +35,8 @@ pub struct DebugOpts {
 /// Where command lines come from.
 enum Lines {
     Script(Vec<String>),
-    Terminal(Box<rustyline::DefaultEditor>),
+    /// The editor, and the last command (an empty line repeats it).
+    Terminal(Box<rustyline::DefaultEditor>, String),
 }
 
 impl Lines {
@@ -46,7 +47,7 @@ impl Lines {
         }
         if std::io::stdin().is_terminal() {
             let editor = rustyline::DefaultEditor::new().context("cannot start line editing on this terminal")?;
-            return Ok(Lines::Terminal(Box::new(editor)));
+            return Ok(Lines::Terminal(Box::new(editor), String::new()));
         }
         let lines: Vec<String> = std::io::stdin().lock().lines().collect::<std::io::Result<_>>().context("cannot read commands from stdin")?;
         Ok(Lines::Script(lines.into_iter().rev().collect()))
@@ -56,12 +57,12 @@ impl Lines {
     fn next(&mut self) -> Option<String> {
         match self {
             Lines::Script(v) => v.pop(),
-            Lines::Terminal(ed) => loop {
+            Lines::Terminal(ed, last) => loop {
                 match ed.readline("(s40) ") {
+                    Ok(line) if line.trim().is_empty() => return Some(last.clone()),
                     Ok(line) => {
-                        if !line.trim().is_empty() {
-                            let _ = ed.add_history_entry(line.as_str());
-                        }
+                        let _ = ed.add_history_entry(line.as_str());
+                        last.clone_from(&line);
                         return Some(line);
                     }
                     Err(rustyline::error::ReadlineError::Interrupted) => continue,
@@ -123,9 +124,23 @@ pub struct Pick {
     pub with: Option<PathBuf>,
 }
 
+/// Refuse an output path whose folder does not exist (a typo would make one).
+fn check_folder(flag: &str, path: &Path) -> Result<()> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(d) if !d.is_dir() => bail!("{flag} {}: no folder {}", path.display(), d.display()),
+        _ => Ok(()),
+    }
+}
+
 /// Run `sim` as `exp` asks, recording its traffic into `record` and, if it
 /// stops badly, writing every core's state to `dump` (.json and .txt).
 pub(crate) fn run_kept<O: Observer>(exp: &Experiment, mut sim: Simulation, record: Option<&Path>, dump: Option<&Path>, obs: &mut O) -> Result<Measured> {
+    if let Some(p) = record {
+        check_folder("--record", p)?;
+    }
+    if let Some(p) = dump {
+        check_folder("--dump-on-stop", p)?;
+    }
     let start = record.map(|_| {
         sim.record_traffic();
         s40_debug::recording::start_states(&sim)
@@ -137,16 +152,18 @@ pub(crate) fn run_kept<O: Observer>(exp: &Experiment, mut sim: Simulation, recor
         let bytes = rec.encode();
         write_file(path, &bytes)?;
         let bytes = bytes.len();
-        let words = sim.transfers().max(1);
+        let per = match sim.transfers() {
+            0 => String::new(),
+            words => format!(", {:.2} MB per million words", bytes as f64 / words as f64),
+        };
         let _ = writeln!(
             std::io::stderr(),
-            "recorded {} accesses of {} cores ({} words moved) to {}: {:.1} MB, {:.2} MB per million words",
+            "recorded {} accesses of {} cores ({} words moved) to {}: {:.1} MB{per}",
             group(rec.accesses()),
             rec.header.cores.len(),
             group(sim.transfers()),
             path.display(),
-            bytes as f64 / 1e6,
-            bytes as f64 / words as f64
+            bytes as f64 / 1e6
         );
     }
     if let (Some(path), Some(stop)) = (dump, &m.stop) {
@@ -191,8 +208,8 @@ fn open_replay(path: &Path, pick: &Pick, data: Option<&Path>) -> Result<(Recordi
             let st = sim.inspect(c);
             let differ = (0..64).filter(|&w| st.core.ram(w).get() != info.ram[w]).count();
             changed = Some(match differ {
-                0 => format!("the program of {} is the recorded one", file.display()),
-                n => format!("the program of {} differs from the recorded one in {n} of 64 RAM words", file.display()),
+                0 => format!("the program {} gives core {} is the recorded one", file.display(), info.title()),
+                n => format!("the program {} gives core {} differs from the recorded one in {n} of 64 RAM words", file.display(), info.title()),
             });
             Some((st.core.clone(), st.source.cloned()))
         }
@@ -224,6 +241,9 @@ pub fn replay(path: &Path, pick: &Pick, json: bool, data: Option<&Path>) -> Resu
         if let Some(c) = &changed {
             s.push_str(&format!("  {c}\n"));
         }
+        if info.role.is_none() {
+            s.push_str("  (a core without a program: it only waits for code)\n");
+        }
         s.push_str(&format!("  {:<14}{:>16}{:>16}\n", "", "replay", "full run"));
         for (what, a, b) in [
             ("accesses", o.accesses as u64, info.accesses),
@@ -252,8 +272,11 @@ pub fn replay(path: &Path, pick: &Pick, json: bool, data: Option<&Path>) -> Resu
 pub fn debug_replay(path: &Path, pick: &Pick, o: &DebugOpts) -> Result<()> {
     let (_, r, changed) = open_replay(path, pick, o.data.as_deref())?;
     let mut lines = Lines::open(o.commands.as_deref())?;
+    if let Some(c) = &changed {
+        out(&format!("{c}\n"))?;
+    }
     if !lines.echoes() {
-        let _ = writeln!(std::io::stderr(), "s40 debug: core {} of {} alone against its traffic{}; `help` lists the commands", r.info().title(), path.display(), changed.map(|c| format!(" ({c})")).unwrap_or_default());
+        let _ = writeln!(std::io::stderr(), "s40 debug: core {} of {} alone against its traffic; `help` lists the commands", r.info().title(), path.display());
     }
     let colour = !lines.echoes() && std::io::stdout().is_terminal();
     let mut session = Session::new(r, vec![], colour);

@@ -11,6 +11,11 @@ use s40_scenarios::sweep::{write_tables, Meta};
 use crate::args::PlaceArgs;
 use std::path::Path;
 
+/// Most restarts a search takes.
+const MAX_RESTARTS: usize = 100_000;
+/// Most moves a search takes over all its restarts.
+const MAX_MOVES: u128 = 100_000_000_000;
+
 /// `s40 place BASE`.
 pub fn place(o: &PlaceArgs) -> Result<()> {
     let objective: Objective = o.objective.parse().map_err(|e: String| anyhow::anyhow!("--objective {e}"))?;
@@ -21,6 +26,22 @@ pub fn place(o: &PlaceArgs) -> Result<()> {
     }
     if o.jobs == Some(0) {
         bail!("-j 0: the search runs on at least one thread");
+    }
+    // The annealing keeps one result a restart and runs every move: sized
+    // here, so a search that would take years or more memory than there is
+    // is refused before it starts.
+    if o.restarts > MAX_RESTARTS {
+        bail!("--restarts {}: at most {} (each keeps its result until the end); more restarts rarely find more: raise --moves instead", o.restarts, s40_reports::group(MAX_RESTARTS as u64));
+    }
+    let total = (o.restarts as u128) * u128::from(o.moves);
+    if total > MAX_MOVES {
+        bail!(
+            "--restarts {} x --moves {} is {:.1e} moves, past the {:.0e} that take nearly 2 hours on a core (16 million moves a second): lower one of them",
+            o.restarts,
+            o.moves,
+            total as f64,
+            MAX_MOVES as f64
+        );
     }
     let jobs = o.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
     // The folder first, so an unusable --out is refused before the search.

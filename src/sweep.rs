@@ -26,6 +26,10 @@ pub struct SweepOpts {
     pub shard: Option<String>,
     /// Slurm: submit, shards, partition, time, wait.
     pub slurm: Option<SlurmOpts>,
+    /// List the runs only.
+    pub dry_run: bool,
+    /// Most runs the sweep may have.
+    pub max_runs: usize,
 }
 
 /// How to submit to Slurm.
@@ -39,6 +43,16 @@ pub struct SlurmOpts {
     pub time: Option<String>,
     /// Wait and merge.
     pub wait: bool,
+    /// CPUs a task.
+    pub cpus_per_task: Option<u32>,
+    /// Memory a task.
+    pub mem: Option<String>,
+    /// Account.
+    pub account: Option<String>,
+    /// Quality of service.
+    pub qos: Option<String>,
+    /// Other `#SBATCH` options.
+    pub sbatch: Vec<String>,
 }
 
 fn parse_shard(text: &str) -> Result<[usize; 2]> {
@@ -62,9 +76,15 @@ fn shard(o: &SweepOpts) -> Result<[usize; 2]> {
     }
 }
 
-fn load(spec: &Path) -> Result<Sweep> {
+fn load(spec: &Path, max_runs: usize) -> Result<Sweep> {
     let text = s40_mapping::files::read_text(spec).with_context(|| format!("cannot read {}", spec.display()))?;
-    Ok(Sweep::load(spec, &text)?)
+    Ok(Sweep::load(spec, &text, max_runs)?)
+}
+
+/// Runs at once: `-j`, else the CPUs Slurm gave the task, else every core.
+fn jobs(o: &SweepOpts) -> usize {
+    let slurm = std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.trim().parse::<usize>().ok());
+    o.jobs.or(slurm).unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1)
 }
 
 /// `s40 sweep SPEC`.
@@ -75,7 +95,14 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     if o.slurm.as_ref().is_some_and(|s| s.shards == 0) {
         bail!("--shards 0: a job array has at least one task");
     }
-    let sw = load(spec)?;
+    let sw = load(spec, o.max_runs)?;
+    if o.dry_run {
+        let mut text = format!("sweep {} ({}): {}\n", sw.hash, sw.file, crate::commands::plural(sw.runs.len(), "run"));
+        for r in &sw.runs {
+            text += &format!("  {}  {}\n", r.id, s40_scenarios::sweep::label(&r.settings));
+        }
+        return out(&text);
+    }
     if let Some(s) = &o.slurm {
         return submit(spec, &sw, o, s);
     }
@@ -111,7 +138,8 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     // The rows kept, rewritten whole, then every new one appended as it ends.
     let kept: String = done.iter().map(|r| serde_json::to_string(r).unwrap_or_default() + "\n").collect();
     write_file(&dir, "sweep.jsonl", kept.as_bytes())?;
-    let jobs = o.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
+    let jobs = jobs(o);
+    let reused = done.len();
     let bar = progress(todo.len() as u64, done.len());
     let jsonl = Mutex::new(std::fs::OpenOptions::new().append(true).open(&jsonl_path).map_err(|e| Failure::Output(std::io::Error::new(e.kind(), format!("{}: {e}", jsonl_path.display()))))?);
     let write_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
@@ -143,13 +171,14 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     }
     let interrupted = flag.load(std::sync::atomic::Ordering::Relaxed);
     let mut rows = done;
+    let ran = new.iter().filter(|r| r.status != "interrupted").count();
     rows.extend(new.into_iter().filter(|r| r.status != "interrupted"));
-    finish(&dir, &sw.file, &meta, &rows, interrupted)
+    finish(&dir, &sw.file, &meta, &rows, interrupted, &format!("{ran} ran, {reused} reused from the folder"))
 }
 
-/// Write the tables and plots of `rows`, print where they are, and say
-/// whether every run succeeded.
-fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: bool) -> Result<()> {
+/// Write the tables and plots of `rows`, print where they are (`how`: how
+/// the rows came to be), and say whether every run succeeded.
+fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: bool, how: &str) -> Result<()> {
     for (name, bytes) in write_tables(title, "sweep", meta, rows).map_err(|e| anyhow::anyhow!("sweep tables: {e}"))? {
         write_file(dir, &name, &bytes)?;
     }
@@ -162,17 +191,12 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
         .map(|(_, id)| id.as_str())
         .collect();
     let failed: Vec<&Row> = rows.iter().filter(|r| r.status != "ok").collect();
-    let mut text = format!(
-        "sweep {} ({}), shard {}/{}: {} of {} runs done, {} ok, {} failed\n",
-        meta.hash,
-        title,
-        meta.shard[0],
-        meta.shard[1],
-        rows.len(),
-        total,
-        rows.len() - failed.len(),
-        failed.len()
-    );
+    let shard = match meta.shard {
+        [_, 1] => String::new(),
+        [i, n] => format!(", shard {i}/{n}"),
+    };
+    let mut text = format!("sweep {} ({title}){shard}: {} of {total} runs done ({how}), {} ok, {} failed\n", meta.hash, rows.len(), rows.len() - failed.len(), failed.len());
+    tracing::info!(target: "s40::sweep", "{} of {total} runs done ({how}), {} ok, {} failed, {} missing", rows.len(), rows.len() - failed.len(), failed.len(), missing.len());
     for r in &failed {
         text += &format!("  {} {:<11} {}\n", r.id, r.status, r.error.as_deref().unwrap_or(""));
     }
@@ -233,9 +257,21 @@ fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>) -> Result<(
             if meta.hash != first.hash {
                 bail!("{} holds sweep {} but {} holds sweep {}: shards of different sweeps do not merge", d.display(), meta.hash, dirs[0].display(), first.hash);
             }
+            if meta.shard[1] != first.shard[1] {
+                bail!("{} is shard {}/{} but {} is shard {}/{}: the shards of one merge are slices of one count", d.display(), meta.shard[0], meta.shard[1], dirs[0].display(), first.shard[0], first.shard[1]);
+            }
         }
-        let text = std::fs::read_to_string(d.join("sweep.jsonl")).with_context(|| format!("cannot read {}", d.join("sweep.jsonl").display()))?;
-        for r in read_rows(&text) {
+        if let Some(k) = metas.iter().position(|m| m.shard == meta.shard) {
+            bail!("{} and {} are both shard {}/{}", dirs[k].display(), d.display(), meta.shard[0], meta.shard[1]);
+        }
+        let jsonl = d.join("sweep.jsonl");
+        let text = std::fs::read_to_string(&jsonl).with_context(|| format!("cannot read {}", jsonl.display()))?;
+        let ours: std::collections::HashSet<&str> = meta.runs.iter().enumerate().filter(|(k, _)| k % meta.shard[1] == meta.shard[0]).map(|(_, id)| id.as_str()).collect();
+        for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+            let r: Row = serde_json::from_str(line).map_err(|e| anyhow::anyhow!("{}:{}: not a row of a sweep ({e}): a torn or foreign line; run the shard again to complete it", jsonl.display(), n + 1))?;
+            if !ours.contains(r.id.as_str()) {
+                bail!("{}:{}: run {} is not one of shard {}/{}'s runs", jsonl.display(), n + 1, r.id, meta.shard[0], meta.shard[1]);
+            }
             if !rows.iter().any(|x| x.id == r.id) {
                 rows.push(r);
             }
@@ -247,7 +283,26 @@ fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>) -> Result<(
     let dir = ReportDir::claim(out_dir).map_err(Failure::Output)?;
     write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     let title = meta.sweep.clone();
-    finish(&dir, &title, &meta, &rows, false)
+    finish(&dir, &title, &meta, &rows, false, &format!("merged from {}", crate::commands::plural(dirs.len(), "shard")))
+}
+
+/// Wait until Slurm lists no task of job `job`; Ctrl-C stops waiting (the
+/// job goes on).
+fn wait_for(job: &str) -> Result<()> {
+    let flag = interrupt_flag();
+    loop {
+        let q = std::process::Command::new("squeue").args(["-h", "-j", job, "-o", "%i"]).output().context("cannot run squeue")?;
+        // Once the job has left Slurm's memory, squeue refuses its id.
+        if !q.status.success() || String::from_utf8_lossy(&q.stdout).trim().is_empty() {
+            return Ok(());
+        }
+        for _ in 0..10 {
+            if flag.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(Failure::Interrupted(format!("stopped waiting; job array {job} goes on (scancel {job} stops it)")).into());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(200));
+        }
+    }
 }
 
 /// Write the job-array script, submit it, and with `--wait` merge the shards.
@@ -271,6 +326,17 @@ fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
     if let Some(t) = &s.time {
         script += &format!("#SBATCH --time={t}\n");
     }
+    for (flag, v) in [("cpus-per-task", s.cpus_per_task.map(|n| n.to_string())), ("mem", s.mem.clone()), ("account", s.account.clone()), ("qos", s.qos.clone())] {
+        if let Some(v) = v {
+            script += &format!("#SBATCH --{flag}={v}\n");
+        }
+    }
+    for line in &s.sbatch {
+        if line.contains('\n') || !line.starts_with('-') {
+            bail!("--sbatch {line:?}: give one sbatch option, as --sbatch=--constraint=avx2");
+        }
+        script += &format!("#SBATCH {line}\n");
+    }
     script += &format!(
         "# Sweep {} ({} runs) in {shards} shards; each task takes its shard from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.\nexec '{}' sweep '{}' --out '{}/shard-'\"$SLURM_ARRAY_TASK_ID\"{}{}\n",
         sw.hash,
@@ -283,14 +349,10 @@ fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
     );
     let script_path = o.out.join("sweep.sbatch");
     std::fs::write(&script_path, &script).map_err(|e| Failure::Output(std::io::Error::new(e.kind(), format!("{}: {e}", script_path.display()))))?;
-    let mut cmd = std::process::Command::new("sbatch");
-    cmd.arg("--parsable");
-    if s.wait {
-        cmd.arg("--wait");
-    }
-    let result = cmd.arg(&script_path).output().context("cannot run sbatch (is Slurm installed and on the PATH?)")?;
-    let job = String::from_utf8_lossy(&result.stdout).trim().to_string();
-    if !result.status.success() && job.is_empty() {
+    let result = std::process::Command::new("sbatch").arg("--parsable").arg(&script_path).output().context("cannot run sbatch (is Slurm installed and on the PATH?)")?;
+    // `--parsable` prints "JOBID" or "JOBID;CLUSTER".
+    let job = String::from_utf8_lossy(&result.stdout).trim().split(';').next().unwrap_or_default().to_string();
+    if !result.status.success() || job.is_empty() {
         bail!("sbatch refused {}: {}", script_path.display(), String::from_utf8_lossy(&result.stderr).trim());
     }
     out(&format!("submitted job array {job}: {}, script {}\n", crate::commands::plural(shards, "task"), script_path.display()))?;
@@ -298,6 +360,8 @@ fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
         out(&format!("when it ends: s40 sweep merge {}/shard-* --out {}\n", o.out.display(), o.out.display()))?;
         return Ok(());
     }
+    out(&format!("waiting for job array {job} (squeue -j {job} shows it, scancel {job} stops it)\n"))?;
+    wait_for(&job)?;
     // A task that never ran (cancelled, failed before its first row) left
     // no shard: the merge goes on without it, and names the runs it lacks.
     let (dirs, lost): (Vec<PathBuf>, Vec<PathBuf>) = (0..shards).map(|k| o.out.join(format!("shard-{k}"))).partition(|d| d.join("sweep.meta.json").is_file());

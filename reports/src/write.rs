@@ -6,7 +6,8 @@
 //! share a temporary file and an interrupted run leaves no half-written file.
 //! [`ReportDir::claim`] takes an advisory lock on `DIR/.s40-report.lock`
 //! (the OS releases it if the process dies); a second run asking for the same
-//! folder is refused while the first holds it.
+//! folder is refused while the first holds it, and the run that takes it
+//! removes the temporary files of processes that no longer run.
 
 use std::fs::File;
 use std::io::{self, Write};
@@ -21,6 +22,37 @@ fn temp_path(dir: &Path, name: &str) -> PathBuf {
     static NEXT: AtomicU64 = AtomicU64::new(0);
     let n = NEXT.fetch_add(1, Ordering::Relaxed);
     dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()))
+}
+
+/// The process id in a temporary file's name (`.NAME.PID.N.tmp`).
+fn temp_pid(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let mut parts = rest.rsplitn(3, '.');
+    let (n, pid) = (parts.next()?, parts.next()?);
+    parts.next()?;
+    n.parse::<u64>().ok()?;
+    pid.parse().ok()
+}
+
+/// True unless process `pid` is known to have ended.
+fn alive(pid: u32) -> bool {
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// Remove the temporary files that processes no longer running left in
+/// `dir` (a run killed with SIGKILL cannot remove its own).
+fn remove_dead_temps(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if temp_pid(&name).is_some_and(|pid| pid != std::process::id() && !alive(pid)) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// An I/O error with the path it concerns in its message.
@@ -118,6 +150,7 @@ impl ReportDir {
             // The holder before us may have removed the file after we opened
             // it: the lock then guards nothing, so open the new one.
             if same_file(&lock, &lock_path) {
+                remove_dead_temps(path);
                 return Ok(ReportDir { path: path.to_path_buf(), lock, created });
             }
         }
@@ -189,6 +222,26 @@ mod tests {
         let e = atomic(&dir, "d", b"x").unwrap_err();
         assert!(e.to_string().contains(&dir.join("d").display().to_string()), "{e}");
         assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
+    }
+
+    /// Claiming a folder removes the temporary files of processes that
+    /// ended, and keeps a live process's.
+    #[test]
+    fn a_claim_removes_what_dead_runs_left() {
+        let dir = scratch("dead");
+        std::fs::create_dir_all(&dir).unwrap();
+        let dead = format!(".trace.json.{}.0.tmp", u32::MAX - 1);
+        let live = format!(".ports.png.{}.7.tmp", std::process::id());
+        for n in [&dead, &live, &".notes.tmp".to_string()] {
+            std::fs::write(dir.join(n), b"x").unwrap();
+        }
+        assert_eq!(temp_pid(&dead), Some(u32::MAX - 1));
+        assert_eq!(temp_pid(".notes.tmp"), None);
+        let claimed = ReportDir::claim(&dir).unwrap();
+        let mut left = leftovers(&dir);
+        left.sort();
+        assert_eq!(left, vec![".notes.tmp".to_string(), live]);
+        drop(claimed);
     }
 
     #[test]

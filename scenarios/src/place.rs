@@ -74,8 +74,13 @@ impl std::str::FromStr for Objective {
         }
         let (mut steps, mut energy, mut relays) = (0.0, 0.0, 0.0);
         let known = "steps, energy, relays, critical, or a mix like steps=1,energy=0.5,relays=0.1";
+        let mut seen: Vec<&str> = vec![];
         for part in s.split(',') {
             let (k, v) = part.split_once('=').ok_or_else(|| format!("`{s}`: `{part}` is not an objective ({known})"))?;
+            if seen.contains(&k.trim()) {
+                return Err(format!("`{s}`: `{}` is weighed twice; give each figure once", k.trim()));
+            }
+            seen.push(k.trim());
             let v: f64 = v
                 .trim()
                 .parse()

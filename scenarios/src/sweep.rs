@@ -138,9 +138,13 @@ fn key_err(file: &str, key: impl Into<String>, message: impl Into<String>) -> Ke
     KeyError::new(file, key, message)
 }
 
+/// Most runs a sweep may have unless asked for more (`--max-runs`).
+pub const MAX_RUNS: usize = 100_000;
+
 impl Sweep {
-    /// Load the sweep file `path` (text `text`) and work out its runs.
-    pub fn load(path: &Path, text: &str) -> Result<Sweep, KeyError> {
+    /// Load the sweep file `path` (text `text`) and work out its runs: at
+    /// most `max_runs`, counted before any is made.
+    pub fn load(path: &Path, text: &str, max_runs: usize) -> Result<Sweep, KeyError> {
         let file = path.display().to_string();
         let spec: SpecFile = s40_engine::json::parse(&file, text)?;
         if spec.version != 1 {
@@ -168,6 +172,27 @@ impl Sweep {
                 check_value(&file, &format!("{key}[{i}]"), &dir, name, v)?;
             }
             axes.push((name.clone(), values));
+        }
+        let count = axes.iter().try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()));
+        if count.is_none_or(|n| n > max_runs) {
+            let sizes: Vec<String> = axes.iter().map(|(n, v)| format!("{n} {}", v.len())).collect();
+            let n = count.map_or("more than 2^64".to_string(), |n| n.to_string());
+            return Err(key_err(&file, "axes", format!("{n} runs ({}), past the limit of {max_runs}: --max-runs raises it", sizes.join(" x "))));
+        }
+        if spec.runs.len() > max_runs {
+            return Err(key_err(&file, "runs", format!("{} runs, past the limit of {max_runs}: --max-runs raises it", spec.runs.len())));
+        }
+        let base_input = s40_mapping::files::read_text(&base)
+            .map_err(|e| e.to_string())
+            .and_then(|text| InputFile::parse(&base.display().to_string(), text).map_err(|e| e.to_string()));
+        if let Ok(i) = &base_input {
+            if i.get("base").is_some() {
+                return Err(key_err(&file, "base", format!("{} is a sweep file; a sweep's base is a scenario, placement or run file", spec.base)));
+            }
+            let scenario_axis = axes.iter().map(|(n, _)| n.as_str()).chain(spec.runs.iter().flat_map(|r| r.keys().map(String::as_str))).find(|n| *n != "placement" && scenario_key(n).is_some());
+            if let (Some(name), false) = (scenario_axis, i.kind() == FileKind::Scenario) {
+                return Err(key_err(&file, format!("axes.{name}"), format!("sets a key of a scenario, but the base {} is a {} file", spec.base, if i.kind() == FileKind::Placement { "placement" } else { "run" })));
+            }
         }
         let settings: Vec<BTreeMap<String, Value>> = match (axes.is_empty(), spec.runs.is_empty()) {
             (false, false) => return Err(key_err(&file, "runs", "give `axes` or `runs`, not both")),
@@ -198,9 +223,7 @@ impl Sweep {
             return Err(key_err(&file, "axes", format!("two runs have the same settings ({})", label(&r.settings))));
         }
         let hash = hash(&(spec.base.clone() + &runs.iter().map(|r| r.id.as_str()).collect::<Vec<_>>().join(",")));
-        let base_kind = s40_mapping::files::read_text(&base)
-            .map_err(|e| e.to_string())
-            .and_then(|text| InputFile::parse(&base.display().to_string(), text).map(|i| i.kind()).map_err(|e| e.to_string()));
+        let base_kind = base_input.map(|i| i.kind());
         Ok(Sweep { file, dir, base, axes: names, runs, hash, step_limit: spec.step_limit, base_kind })
     }
 

@@ -895,6 +895,9 @@ fn place_cases() -> Vec<Case> {
         case("place: --placement with a placement", free(), "place p.json --placement p.json --out o", 2, &["p.json", "--placement", "this is a placement"]),
         case("place: an unknown objective", free(), "place p.json --objective speed --out o", 2, &["--objective", "`speed`"]),
         case("place: --candidates 0", free(), "place p.json --candidates 0 --out o", 2, &["--candidates 0"]),
+        case("place: a weight given twice", free(), "place p.json --objective steps=1,steps=2 --out o", 2, &["--objective", "`steps` is weighed twice"]),
+        case("place: a billion restarts", free(), "place p.json --restarts 1000000000 --moves 1 --out o", 2, &["--restarts 1000000000", "at most 100,000"]),
+        case("place: years of moves", free(), "place p.json --restarts 100 --moves 1000000000000000 --out o", 2, &["--restarts 100 x --moves 1000000000000000", "lower one of them"]),
         case("run: a free role", free(), "run p.json", 2, &["p.json", "roles.b.core", "missing", "s40 place"]),
         case("run: --placement on a placement", free(), "run p.json --placement p.json", 2, &["--placement", "p.json is not a scenario"]),
     ]
@@ -952,6 +955,9 @@ fn board_cases() -> Vec<Case> {
             2,
             &["big.json", "`chips`", "103 chips of 40 cores", "at most 4096 cores"],
         ),
+        case("board: a split that is a number", scenario(&synthetic(64, 12), r#", "board": "board-2.json", "split": 0"#), run, 2, &["s.json", "`split`", "invalid type: integer `0`"]),
+        case("board: a split that is a list", scenario(&synthetic(64, 12), r#", "board": "board-2.json", "split": ["stripes"]"#), run, 2, &["s.json", "`split`", "invalid type: sequence"]),
+        case("board: a SerDes link of three cores", stripes(two, Some(("[\"a:31\", \"b:1\"]", "[\"a:31\", \"b:1\", \"b:2\"]"))), run, 2, &["board-2.json", "`serdes[0]`", "fewer elements"]),
         case("board: two chips of one name", stripes(two, Some(("{ \"name\": \"b\" }", "{ \"name\": \"a\" }"))), run, 2, &["board-2.json", "`chips[1].name`", "two chips are named `a`"]),
         case(
             "board: a route no SerDes link gives",

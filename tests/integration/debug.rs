@@ -200,7 +200,7 @@ fn bad_commands_are_one_line_each_and_the_session_goes_on() {
         ("break pe3 pe.fs:34 if t == 0x40000", "is not an 18-bit number"),
         ("watch pe3 @64", "`@64` is not a RAM word"),
         ("break time soon", "`soon` is not a time"),
-        ("frobnicate pe3", "unknown command `frobnicate pe3`"),
+        ("frobnicate pe3", "unknown command `frobnicate`"),
         ("delete 7", "no breakpoint 7"),
         ("step", "name a core"),
         ("show nope", "unknown core `nope`"),

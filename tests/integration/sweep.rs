@@ -87,14 +87,17 @@ fn a_torn_row_is_run_again() {
     std::fs::write(&jsonl, format!("{first}\n{}", &text.lines().nth(1).unwrap()[..20])).unwrap();
     let (code, out, _) = s40(&["sweep", &f, "--out", "o"], &d);
     assert_eq!(code, 0);
-    assert!(out.contains("2 of 2 runs done, 2 ok"), "{out}");
+    assert!(out.contains("2 of 2 runs done (1 ran, 1 reused from the folder), 2 ok"), "{out}");
+    assert!(!out.contains("shard 0/1"), "an unsharded sweep names no shard: {out}");
     assert_eq!(std::fs::read_to_string(&jsonl).unwrap().lines().count(), 2);
 }
 
 #[test]
 fn bad_sweeps_are_refused_in_one_line() {
     let d = tree("bad");
-    let cases: [(&str, &str, &str); 7] = [
+    let thousand: Vec<String> = (0..1000).map(|i| i.to_string()).collect();
+    let huge = format!(r#"{{ "version": 1, "base": "../stereo/sad-synthetic.json", "axes": {{ "scenario.a": [{0}], "scenario.b": [{0}], "scenario.c": [{0}] }} }}"#, thousand.join(","));
+    let cases: [(&str, &str, &str); 10] = [
         ("axis.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "colour": [1] } }"#, "`axes.colour`: unknown axis `colour`"),
         ("empty.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": [] } }"#, "`axes.profile`: an axis needs at least one value"),
         ("missing.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "placement": ["nope.json"] } }"#, "`axes.placement[0]`: no such file"),
@@ -102,6 +105,9 @@ fn bad_sweeps_are_refused_in_one_line() {
         ("base.json", r#"{ "version": 1, "base": "../nope.json" }"#, "`base`: no such file"),
         ("both.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": ["s40c18"] }, "runs": [{}] }"#, "give `axes` or `runs`, not both"),
         ("syntax.json", r#"{ "version": 1, "base": "#, "not valid JSON"),
+        ("huge.json", &huge, "`axes`: 1000000000 runs (scenario.a 1000 x scenario.b 1000 x scenario.c 1000), past the limit of 100000: --max-runs raises it"),
+        ("nested.json", r#"{ "version": 1, "base": "axis.json" }"#, "`base`: axis.json is a sweep file"),
+        ("keyed.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "camera-fps": [25] } }"#, "`axes.camera-fps`: sets a key of a scenario, but the base ../demo/run.json is a run file"),
     ];
     for (name, text, needle) in cases {
         let f = spec(&d, name, text);
@@ -125,6 +131,50 @@ fn bad_sweeps_are_refused_in_one_line() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("shards of different sweeps do not merge"), "{err}");
     assert!(!d.join("mm").exists());
+    // --dry-run lists the runs and writes nothing.
+    let (code, out, err) = s40(&["sweep", "scenarios/sweeps/m1.json", "--out", "dry", "--dry-run"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("m1.json): 2 runs") && out.lines().filter(|l| l.contains("profile=")).count() == 2, "{out}");
+    assert!(!d.join("dry").exists());
+}
+
+/// A shard folder with a torn or foreign row, shards of different counts,
+/// one shard twice: each is refused in one line naming the file and line.
+#[test]
+fn merge_takes_only_whole_shards_of_one_sweep() {
+    let d = tree("merge");
+    let f = spec(&d, "s.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": ["s40c18", "s40c18-db001", "s40c18"] } }"#);
+    let (code, _, err) = s40(&["sweep", &f, "--out", "x"], &d);
+    assert_eq!(code, 2, "{err}");
+    let f = spec(&d, "s.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "scenario.x": [1, 2, 3] } }"#);
+    let (code, _, err) = s40(&["sweep", &f, "--out", "x"], &d);
+    assert_eq!(code, 2, "a run file takes no scenario key: {err}");
+    let f = spec(&d, "s.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": ["s40c18", "s40c18-db001"] } }"#);
+    for (out, shard) in [("a0", "0/2"), ("a1", "1/2"), ("b1", "1/3")] {
+        let (code, _, err) = s40(&["sweep", &f, "--out", out, "--shard", shard], &d);
+        assert_eq!(code, 0, "{err}");
+    }
+    let (code, out, err) = s40(&["sweep", "merge", "a0", "a1", "--out", "ok"], &d);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("2 of 2 runs done (merged from 2 shards)"), "{out}");
+    let refused = |dirs: &[&str], want: &str| {
+        let mut args = vec!["sweep", "merge"];
+        args.extend(dirs);
+        args.extend(["--out", "m"]);
+        let (code, out, err) = s40(&args, &d);
+        assert_eq!((code, out.as_str()), (2, ""), "{dirs:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(want), "`{want}` not in {err}");
+        assert!(!d.join("m").exists());
+    };
+    refused(&["a0", "b1"], "b1 is shard 1/3 but a0 is shard 0/2");
+    refused(&["a0", "a0"], "are both shard 0/2");
+    let row = std::fs::read_to_string(d.join("a1/sweep.jsonl")).unwrap();
+    std::fs::write(d.join("a1/sweep.jsonl"), format!("{}\n", &row[..row.len() / 2])).unwrap();
+    refused(&["a0", "a1"], "a1/sweep.jsonl:1: not a row of a sweep");
+    let foreign = std::fs::read_to_string(d.join("a0/sweep.jsonl")).unwrap();
+    std::fs::write(d.join("a1/sweep.jsonl"), &foreign).unwrap();
+    refused(&["a0", "a1"], "a1/sweep.jsonl:1: run");
 }
 
 /// Slurm answers when `sinfo` lists a node that can take jobs.
@@ -147,9 +197,14 @@ fn a_slurm_job_array_gives_the_local_table() {
     let f = spec(&d, "s.json", &SPEC.replace("\"scene\"", "\"camera-fps\": [200, 300], \"scene\""));
     let (code, out, err) = s40(&["sweep", &f, "--out", "local"], &d);
     assert_eq!(code, 7, "{out}{err}");
-    let (code, out, err) = s40(&["sweep", &f, "--out", "array", "--slurm", "--shards", "4", "--wait"], &d);
+    let (code, out, err) = s40(&["sweep", &f, "--out", "array", "--slurm", "--shards", "4", "--wait", "--cpus-per-task", "1", "--sbatch=--comment=s40-test"], &d);
     assert_eq!(code, 7, "the same failed runs: {out}{err}");
     assert!(out.contains("submitted job array") && out.contains("4 tasks"), "{out}");
+    // The job id comes at submission, before the wait.
+    let submitted = out.find("submitted job array").unwrap();
+    assert!(out[submitted..].contains("waiting for job array"), "{out}");
+    let script = std::fs::read_to_string(d.join("array/sweep.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --cpus-per-task=1\n") && script.contains("#SBATCH --comment=s40-test\n"), "{script}");
     for k in 0..4 {
         assert!(d.join(format!("array/shard-{k}/sweep.jsonl")).is_file(), "shard {k}");
     }
@@ -187,7 +242,7 @@ fn axes_keep_their_order_and_changed_inputs_run_again() {
     std::fs::write(&base, std::fs::read_to_string(&base).unwrap().replace("\"cost\": \"sad\"", "\"cost\": \"ssd\"")).unwrap();
     let (code, out, err) = s40(&["sweep", &f, "--out", "o"], &d);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("4 of 4 runs done, 4 ok"), "{out}");
+    assert!(out.contains("4 of 4 runs done (4 ran, 0 reused from the folder), 4 ok"), "{out}");
     let again = table(&d.join("o"));
     assert_ne!(again[1], rows[1], "SSD takes other steps than SAD");
     // Two axes that set one key are refused.

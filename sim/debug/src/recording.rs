@@ -251,9 +251,11 @@ impl Recording {
             (None, None) => return Err("name the core to replay: --role ROLE or --core N".into()),
         };
         found.ok_or_else(|| {
+            let all = cores.iter().filter(|c| c.role.is_some()).count();
             let roles: Vec<&str> = cores.iter().filter_map(|c| c.role.as_deref()).take(8).collect();
+            let more = if all > roles.len() { format!(", ... {all} in all") } else { String::new() };
             match role {
-                Some(r) => format!("no role `{r}` in the recording (roles: {})", roles.join(", ")),
+                Some(r) => format!("no role `{r}` in the recording (roles: {}{more})", roles.join(", ")),
                 None => format!("no core `{}` in the recording (cores 0 to {})", core.unwrap_or_default(), cores.len().saturating_sub(1)),
             }
         })

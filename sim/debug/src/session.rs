@@ -29,9 +29,12 @@ commands (a CORE is a role name or a core number, `b:12` on a board):
   step [CORE] port                       ... reached its next port or io access
   advance step N | advance time T        run the whole chip to a time
   show [CORE]                            registers, stacks, RAM with source lines, what it waits on
+  print [CORE] REG | print [CORE] @ADDR  one register (t s r a b p) or RAM word
   where                                  every core in one line, and the grid map
-  core CORE                              the core `step` and `show` mean when none is named
-  restart | quit | help";
+  core [CORE]                            the core `step`, `show` and `print` mean when none is named
+  restart | quit | help
+aliases: b (break), c (continue), s (step), w (where), q (quit), info (breaks); on a terminal an
+empty line repeats the last command";
 
 /// A command that could not be done.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -222,6 +225,9 @@ impl<T: Target> Session<T> {
             (true, _) => return err("watch takes a core and a RAM word: `watch CORE @ADDR`"),
             (false, ["step", n]) => Place::Time(Picos(parse_count(n)?.saturating_mul(self.target.step_ps()))),
             (false, ["time", t]) => Place::Time(parse_time(t).ok_or_else(|| CommandError(format!("`{t}` is not a time (as 2.5us, 800ns, 1600ps)")))?),
+            (false, ["serdes"]) if !self.target.cores().iter().any(|&c| self.target.partners(c).iter().any(|&(_, s)| s)) => {
+                return err("no SerDes link here: `break serdes` is for boards");
+            }
             (false, ["serdes"]) => Place::Serdes,
             (false, ["trap" | "deadlock"]) => return Ok(Answer::new("traps and deadlocks always stop the run".into(), json!({"always": true}))),
             (false, ["link", a, b]) => {
@@ -235,7 +241,8 @@ impl<T: Target> Session<T> {
                 Some((_, path)) => Place::Link(path.windows(2).map(|w| (w[0], w[1])).collect()),
                 None => {
                     let known: Vec<&str> = self.links.iter().map(|(n, _)| n.as_str()).take(6).collect();
-                    return err(format!("unknown link `{name}` ({})", if known.is_empty() { "this file names no links".to_string() } else { format!("links: {}", known.join(", ")) }));
+                    let more = if self.links.len() > known.len() { ", ..." } else { "" };
+                    return err(format!("unknown link `{name}` ({})", if known.is_empty() { "this file names no links".to_string() } else { format!("links: {}{more}", known.join(", ")) }));
                 }
             },
             (false, [core, at]) if at.starts_with('@') => {
@@ -248,7 +255,8 @@ impl<T: Target> Session<T> {
                 let line: u32 = line.parse().map_err(|_| CommandError(format!("`{at}` should be FILE:LINE")))?;
                 Place::Code { core: c, at: self.line_sites(c, file, line)?, entry: true }
             }
-            _ => return err(format!("`{text}`: see `help` for the breakpoints there are")),
+            (false, [_, at]) => return err(format!("`{at}`: a code breakpoint is CORE FILE:LINE or CORE @ADDR")),
+            _ => return err(format!("`{text}`: not a breakpoint (`help` lists them)")),
         };
         if !conditions.is_empty() && !matches!(place, Place::Code { .. } | Place::Watch { .. }) {
             return err("conditions are on a core's registers: only a code breakpoint or a watch takes `if`");
@@ -260,7 +268,7 @@ impl<T: Target> Session<T> {
     fn breaks(&self) -> Answer {
         let mut s = String::new();
         for b in &self.stops.breaks {
-            let _ = writeln!(s, "  {}  {}  (hit {} times)", b.id, b.text, b.hits);
+            let _ = writeln!(s, "  {}  {}  (hits: {})", b.id, b.text, b.hits);
         }
         if s.is_empty() {
             s.push_str("no breakpoints\n");
@@ -294,7 +302,7 @@ impl<T: Target> Session<T> {
                 let text = self.stops.breaks.iter().find(|b| b.id == *id).map(|b| b.text.clone()).unwrap_or_default();
                 format!("breakpoint {id} ({text})")
             }
-            Reason::Step => "the step's end".to_string(),
+            Reason::Step => "step done".to_string(),
             Reason::Until => "the time asked for".to_string(),
             Reason::Link { id, from, to, value } => {
                 if let Some(b) = self.stops.breaks.iter_mut().find(|b| b.id == *id) {
@@ -302,7 +310,7 @@ impl<T: Target> Session<T> {
                 }
                 format!("breakpoint {id}: 0x{:05X} moved from {} to {}", value.get(), self.endpoint(*from), self.endpoint(*to))
             }
-            Reason::Finished => "the end: the run finished".to_string(),
+            Reason::Finished => "the run finished".to_string(),
             Reason::Departed(why) => why.clone(),
             Reason::Error(SimError::Deadlock(d)) => {
                 extra = format!("\n{d}");
@@ -333,11 +341,16 @@ impl<T: Target> Session<T> {
     }
 
     fn step_cmd(&mut self, args: &[&str]) -> Result<Answer, CommandError> {
-        // [CORE] [N] | [CORE] word [N] | [CORE] port
+        // [CORE] [N] | [CORE] word [N] | [CORE] port: a lone number is a count,
+        // the first of two words a core.
+        let lone_count = args.len() == 1 && parse_count(args[0]).is_ok();
         let (core, rest) = match args.first() {
-            Some(&a) if a != "word" && a != "port" && parse_count(a).is_err() => (Some(a), &args[1..]),
+            Some(&a) if a != "word" && a != "port" && !lone_count => (Some(a), &args[1..]),
             _ => (None, args),
         };
+        if rest.iter().any(|n| parse_count(n).is_ok_and(|n| n == 0)) {
+            return err("a step counts from 1");
+        }
         let c = self.current_or(core)?;
         self.current = Some(c);
         match rest {
@@ -380,6 +393,32 @@ impl<T: Target> Session<T> {
         }
         self.stops.until = Some(t);
         Ok(self.go())
+    }
+
+    /// `print [CORE] REG` or `print [CORE] @ADDR`.
+    fn print(&self, args: &[&str]) -> Result<Answer, CommandError> {
+        let (core, what) = match args {
+            [what] => (None, *what),
+            [core, what] => (Some(*core), *what),
+            _ => return err("print takes [CORE] and a register (t s r a b p) or a RAM word (@ADDR)"),
+        };
+        let v = self.view(self.current_or(core)?);
+        let c = &v.core;
+        let (name, value) = match what.to_ascii_lowercase().as_str() {
+            "t" => ("T".to_string(), c.t().get()),
+            "s" => ("S".to_string(), c.s().get()),
+            "r" => ("R".to_string(), c.r().get()),
+            "a" => ("A".to_string(), c.a().get()),
+            "b" => ("B".to_string(), u32::from(c.b())),
+            "p" => ("P".to_string(), u32::from(c.p())),
+            w if w.starts_with('@') => {
+                let i = Self::word_of(w)?;
+                (format!("RAM {i:02X}"), c.ram(i).get())
+            }
+            other => return err(format!("`{other}` is not a register (t s r a b p) or a RAM word (@ADDR)")),
+        };
+        let signed = if value & 0x20000 != 0 { i64::from(value) - 0x40000 } else { i64::from(value) };
+        Ok(Answer::new(format!("{} {name} = 0x{value:05X} ({value}, signed {signed})", v.title()), json!({"core": v.name, "what": name, "value": value})))
     }
 
     fn show(&self, args: &[&str]) -> Result<Answer, CommandError> {
@@ -428,6 +467,7 @@ impl<T: Target> Session<T> {
                 self.stops.breaks.clear();
                 Ok(Answer::new("every breakpoint deleted".into(), json!({"deleted": "all"})))
             }
+            ("delete", []) | ("delete", [_, _, ..]) => err("delete takes a breakpoint number or `all`"),
             ("delete", [n]) => {
                 let id = parse_count(n)? as usize;
                 match self.stops.delete(id) {
@@ -439,12 +479,19 @@ impl<T: Target> Session<T> {
             ("step" | "s", _) => self.step_cmd(args),
             ("advance", _) => self.advance_cmd(args),
             ("show", [] | [_]) => self.show(args),
+            ("show", _) => err("show takes at most one core"),
+            ("print" | "p", _) => self.print(args),
             ("where" | "w", []) => Ok(self.where_cmd()),
             ("core", [c]) => {
                 let c = self.core(c)?;
                 self.current = Some(c);
                 Ok(Answer::new(format!("core {}", self.title(c)), json!({"core": self.target.name(c)})))
             }
+            ("core", []) => {
+                let c = self.current_or(None)?;
+                Ok(Answer::new(format!("core {}", self.title(c)), json!({"core": self.target.name(c)})))
+            }
+            ("core", _) => err("core takes one core"),
             ("restart", []) => {
                 self.target.restart().map_err(|e| CommandError(format!("restart: {e}")))?;
                 self.last = Stop::start();
@@ -453,7 +500,8 @@ impl<T: Target> Session<T> {
             }
             ("quit" | "q" | "exit", []) => Ok(Answer { text: String::new(), json: json!({"quit": true}), quit: true }),
             ("help" | "?", _) => Ok(Answer::new(HELP.into(), json!({"help": HELP}))),
-            _ => err(format!("unknown command `{}` (`help` lists them)", line.trim())),
+            ("continue" | "c" | "where" | "w" | "restart" | "quit" | "q" | "exit", _) => err(format!("{cmd} takes no arguments")),
+            _ => err(format!("unknown command `{cmd}` (`help` lists them)")),
         }
     }
 }

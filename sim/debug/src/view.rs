@@ -78,7 +78,10 @@ impl Status {
                     PortRequest::IoRead => "reading io".to_string(),
                     PortRequest::IoWrite(_) => "writing io".to_string(),
                 };
-                let on: Vec<String> = ports.iter().map(|(p, what)| format!("{p} ({what})")).collect();
+                let on: Vec<String> = match (ports.is_empty(), req) {
+                    (true, PortRequest::Read { ports, .. } | PortRequest::Write { ports, .. }) => ports.iter().map(|p| p.name().to_string()).collect(),
+                    _ => ports.iter().map(|(p, what)| format!("{p} ({what})")).collect(),
+                };
                 format!("{what} {} since step {}", on.join(", "), steps(*since, step_ps)).replace("  ", " ")
             }
         }
@@ -275,6 +278,6 @@ pub fn grid_map(views: &[CoreView], columns: u16, chips: &[String], marked: &[Co
             s.push('\n');
         }
     }
-    s.push_str("  (C computing, r reading, w writing, f fetching from a port, x completing an access, i idle, o io, T trapped, - not started)\n");
+    s.push_str("  (north at the top, core 0 at the bottom left; [ ] the core `step` and `show` mean; C computing, r reading, w writing,\n   f fetching from a port, x completing an access, i idle, o io, T trapped, - not started)\n");
     s
 }

@@ -38,12 +38,27 @@ pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, KeyError>
     }
     let de = &mut serde_json::Deserializer::from_str(text);
     let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| match e.inner().is_syntax() || e.inner().is_eof() {
-        true => KeyError::new(file, "", format!("not valid JSON: {}", e.inner())),
-        // A missing field of the top-level object has the path ".".
-        false => KeyError::new(file, Some(e.path().to_string()).filter(|p| p != ".").unwrap_or_default(), e.inner().to_string()),
+        true => match serde_json::from_str::<serde_json::Value>(text) {
+            // Valid JSON after all: serde_json's reader reports some values of
+            // the wrong type as syntax (a number or a list where an enum's
+            // name goes, a list too long for a pair); typed from the parsed
+            // value they say what they are, at their key.
+            Ok(v) => match serde_path_to_error::deserialize::<_, T>(&v) {
+                Err(typed) => KeyError::new(file, key_path(typed.path()), format!("{} (line {} column {})", typed.inner(), e.inner().line(), e.inner().column())),
+                Ok(_) => KeyError::new(file, key_path(e.path()), e.inner().to_string()),
+            },
+            Err(_) => KeyError::new(file, "", format!("not valid JSON: {}", e.inner())),
+        },
+        false => KeyError::new(file, key_path(e.path()), e.inner().to_string()),
     })?;
     de.end().map_err(|e| KeyError::new(file, "", format!("not one JSON value: {e}")))?;
     Ok(value)
+}
+
+/// A key path as refusals name it; a missing field of the top-level object
+/// has the path ".", which names no key.
+fn key_path(p: &serde_path_to_error::Path) -> String {
+    Some(p.to_string()).filter(|p| p != ".").unwrap_or_default()
 }
 
 /// Type `value` (the object `text`, named `file`, parsed) as `T`. A schema
@@ -55,7 +70,7 @@ pub fn typed<T: DeserializeOwned>(file: &str, text: &str, value: &serde_json::Va
         Err(e) => Err(match parse::<T>(file, text) {
             Err(located) => located,
             // The value differs from the text (a key set since): its own error.
-            Ok(_) => KeyError::new(file, Some(e.path().to_string()).filter(|p| p != ".").unwrap_or_default(), e.inner().to_string()),
+            Ok(_) => KeyError::new(file, key_path(e.path()), e.inner().to_string()),
         }),
     }
 }
