@@ -36,9 +36,38 @@ pub fn read_text(path: &Path) -> io::Result<String> {
     String::from_utf8(read_bytes(path)?).map_err(|e| io::Error::new(io::ErrorKind::InvalidData, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
 }
 
+/// `path` with `.` and `name/..` taken out, as messages name it
+/// (`scenarios/sweeps/../stereo/a.json` is `scenarios/stereo/a.json`); a
+/// leading `..` stays. Lexical: a symbolic link on the way is not followed.
+pub fn tidy(path: &Path) -> std::path::PathBuf {
+    use std::path::Component;
+    let mut out: Vec<Component<'_>> = vec![];
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.last(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    match out.is_empty() {
+        true => std::path::PathBuf::from("."),
+        false => out.iter().collect(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tidy_takes_out_what_goes_back() {
+        assert_eq!(tidy(Path::new("scenarios/sweeps/../stereo/./a.json")), Path::new("scenarios/stereo/a.json"));
+        assert_eq!(tidy(Path::new("../a/../../b")), Path::new("../../b"));
+        assert_eq!(tidy(Path::new("/x/../y")), Path::new("/y"));
+        assert_eq!(tidy(Path::new("a/..")), Path::new("."));
+    }
 
     #[test]
     fn refuses_what_is_not_a_regular_file() {

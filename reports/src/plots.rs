@@ -674,17 +674,57 @@ pub fn pareto_front(points: &[SweepPoint]) -> Vec<usize> {
     front
 }
 
+/// `text` in lines of at most `width` characters, broken at spaces; the
+/// lines after the first indented.
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = vec![];
+    let mut cur = String::new();
+    for word in text.split(' ') {
+        if !cur.is_empty() && cur.chars().count() + 1 + word.chars().count() > width {
+            lines.push(std::mem::take(&mut cur));
+            cur.push_str("    ");
+        }
+        if !cur.is_empty() && !cur.ends_with("    ") {
+            cur.push(' ');
+        }
+        cur.push_str(word);
+    }
+    lines.push(cur);
+    lines
+}
+
+/// Width of the pareto chart's plot; the legend takes the rest.
+const PARETO_PLOT_W: u32 = 760;
+
+/// The points of `points` that differ (runs with the same figures, energy
+/// to 1e-9, share one), in order: each with the runs' labels and whether it
+/// is on the front.
+fn pareto_groups<'a>(points: &'a [SweepPoint], front: &[usize]) -> Vec<(usize, Vec<&'a str>, bool)> {
+    let mut groups = vec![];
+    for (i, p) in points.iter().enumerate() {
+        let same_as = |q: &SweepPoint| q.steps == p.steps && (q.mj - p.mj).abs() <= p.mj.abs() * 1e-9;
+        if points[..i].iter().any(same_as) {
+            continue;
+        }
+        let same: Vec<usize> = (i..points.len()).filter(|&k| same_as(&points[k])).collect();
+        let on = same.iter().any(|k| front.contains(k));
+        groups.push((i, same.iter().map(|&k| points[k].label.as_str()).collect(), on));
+    }
+    groups
+}
+
 fn draw_pareto<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, points: &[SweepPoint]) -> DrawResult<DB> {
     crate::text::register_font();
     area.fill(&WHITE)?;
     let front = pareto_front(points);
+    let (plot, legend) = area.split_horizontally(PARETO_PLOT_W);
     let (x0, x1) = points.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.mj), b.max(p.mj)));
     let (y0, y1) = points.iter().fold((u64::MAX, 0), |(a, b), p| (a.min(p.steps), b.max(p.steps)));
     // Padding from the spread, so close points stay apart; a small floor for one point.
     let pad_x = ((x1 - x0) * 0.12).max(x1.abs() * 0.002).max(1e-6);
     let pad_y = (((y1 - y0) as f64) * 0.12).max(y1 as f64 * 0.002).max(1.0);
     let caption = format!("{title}: steps against energy, {} runs, Pareto front in red", points.len());
-    let mut chart = captioned(area, &caption)?
+    let mut chart = captioned(&plot, &caption)?
         .x_label_area_size(40)
         .y_label_area_size(90)
         .build_cartesian_2d((x0 - pad_x)..(x1 + pad_x), (y0 as f64 - pad_y).max(0.0)..(y1 as f64 + pad_y))?;
@@ -697,25 +737,36 @@ fn draw_pareto<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, p
         .label_style(("sans-serif", 13))
         .draw()?;
     let red = RGBColor(200, 40, 40);
+    let blue = RGBColor(70, 90, 160);
     chart.draw_series(LineSeries::new(front.iter().map(|&i| (points[i].mj, points[i].steps as f64)), red.stroke_width(2)))?;
-    for (i, p) in points.iter().enumerate() {
-        // Runs with the same figures (energy to 1e-9) share one point and one label.
-        let same_as = |q: &SweepPoint| q.steps == p.steps && (q.mj - p.mj).abs() <= p.mj.abs() * 1e-9;
-        if points[..i].iter().any(same_as) {
-            continue;
-        }
-        let same: Vec<usize> = (i..points.len()).filter(|&k| same_as(&points[k])).collect();
-        let on = same.iter().any(|k| front.contains(k));
-        let same: Vec<&str> = same.iter().map(|&k| points[k].label.as_str()).collect();
-        let c = if on { red } else { RGBColor(70, 90, 160) };
+    // Each point carries a number, its runs' labels go into the legend
+    // beside the chart: long labels of points at equal steps cannot pile up.
+    let groups = pareto_groups(points, &front);
+    let number = ("sans-serif", 12).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Bottom));
+    for (n, (i, _, on)) in groups.iter().enumerate() {
+        let p = &points[*i];
+        let c = if *on { red } else { blue };
         chart.draw_series(std::iter::once(Circle::new((p.mj, p.steps as f64), 5, c.filled())))?;
-        // Labels of points on the right run leftwards, so none leaves the chart.
-        let right = p.mj > x0 + (x1 - x0) * 0.55;
-        let anchor = if right { HPos::Right } else { HPos::Left };
-        let style = ("sans-serif", 12).into_font().color(&BLACK).pos(Pos::new(anchor, VPos::Center));
-        let text = same.join("; ");
-        let label = if right { format!("{text}  ") } else { format!("  {text}") };
-        chart.draw_series(std::iter::once(Text::new(label, (p.mj, p.steps as f64), style)))?;
+        chart.draw_series(std::iter::once(Text::new(format!(" {}", n + 1), (p.mj, p.steps as f64), number.clone())))?;
+    }
+    let (_, h) = legend.dim_in_pixel();
+    let line = 15i32;
+    let rows = ((h as i32 - 60) / line).max(2);
+    let style = |c: RGBColor| ("sans-serif", 12).into_font().color(&c).pos(Pos::new(HPos::Left, VPos::Center));
+    legend.draw(&Text::new("runs (red: on the front)", (8, 40), style(BLACK)))?;
+    let mut row = 0;
+    for (n, (_, labels, on)) in groups.iter().enumerate() {
+        let lines = wrap(&format!("{}  {}", n + 1, labels.join("; ")), 50);
+        // Room for this point's lines, and for the line that says what is left.
+        if row + lines.len() as i32 > rows - i32::from(n + 1 < groups.len()) {
+            let more = groups.len() - n;
+            legend.draw(&Text::new(format!("... {more} more points: sweep.md lists every run"), (8, 60 + line * row), style(BLACK)))?;
+            break;
+        }
+        for l in lines {
+            legend.draw(&Text::new(l, (8, 60 + line * row), style(if *on { red } else { blue })))?;
+            row += 1;
+        }
     }
     Ok(())
 }
@@ -783,6 +834,21 @@ pub fn sweep_axis(title: &str, figure: &str, bars: &[(String, f64)]) -> Result<(
 #[cfg(test)]
 mod sweep_tests {
     use super::*;
+
+    /// Points at equal steps with long labels: every label is written once,
+    /// in the legend beside the plot, and each point carries only its number.
+    #[test]
+    fn pareto_labels_go_into_a_legend() {
+        let pts: Vec<SweepPoint> = (0..6).map(|i| SweepPoint { label: format!("placement=placement-wta-{i}.json profile=s40c18"), mj: 1.0 + f64::from(i) * 0.01, steps: 1000 }).collect();
+        let (_, svg) = pareto("t", &pts).unwrap();
+        for p in &pts {
+            let at: Vec<usize> = svg.match_indices(&p.label).map(|(k, _)| k).collect();
+            assert_eq!(at.len(), 1, "{} once", p.label);
+            let tag = &svg[svg[..at[0]].rfind("<text").unwrap()..at[0]];
+            let x: f64 = tag.split("x=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
+            assert!(x >= f64::from(PARETO_PLOT_W), "{} is in the legend, at x {x}", p.label);
+        }
+    }
 
     #[test]
     fn the_front_keeps_only_undominated_runs() {

@@ -151,7 +151,7 @@ impl Sweep {
             return Err(key_err(&file, "version", format!("version {} is not supported (1 is)", spec.version)));
         }
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let base = dir.join(&spec.base);
+        let base = s40_mapping::files::tidy(&dir.join(&spec.base));
         if !base.is_file() {
             return Err(key_err(&file, "base", format!("no such file: {}", base.display())));
         }
@@ -395,7 +395,7 @@ fn check_value(file: &str, key: &str, dir: &Path, name: &str, v: &Value) -> Resu
     match name {
         "placement" => match v.as_str() {
             Some(p) if dir.join(p).is_file() => Ok(()),
-            Some(p) => Err(key_err(file, key, format!("no such file: {}", dir.join(p).display()))),
+            Some(p) => Err(key_err(file, key, format!("no such file: {}", s40_mapping::files::tidy(&dir.join(p)).display()))),
             None => Err(key_err(file, key, "a placement is a file name")),
         },
         "profile" => match v.as_str() {

@@ -100,9 +100,9 @@ fn bad_sweeps_are_refused_in_one_line() {
     let cases: [(&str, &str, &str); 10] = [
         ("axis.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "colour": [1] } }"#, "`axes.colour`: unknown axis `colour`"),
         ("empty.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": [] } }"#, "`axes.profile`: an axis needs at least one value"),
-        ("missing.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "placement": ["nope.json"] } }"#, "`axes.placement[0]`: no such file"),
+        ("missing.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "placement": ["../stereo/nope.json"] } }"#, "`axes.placement[0]`: no such file: scenarios/stereo/nope.json"),
         ("glob.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "placement": "../none*.json" } }"#, "matches no file"),
-        ("base.json", r#"{ "version": 1, "base": "../nope.json" }"#, "`base`: no such file"),
+        ("base.json", r#"{ "version": 1, "base": "../nope.json" }"#, "`base`: no such file: scenarios/nope.json"),
         ("both.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": ["s40c18"] }, "runs": [{}] }"#, "give `axes` or `runs`, not both"),
         ("syntax.json", r#"{ "version": 1, "base": "#, "not valid JSON"),
         ("huge.json", &huge, "`axes`: 1000000000 runs (scenario.a 1000 x scenario.b 1000 x scenario.c 1000), past the limit of 100000: --max-runs raises it"),
