@@ -502,8 +502,9 @@ pub struct Row {
     /// `ok`, `error` (not loaded or built), `deadlock`, `step-limit`, `trap`,
     /// `interrupted`, `mismatch`.
     pub status: String,
-    /// The one-line error, when not `ok`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The one-line error, when not `ok`; a string column in the tables
+    /// either way (empty when none).
+    #[serde(default, serialize_with = "error_column", deserialize_with = "error_cell")]
     pub error: Option<String>,
     /// The figures, when the run ran.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -513,6 +514,15 @@ pub struct Row {
     pub extra: BTreeMap<String, Value>,
     /// Wall-clock seconds the run took.
     pub wall_s: f64,
+}
+
+fn error_column<S: serde::Serializer>(e: &Option<String>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(e.as_deref().unwrap_or(""))
+}
+
+fn error_cell<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    let e: Option<String> = Deserialize::deserialize(d)?;
+    Ok(e.filter(|e| !e.is_empty()))
 }
 
 impl Row {
@@ -686,6 +696,18 @@ mod tests {
         set_path(&mut v, "oa.near", 8.into());
         set_path(&mut v, "camera-fps", 25.into());
         assert_eq!(v, serde_json::json!({ "oa": { "tiles": true, "near": 8 }, "camera-fps": 25 }));
+    }
+
+    /// `error` is a string in every row, empty for a run that went well,
+    /// and reads back as none.
+    #[test]
+    fn error_is_a_string_column() {
+        let ok = Row { id: "a".into(), status: "ok".into(), ..Row::default() };
+        let line = serde_json::to_string(&ok).unwrap();
+        assert!(line.contains("\"error\":\"\""), "{line}");
+        assert_eq!(read_rows(&line), [ok]);
+        let bad = Row { id: "b".into(), status: "error".into(), error: Some("no".into()), ..Row::default() };
+        assert_eq!(read_rows(&serde_json::to_string(&bad).unwrap()), [bad]);
     }
 
     #[test]

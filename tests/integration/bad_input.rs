@@ -987,7 +987,7 @@ fn board_cases() -> Vec<Case> {
             2,
             &["placement-wta.json", "`roles.lin.chip`", "names no `board`"],
         ),
-        case("board: a frame too wide for its bands", split(two, "bands", &synthetic(1000, 8), None), run, 2, &["s.json", "`input`", "1000 columns do not fit 2 bands", "at most 753"]),
+        case("board: a frame too wide for its bands", split(two, "bands", &synthetic(1000, 8), None), run, 2, &["s.json", "`input`", "1000 columns do not fit 2 bands", "at most 753", "3 bands would hold it"]),
         case("board: too few columns for its bands", split(four, "bands", &synthetic(18, 8), None), run, 2, &["s.json", "`input`", "18 columns are too few for 4 bands"]),
         case(
             "board: a part's chips not joined as its placement's board",

@@ -97,7 +97,7 @@ fn bad_stereo_inputs_are_refused() {
     assert_eq!(load("narrow.pgm", "narrow.pgm"), "bad.json: `input`: 12x10 is too small: the 3x3 window and 16 disparities need at least 18x3");
     assert_eq!(
         load("wide.pgm", "wide.pgm"),
-        "placement.json: `roles.lin.ports.head`: an image 400 pixels wide does not fit the row ring of 7 segments: it holds 7 to 385 pixels"
+        "placement.json: `roles.lin.ports.head`: an image 400 pixels wide does not fit the row ring of 7 segments: it holds 7 to 385 pixels; a wider frame splits into column bands over a board (`\"board\"` and `\"split\": \"bands\"`, the scenario's error then says how many chips)"
     );
 }
 

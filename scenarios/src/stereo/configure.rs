@@ -43,7 +43,12 @@ pub(super) fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right)
             return Err(invalid(
                 file,
                 &format!("roles.{cam}.ports.head"),
-                format!("an image {width} pixels wide does not fit the row ring of {n} segments: it holds {} to {} pixels", n, n * RING_WORDS),
+                format!(
+                    "an image {width} pixels wide does not fit the row ring of {n} segments: it holds {} to {} pixels{}",
+                    n,
+                    n * RING_WORDS,
+                    if width > n * RING_WORDS { "; a wider frame splits into column bands over a board (`\"board\"` and `\"split\": \"bands\"`, the scenario's error then says how many chips)" } else { "" }
+                ),
             ));
         }
         for (k, seg) in ring.into_iter().enumerate() {

@@ -63,6 +63,16 @@ pub struct Part {
     pub alone: LoadedRun,
 }
 
+/// The fewest bands whose views, overlapping by `disparities + 1` columns,
+/// hold `width` columns with `ring` columns a band; `None` when no number
+/// does (a ring no wider than the overlap).
+fn bands_needed(width: usize, ring: usize, disparities: usize) -> Option<usize> {
+    let overlap = disparities + 1;
+    let gain = ring.checked_sub(overlap).filter(|&g| g > 0)?;
+    Some(width.saturating_sub(overlap).div_ceil(gain).max(1))
+}
+
+
 /// The parts of a `width` x `height` frame split `kind` over `chips` chips
 /// (module docs, "Boards") for `disparities` disparities; `Err` says why it
 /// cannot be split so, `ring` being the most columns a chip's row ring holds.
@@ -79,8 +89,9 @@ pub fn parts(kind: SplitKind, (width, height): (usize, usize), chips: usize, dis
             let most = (chips * ring).saturating_sub((chips - 1) * (disparities + 1));
             if width > most {
                 return Err(format!(
-                    "{width} columns do not fit {chips} bands: a chip's row ring holds {ring}, with {} columns of overlap between bands the board holds at most {most}",
-                    disparities + 1
+                    "{width} columns do not fit {chips} bands: a chip's row ring holds {ring}, with {} columns of overlap between bands the board holds at most {most}{}",
+                    disparities + 1,
+                    bands_needed(width, ring, disparities).map(|k| format!("; {k} bands would hold it, on a board of {k} times the placement's chips")).unwrap_or_default()
                 ));
             }
             if outs.iter().any(|o| o.x1 <= o.x0) {
@@ -267,4 +278,17 @@ fn relative_to(base: &Path, path: &str, placement: &str) -> String {
     let dir = from.parent().unwrap_or(base);
     let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     pathdiff::diff_paths(abs(&target), abs(dir)).unwrap_or_else(|| abs(&target)).display().to_string()
+}
+
+#[cfg(test)]
+mod bands_tests {
+    /// The fewest bands is the first count `parts` takes.
+    #[test]
+    fn bands_needed_is_the_first_count_that_fits() {
+        for (width, ring, d) in [(1000, 385, 16), (753, 385, 16), (754, 385, 16), (385, 385, 16), (2000, 385, 63), (720, 385, 64)] {
+            let k = super::bands_needed(width, ring, d).unwrap();
+            assert!(super::parts(super::SplitKind::Bands, (width, 8), k, d, ring).is_ok(), "{width} {k}");
+            assert!(k == 1 || super::parts(super::SplitKind::Bands, (width, 8), k - 1, d, ring).is_err(), "{width} {k}");
+        }
+    }
 }
