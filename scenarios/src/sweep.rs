@@ -176,11 +176,11 @@ impl Sweep {
         let count = axes.iter().try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()));
         if count.is_none_or(|n| n > max_runs) {
             let sizes: Vec<String> = axes.iter().map(|(n, v)| format!("{n} {}", v.len())).collect();
-            let n = count.map_or("more than 2^64".to_string(), |n| n.to_string());
-            return Err(key_err(&file, "axes", format!("{n} runs ({}), past the limit of {max_runs}: --max-runs raises it", sizes.join(" x "))));
+            let n = count.map_or("more than 2^64".to_string(), |n| s40_reports::group(n as u64));
+            return Err(key_err(&file, "axes", format!("{n} runs ({}), past the limit of {}: --max-runs raises it", sizes.join(" x "), s40_reports::group(max_runs as u64))));
         }
         if spec.runs.len() > max_runs {
-            return Err(key_err(&file, "runs", format!("{} runs, past the limit of {max_runs}: --max-runs raises it", spec.runs.len())));
+            return Err(key_err(&file, "runs", format!("{} runs, past the limit of {}: --max-runs raises it", s40_reports::group(spec.runs.len() as u64), s40_reports::group(max_runs as u64))));
         }
         let base_input = s40_mapping::files::read_text(&base)
             .map_err(|e| e.to_string())

@@ -73,6 +73,19 @@ fn tsukuba_sad_full_frame_matches_reference_and_shared_map() {
     assert_eq!((format!("{:.2}", mb as f64 * 100.0 / mn as f64), mn), ("21.52".to_string(), 85_438));
 }
 
+/// A reference map read at the wrong scale says the scale it seems to have.
+#[test]
+fn a_reference_at_the_wrong_scale_says_the_scale_it_seems_to_have() {
+    let Some(data) = shared_data() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stereo");
+    let text = std::fs::read_to_string(root.join("sad-tsukuba.json")).unwrap();
+    let wrong = text.replace(r#""reference": "tsukuba_ref_sad3_d16.pgm""#, r#""reference": "tsukuba_ref_sad3_d16.pgm", "reference-scale": 1"#);
+    assert_ne!(wrong, text);
+    let s = stereo::load("w.json", &wrong, &root, Some(&data), &files()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(stereo::seeming_reference_scale(&s), Some(16));
+    assert_eq!(stereo::seeming_reference_scale(&scenario_file("sad-tsukuba.json", Some(&data))), None);
+}
+
 #[test]
 fn bad_stereo_inputs_are_refused() {
     let dir = std::env::temp_dir().join(format!("s40-stereo-bad-{}", std::process::id()));

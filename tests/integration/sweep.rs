@@ -105,7 +105,7 @@ fn bad_sweeps_are_refused_in_one_line() {
         ("base.json", r#"{ "version": 1, "base": "../nope.json" }"#, "`base`: no such file: scenarios/nope.json"),
         ("both.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "profile": ["s40c18"] }, "runs": [{}] }"#, "give `axes` or `runs`, not both"),
         ("syntax.json", r#"{ "version": 1, "base": "#, "not valid JSON"),
-        ("huge.json", &huge, "`axes`: 1000000000 runs (scenario.a 1000 x scenario.b 1000 x scenario.c 1000), past the limit of 100000: --max-runs raises it"),
+        ("huge.json", &huge, "`axes`: 1,000,000,000 runs (scenario.a 1000 x scenario.b 1000 x scenario.c 1000), past the limit of 100,000: --max-runs raises it"),
         ("nested.json", r#"{ "version": 1, "base": "axis.json" }"#, "`base`: axis.json is a sweep file"),
         ("keyed.json", r#"{ "version": 1, "base": "../demo/run.json", "axes": { "camera-fps": [25] } }"#, "`axes.camera-fps`: sets a key of a scenario, but the base ../demo/run.json is a run file"),
     ];

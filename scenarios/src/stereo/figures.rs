@@ -109,6 +109,27 @@ pub fn interior_vs_reference(s: &StereoScenario, depth: &Gray) -> Option<(usize,
     Some((diff, n))
 }
 
+/// The scale the reference map seems to have, when it is not the one given:
+/// the greatest common divisor of its interior values, when above 1 (a map
+/// saved as disparity x 16 has every value a multiple of 16).
+pub fn seeming_reference_scale(s: &StereoScenario) -> Option<u32> {
+    let (rf, scale) = s.reference.as_ref()?;
+    let gcd = |mut a: u32, mut b: u32| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let (w, h) = (rf.width, rf.height);
+    let mut g = 0;
+    for y in 18..h.saturating_sub(18) {
+        for x in s.disparities.max(18)..w.saturating_sub(18) {
+            g = gcd(g, u32::from(rf.at(x, y)));
+        }
+    }
+    (g > 1 && g != u32::from(*scale)).then_some(g)
+}
+
 pub(super) fn pct(a: usize, b: usize) -> f64 {
     if b == 0 { 0.0 } else { a as f64 * 100.0 / b as f64 }
 }

@@ -49,7 +49,12 @@ impl Scenario for StereoScenario {
                 Some(_) => format!("the obstacle-avoidance values differ from the reference in {} words", r.mismatches),
                 None => format!("the depth map differs from the reference in {} words", r.mismatches),
             }),
-            (false, Some((d, n))) if d > 0 => Some(format!("the depth map's interior differs from the shared reference map in {d} of {n} pixels")),
+            (false, Some((d, n))) if d > 0 => Some(format!(
+                "the depth map's interior differs from the shared reference map in {d} of {n} pixels{}",
+                super::figures::seeming_reference_scale(self)
+                    .map(|g| format!("; every value of the reference map is a multiple of {g}: is its scale {g} (`reference-scale`)?"))
+                    .unwrap_or_default()
+            )),
             _ => None,
         };
         let figures = figure_rows(self, &r);
