@@ -115,11 +115,14 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     if !o.fresh {
         if let Ok(text) = std::fs::read_to_string(&meta_path) {
             let old: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a sweep's meta file", meta_path.display()))?;
-            if old.hash != meta.hash || old.shard != meta.shard {
+            // The same sweep file, grown or changed, reuses the rows whose
+            // settings and inputs are unchanged; another file's rows, or
+            // another shard's, are not this folder's to extend.
+            if old.sweep != meta.sweep || old.shard != meta.shard {
                 bail!(
-                    "{} holds rows of another sweep or shard (sweep {}, shard {}/{}); use --fresh to start over or choose another --out",
+                    "{} holds rows of another sweep or shard ({}, shard {}/{}); use --fresh to start over or choose another --out",
                     o.out.display(),
-                    old.hash,
+                    old.sweep,
                     old.shard[0],
                     old.shard[1]
                 );

@@ -67,11 +67,19 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let (_, out, _) = s40(&["sweep", &f, "--out", "all"], &d);
     assert!(out.contains("10 of 10 runs done"), "{out}");
     assert_eq!(table(&d.join("all")), rows);
-    // A folder of another sweep is refused unless --fresh.
+    // A folder of another sweep file is refused unless --fresh.
     let g = spec(&d, "t.json", &SPEC.replace("\"width\": 48", "\"width\": 50"));
     let (code, _, err) = s40(&["sweep", &g, "--out", "all"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("holds rows of another sweep"), "{err}");
+    // The same file grown by a scene: the rows it had are reused, the new runs run.
+    std::fs::write(d.join(&f), SPEC.replace("\"height\": 12 } }]", "\"height\": 12 } }, { \"synthetic\": { \"width\": 36, \"height\": 12 } }]")).unwrap();
+    let (code, out, err) = s40(&["sweep", &f, "--out", "all"], &d);
+    assert_eq!(code, 7, "{out}{err}");
+    assert!(out.contains("20 of 20 runs done (10 ran, 10 reused from the folder)"), "{out}");
+    let grown = table(&d.join("all"));
+    assert_eq!(grown.len(), 1 + 20);
+    assert!(rows[1..].iter().all(|r| grown.contains(r)), "the rows it had are there, unchanged");
 }
 
 #[test]
