@@ -117,6 +117,13 @@ pub struct Results {
     /// Stereo with a non-occlusion mask: bad pixels, % of the non-occluded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bad_nonocc_pct: Option<f64>,
+    /// Stereo with ground truth: bad pixels, % of those a 3x3 window and D
+    /// disparities decide (D <= x < W-1, 1 <= y < H-1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bad_decidable_pct: Option<f64>,
+    /// Stereo with a mask: bad pixels, % of the decidable non-occluded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bad_nonocc_decidable_pct: Option<f64>,
     /// Stereo with a shared reference map: interior pixels that differ from it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interior_px_differing: Option<u64>,
@@ -152,6 +159,8 @@ impl Results {
         put("bit_exact", self.bit_exact.map(Into::into));
         put("bad_pct", self.bad_pct.map(Into::into));
         put("bad_nonocc_pct", self.bad_nonocc_pct.map(Into::into));
+        put("bad_decidable_pct", self.bad_decidable_pct.map(Into::into));
+        put("bad_nonocc_decidable_pct", self.bad_nonocc_decidable_pct.map(Into::into));
         put("oa_winner_stripe", self.oa_winner_stripe.map(Into::into));
         put("oa_heading", self.oa_heading.map(Into::into));
         t

@@ -124,11 +124,17 @@ pub fn depth(stream: &[u8], width: usize, height: usize) -> Gray {
 /// Bad-pixel rate: share of pixels with known truth (`truth` > 0, scaled by
 /// `scale`) and, if given, `mask` > 0, where |d − truth/scale| > 1.
 pub fn bad_pixels(depth: &Gray, truth: &Gray, scale: u8, mask: Option<&Gray>) -> (usize, usize) {
+    bad_pixels_where(depth, truth, scale, mask, |_, _| true)
+}
+
+/// [`bad_pixels`] over the pixels (x, y) that `counted` takes.
+pub fn bad_pixels_where(depth: &Gray, truth: &Gray, scale: u8, mask: Option<&Gray>, counted: impl Fn(usize, usize) -> bool) -> (usize, usize) {
     let mut bad = 0;
     let mut n = 0;
+    let w = depth.width.max(1);
     for i in 0..depth.pixels.len() {
         let t = truth.pixels[i];
-        if t == 0 || mask.is_some_and(|m| m.pixels[i] == 0) {
+        if t == 0 || mask.is_some_and(|m| m.pixels[i] == 0) || !counted(i % w, i / w) {
             continue;
         }
         n += 1;

@@ -260,3 +260,26 @@ fn a_key_path_override_is_schema_checked() {
     let e = p.set_key("placement-wta.json", "roles.pe3.colour", serde_json::json!(1)).unwrap_err().to_string();
     assert!(e.contains("unknown field `colour`"), "{e}");
 }
+
+/// The bad-pixel rate over the decidable pixels does not depend on how a
+/// board splits the frame; the all-pixel rate does (a band's border columns
+/// fall elsewhere).
+#[test]
+fn the_decidable_bad_pixel_rate_is_the_same_on_one_chip_and_in_bands() {
+    let d = crate::support::tree("decidable");
+    let base = std::fs::read_to_string(d.join("scenarios/stereo/sad-synthetic-wta.json")).unwrap();
+    let bands = base.replacen("\"cost\"", "\"board\": \"board-2.json\", \"split\": \"bands\", \"cost\"", 1);
+    std::fs::write(d.join("scenarios/stereo/bands.json"), bands).unwrap();
+    let rates = |f: &str| {
+        let (code, out, err) = crate::support::s40(&["run", f, "--json"], &d);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        (v["results"]["bad_pct"].as_f64().unwrap(), v["results"]["bad_decidable_pct"].as_f64().unwrap())
+    };
+    let (one_all, one_decided) = rates("scenarios/stereo/sad-synthetic-wta.json");
+    let (bands_all, bands_decided) = rates("scenarios/stereo/bands.json");
+    assert_eq!(one_decided, bands_decided);
+    assert_ne!(one_all, bands_all, "the all-pixel rate counts the border columns, which the bands place elsewhere");
+    assert!(one_decided < one_all);
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -70,6 +70,20 @@ pub fn accuracy(s: &StereoScenario, depth: &Gray) -> Option<(Rate, Option<Rate>)
     Some((all, masked))
 }
 
+/// [`accuracy`] over the pixels a 3x3 window and D disparities decide:
+/// D <= x < W-1, 1 <= y < H-1. Left of D the disparity range runs off the
+/// frame, and on the border rows and last column the window does: matchers
+/// (and a split's parts, whose borders fall elsewhere) differ there, so this
+/// rate does not depend on how a board splits the frame.
+pub fn accuracy_decidable(s: &StereoScenario, depth: &Gray) -> Option<(Rate, Option<Rate>)> {
+    let (truth, scale) = s.truth.as_ref()?;
+    let (w, h, d) = (depth.width, depth.height, s.disparities);
+    let decided = |x: usize, y: usize| x >= d && x + 1 < w && y >= 1 && y + 1 < h;
+    let all = reference::bad_pixels_where(depth, truth, *scale, None, decided);
+    let masked = s.mask.as_ref().map(|m| reference::bad_pixels_where(depth, truth, *scale, Some(m), decided));
+    Some((all, masked))
+}
+
 /// Each pixel of `depth` against the scenario's truth (the rule of
 /// [`reference::bad_pixels`]); `None` without truth.
 pub fn pixel_checks(s: &StereoScenario, depth: &Gray) -> Option<Vec<s40_reports::plots::PixelCheck>> {

@@ -136,6 +136,12 @@ impl StereoScenario {
                         results.bad_nonocc_pct = Some(b as f64 * 100.0 / m.max(1) as f64);
                     }
                 }
+                if let Some(((bad, n), masked)) = super::figures::accuracy_decidable(self, &r.depth) {
+                    results.bad_decidable_pct = Some(bad as f64 * 100.0 / n.max(1) as f64);
+                    if let Some((b, m)) = masked {
+                        results.bad_nonocc_decidable_pct = Some(b as f64 * 100.0 / m.max(1) as f64);
+                    }
+                }
             }
             None => {}
         }

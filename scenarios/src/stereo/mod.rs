@@ -61,7 +61,7 @@ mod run;
 mod split;
 mod summary;
 
-pub use figures::{accuracy, figure_rows, interior_vs_reference, pixel_checks, seeming_reference_scale, steering, Figures, Rate, Steering};
+pub use figures::{accuracy, accuracy_decidable, figure_rows, interior_vs_reference, pixel_checks, seeming_reference_scale, steering, Figures, Rate, Steering};
 pub use load::{load, load_inputs};
 pub use measure::register;
 pub use run::cost_steps;

@@ -48,6 +48,13 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
             }
             o.line("accuracy", line);
         }
+        if let Some((all, masked)) = super::figures::accuracy_decidable(s, &r.depth) {
+            let mut line = format!("where decidable (x >= {}, not the last column, first or last row): {:.2}% of {} known", s.disparities, pct(all.0, all.1), group(all.1 as u64));
+            if let Some(m) = masked {
+                line += &format!(", {:.2}% of {} non-occluded", pct(m.0, m.1), group(m.1 as u64));
+            }
+            o.line("", line);
+        }
         if let Some((d, n)) = interior_vs_reference(s, &r.depth) {
             o.line("interior", format!("{} of {} pixels differ from the shared reference map", group(d as u64), group(n as u64)));
         }
