@@ -2,7 +2,9 @@
 //! `cores.csv` (one row a core), `links.csv` (one row a link between roles:
 //! words, utilisation, time each end spent blocked on it) and `roles.csv`
 //! (one row a role group). Numbers are plain numbers, units in the column
-//! names.
+//! names (times in ns, to the picosecond). Every table has the same shape
+//! on a chip and on a board: a core is a `chip` name (empty on a lone chip)
+//! and a `core` number on that chip.
 
 use crate::run_summary::TableRole;
 use crate::summary::role_groups;
@@ -30,8 +32,17 @@ fn write(head: &[&str], rows: Vec<Vec<String>>) -> Result<Vec<u8>, String> {
     w.into_inner().map_err(|e| e.to_string())
 }
 
-/// `cores.csv`: every core, programmed or not; on a board, cores are
-/// named `chip:core`.
+/// Picoseconds as nanoseconds, to the picosecond.
+fn ns(ps: u64) -> String {
+    format!("{}.{:03}", ps / 1000, ps % 1000)
+}
+
+/// A core's chip name and its number on that chip.
+fn chip_core(grid: &Board, id: CoreId) -> [String; 2] {
+    [grid.chips[grid.chip_of(id)].clone(), grid.local(id).0.to_string()]
+}
+
+/// `cores.csv`: every core, programmed or not, by chip and core number.
 pub fn cores(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8>, String> {
     let secs = r.seconds.max(1e-18);
     let rows = r
@@ -40,8 +51,10 @@ pub fn cores(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8
         .map(|c| {
             let role = roles.iter().find(|x| x.core == c.id.0);
             let (words_in, words_out) = c.words_by_port.values().fold((0, 0), |(a, b), w| (a + w.words_in, b + w.words_out));
+            let [chip, core] = chip_core(grid, c.id);
             vec![
-                grid.name(c.id),
+                chip,
+                core,
                 c.x.to_string(),
                 c.y.to_string(),
                 role.map(|x| x.role.clone()).unwrap_or_default(),
@@ -49,9 +62,9 @@ pub fn cores(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8
                 role.map(|x| x.words.to_string()).unwrap_or_default(),
                 role.is_some_and(|x| x.relay).to_string(),
                 c.ops.to_string(),
-                c.active_ps.to_string(),
-                c.suspended_ps.to_string(),
-                c.idle_ps.to_string(),
+                ns(c.active_ps),
+                ns(c.suspended_ps),
+                ns(c.idle_ps),
                 format!("{:.4}", c.activity * 100.0),
                 words_in.to_string(),
                 words_out.to_string(),
@@ -61,7 +74,7 @@ pub fn cores(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8
         })
         .collect();
     let head = [
-        "core", "x", "y", "role", "program", "program_words", "relay", "ops", "active_ps", "suspended_ps", "idle_ps", "active_pct", "words_in", "words_out",
+        "chip", "core", "x", "y", "role", "program", "program_words", "relay", "ops", "active_ns", "suspended_ns", "idle_ns", "active_pct", "words_in", "words_out",
         "energy_j", "power_mw",
     ];
     write(&head, rows)
@@ -71,7 +84,7 @@ pub fn cores(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8
 /// `directed`), the words it carried, the share of the run its slowest hop
 /// was busy moving them (`words` × the transfer cost, a SerDes word's when
 /// the path crosses a SerDes link, / the run), and how long each end waited
-/// on it to read and to write. On a board, cores are named `chip:core`.
+/// on it to read and to write, in ns. Each end's core is its chip and number.
 pub fn links(r: &ChipReport, grid: &Board, (transfer_ps, serdes_ps): (u64, u64), links: &[LinkRow]) -> Result<Vec<u8>, String> {
     // The core at one end, the core next to it on the path, and its port's waits.
     let end = |core: CoreId, next: CoreId| -> (String, u64, u64, u64) {
@@ -94,50 +107,61 @@ pub fn links(r: &ChipReport, grid: &Board, (transfer_ps, serdes_ps): (u64, u64),
             let serdes = l.path.windows(2).any(|h| grid.side_towards(h[0], h[1]).is_some_and(|s| grid.is_serdes(h[0], s)));
             let cost = if serdes { serdes_ps } else { transfer_ps };
             let busy = if r.end_ps == 0 { 0.0 } else { (words as f64 * cost as f64 / r.end_ps as f64 * 100.0).min(100.0) };
+            let ([a_chip, a_core], [b_chip, b_core]) = (chip_core(grid, a), chip_core(grid, b));
             vec![
                 l.name.clone(),
                 l.name.contains("->").to_string(),
                 l.writer.clone(),
                 l.reader.clone(),
-                grid.name(a),
-                grid.name(b),
+                a_chip,
+                a_core,
+                b_chip,
+                b_core,
                 a_side,
                 b_side,
                 (n - 1).to_string(),
                 (n - 2).to_string(),
                 words.to_string(),
                 format!("{busy:.4}"),
-                a_read.to_string(),
-                a_write.to_string(),
-                b_read.to_string(),
-                b_write.to_string(),
+                ns(a_read),
+                ns(a_write),
+                ns(b_read),
+                ns(b_write),
             ]
         })
         .collect();
     let head = [
-        "link", "directed", "a", "b", "a_core", "b_core", "a_side", "b_side", "hops", "relays", "words", "busy_pct", "a_read_blocked_ps", "a_write_blocked_ps",
-        "b_read_blocked_ps", "b_write_blocked_ps",
+        "link", "directed", "a", "b", "a_chip", "a_core", "b_chip", "b_core", "a_side", "b_side", "hops", "relays", "words", "busy_pct", "a_read_blocked_ns",
+        "a_write_blocked_ns", "b_read_blocked_ns", "b_write_blocked_ns",
     ];
     write(&head, rows)
 }
 
-/// `roles.csv`: per role group (`pe` for `pe0`..`pe15`, `relay` for relays).
-pub fn roles(r: &ChipReport, roles: &[TableRole]) -> Result<Vec<u8>, String> {
+/// `roles.csv`: per role group (`pe` for `pe0`..`pe15`, `relay` for
+/// relays); on a board, per chip, then pooled over the board with `chip`
+/// `(all)`. Energy shares are of the whole chip or board.
+pub fn roles(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8>, String> {
     let total: f64 = r.cores.iter().map(|c| c.energy_j).sum::<f64>().max(1e-300);
     let secs = r.seconds.max(1e-18);
-    let groups = role_groups(r, roles.iter().map(|x| (x.core, x.role.as_str())));
-    let rows = groups
-        .into_iter()
-        .map(|(name, (n, ops, act, e))| {
-            vec![
+    let mut slices: Vec<(String, Option<usize>)> = vec![];
+    if grid.is_board() {
+        slices.extend(grid.chips.iter().enumerate().map(|(k, c)| (c.clone(), Some(k))));
+    }
+    slices.push((if grid.is_board() { "(all)".to_string() } else { String::new() }, None));
+    let mut rows = vec![];
+    for (chip, k) in slices {
+        let on = roles.iter().filter(|x| k.is_none_or(|k| grid.chip_of(CoreId(x.core)) == k));
+        for (name, (n, ops, act, e)) in role_groups(r, on.map(|x| (x.core, x.role.as_str()))) {
+            rows.push(vec![
+                chip.clone(),
                 name,
                 n.to_string(),
                 ops.to_string(),
                 format!("{:.4}", act / n as f64 * 100.0),
                 format!("{:.6}", e / secs * 1e3),
                 format!("{:.4}", e / total * 100.0),
-            ]
-        })
-        .collect();
-    write(&["role", "cores", "ops", "mean_active_pct", "power_mw", "energy_share_pct"], rows)
+            ]);
+        }
+    }
+    write(&["chip", "role", "cores", "ops", "mean_active_pct", "power_mw", "energy_share_pct"], rows)
 }

@@ -366,7 +366,7 @@ fn write_tables(dir: &ReportDir, exp: &Experiment, m: &Measured) -> Result<Vec<(
     let table = |e: String| ReportError::Picture(format!("csv: {e}"));
     let board = chip.builder.board_shape();
     let tables = vec![
-        ("roles.csv".to_string(), s40_reports::tables::roles(&m.report, &roles).map_err(table)?),
+        ("roles.csv".to_string(), s40_reports::tables::roles(&m.report, &roles, board).map_err(table)?),
         ("links.csv".to_string(), s40_reports::tables::links(&m.report, board, (profile.classes.memory.ps, profile.serdes_word().0), &links).map_err(table)?),
         ("cores.csv".to_string(), s40_reports::tables::cores(&m.report, &roles, board).map_err(table)?),
     ];

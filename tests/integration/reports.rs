@@ -196,13 +196,16 @@ fn the_run_document_is_the_same_on_stdout_and_in_summary_json() {
         }
         if kind == "stereo" {
             let csv = |name: &str| std::fs::read_to_string(d.join(&out_dir).join(name)).unwrap();
-            assert_eq!(csv("cores.csv").lines().count(), 41);
+            let cores = csv("cores.csv");
+            assert_eq!(cores.lines().count(), 41);
+            assert!(cores.starts_with("chip,core,x,y,") && cores.lines().nth(13).is_some_and(|l| l.starts_with(",12,")), "a chip name (none on a lone chip) and a core number: {cores}");
             let links = csv("links.csv");
             // 33 roles: two rings of 8 links, 16 PE links, lin and rin to pe0 (one link each), pe15 to dout.
             assert_eq!(links.lines().count(), 1 + 34, "{links}");
             let routed = links.lines().find(|l| l.starts_with("pe15.succ -> dout.in,true,pe15,dout,")).unwrap();
-            assert_eq!(routed.split(',').nth(9), Some("1"), "one relay: {routed}");
-            assert!(csv("roles.csv").lines().any(|l| l.starts_with("pe,16,")));
+            assert_eq!(routed.split(',').nth(11), Some("1"), "one relay: {routed}");
+            assert!(links.lines().next().is_some_and(|h| h.contains("a_read_blocked_ns")), "{links}");
+            assert!(csv("roles.csv").lines().any(|l| l.starts_with(",pe,16,")));
         }
         if kind == "oa" {
             assert_eq!(printed["results"]["oa_values"].as_array().unwrap().len(), 49);
@@ -367,4 +370,28 @@ fn a_trace_cut_at_the_window_end_is_the_whole_runs() {
         assert!(want.len() > 40, "window {from}..{to}: {} events", want.len());
         assert_eq!(got, want, "window {from}..{to}");
     }
+}
+
+/// On a board the tables keep their shape: a chip name and a core number
+/// in `cores.csv` and `links.csv`, and `roles.csv` per chip and pooled.
+#[test]
+fn a_board_report_has_the_tables_of_a_chip_per_chip() {
+    let d = crate::support::tree("board-tables");
+    let f = d.join("scenarios/stereo/sad-synthetic-4stripes.json");
+    let small = std::fs::read_to_string(&f).unwrap().replace("\"width\": 384", "\"width\": 64").replace("\"height\": 288", "\"height\": 24");
+    std::fs::write(&f, small).unwrap();
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/sad-synthetic-4stripes.json", "--report", "rep"], &d);
+    assert_eq!(code, 0, "{err}");
+    let csv = |name: &str| std::fs::read_to_string(d.join("rep").join(name)).unwrap();
+    let cores = csv("cores.csv");
+    assert_eq!(cores.lines().count(), 1 + 160);
+    assert!(cores.lines().any(|l| l.starts_with("c,12,")), "chip `c`, core 12: {cores}");
+    let roles = csv("roles.csv");
+    let chips: std::collections::BTreeSet<&str> = roles.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(chips.into_iter().collect::<Vec<_>>(), ["(all)", "a", "b", "c", "d"], "{roles}");
+    let pe = |chip: &str| roles.lines().find(|l| l.starts_with(&format!("{chip},pe,"))).unwrap().split(',').nth(2).unwrap().parse::<u32>().unwrap();
+    assert_eq!((pe("a"), pe("(all)")), (16, 64), "{roles}");
+    let links = csv("links.csv");
+    assert!(links.lines().skip(1).all(|l| ["a", "b", "c", "d"].contains(&l.split(',').nth(4).unwrap())), "{links}");
+    let _ = std::fs::remove_dir_all(&d);
 }
