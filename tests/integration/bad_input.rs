@@ -249,6 +249,8 @@ fn json_cases() -> Vec<Case> {
             2,
             &["p.json", "line 2 column 21"],
         ),
+        case("placement: a key given twice", vec![text("p.json", "{ \"version\": 1, \"roles\": {\n  \"a\": { \"program\": \"x.fs\", \"program\": \"y.fs\" } } }")], "check p.json", 2, &["p.json", "`roles.a.program`", "the key `program` is given twice (line 2"]),
+        case("run file: a key given twice", vec![text("r.json", "{ \"version\": 1, \"version\": 1, \"cores\": [] }")], "run r.json", 2, &["r.json", "`version`", "given twice"]),
         case("placement: trailing text", vec![text("p.json", r#"{ "version": 1, "roles": {} } }"#)], "check p.json", 2, &["p.json", "trailing characters", "line 1 column 31"]),
         case("placement of a scenario: syntax error", broken_placement("{ \"roles\": {\n "), "run scenarios/stereo/s.json", 2, &["bp.json", "line 2 column 1"]),
         case(

@@ -36,6 +36,7 @@ pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, KeyError>
             Ok(_) => KeyError::new(file, "", "expected a JSON object { ... }"),
         });
     }
+    unique_keys(file, text)?;
     let de = &mut serde_json::Deserializer::from_str(text);
     let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| match e.inner().is_syntax() || e.inner().is_eof() {
         true => match serde_json::from_str::<serde_json::Value>(text) {
@@ -78,9 +79,105 @@ pub fn typed<T: DeserializeOwned>(file: &str, text: &str, value: &serde_json::Va
 /// The JSON object `text` is, for looking at a field before the schema is
 /// known; a syntax error names its line and column.
 pub fn object(file: &str, text: &str) -> Result<serde_json::Map<String, serde_json::Value>, KeyError> {
+    if text.trim_start().starts_with('{') {
+        unique_keys(file, text)?;
+    }
     match serde_json::from_str::<serde_json::Value>(text) {
         Ok(serde_json::Value::Object(m)) => Ok(m),
         Ok(_) => Err(KeyError::new(file, "", "expected a JSON object { ... }")),
         Err(e) => Err(KeyError::new(file, "", format!("not valid JSON: {e}"))),
+    }
+}
+
+/// Refuse an object that gives a key twice, naming its path and line: a
+/// parsed value keeps the last silently, a schema the first, so neither may
+/// decide. Syntax errors are left to the parse that follows.
+fn unique_keys(file: &str, text: &str) -> Result<(), KeyError> {
+    use serde::de::DeserializeSeed;
+    let mut de = serde_json::Deserializer::from_str(text);
+    match (Keys { path: String::new() }).deserialize(&mut de) {
+        Err(e) if e.is_data() => {
+            let at = format!(" at line {} column {}", e.line(), e.column());
+            let msg = e.to_string();
+            let key = msg.strip_suffix(&at).unwrap_or(&msg).to_string();
+            let last = key.rsplit(['.', ']']).next().unwrap_or(&key).to_string();
+            Err(KeyError::new(file, key, format!("the key `{last}` is given twice (line {} column {})", e.line(), e.column())))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Walks a JSON value; fails with the key path of the first key an object
+/// gives twice.
+struct Keys {
+    path: String,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Keys {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Keys {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        let mut i = 0;
+        while seq.next_element_seed(Keys { path: format!("{}[{i}]", self.path) })?.is_some() {
+            i += 1;
+        }
+        Ok(())
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let mut seen = std::collections::HashSet::new();
+        while let Some(k) = map.next_key::<String>()? {
+            let path = if self.path.is_empty() { k.clone() } else { format!("{}.{k}", self.path) };
+            if !seen.insert(k) {
+                return Err(serde::de::Error::custom(path));
+            }
+            map.next_value_seed(Keys { path })?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A key given twice is named with its path and line, at any depth.
+    #[test]
+    fn a_key_given_twice_is_refused() {
+        let e = object("f.json", "{ \"a\": { \"b\": [ { \"c\": 1,\n \"c\": 2 } ] } }").unwrap_err();
+        assert_eq!(e.to_string(), "f.json: `a.b[0].c`: the key `c` is given twice (line 2 column 4)");
+        assert!(object("f.json", "{ \"a\": 1, \"b\": { \"a\": 2 } }").is_ok());
+        #[derive(serde::Deserialize, Debug)]
+        struct T {
+            #[allow(dead_code)]
+            a: u8,
+        }
+        assert_eq!(parse::<T>("f.json", "{ \"a\": 1, \"a\": 2 }").unwrap_err().key, "a");
     }
 }
