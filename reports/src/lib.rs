@@ -84,15 +84,5 @@ pub fn four_digits(x: f64, max_decimals: usize) -> String {
     format!("{x:.decimals$}")
 }
 
-/// Thousands separators: 24988679 → "24,988,679".
-pub fn group(n: u64) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i).is_multiple_of(3) {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
+/// Thousands separators (the engine's, which its messages use too).
+pub use s40_engine::stats::group;

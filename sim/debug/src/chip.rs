@@ -42,6 +42,12 @@ pub struct Chip {
     interrupt: Arc<AtomicBool>,
 }
 
+/// The last time the run may handle events at before the stop `best`
+/// (the view is of the instant before its events).
+fn before(best: &Option<(Picos, Reason, Option<CoreId>)>) -> Picos {
+    best.as_ref().map_or(Picos(u64::MAX), |b| Picos(b.0 .0.saturating_sub(1)))
+}
+
 /// Status of core `c` of `sim`, parked on `req` since `since`.
 pub(crate) fn waiting(sim: &Simulation, c: CoreId, since: Picos, req: PortRequest) -> Status {
     let ports = match req {
@@ -118,12 +124,12 @@ impl Chip {
             Some(r) if r.at <= h => {
                 let mut cur = Cursor::new(r.core.clone(), r.at, r.counts);
                 let status = match cur.run(self.sim.costs(c), until, true, &mut |_| false) {
-                    Ended::Parked(req) => self.waiting(c, cur.now, req),
+                    Ended::Parked(req) => waiting(&self.sim, c, cur.now, req),
                     Ended::Trapped(t) => Status::Trapped(t),
                     Ended::Reached | Ended::Stopped => match cur.next_access() {
                         Some(req) => {
                             cur.core.step();
-                            self.waiting(c, cur.now, req)
+                            waiting(&self.sim, c, cur.now, req)
                         }
                         None => Status::Computing,
                     },
@@ -133,10 +139,6 @@ impl Chip {
             Some(r) => (Cursor::new(r.core.clone(), r.at, r.counts), Status::Transferring { until: r.at }),
             None => (Cursor::new(st.core.clone(), st.now, *st.counts), Status::NotStarted),
         }
-    }
-
-    fn waiting(&self, c: CoreId, since: Picos, req: PortRequest) -> Status {
-        waiting(&self.sim, c, since, req)
     }
 
     /// The first stop core `c` meets from `cur` on, up to where the engine
@@ -275,7 +277,7 @@ impl Target for Chip {
         };
         self.sim.set_interrupt(self.interrupt.clone());
         loop {
-            let until = best.as_ref().map_or(Picos(u64::MAX), |b| Picos(b.0 .0.saturating_sub(1)));
+            let until = before(&best);
             let mut obs = LinkWatch { stops, serdes: &serdes, hit: None };
             let result = self.sim.run_until(&mut obs, until);
             let (t_end, end) = match result {
@@ -294,14 +296,14 @@ impl Target for Chip {
                             }
                         }
                     }
-                    let until = best.as_ref().map_or(Picos(u64::MAX), |b| Picos(b.0 .0.saturating_sub(1)));
+                    let until = before(&best);
                     match (self.sim.next_event(), &best) {
                         (Some(t), Some(b)) if t > until => return Chip::stop(b.0, b.1.clone(), b.2),
                         _ => continue,
                     }
                 }
                 Ok(Progress::Finished(f)) => (f.end, Reason::Finished),
-                Err(e) => (crate::target::error_time(&e).unwrap_or(self.sim.now()), Reason::Error(e)),
+                Err(e) => (e.time().unwrap_or(self.sim.now()), Reason::Error(e)),
             };
             if let Some(b) = best.filter(|b| b.0 <= t_end) {
                 return Chip::stop(b.0, b.1, b.2);
@@ -321,7 +323,7 @@ impl Target for Chip {
         self.seen.iter_mut().for_each(|s| *s = 0);
         // A core that traps before its first access ends the run at once.
         if let Err(e) = self.sim.start() {
-            let at = crate::target::error_time(&e).unwrap_or(Picos::ZERO);
+            let at = e.time().unwrap_or(Picos::ZERO);
             let reason = Reason::Error(e);
             self.ended = Some(Chip::stop(at, reason.clone(), self.trapped(&reason)));
         }

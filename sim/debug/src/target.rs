@@ -64,14 +64,6 @@ impl Stop {
     }
 }
 
-/// When an error happened, if it says.
-pub fn error_time(e: &SimError) -> Option<Picos> {
-    match e {
-        SimError::StepLimit { time, .. } | SimError::Interrupted { time } | SimError::Trap { time, .. } => Some(*time),
-        _ => None,
-    }
-}
-
 /// What a debugger session runs.
 pub trait Target {
     /// Picoseconds a step.

@@ -5,7 +5,7 @@
 use s40_core::{Core, Picos, PortRequest, ReadKind, Trap};
 use s40_engine::{CoreId, SourceMap};
 use s40_isa::{Bundle, Port, Word};
-use s40_reports::group;
+use s40_engine::stats::group;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 

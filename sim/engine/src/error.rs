@@ -236,3 +236,14 @@ pub enum SimError {
         site: Option<String>,
     },
 }
+
+impl SimError {
+    /// When the run stopped, where the error says (a deadlock's time is the
+    /// run's end, which the simulation holds).
+    pub fn time(&self) -> Option<Picos> {
+        match self {
+            SimError::StepLimit { time, .. } | SimError::Interrupted { time } | SimError::Trap { time, .. } => Some(*time),
+            _ => None,
+        }
+    }
+}

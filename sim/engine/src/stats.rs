@@ -259,3 +259,16 @@ fn device_reports(sim: &Simulation, chip: Option<usize>) -> Vec<DeviceReport> {
         })
         .collect()
 }
+
+/// A count with thousands separators, as messages and reports print it: 24988679 → "24,988,679".
+pub fn group(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
