@@ -317,7 +317,16 @@ pub enum Command {
         /// Refuse a sweep of more runs than this (counted before any is made).
         #[arg(long, default_value_t = s40_scenarios::sweep::MAX_RUNS)]
         max_runs: usize,
+        /// The figure of the axis charts, a column of sweep.csv; by default the one of steps, mw and mj_per_frame the axis moves most.
+        #[arg(long, value_parser = metric)]
+        metric: Option<String>,
     },
+}
+
+/// A figure an axis chart can show.
+fn metric(name: &str) -> Result<String, String> {
+    let known = s40_scenarios::sweep::figures();
+    if known.contains(&name) { Ok(name.to_string()) } else { Err(format!("not a figure of the tables (figures: {})", known.join(", "))) }
 }
 
 /// `s40 place`'s arguments.
@@ -371,5 +380,8 @@ pub enum SweepCommand {
         /// Where the joined table goes.
         #[arg(long)]
         out: PathBuf,
+        /// The figure of the axis charts (as `s40 sweep --metric`).
+        #[arg(long, value_parser = metric)]
+        metric: Option<String>,
     },
 }

@@ -94,15 +94,15 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Isa => out(&isa_table()),
         Command::Schema => out(&s40_scenarios::document::json_schema()),
         Command::Place(a) => crate::place::place(&a),
-        Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out }), .. } => crate::sweep::merge(&dirs, &out),
-        Command::Sweep { merge: None, spec, out, jobs, fresh, report_each, shard, slurm, shards, partition, time, wait, cpus_per_task, mem, account, qos, sbatch, dry_run, max_runs } => {
+        Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out, metric }), .. } => crate::sweep::merge(&dirs, &out, metric.as_deref()),
+        Command::Sweep { merge: None, spec, out, jobs, fresh, report_each, shard, slurm, shards, partition, time, wait, cpus_per_task, mem, account, qos, sbatch, dry_run, max_runs, metric } => {
             let Some(spec) = spec else { bail!("s40 sweep: give a sweep file, or `s40 sweep merge DIR... --out DIR`") };
             let asked = cpus_per_task.is_some() || mem.is_some() || account.is_some() || qos.is_some() || !sbatch.is_empty() || wait || partition.is_some() || time.is_some();
             if asked && !slurm {
                 bail!("--wait, --partition, --time, --cpus-per-task, --mem, --account, --qos and --sbatch go with --slurm");
             }
             let slurm = slurm.then_some(crate::sweep::SlurmOpts { shards, partition, time, wait, cpus_per_task, mem, account, qos, sbatch });
-            crate::sweep::sweep(&spec, &crate::sweep::SweepOpts { out, jobs, fresh, report_each, shard, slurm, dry_run, max_runs })
+            crate::sweep::sweep(&spec, &crate::sweep::SweepOpts { out, jobs, fresh, report_each, shard, slurm, dry_run, max_runs, metric })
         }
     }
 }

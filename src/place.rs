@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use s40_mapping::place::Anneal;
 use s40_reports::write::ReportDir;
 use s40_scenarios::place::{Candidate, Objective, Options, Outcome, Search};
-use s40_scenarios::sweep::{write_tables, Meta};
+use s40_scenarios::sweep::{write_tables, Charts, Meta, MetaRun};
 use crate::args::PlaceArgs;
 use std::path::Path;
 
@@ -89,9 +89,18 @@ pub fn place(o: &PlaceArgs) -> Result<()> {
         write_file(&dir, "best.json", search.placement_text(b, dir.path()).as_bytes())?;
     }
     let rows: Vec<_> = outcome.candidates.iter().map(|c| c.row.clone()).collect();
-    let meta = Meta { sweep: o.base.display().to_string(), hash: search_hash(o), axes: vec!["candidate".into()], runs: rows.iter().map(|r| r.id.clone()).collect(), shard: [0, 1] };
+    let here = std::path::absolute(".").unwrap_or_default();
+    let meta = Meta {
+        sweep: o.base.display().to_string(),
+        hash: search_hash(o),
+        axes: vec!["candidate".into()],
+        runs: rows.iter().map(|r| MetaRun { id: r.id.clone(), settings: r.settings.clone() }).collect(),
+        shard: [0, 1],
+        sweep_dir: here.clone(),
+        base_dir: here,
+    };
     let title = format!("placements of {}", search.placement_file.display());
-    for (name, bytes) in write_tables(&title, "candidates", &meta, &rows).map_err(|e| anyhow::anyhow!("candidate tables: {e}"))? {
+    for (name, bytes) in write_tables(&title, "candidates", &meta, &rows, dir.path(), Charts::default()).map_err(|e| anyhow::anyhow!("candidate tables: {e}"))? {
         write_file(&dir, &name, &bytes)?;
     }
     let files = format!(
@@ -137,7 +146,9 @@ fn summary(o: &PlaceArgs, objective: Objective, r: &Outcome) -> String {
         s += &format!("| {} |\n", cell(c).join(" | "));
     }
     for c in r.candidates.iter().filter(|c| c.row.status != "ok") {
-        s += &format!("\ncandidate {}: {} {}", c.label, c.row.status, c.row.error.as_deref().unwrap_or(""));
+        let what = if c.label == "given" { "the given placement".to_string() } else { format!("candidate {}", c.label) };
+        let how = if c.row.status == "error" { "refused" } else { c.row.status.as_str() };
+        s += &format!("\n{what}: {how}: {}\n", c.row.error.as_deref().unwrap_or(""));
     }
     let Some(b) = r.candidates.iter().find(|c| c.label != "given") else { return s };
     s += &format!("\nbest      candidate {} by {} -> {}\n", b.label, o.objective, Path::new(&o.out).join("best.json").display());

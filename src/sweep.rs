@@ -6,7 +6,7 @@
 use crate::commands::{interrupt_flag, out, write_file, Failure};
 use anyhow::{bail, Context, Result};
 use s40_reports::write::ReportDir;
-use s40_scenarios::sweep::{read_rows, write_tables, Meta, Row, RunSpec, Sweep};
+use s40_scenarios::sweep::{label, read_rows, write_tables, Charts, Meta, MetaRun, Row, RunSpec, Sweep};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -30,6 +30,8 @@ pub struct SweepOpts {
     pub dry_run: bool,
     /// Most runs the sweep may have.
     pub max_runs: usize,
+    /// The figure the axis charts show.
+    pub metric: Option<String>,
 }
 
 /// How to submit to Slurm.
@@ -127,7 +129,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
                     old.shard[1]
                 );
             }
-            done = read_rows(&std::fs::read_to_string(&jsonl_path).unwrap_or_default()).into_iter().filter(|r| r.status != "interrupted").collect();
+            done = read_rows(&std::fs::read_to_string(&jsonl_path).unwrap_or_default(), &old).into_iter().filter(|r| r.status != "interrupted").collect();
         }
     }
     write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
@@ -139,7 +141,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
         out(&format!("{} runs already in {} are not run again, so --report-each writes no report for them (--fresh runs them)\n", done.len(), o.out.display()))?;
     }
     // The rows kept, rewritten whole, then every new one appended as it ends.
-    let kept: String = done.iter().map(|r| serde_json::to_string(r).unwrap_or_default() + "\n").collect();
+    let kept: String = done.iter().map(|r| r.line(&meta, &o.out) + "\n").collect();
     write_file(&dir, "sweep.jsonl", kept.as_bytes())?;
     let jobs = jobs(o);
     let reused = done.len();
@@ -150,7 +152,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     let report_each = o.report_each.then(|| o.out.join("runs"));
     let on_row = |r: &Row| {
         if r.status != "interrupted" {
-            let line = serde_json::to_string(r).unwrap_or_default() + "\n";
+            let line = r.line(&meta, &o.out) + "\n";
             let mut f = jsonl.lock().unwrap_or_else(|e| e.into_inner());
             if let Err(e) = f.write_all(line.as_bytes()).and_then(|_| f.flush()) {
                 write_error.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(e);
@@ -176,23 +178,17 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     let mut rows = done;
     let ran = new.iter().filter(|r| r.status != "interrupted").count();
     rows.extend(new.into_iter().filter(|r| r.status != "interrupted"));
-    finish(&dir, &sw.file, &meta, &rows, interrupted, &format!("{ran} ran, {reused} reused from the folder"))
+    finish(&dir, &sw.file, &meta, &rows, interrupted, &format!("{ran} ran, {reused} reused from the folder"), charts(o))
 }
 
 /// Write the tables and plots of `rows`, print where they are (`how`: how
 /// the rows came to be), and say whether every run succeeded.
-fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: bool, how: &str) -> Result<()> {
-    for (name, bytes) in write_tables(title, "sweep", meta, rows).map_err(|e| anyhow::anyhow!("sweep tables: {e}"))? {
+fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: bool, how: &str, charts: Charts<'_>) -> Result<()> {
+    for (name, bytes) in write_tables(title, "sweep", meta, rows, dir.path(), charts).map_err(|e| anyhow::anyhow!("sweep tables: {e}"))? {
         write_file(dir, &name, &bytes)?;
     }
-    let total = (0..meta.runs.len()).filter(|k| k % meta.shard[1] == meta.shard[0]).count();
-    let missing: Vec<&str> = meta
-        .runs
-        .iter()
-        .enumerate()
-        .filter(|(k, id)| k % meta.shard[1] == meta.shard[0] && !rows.iter().any(|r| &r.id == *id))
-        .map(|(_, id)| id.as_str())
-        .collect();
+    let total = meta.shard_ids().count();
+    let missing: Vec<&MetaRun> = meta.runs.iter().filter(|r| meta.shard_ids().any(|id| id == r.id) && !rows.iter().any(|x| x.id == r.id)).collect();
     let failed: Vec<&Row> = rows.iter().filter(|r| r.status != "ok").collect();
     let shard = match meta.shard {
         [_, 1] => String::new(),
@@ -203,11 +199,11 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
     for r in &failed {
         text += &format!("  {} {:<11} {}\n", r.id, r.status, r.error.as_deref().unwrap_or(""));
     }
-    for id in &missing {
-        text += &format!("  {id} missing\n");
+    for r in &missing {
+        text += &format!("  {} missing     {}\n", r.id, label(&r.settings));
     }
-    // The folder says which runs it lacks, or that it lacks none.
-    let list: String = missing.iter().map(|id| format!("{id}\n")).collect();
+    // The folder says which runs it lacks (id, then settings), or that it lacks none.
+    let list: String = missing.iter().map(|r| format!("{}\t{}\n", r.id, label(&r.settings))).collect();
     write_file(dir, "missing.txt", list.as_bytes())?;
     text += &format!("results in {}: sweep.csv, sweep.jsonl, sweep.md, pareto.png, axis-*.png, missing.txt\n", dir.path().display());
     out(&text)?;
@@ -215,7 +211,7 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
         return Err(Failure::Interrupted(format!("interrupted: {} of {total} runs done; run the sweep again to go on", rows.len())).into());
     }
     if !missing.is_empty() {
-        let shown: Vec<&str> = missing.iter().take(8).copied().collect();
+        let shown: Vec<&str> = missing.iter().take(8).map(|r| r.id.as_str()).collect();
         return Err(Failure::RowsMissing(format!(
             "{} of {total} runs have no row ({}{}; their ids are in {}); {} failed",
             missing.len(),
@@ -232,6 +228,10 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
     Ok(())
 }
 
+fn charts(o: &SweepOpts) -> Charts<'_> {
+    Charts { metric: o.metric.as_deref() }
+}
+
 fn progress(len: u64, skipped: usize) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(len);
     let style = indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} runs, {per_sec}, ETA {eta} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
@@ -243,13 +243,13 @@ fn progress(len: u64, skipped: usize) -> indicatif::ProgressBar {
 }
 
 /// `s40 sweep merge DIR... --out OUT`.
-pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<()> {
-    merge_all(dirs, out_dir, None)
+pub fn merge(dirs: &[PathBuf], out_dir: &Path, metric: Option<&str>) -> Result<()> {
+    merge_all(dirs, out_dir, None, Charts { metric })
 }
 
 /// Merge the shards in `dirs` into `out_dir`; `whole`, the sweep's meta
 /// when known (a job array's), counts its runs even where no shard holds them.
-fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>) -> Result<()> {
+fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>, charts: Charts<'_>) -> Result<()> {
     let mut metas: Vec<Meta> = vec![];
     let mut rows: Vec<Row> = vec![];
     for d in dirs {
@@ -269,9 +269,9 @@ fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>) -> Result<(
         }
         let jsonl = d.join("sweep.jsonl");
         let text = std::fs::read_to_string(&jsonl).with_context(|| format!("cannot read {}", jsonl.display()))?;
-        let ours: std::collections::HashSet<&str> = meta.runs.iter().enumerate().filter(|(k, _)| k % meta.shard[1] == meta.shard[0]).map(|(_, id)| id.as_str()).collect();
+        let ours: std::collections::HashSet<&str> = meta.shard_ids().collect();
         for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-            let r: Row = serde_json::from_str(line).map_err(|e| anyhow::anyhow!("{}:{}: not a row of a sweep ({e}): a torn or foreign line; run the shard again to complete it", jsonl.display(), n + 1))?;
+            let r = Row::parse(line, &meta).map_err(|e| anyhow::anyhow!("{}:{}: not a row of this sweep ({e}): a torn or foreign line; run the shard again to complete it", jsonl.display(), n + 1))?;
             if !ours.contains(r.id.as_str()) {
                 bail!("{}:{}: run {} is not one of shard {}/{}'s runs", jsonl.display(), n + 1, r.id, meta.shard[0], meta.shard[1]);
             }
@@ -286,7 +286,7 @@ fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>) -> Result<(
     let dir = ReportDir::claim(out_dir).map_err(Failure::Output)?;
     write_file(&dir, "sweep.meta.json", (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     let title = meta.sweep.clone();
-    finish(&dir, &title, &meta, &rows, false, &format!("merged from {}", crate::commands::plural(dirs.len(), "shard")))
+    finish(&dir, &title, &meta, &rows, false, &format!("merged from {}", crate::commands::plural(dirs.len(), "shard")), charts)
 }
 
 /// Wait until Slurm lists no task of job `job`; Ctrl-C stops waiting (the
@@ -374,5 +374,5 @@ fn submit(spec: &Path, sw: &Sweep, o: &SweepOpts, s: &SlurmOpts) -> Result<()> {
     if dirs.is_empty() {
         return Err(Failure::RowsMissing(format!("no task of job array {job} wrote its shard: all {} runs have no row", sw.runs.len())).into());
     }
-    merge_all(&dirs, &o.out, Some(&Meta::of(sw, [0, 1])))
+    merge_all(&dirs, &o.out, Some(&Meta::of(sw, [0, 1])), charts(o))
 }

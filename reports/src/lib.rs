@@ -75,14 +75,43 @@ impl FigureRow {
 }
 
 /// `x` to four significant digits, with at most `max_decimals` decimals:
-/// 2.5901 → "2.590", 0.00007197 → "0.00007197" (with 8 or more).
+/// 2.5901 → "2.590", 9.99997 → "10.00", 0.00007197 → "0.00007197" (with 8 or more).
 pub fn four_digits(x: f64, max_decimals: usize) -> String {
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
     }
-    let decimals = (3 - x.abs().log10().floor() as i32).clamp(0, max_decimals as i32) as usize;
-    format!("{x:.decimals$}")
+    let decimals = |x: f64| (3 - x.abs().log10().floor() as i32).clamp(0, max_decimals as i32) as usize;
+    // Rounding can carry into the next power of ten (9.99997 to 10.000):
+    // the digits are counted again on the rounded value.
+    let d = decimals(x);
+    let r: f64 = format!("{x:.d$}").parse().unwrap_or(x);
+    let d = if r == 0.0 { d } else { decimals(r).min(d) };
+    format!("{x:.d$}")
+}
+
+/// A figure as every table and chart shows it: thousands grouped from 1,000
+/// up, else four significant digits.
+pub fn figure(v: f64) -> String {
+    if v.abs() >= 1000.0 {
+        let g = group(v.abs().round() as u64);
+        if v < 0.0 { format!("-{g}") } else { g }
+    } else {
+        four_digits(v, 6)
+    }
 }
 
 /// Thousands separators (the engine's, which its messages use too).
 pub use s40_engine::stats::group;
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn four_significant_digits_after_rounding() {
+        assert_eq!(super::four_digits(9.99997, 6), "10.00");
+        assert_eq!(super::four_digits(2.5901, 6), "2.590");
+        assert_eq!(super::four_digits(0.00007197, 8), "0.00007197");
+        assert_eq!(super::figure(9.99997), "10.00");
+        assert_eq!(super::figure(20339935.0), "20,339,935");
+        assert_eq!(super::figure(-1234.4), "-1,234");
+    }
+}

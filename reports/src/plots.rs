@@ -780,16 +780,31 @@ pub fn pareto(title: &str, points: &[SweepPoint]) -> Result<(Vec<u8>, String), S
     render!((1100u32, 700u32), |a: &DrawingArea<_, Shift>| draw_pareto(a, title, points))
 }
 
-fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, figure: &str, bars: &[(String, f64)]) -> DrawResult<DB> {
+/// One bar of [`sweep_axis`]: the runs at one value of an axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisBar {
+    /// The axis value.
+    pub label: String,
+    /// The figure's mean over the runs.
+    pub mean: f64,
+    /// Its least and greatest value over the runs.
+    pub min: f64,
+    /// See `min`.
+    pub max: f64,
+    /// How many runs there are at this value.
+    pub runs: usize,
+}
+
+fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, figure: &str, bars: &[AxisBar]) -> DrawResult<DB> {
     crate::text::register_font();
     area.fill(&WHITE)?;
-    let top = bars.iter().map(|(_, v)| *v).fold(0.0, f64::max).max(1e-9);
-    let low = bars.iter().map(|(_, v)| *v).fold(f64::MAX, f64::min).min(top);
+    let top = bars.iter().map(|b| b.max.max(b.mean)).fold(0.0, f64::max).max(1e-9);
+    let low = bars.iter().map(|b| b.min.min(b.mean)).fold(f64::MAX, f64::min).min(top);
     // Bars that differ by a few per cent look equal from 0: then the axis
     // starts near the lowest, and its label says so.
     let (floor, desc) = if low > 0.0 && (top - low) / top < 0.05 {
         let floor = low - (top - low).max(top * 0.002) * 2.0;
-        (floor, format!("{figure}, axis from {}", figure_value(floor)))
+        (floor, format!("{figure}, axis from {}", crate::figure(floor)))
     } else {
         (0.0, figure.to_string())
     };
@@ -801,33 +816,32 @@ fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, fig
     chart
         .configure_mesh()
         .y_desc(desc)
-        .y_label_formatter(&|v| figure_value(*v))
-        .x_label_formatter(&|x| centre_label(x, |i| bars.get(i).map(|b| b.0.clone()).unwrap_or_default()))
+        .y_label_formatter(&|v| crate::figure(*v))
+        .x_label_formatter(&|x| centre_label(x, |i| bars.get(i).map(|b| b.label.clone()).unwrap_or_default()))
         .label_style(("sans-serif", 13))
         .draw()?;
-    chart.draw_series(bars.iter().enumerate().map(|(i, (_, v))| {
+    chart.draw_series(bars.iter().enumerate().map(|(i, b)| {
         let (left, right) = slot(i, bars.len());
-        let mut bar = Rectangle::new([(left, floor), (right, *v)], colour(i).filled());
+        let mut bar = Rectangle::new([(left, floor), (right, b.mean)], colour(i).filled());
         bar.set_margin(0, 0, 10, 10);
         bar
     }))?;
+    // The spread of several runs: a line from the least to the greatest,
+    // capped at both ends.
+    let spread: Vec<(usize, &AxisBar)> = bars.iter().enumerate().filter(|(_, b)| b.runs > 1 && b.max > b.min).collect();
+    chart.draw_series(spread.iter().map(|(i, b)| PathElement::new(vec![(SegmentValue::CenterOf(*i), b.min), (SegmentValue::CenterOf(*i), b.max)], BLACK.stroke_width(2))))?;
+    chart.draw_series(spread.iter().flat_map(|(i, b)| [b.min, b.max].map(|v| EmptyElement::at((SegmentValue::CenterOf(*i), v)) + PathElement::new(vec![(-8, 0), (8, 0)], BLACK.stroke_width(2)))))?;
     let above = ("sans-serif", 13).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Bottom));
-    chart.draw_series(bars.iter().enumerate().map(|(i, (_, v))| Text::new(figure_value(*v), (SegmentValue::CenterOf(i), *v), above.clone())))?;
+    chart.draw_series(bars.iter().enumerate().map(|(i, b)| {
+        let text = if b.runs > 1 && b.max > b.min { format!("{} ({} runs, {} to {})", crate::figure(b.mean), b.runs, crate::figure(b.min), crate::figure(b.max)) } else { crate::figure(b.mean) };
+        Text::new(text, (SegmentValue::CenterOf(i), b.max.max(b.mean)), above.clone())
+    }))?;
     Ok(())
 }
 
-/// A figure for a label: thousands grouped from 1,000 up, else four significant digits.
-fn figure_value(v: f64) -> String {
-    if v.abs() >= 1000.0 {
-        crate::group(v.round() as u64)
-    } else {
-        crate::four_digits(v, 6)
-    }
-}
-
 /// One axis of a sweep: the mean of `figure` over the runs at each of the
-/// axis's values.
-pub fn sweep_axis(title: &str, figure: &str, bars: &[(String, f64)]) -> Result<(Vec<u8>, String), String> {
+/// axis's values, with the spread where there are several.
+pub fn sweep_axis(title: &str, figure: &str, bars: &[AxisBar]) -> Result<(Vec<u8>, String), String> {
     render!((900u32, 500u32), |a: &DrawingArea<_, Shift>| draw_axis(a, title, figure, bars))
 }
 

@@ -148,6 +148,9 @@ pub struct Results {
 }
 
 impl Results {
+    /// The numbers among [`Results::table`]'s columns, which a sweep's axis chart can show.
+    pub const FIGURES: [&'static str; 6] = ["bad_pct", "bad_nonocc_pct", "bad_decidable_pct", "bad_nonocc_decidable_pct", "oa_winner_stripe", "oa_heading"];
+
     /// The results a sweep's or a placement search's table shows, by column name.
     pub fn table(&self) -> BTreeMap<String, serde_json::Value> {
         let mut t = BTreeMap::new();

@@ -551,8 +551,9 @@ impl Phases<'_> {
     }
 
     /// The full runs: the `legal` states (their proxies as `weighted` has
-    /// them) labelled `1`, `2`, ..., and the given placement when it routes
-    /// (its proxy under `weights`); `None` once interrupted.
+    /// them) labelled `1`, `2`, ..., and the given placement (its proxy
+    /// under `weights`), which fails with its refusal when it does not
+    /// route or build; `None` once interrupted.
     fn full_runs(&self, weighted: &[Found], legal: Vec<Vec<CoreId>>, weights: &Weights) -> Option<FullRuns> {
         let (s, o) = (self.search, self.o);
         let t = std::time::Instant::now();
@@ -562,7 +563,8 @@ impl Phases<'_> {
             runs.push((format!("{}", k + 1), cores, proxy));
         }
         let legal_count = runs.len();
-        if let Some(g) = s.given.as_ref().filter(|g| s.experiment(g).is_ok()) {
+        // The given placement is a row whether or not it builds: refused, its row says why.
+        if let Some(g) = &s.given {
             runs.push(("given".into(), g.clone(), s40_mapping::place::proxy(&s.problem, weights, g)));
         }
         let rows = s.run_all(&runs, o.jobs, self.interrupt);

@@ -13,7 +13,7 @@ fn rows(dir: &Path) -> Vec<(String, Value)> {
     text.lines()
         .map(|l| {
             let v: Value = serde_json::from_str(l).unwrap();
-            (v["settings"]["candidate"].as_str().unwrap().to_string(), v)
+            (v["candidate"].as_str().unwrap().to_string(), v)
         })
         .collect()
 }
@@ -40,10 +40,10 @@ fn the_chain_winner_pipeline_is_placed_without_relays_from_every_role_free() {
     let r = rows(&d.join("o"));
     let (best, given) = (row(&r, "1"), row(&r, "given"));
     assert_eq!(best["status"], "ok", "{best}");
-    assert_eq!(best["metrics"]["relays"], 0, "{best}");
-    assert_eq!(best["extra"]["bit_exact"], true);
-    assert_eq!(given["metrics"]["relays"], 1, "the hand placement has one relay: {given}");
-    let (b, g) = (best["metrics"]["steps"].as_f64().unwrap(), given["metrics"]["steps"].as_f64().unwrap());
+    assert_eq!(best["relays"], 0, "{best}");
+    assert_eq!(best["bit_exact"], true);
+    assert_eq!(given["relays"], 1, "the hand placement has one relay: {given}");
+    let (b, g) = (best["steps"].as_f64().unwrap(), given["steps"].as_f64().unwrap());
     assert!(b <= g * 1.01, "best {b} steps, hand placement {g}");
     // The best placement file runs as the scenario's placement, bit-exact, with no relay.
     let (code, out, err) = s40(&["run", &s, "--placement", "o/best.json"], &d);
@@ -66,8 +66,8 @@ fn stereo_with_obstacle_avoidance_gets_a_legal_placement_that_runs_bit_exact() {
     let r = rows(&d.join("o"));
     let best = row(&r, "1");
     assert_eq!(best["status"], "ok", "{best}");
-    assert_eq!(best["extra"]["bit_exact"], true, "{best}");
-    assert_eq!(best["extra"]["oa_winner_stripe"], row(&r, "given")["extra"]["oa_winner_stripe"]);
+    assert_eq!(best["bit_exact"], true, "{best}");
+    assert_eq!(best["oa_winner_stripe"], row(&r, "given")["oa_winner_stripe"]);
     assert!(out.contains("36 roles, 36 free"), "{out}");
 }
 
@@ -94,4 +94,22 @@ fn pins_stay_put_and_a_seed_gives_the_same_candidates() {
     let (code, out, err) = s40(&["run", "a/best.json"], &d);
     assert_eq!(code, 0, "{out}\n{err}");
     assert!(out.contains("finished"), "{out}");
+}
+
+/// A given placement that cannot be built is a row of its own, refused with
+/// the reason, and the summary says so; the search goes on from every role free.
+#[test]
+fn a_refused_given_placement_keeps_its_row_and_says_why() {
+    let d = tree("place-refused");
+    let text = std::fs::read_to_string(d.join("scenarios/demo/placement.json")).unwrap().replacen("\"core\": 0", "\"core\": 15", 1);
+    std::fs::write(d.join("scenarios/demo/inner.json"), text).unwrap();
+    let (code, out, err) = s40(&["place", "scenarios/demo/inner.json", "--free", "all", "--out", "o", "--moves", "20000", "--restarts", "4"], &d);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let r = rows(&d.join("o"));
+    let given = row(&r, "given");
+    assert_eq!(given["status"], "error", "{given}");
+    let why = given["error"].as_str().unwrap();
+    assert!(why.contains("15"), "the refusal names the core: {why}");
+    assert!(out.contains(&format!("the given placement: refused: {why}")), "{out}");
+    assert_eq!(row(&r, "1")["status"], "ok");
 }

@@ -34,7 +34,8 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     assert_eq!(code, 7, "placement-oa.json is no SAD placement, a 48-pixel frame too narrow for 64 disparities: their runs fail, the sweep goes on: {out}{err}");
     let rows = table(&d.join("all"));
     assert_eq!(rows.len(), 1 + 10, "{rows:#?}");
-    assert!(rows[0].starts_with("id,placement,profile,scene,status,error,steps,fps,mw,pct_of_max,mj_per_frame,words_moved,relays,relay_tax_pct"), "{}", rows[0]);
+    assert!(rows[0].starts_with("id,placement,profile,scene,scene_height,scene_width,status,error,steps,fps,mw,pct_of_max,mj_per_frame,words_moved,relays,relay_tax_pct"), "{}", rows[0]);
+    flat_rows_name_the_csv_columns(&d.join("all"));
     let ok: Vec<&String> = rows.iter().filter(|r| r.contains(",ok,")).collect();
     assert_eq!(ok.len(), 6, "{rows:#?}");
     assert_eq!(ok.iter().filter(|r| r.contains("placement-deep32.json")).count(), 2, "a board placement sweeps like any: {rows:#?}");
@@ -50,9 +51,14 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
         let (code, _, _) = s40(&["sweep", &f, "--out", &format!("part{i}"), "--shard", &format!("{i}/2")], &d);
         assert_eq!(code, 7);
     }
-    let (code, out, err) = s40(&["sweep", "merge", "part0", "part1", "--out", "merged"], &d);
+    let (code, out, err) = s40(&["sweep", "merge", "part0", "part1", "--out", "merged", "--metric", "fps"], &d);
     assert_eq!(code, 7, "{out}{err}");
     assert_eq!(table(&d.join("merged")), rows);
+    // The axis charts name their figure; --metric picks it; several runs at a value show their spread.
+    let svg = |p: &str| std::fs::read_to_string(d.join(p)).unwrap();
+    assert!(svg("all/axis-profile.svg").contains("by profile (mean over the other axes, bars from min to max)"), "{}", svg("all/axis-profile.svg"));
+    let fps = svg("merged/axis-profile.svg");
+    assert!(fps.contains("runs per second [fps] by profile") && fps.contains("(3 runs, "), "{fps}");
     let md = |p: &str| std::fs::read_to_string(d.join(p).join("sweep.md")).unwrap().lines().take(3).collect::<Vec<_>>().join("\n");
     assert_eq!(md("merged"), md("all"), "the same head: sweep file and hash");
     assert_eq!(std::fs::read_to_string(d.join("merged/missing.txt")).unwrap(), "", "a whole table lacks no row");
@@ -61,7 +67,12 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     assert_eq!(code, 9, "{out}{err}");
     let missing = std::fs::read_to_string(d.join("half/missing.txt")).unwrap();
     assert_eq!(missing.lines().count(), 5, "{missing}");
-    assert!(missing.lines().all(|id| out.contains(&format!("{id} missing")) && table(&d.join("part1")).iter().any(|r| r.starts_with(id))), "{missing}\n{out}");
+    for line in missing.lines() {
+        let (id, settings) = line.split_once('\t').unwrap();
+        assert!(settings.starts_with("placement=placement") && settings.contains("profile=s40c18"), "id, then settings: {line}");
+        assert!(out.contains(&format!("{id} missing")) && out.contains(settings), "{missing}\n{out}");
+        assert!(table(&d.join("part1")).iter().any(|r| r.starts_with(id)), "{missing}");
+    }
     assert!(err.contains("5 of 10 runs have no row") && err.lines().count() == 1, "{err}");
     // Again: every row is there, nothing runs; the table stays.
     let (_, out, _) = s40(&["sweep", &f, "--out", "all"], &d);
@@ -80,6 +91,51 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let grown = table(&d.join("all"));
     assert_eq!(grown.len(), 1 + 20);
     assert!(rows[1..].iter().all(|r| grown.contains(r)), "the rows it had are there, unchanged");
+}
+
+/// An object's keys in the order written.
+struct Keys(Vec<String>);
+
+impl<'de> serde::Deserialize<'de> for Keys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Keys, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Keys;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Keys, A::Error> {
+                let mut keys = vec![];
+                while let Some((k, _)) = m.next_entry::<String, serde::de::IgnoredAny>()? {
+                    keys.push(k);
+                }
+                Ok(Keys(keys))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+/// `sweep.jsonl` is flat: each line's keys are columns of `sweep.csv`, in
+/// its order, every key snake_case; a row that ran has every column; a path
+/// is relative to the folder and names a file there.
+fn flat_rows_name_the_csv_columns(dir: &Path) {
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for line in std::fs::read_to_string(dir.join("sweep.jsonl")).unwrap().lines() {
+        let Keys(keys) = serde_json::from_str(line).unwrap();
+        let row: serde_json::Map<String, serde_json::Value> = serde_json::from_str(line).unwrap();
+        assert!(keys.iter().all(|k| head.contains(&k.as_str())), "every key is a column: {line}");
+        assert!(keys.windows(2).all(|w| head.iter().position(|h| *h == w[0]) < head.iter().position(|h| *h == w[1])), "in the CSV's order: {line}");
+        assert!(row.keys().all(|k| k.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')), "snake_case: {line}");
+        assert!(row["error"].is_string(), "{line}");
+        if row["status"] == "ok" {
+            assert_eq!(keys, head, "a row that ran has every column");
+        }
+        let placement = row["placement"].as_str().unwrap();
+        assert!(!placement.contains("sweeps/..") && dir.join(placement).is_file(), "{placement} from {}", dir.display());
+        assert!(row["scene"] == "synthetic" && row["scene_width"].is_u64(), "the scene as columns: {line}");
+    }
 }
 
 #[test]
@@ -179,7 +235,7 @@ fn merge_takes_only_whole_shards_of_one_sweep() {
     refused(&["a0", "a0"], "are both shard 0/2");
     let row = std::fs::read_to_string(d.join("a1/sweep.jsonl")).unwrap();
     std::fs::write(d.join("a1/sweep.jsonl"), format!("{}\n", &row[..row.len() / 2])).unwrap();
-    refused(&["a0", "a1"], "a1/sweep.jsonl:1: not a row of a sweep");
+    refused(&["a0", "a1"], "a1/sweep.jsonl:1: not a row of this sweep");
     let foreign = std::fs::read_to_string(d.join("a0/sweep.jsonl")).unwrap();
     std::fs::write(d.join("a1/sweep.jsonl"), &foreign).unwrap();
     refused(&["a0", "a1"], "a1/sweep.jsonl:1: run");
@@ -226,8 +282,8 @@ fn a_slurm_job_array_gives_the_local_table() {
     assert!(out.contains("lost/shard-1: no shard"), "{out}");
     let missing = std::fs::read_to_string(d.join("lost/missing.txt")).unwrap();
     let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("local/sweep.meta.json")).unwrap()).unwrap();
-    let shard1: Vec<&str> = meta["runs"].as_array().unwrap().iter().enumerate().filter(|(k, _)| k % 4 == 1).map(|(_, id)| id.as_str().unwrap()).collect();
-    assert_eq!(missing.lines().collect::<Vec<_>>(), shard1, "the runs of the task that never wrote");
+    let shard1: Vec<&str> = meta["runs"].as_array().unwrap().iter().enumerate().filter(|(k, _)| k % 4 == 1).map(|(_, r)| r["id"].as_str().unwrap()).collect();
+    assert_eq!(missing.lines().map(|l| l.split('\t').next().unwrap()).collect::<Vec<_>>(), shard1, "the runs of the task that never wrote");
     assert!(err.contains(&format!("{} of {} runs have no row", shard1.len(), meta["runs"].as_array().unwrap().len())), "{err}");
 }
 
@@ -243,8 +299,8 @@ fn axes_keep_their_order_and_changed_inputs_run_again() {
     let (code, _, err) = s40(&["sweep", &f, "--out", "o"], &d);
     assert_eq!(code, 0, "{err}");
     let rows = table(&d.join("o"));
-    assert!(rows[0].starts_with("id,scene,profile,"), "{}", rows[0]);
-    assert!(rows[1].contains("\"width\"\":48") && rows[1].contains(",s40c18,") && rows[2].contains(",s40c18-db001,"), "the first axis runs slowest: {rows:#?}");
+    assert!(rows[0].starts_with("id,scene,scene_height,scene_width,profile,"), "{}", rows[0]);
+    assert!(rows[1].contains(",synthetic,12,48,s40c18,") && rows[2].contains(",s40c18-db001,"), "the first axis runs slowest: {rows:#?}");
     // The base changes from SAD to SSD: every run is done again, with SSD's steps.
     let base = d.join("scenarios/stereo/sad-synthetic-wta.json");
     std::fs::write(&base, std::fs::read_to_string(&base).unwrap().replace("\"cost\": \"sad\"", "\"cost\": \"ssd\"")).unwrap();

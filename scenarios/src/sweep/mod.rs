@@ -22,14 +22,18 @@
 //! of every run's id: shards of one sweep carry the same hash.
 //!
 //! [`Sweep::execute`] runs on `jobs` threads; every finished row reaches the
-//! caller at once (the CLI appends it to `sweep.jsonl`). [`write_tables`]
-//! writes the files people read from the rows.
+//! caller at once (the CLI appends it to `sweep.jsonl`). [`rows`] owns the
+//! rows, the meta file and the tables people read from them.
 
-use crate::experiment::{Experiment, Inputs, Kinds, Metrics};
+mod rows;
+
+pub use rows::{cell, figures, label, read_rows, short, snake, write_tables, Charts, Meta, MetaRun, Row};
+
+use crate::experiment::{Experiment, Inputs, Kinds};
 use s40_engine::ChipProfile;
 use s40_engine::json::KeyError;
 use s40_mapping::{FileKind, Folder, InputFile};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -161,6 +165,9 @@ impl Sweep {
             check_axis(&file, &key, name)?;
             if let Some((other, _)) = axes.iter().find(|(o, _)| scenario_key(o).is_some() && scenario_key(o) == scenario_key(name)) {
                 return Err(key_err(&file, key, format!("sets the same key as `axes.{other}`")));
+            }
+            if let Some((other, _)) = axes.iter().find(|(o, _)| snake(o) == snake(name)) {
+                return Err(key_err(&file, key, format!("is the table column `{}`, as `axes.{other}` is", snake(name))));
             }
             let values = match values {
                 Value::String(pattern) if name == "placement" || name == "profile" => glob(&file, &key, &dir, pattern)?,
@@ -455,229 +462,6 @@ fn set_path(v: &mut Value, path: &str, value: Value) {
     *at = value;
 }
 
-/// A value as a table cell: strings bare, everything else as JSON.
-pub fn cell(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
-/// A value, short, for labels and chart axes: a file's name without its
-/// folder, a synthetic scene as `WxH`, a file scene by its left view.
-pub fn short(v: &Value) -> String {
-    let scene = |v: &Value| match (v.pointer("/synthetic/width"), v.pointer("/synthetic/height"), v.pointer("/files/left")) {
-        (Some(w), Some(h), _) => Some(format!("{w}x{h}")),
-        (_, _, Some(l)) => Some(cell(l)),
-        _ => None,
-    };
-    let c = scene(v).unwrap_or_else(|| cell(v));
-    c.rsplit('/').next().unwrap_or(&c).to_string()
-}
-
-/// The settings of a run, short: `placement=placement-wta.json profile=s40c18`.
-pub fn label(settings: &BTreeMap<String, Value>) -> String {
-    settings.iter().map(|(k, v)| format!("{}={}", k.rsplit('.').next().unwrap_or(k), short(v))).collect::<Vec<_>>().join(" ")
-}
-
-/// A table cell for people: numbers to four significant digits.
-fn rounded(c: &str) -> String {
-    match c.parse::<f64>() {
-        Ok(0.0) => "0".into(),
-        Ok(x) if c.contains('.') && x.is_finite() => s40_reports::four_digits(x, 6),
-        _ => c.to_string(),
-    }
-}
-
-/// One run's row.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Row {
-    /// The run's id.
-    pub id: String,
-    /// Its settings, axis by axis.
-    pub settings: BTreeMap<String, Value>,
-    /// A digest of the files the run read ([`Sweep::digest`]).
-    #[serde(default)]
-    pub inputs: String,
-    /// `ok`, `error` (not loaded or built), `deadlock`, `step-limit`, `trap`,
-    /// `interrupted`, `mismatch`.
-    pub status: String,
-    /// The one-line error, when not `ok`; a string column in the tables
-    /// either way (empty when none).
-    #[serde(default, serialize_with = "error_column", deserialize_with = "error_cell")]
-    pub error: Option<String>,
-    /// The figures, when the run ran.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub metrics: Option<Metrics>,
-    /// Figures of the scenario's kind.
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub extra: BTreeMap<String, Value>,
-    /// Wall-clock seconds the run took.
-    pub wall_s: f64,
-}
-
-fn error_column<S: serde::Serializer>(e: &Option<String>, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(e.as_deref().unwrap_or(""))
-}
-
-fn error_cell<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
-    let e: Option<String> = Deserialize::deserialize(d)?;
-    Ok(e.filter(|e| !e.is_empty()))
-}
-
-impl Row {
-    /// Take the figures, kind figures, status and one-line error of `m`, from its document.
-    pub fn measured(&mut self, m: &crate::experiment::Measured) {
-        self.metrics = Some(Metrics::of(&m.doc));
-        self.extra.extend(m.doc.results.table());
-        self.status = m.doc.status.clone();
-        self.error = m.doc.error.clone();
-    }
-}
-
-/// The metric columns, in table order.
-const METRICS: [&str; 8] = ["steps", "fps", "mw", "pct_of_max", "mj_per_frame", "words_moved", "relays", "relay_tax_pct"];
-
-/// The table: a header and one row of cells per run; axis values in full,
-/// or `brief` (as [`short`] gives them).
-pub fn table(axes: &[String], rows: &[Row], brief: bool) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut extra: Vec<String> = rows.iter().flat_map(|r| r.extra.keys().cloned()).collect();
-    extra.sort();
-    extra.dedup();
-    let mut head = vec!["id".to_string()];
-    head.extend(axes.iter().cloned());
-    head.extend(["status", "error"].map(String::from));
-    head.extend(METRICS.map(String::from));
-    head.extend(extra.iter().cloned());
-    head.push("wall_s".into());
-    let body = rows
-        .iter()
-        .map(|r| {
-            let mut c = vec![r.id.clone()];
-            c.extend(axes.iter().map(|a| r.settings.get(a).map(if brief { short } else { cell }).unwrap_or_default()));
-            c.push(r.status.clone());
-            c.push(r.error.clone().unwrap_or_default());
-            let m = r.metrics.as_ref().map(|m| serde_json::to_value(m).unwrap_or_default());
-            c.extend(METRICS.iter().map(|k| m.as_ref().and_then(|m| m.get(*k)).map(cell).unwrap_or_default()));
-            c.extend(extra.iter().map(|k| r.extra.get(k).map(cell).unwrap_or_default()));
-            c.push(format!("{:.3}", r.wall_s));
-            c
-        })
-        .collect();
-    (head, body)
-}
-
-/// What `sweep.meta.json` says: which sweep and which slice of it a folder holds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub struct Meta {
-    /// The sweep file.
-    pub sweep: String,
-    /// The sweep's hash.
-    pub hash: String,
-    /// Axis names.
-    pub axes: Vec<String>,
-    /// Every run's id, in order.
-    pub runs: Vec<String>,
-    /// The shard, `[i, n]`.
-    pub shard: [usize; 2],
-}
-
-impl Meta {
-    /// The meta of `sweep`'s shard `i` of `n`.
-    pub fn of(sweep: &Sweep, shard: [usize; 2]) -> Meta {
-        Meta { sweep: sweep.file.clone(), hash: sweep.hash.clone(), axes: sweep.axes.clone(), runs: sweep.runs.iter().map(|r| r.id.clone()).collect(), shard }
-    }
-}
-
-/// The rows in `jsonl`, one a line; a line that does not parse (the last
-/// line of a run that was killed while writing it) is dropped.
-pub fn read_rows(jsonl: &str) -> Vec<Row> {
-    jsonl.lines().filter_map(|l| serde_json::from_str(l).ok()).collect()
-}
-
-/// The files people read, from `rows` in run order: (name, bytes) for
-/// `STEM.jsonl`, `STEM.csv`, `STEM.md`, `pareto.png/.svg` and
-/// `axis-NAME.png/.svg` (`stem` is `sweep` for a sweep).
-pub fn write_tables(title: &str, stem: &str, meta: &Meta, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, String> {
-    let order: BTreeMap<&str, usize> = meta.runs.iter().enumerate().map(|(k, id)| (id.as_str(), k)).collect();
-    let mut rows = rows.to_vec();
-    rows.sort_by_key(|r| order.get(r.id.as_str()).copied().unwrap_or(usize::MAX));
-    let mut files = vec![];
-    let jsonl: String = rows.iter().map(|r| serde_json::to_string(r).unwrap_or_default() + "\n").collect();
-    files.push((format!("{stem}.jsonl"), jsonl.into_bytes()));
-    let (head, body) = table(&meta.axes, &rows, false);
-    let mut w = csv::Writer::from_writer(vec![]);
-    w.write_record(&head).map_err(|e| e.to_string())?;
-    for r in &body {
-        w.write_record(r).map_err(|e| e.to_string())?;
-    }
-    files.push((format!("{stem}.csv"), w.into_inner().map_err(|e| e.to_string())?));
-    let ok = rows.iter().filter(|r| r.status == "ok").count();
-    let shard = (0..meta.runs.len()).filter(|k| k % meta.shard[1] == meta.shard[0]).count();
-    let missing = if rows.len() < shard { format!(" ({} of its runs are not here)", shard - rows.len()) } else { String::new() };
-    let mut md = format!(
-        "# {title}\n\n{} runs, {ok} ok; {stem} {}, {}{missing}\n\n| {} |\n|{}\n",
-        rows.len(),
-        meta.hash,
-        if meta.shard[1] == 1 { format!("{} runs in all", meta.runs.len()) } else { format!("shard {} of {}", meta.shard[0], meta.shard[1]) },
-        head.join(" | "),
-        " --- |".repeat(head.len())
-    );
-    for r in &table(&meta.axes, &rows, true).1 {
-        md += &format!("| {} |\n", r.iter().map(|c| rounded(c).replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
-    }
-    files.push((format!("{stem}.md"), md.into_bytes()));
-    let measured: Vec<&Row> = rows.iter().filter(|r| r.status == "ok" && r.metrics.is_some()).collect();
-    let points: Vec<s40_reports::plots::SweepPoint> = measured
-        .iter()
-        .filter_map(|r| r.metrics.as_ref().map(|m| s40_reports::plots::SweepPoint { label: label(&r.settings), mj: m.mj_per_frame, steps: m.steps }))
-        .collect();
-    if !points.is_empty() {
-        let (png, svg) = s40_reports::plots::pareto(title, &points)?;
-        files.push(("pareto.png".to_string(), png));
-        files.push(("pareto.svg".to_string(), svg.into_bytes()));
-    }
-    for axis in &meta.axes {
-        let mut values: Vec<String> = vec![];
-        for c in measured.iter().filter_map(|r| r.settings.get(axis).map(cell)) {
-            if !values.contains(&c) {
-                values.push(c);
-            }
-        }
-        if values.len() < 2 {
-            continue;
-        }
-        // The figure this axis moves most: the largest spread of the means.
-        let means = |f: &dyn Fn(&Metrics) -> f64| -> Vec<(String, f64)> {
-            values
-                .iter()
-                .map(|v| {
-                    let at: Vec<f64> = measured.iter().filter(|r| r.settings.get(axis).map(cell).as_ref() == Some(v)).filter_map(|r| r.metrics.as_ref().map(f)).collect();
-                    let shown = measured.iter().find_map(|r| r.settings.get(axis).filter(|x| &cell(x) == v)).map(short).unwrap_or_default();
-                    (shown, at.iter().sum::<f64>() / at.len().max(1) as f64)
-                })
-                .collect()
-        };
-        let spread = |b: &[(String, f64)]| {
-            let (lo, hi) = b.iter().fold((f64::MAX, f64::MIN), |(a, c), (_, v)| (a.min(*v), c.max(*v)));
-            if hi > 0.0 { (hi - lo) / hi } else { 0.0 }
-        };
-        let candidates: [(&str, Vec<(String, f64)>); 3] = [
-            ("steps per run", means(&|m| m.steps as f64)),
-            ("power (mW)", means(&|m| m.mw)),
-            ("energy per run (mJ)", means(&|m| m.mj_per_frame)),
-        ];
-        let (figure, bars) = candidates.iter().max_by(|a, b| spread(&a.1).total_cmp(&spread(&b.1))).map(|(f, b)| (*f, b.clone())).unwrap_or_default();
-        let over = if meta.axes.len() > 1 { " (mean over the other axes)" } else { "" };
-        let (png, svg) = s40_reports::plots::sweep_axis(&format!("{title}: {figure} by {axis}{over}"), figure, &bars)?;
-        let name = axis.replace(['.', '/'], "-");
-        files.push((format!("axis-{name}.png"), png));
-        files.push((format!("axis-{name}.svg"), svg.into_bytes()));
-    }
-    Ok(files)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -696,24 +480,5 @@ mod tests {
         set_path(&mut v, "oa.near", 8.into());
         set_path(&mut v, "camera-fps", 25.into());
         assert_eq!(v, serde_json::json!({ "oa": { "tiles": true, "near": 8 }, "camera-fps": 25 }));
-    }
-
-    /// `error` is a string in every row, empty for a run that went well,
-    /// and reads back as none.
-    #[test]
-    fn error_is_a_string_column() {
-        let ok = Row { id: "a".into(), status: "ok".into(), ..Row::default() };
-        let line = serde_json::to_string(&ok).unwrap();
-        assert!(line.contains("\"error\":\"\""), "{line}");
-        assert_eq!(read_rows(&line), [ok]);
-        let bad = Row { id: "b".into(), status: "error".into(), error: Some("no".into()), ..Row::default() };
-        assert_eq!(read_rows(&serde_json::to_string(&bad).unwrap()), [bad]);
-    }
-
-    #[test]
-    fn a_torn_last_line_is_dropped() {
-        let row = Row { id: "a".into(), status: "ok".into(), ..Row::default() };
-        let text = serde_json::to_string(&row).unwrap() + "\n{\"id\": \"b\", \"sta";
-        assert_eq!(read_rows(&text), [row]);
     }
 }
