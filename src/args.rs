@@ -75,12 +75,21 @@ pub enum Command {
         /// trace.json and trace.vcd, and for stereo the depth map (depth.pgm/.png, depth-map.png).
         #[arg(long, value_name = "DIR")]
         report: Option<PathBuf>,
-        /// First step of the trace window (default 0; needs --report).
+        /// First step of the trace window (needs --report). Without a window, 20,000 steps: for stereo from the start of row 2, when every row ring holds a row; else from step 0.
         #[arg(long)]
         trace_from: Option<u64>,
-        /// End of the trace window, in steps (default 20000; traces of whole frames are gigabytes; needs --report).
+        /// End of the trace window, in steps (default 20,000 after its start; traces of whole frames are gigabytes; needs --report).
         #[arg(long)]
         trace_to: Option<u64>,
+        /// Trace a stereo frame's rows A to B (B not included), as A..B: from the first camera word of row A into the chip to the last depth word of row B-1 out (needs --report).
+        #[arg(long, value_name = "A..B", value_parser = rows, conflicts_with_all = ["trace_from", "trace_to"])]
+        trace_rows: Option<(usize, usize)>,
+        /// Time series of each core's activity and each link's words in windows of this many steps: series-cores.csv and series-links.csv, and the bin of the trace's counter tracks (needs --report).
+        #[arg(long, value_name = "STEPS", value_parser = clap::value_parser!(u64).range(1..))]
+        stats_window: Option<u64>,
+        /// Leave the first STEPS steps out of the latency distributions and the time series (needs --report).
+        #[arg(long, value_name = "STEPS")]
+        warmup: Option<u64>,
         /// Stop trace.json and trace.vcd once each reaches this many MB (the run goes on; the cut is reported).
         #[arg(long, value_name = "MB", default_value_t = 512)]
         trace_max: u64,
@@ -384,4 +393,12 @@ pub enum SweepCommand {
         #[arg(long, value_parser = metric)]
         metric: Option<String>,
     },
+}
+
+/// `A..B`, rows from A to B (B not included).
+fn rows(text: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("`{text}`: give rows as A..B with A < B, e.g. 2..4");
+    let (a, b) = text.split_once("..").ok_or_else(bad)?;
+    let (a, b): (usize, usize) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+    if a < b { Ok((a, b)) } else { Err(bad()) }
 }

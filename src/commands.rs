@@ -52,9 +52,15 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_max, trace_gz, theme, json, profile, step_limit, engine, critical_path, what_if, verify, record, dump_on_stop } => {
-            let trace = (trace_from.unwrap_or(0), trace_to.unwrap_or(20_000));
-            let traced = trace_from.is_some() || trace_to.is_some();
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_rows, stats_window, warmup, trace_max, trace_gz, theme, json, profile, step_limit, engine, critical_path, what_if, verify, record, dump_on_stop } => {
+            use s40_scenarios::report::{TraceWindow, DEFAULT_TRACE_STEPS};
+            let trace = match (trace_from, trace_to, trace_rows) {
+                (_, _, Some((a, b))) => TraceWindow::Rows(a, b),
+                (None, None, None) => TraceWindow::Default,
+                (a, b, None) => TraceWindow::Steps(a.unwrap_or(0), b.unwrap_or(a.unwrap_or(0).saturating_add(DEFAULT_TRACE_STEPS))),
+            };
+            let stats = s40_scenarios::report::StatsOptions { window_steps: stats_window, warmup_steps: warmup.unwrap_or(0) };
+            let traced = trace_from.is_some() || trace_to.is_some() || trace_rows.is_some() || stats_window.is_some() || warmup.is_some();
             let what_if = what_if.iter().map(|w| w.parse()).collect::<Result<Vec<WhatIf>, _>>()?;
             let analysis = (critical_path || !what_if.is_empty()).then_some(Analysis { critical_path, what_if, verify });
             if verify && analysis.as_ref().is_none_or(|a| a.what_if.is_empty()) {
@@ -69,10 +75,10 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             if (record.is_some() || dump_on_stop.is_some()) && (report.is_some() || analysis.is_some()) {
                 bail!("--record and --dump-on-stop go with a plain run: not with --report, --critical-path or --what-if (run those separately)");
             }
-            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis, record, dump_on_stop };
+            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, stats, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis, record, dump_on_stop };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
-                bail!("--trace-from and --trace-to need --report DIR: the trace is written into the report folder");
+                bail!("--trace-from, --trace-to, --trace-rows, --stats-window and --warmup need --report DIR: the trace and the statistics are written into the report folder");
             }
             run(file.as_deref(), demo, &opts)
         }
@@ -122,7 +128,8 @@ struct RunOpts {
     data: Option<PathBuf>,
     placement: Option<PathBuf>,
     report: Option<PathBuf>,
-    trace: (u64, u64),
+    trace: s40_scenarios::report::TraceWindow,
+    stats: s40_scenarios::report::StatsOptions,
     trace_max_bytes: u64,
     trace_gz: bool,
     theme: s40_reports::heatmap::Theme,
@@ -328,7 +335,7 @@ fn claim_report(o: &RunOpts) -> Result<Option<ReportDir>> {
 
 /// Check the trace window before anything runs.
 fn check_trace_window(o: &RunOpts) -> Result<()> {
-    let (a, b) = o.trace;
+    let s40_scenarios::report::TraceWindow::Steps(a, b) = o.trace else { return Ok(()) };
     if a >= b {
         bail!("--trace-from {a} is not before --trace-to {b}: the trace window would be empty");
     }
@@ -425,7 +432,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let m = match &report_dir {
         Some(dir) => {
             let critical_path = o.analysis.as_ref().is_some_and(|a| a.critical_path);
-            let opts = s40_scenarios::report::ReportOptions { trace_steps: o.trace, trace_max_bytes: o.trace_max_bytes, trace_gz: o.trace_gz, theme: o.theme, critical_path };
+            let opts = s40_scenarios::report::ReportOptions { trace: o.trace, stats: o.stats, trace_max_bytes: o.trace_max_bytes, trace_gz: o.trace_gz, theme: o.theme, critical_path };
             let mut progress = Progress::new(step, chip.builder.devices());
             let (m, cuts) = s40_scenarios::report::run_with_report(&exp, sim, dir, &opts, &mut progress, Some(interrupt_flag())).map_err(report_error)?;
             for c in &cuts {

@@ -84,9 +84,29 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     }
 }
 
+/// A refusal of the arguments as one line: clap's message and its tip, if
+/// it has one (its usage and help pointer dropped).
+fn one_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| l.starts_with("error:") || l.starts_with("tip:"));
+    let first = lines.next().unwrap_or("error: bad arguments").to_string();
+    lines.fold(first, |acc, tip| format!("{acc}; {tip}")) + " (--help lists the options)"
+}
+
 /// Parse arguments, run, print any error as one message, return the exit code.
 pub fn main() -> ExitCode {
-    let args = <args::Cli as clap::Parser>::parse();
+    let args = match <args::Cli as clap::Parser>::try_parse() {
+        Ok(a) => a,
+        // Help and version go out as clap writes them.
+        Err(e) if !e.use_stderr() => {
+            let _ = e.print();
+            return ExitCode::from(EXIT_OK);
+        }
+        Err(e) => {
+            let _ = writeln!(std::io::stderr(), "{}", one_line(&e));
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
     logging::init(args.verbose);
     match commands::dispatch(args) {
         Ok(()) => ExitCode::from(EXIT_OK),

@@ -8,6 +8,7 @@
 //! | [`html`] | `report.html`: the folder as one self-contained page (inline SVG, tables from the CSVs) |
 //! | [`tables`] | `cores.csv`, `links.csv`, `roles.csv` |
 //! | [`heatmap`] | `heatmap.png` / `.svg`: the grid coloured by activity, arrows by words moved |
+//! | [`noc`] | latency distributions (links, camera to depth) and time series of activity and words in windows |
 //! | [`plots`] | `utilisation`, `power`, `ports` (PNG and SVG): activity over time, mW by role and core, waits by port |
 //! | `text` | the bundled font, captions shrunk to fit |
 //! | [`trace`] | `trace.json`: Chrome/Perfetto trace of a window of the run, written as it runs |
@@ -26,6 +27,7 @@
 
 pub mod heatmap;
 pub mod html;
+pub mod noc;
 pub mod plots;
 pub mod run_summary;
 pub mod summary;

@@ -919,3 +919,42 @@ pub fn critical_path(title: &str, rows: &[PathShare]) -> Result<(Vec<u8>, String
     let h = (120 + 24 * rows.len() as u32).max(360);
     render!((1100u32, h), |a: &DrawingArea<_, Shift>| draw_critical_path(a, title, rows))
 }
+
+fn draw_latency<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, what: &str, d: &crate::noc::Distribution) -> DrawResult<DB> {
+    crate::text::register_font();
+    area.fill(&WHITE)?;
+    let top = d.histogram.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64;
+    let (x0, x1) = (d.min as f64, d.histogram.last().map_or(d.max + 1, |b| b.1) as f64);
+    let caption = format!("{title}: {what}, {} samples", crate::group(d.count));
+    // Room on the right for the last percentile's name.
+    let x1 = x1.max(x0 + 1.0);
+    let mut chart = captioned(area, &caption)?.x_label_area_size(45).y_label_area_size(90).build_cartesian_2d(x0..x1 + (x1 - x0) * 0.1, 0f64..top * 1.2)?;
+    chart
+        .configure_mesh()
+        .x_desc("latency (steps)")
+        .y_desc("samples")
+        .x_label_formatter(&|v| crate::group(v.max(0.0).round() as u64))
+        .y_label_formatter(&|v| crate::figure(*v))
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    let blue = RGBColor(70, 110, 190);
+    chart.draw_series(d.histogram.iter().map(|&(a, b, n)| {
+        let mut r = Rectangle::new([(a as f64, 0.0), (b as f64, n as f64)], blue.filled());
+        r.set_margin(0, 0, 1, 1);
+        r
+    }))?;
+    // The percentiles as lines across the bars, each named at its top.
+    let red = RGBColor(200, 40, 40);
+    let label = ("sans-serif", 12).into_font().color(&red).pos(Pos::new(HPos::Left, VPos::Top));
+    for (k, (name, v)) in [("p50", d.p50), ("p90", d.p90), ("p99", d.p99), ("max", d.max)].into_iter().enumerate() {
+        let x = v as f64 + 0.5;
+        chart.draw_series(std::iter::once(PathElement::new(vec![(x, 0.0), (x, top * 1.2)], red.stroke_width(1))))?;
+        chart.draw_series(std::iter::once(Text::new(format!(" {name} {}", crate::figure(v as f64)), (x, top * (1.18 - 0.06 * k as f64)), label.clone())))?;
+    }
+    Ok(())
+}
+
+/// A latency distribution as a histogram, its percentiles marked.
+pub fn latency(title: &str, what: &str, d: &crate::noc::Distribution) -> Result<(Vec<u8>, String), String> {
+    render!((1000u32, 500u32), |a: &DrawingArea<_, Shift>| draw_latency(a, title, what, d))
+}

@@ -165,3 +165,76 @@ pub fn roles(r: &ChipReport, roles: &[TableRole], grid: &Board) -> Result<Vec<u8
     }
     write(&["chip", "role", "cores", "ops", "mean_active_pct", "power_mw", "energy_share_pct"], rows)
 }
+
+/// One latency distribution of a run: what it is, the link's ends (empty
+/// for a pixel distribution), the distribution.
+#[derive(Clone, Copy, Debug)]
+pub struct LatencyRow<'a> {
+    /// `pixel` (camera to depth map) or `link`.
+    pub what: &'a str,
+    /// The link's writer, "core role" or "device NAME".
+    pub writer: &'a str,
+    /// Its reader.
+    pub reader: &'a str,
+    /// The distribution, steps.
+    pub dist: &'a crate::noc::Distribution,
+}
+
+/// `latency.csv`: a row a distribution, its count, mean and percentiles in steps.
+pub fn latency(rows: &[LatencyRow<'_>]) -> Result<Vec<u8>, String> {
+    let head = ["what", "writer", "reader", "count", "mean_steps", "min_steps", "p50_steps", "p90_steps", "p99_steps", "max_steps"];
+    let body = rows
+        .iter()
+        .map(|r| {
+            let d = r.dist;
+            let mut c = vec![r.what.to_string(), r.writer.to_string(), r.reader.to_string(), d.count.to_string(), format!("{:.3}", d.mean)];
+            c.extend([d.min, d.p50, d.p90, d.p99, d.max].map(|v| v.to_string()));
+            c
+        })
+        .collect();
+    write(&head, body)
+}
+
+/// `latency-histogram.csv`: every distribution's bins, a row a bin.
+pub fn latency_histogram(rows: &[LatencyRow<'_>]) -> Result<Vec<u8>, String> {
+    let head = ["what", "writer", "reader", "from_steps", "to_steps", "count"];
+    let body = rows
+        .iter()
+        .flat_map(|r| r.dist.histogram.iter().map(move |&(a, b, n)| vec![r.what.to_string(), r.writer.to_string(), r.reader.to_string(), a.to_string(), b.to_string(), n.to_string()]))
+        .collect();
+    write(&head, body)
+}
+
+/// `series-cores.csv`: each core's activity in each window (`end`: the
+/// run's end, ps; windows before `first` are the warm-up, left out).
+pub fn series_cores(s: &crate::noc::Series, (end, step_ps, first): (u64, u64, usize), roles: &[TableRole], grid: &Board) -> Result<Vec<u8>, String> {
+    let head = ["window", "from_step", "to_step", "chip", "core", "role", "activity_pct"];
+    let mut body = vec![];
+    for k in first..s.windows {
+        let (a, b) = (k as u64 * s.window_ps, ((k as u64 + 1) * s.window_ps).min(end));
+        for c in grid.ids() {
+            let role = roles.iter().find(|r| r.core == c.0).map(|r| r.role.clone()).unwrap_or_default();
+            let [chip, core] = chip_core(grid, c);
+            let pct = s.activity(c.0 as usize, k, end) * 100.0;
+            body.push(vec![k.to_string(), (a / step_ps.max(1)).to_string(), b.div_ceil(step_ps.max(1)).to_string(), chip, core, role, format!("{pct:.3}")]);
+        }
+    }
+    write(&head, body)
+}
+
+/// `series-links.csv`: each link's words in each window, and as words a
+/// second; `name` names a link's ends.
+pub fn series_links(s: &crate::noc::Series, (end, step_ps, first): (u64, u64, usize), name: &dyn Fn(&crate::noc::LinkEnds) -> (String, String)) -> Result<Vec<u8>, String> {
+    let head = ["window", "from_step", "to_step", "writer", "reader", "words", "words_per_s"];
+    let names: Vec<(&crate::noc::LinkEnds, (String, String))> = s.words.keys().map(|k| (k, name(k))).collect();
+    let mut body = vec![];
+    for k in first..s.windows {
+        let (a, b) = (k as u64 * s.window_ps, ((k as u64 + 1) * s.window_ps).min(end));
+        for (key, (w, r)) in &names {
+            let words = s.words[*key].get(k).copied().unwrap_or(0);
+            let per_s = words as f64 / (b.saturating_sub(a).max(1) as f64 * 1e-12);
+            body.push(vec![k.to_string(), (a / step_ps.max(1)).to_string(), b.div_ceil(step_ps.max(1)).to_string(), w.clone(), r.clone(), words.to_string(), format!("{per_s:.0}")]);
+        }
+    }
+    write(&head, body)
+}

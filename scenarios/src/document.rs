@@ -16,7 +16,8 @@
 //!                                                            └─► Metrics::of, Results::table ─► sweep and place rows
 //! ```
 
-use s40_engine::{ChipReport, CoreReport, DeviceReport, SimError, SinkLog};
+use s40_engine::{ChipReport, CoreReport, DeviceLog, DeviceReport, SimError};
+use s40_reports::noc::{Counts, Distribution};
 use s40_mapping::LoadedRun;
 use s40_reports::FigureRow;
 use schemars::JsonSchema;
@@ -61,6 +62,52 @@ pub struct RunDocument {
     /// Only when `--trace-max` cut a trace: the step each trace file stops at.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trace_cut_at_step: Option<BTreeMap<String, u64>>,
+    /// Latency distributions: a stereo frame's pixels from camera to depth
+    /// map; with a report, every link's words too.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latency: Option<Latency>,
+}
+
+/// Latency distributions, in steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Latency {
+    /// Stereo: each depth word from the first of its pixel's two camera
+    /// words into the chip to the depth word out (per chip on a board).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pixel: Option<Distribution>,
+    /// Per link (with a report): each word from its writer's arrival at the
+    /// port to the transfer (0 when the reader was there first), SerDes
+    /// wire time included; links with no word are left out.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub links: Vec<LinkLatency>,
+    /// Steps left out at the start (`--warmup`): no word or pixel whose
+    /// transfer starts (pixel: whose depth word leaves) before it counts.
+    pub warmup_steps: u64,
+}
+
+/// One link's word latency.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LinkLatency {
+    /// The writer: "core role" or "device NAME".
+    pub writer: String,
+    /// The reader.
+    pub reader: String,
+    /// Its words' latency.
+    pub latency: Distribution,
+}
+
+impl Latency {
+    /// The distribution of a stereo frame's pixels, `pixels` as (depth word
+    /// out, latency) in ps, leaving out those out before `warmup_ps`.
+    pub fn pixels(pixels: &[(u64, u64)], step_ps: u64, warmup_ps: u64) -> Option<Distribution> {
+        let mut counts = Counts::new();
+        for &(_, lat) in pixels.iter().filter(|(out, _)| *out >= warmup_ps) {
+            s40_reports::noc::count(&mut counts, lat, step_ps);
+        }
+        Distribution::of(&counts)
+    }
 }
 
 /// The chip's totals.
@@ -264,7 +311,7 @@ pub struct DocParts<'a> {
     /// The kind's results.
     pub results: Results,
     /// What the sinks got.
-    pub sinks: &'a [SinkLog],
+    pub sinks: &'a [DeviceLog],
     /// Each chip's counters (one for a lone chip, which the document leaves out).
     pub chips: &'a [ChipReport],
 }
@@ -311,6 +358,7 @@ impl RunDocument {
                 _ => d.chips.iter().map(chip_entry).collect(),
             },
             trace_cut_at_step: None,
+            latency: None,
         }
     }
 

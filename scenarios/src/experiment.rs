@@ -31,7 +31,7 @@
 
 use crate::document::{DocParts, Results, RunDocument};
 use crate::error::ScenarioError;
-use s40_engine::{ChipProfile, Finished, Observer, SimError, Simulation, SinkLog};
+use s40_engine::{ChipProfile, Finished, Observer, SimError, Simulation, DeviceLog};
 use s40_mapping::{load_any, FileKind, InputFile, LoadedRun, ProgramSource};
 use s40_reports::run_summary::{self, Summary, TableRole};
 use s40_reports::FigureRow;
@@ -111,6 +111,12 @@ pub struct Measured {
     pub output: Vec<u32>,
     /// Extra report files, by name (a depth map, an obstacle chart).
     pub files: Vec<(String, Vec<u8>)>,
+    /// Stereo: each depth word's time out and its latency from camera to
+    /// depth map, ps ([`crate::document::Latency::pixels`]).
+    pub pixel_latency: Vec<(u64, u64)>,
+    /// Stereo: each frame row (of the first chip's band on a board), the
+    /// time its first camera word went in and its last depth word came out, ps.
+    pub row_times: Vec<(u64, u64)>,
 }
 
 /// The numbers every run gives, for tables: units in the names.
@@ -349,7 +355,7 @@ impl Scenario for PlainRun {
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {
         let report = sim.report();
         let chips = sim.chip_reports();
-        let sinks: Vec<SinkLog> = sim.sinks();
+        let sinks: Vec<DeviceLog> = sim.sinks();
         let (stop, undelivered) = match result {
             Ok(f) => (None, f.undelivered),
             Err(e) => (Some(e), vec![]),
@@ -372,6 +378,6 @@ impl Scenario for PlainRun {
             chips: &chips,
         });
         let output = sinks.iter().flat_map(|s| s.words.iter().map(|(_, w)| w.get())).collect();
-        Measured { report, chips, stop, mismatch: None, figures: vec![], summary, doc, output, files: vec![] }
+        Measured { report, chips, stop, mismatch: None, figures: vec![], summary, doc, output, files: vec![], pixel_latency: vec![], row_times: vec![] }
     }
 }

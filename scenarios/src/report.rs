@@ -17,12 +17,15 @@
 //! files an earlier run left that this one does not write are removed.
 
 use crate::error::ScenarioError;
+use crate::document::{Latency, LinkLatency};
 use crate::experiment::{status, table_roles, Experiment, Measured};
 use s40_engine::{Engine, Observer, Picos, SimError, Simulation};
 use s40_reports::heatmap::Theme;
 use s40_reports::html::Picture;
 use s40_reports::plots::Utilisation;
-use s40_reports::trace::{ChromeTrace, LastTransfers, Tracks};
+use s40_reports::tables::LatencyRow;
+use s40_reports::noc::{Distribution, NocRecord, NocStats};
+use s40_reports::trace::{ChromeTrace, Counters, LastTransfers, Tracks};
 use s40_reports::vcd::Vcd;
 use s40_reports::write::{ReportDir, Stream, TempFile};
 use std::path::Path;
@@ -30,11 +33,41 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use thiserror::Error;
 
+/// Which stretch of the run the trace covers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TraceWindow {
+    /// Steps from, to (not included).
+    Steps(u64, u64),
+    /// A stereo frame's rows from, to (not included): from the first camera
+    /// word of the first row into the chip to the last depth word of the
+    /// last row out (on a board, the rows of the first chip's band).
+    Rows(usize, usize),
+    /// [`DEFAULT_TRACE_STEPS`] steps: for stereo from the start of row 2,
+    /// when every row ring holds a row and the whole chain works; else from
+    /// the start.
+    Default,
+}
+
+/// The default trace window's length, steps.
+pub const DEFAULT_TRACE_STEPS: u64 = 20_000;
+
+/// The statistics a report run gathers beyond the engine's counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StatsOptions {
+    /// Time series in windows of this many steps (`series-cores.csv`,
+    /// `series-links.csv`); the trace's counter tracks use it as their bin too.
+    pub window_steps: Option<u64>,
+    /// Steps left out at the start of latencies and time series.
+    pub warmup_steps: u64,
+}
+
 /// What a report run writes beyond the run's own figures.
 #[derive(Clone, Copy, Debug)]
 pub struct ReportOptions {
-    /// The trace window, in steps: from, to (to not included).
-    pub trace_steps: (u64, u64),
+    /// The trace window.
+    pub trace: TraceWindow,
+    /// Latency and time-series statistics.
+    pub stats: StatsOptions,
     /// Each trace file stops once it reaches this many bytes (counted before compression).
     pub trace_max_bytes: u64,
     /// Write `trace.json.gz` instead of `trace.json`.
@@ -61,6 +94,16 @@ pub enum ReportError {
         /// The run's steps.
         steps: u64,
     },
+    /// `--trace-rows` on a run without frame rows, or past them.
+    #[error("--trace-rows {from}..{to}: {why}; nothing written")]
+    Rows {
+        /// The first row asked for.
+        from: usize,
+        /// The end row asked for.
+        to: usize,
+        /// What the run has.
+        why: String,
+    },
     /// Interrupted while only the trace was being written.
     #[error("interrupted while writing the trace; nothing written")]
     Interrupted,
@@ -85,18 +128,32 @@ fn output(e: std::io::Error) -> ReportError {
     ReportError::Output(e)
 }
 
-/// A track name per core: "core role", or "core (idle)".
+/// A track name per core: "chip:core role" ("core role" on a lone chip), or "core (idle)".
 pub fn tracks(exp: &Experiment) -> Tracks {
     let chip = exp.scenario.chip();
     let grid = chip.builder.board_shape();
+    let role = |id| chip.roles.iter().find(|r| r.core == id);
     let cores = grid
         .ids()
-        .map(|id| match chip.roles.iter().find(|r| r.core == id) {
+        .map(|id| match role(id) {
             Some(r) => format!("{} {}", grid.name(id), r.role),
             None => format!("{} (idle)", grid.name(id)),
         })
         .collect();
-    Tracks { title: exp.scenario.title(), cores, devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(), grid: grid.clone() }
+    let programmed = grid.ids().map(|id| role(id).is_some()).collect();
+    Tracks { title: exp.scenario.title(), cores, programmed, devices: chip.builder.devices().iter().map(|d| d.name.clone()).collect(), grid: grid.clone() }
+}
+
+/// A VCD scope name per core: its role (without a board's chip prefix), or `coreN` when idle.
+fn scopes(exp: &Experiment) -> Vec<String> {
+    let chip = exp.scenario.chip();
+    let grid = chip.builder.board_shape();
+    grid.ids()
+        .map(|id| match chip.roles.iter().find(|r| r.core == id) {
+            Some(r) => r.role.rsplit('/').next().unwrap_or(&r.role).to_string(),
+            None => format!("core{}", grid.local(id)),
+        })
+        .collect()
 }
 
 /// The trace writers, streaming into temporary files that vanish if the run fails.
@@ -109,16 +166,22 @@ struct TraceWriters {
 }
 
 impl TraceWriters {
-    fn start(dir: &ReportDir, o: &ReportOptions, step_ps: u64, tracks: Tracks) -> Result<TraceWriters, ReportError> {
+    fn start(dir: &ReportDir, o: &ReportOptions, (a, b): (u64, u64), exp: &Experiment) -> Result<TraceWriters, ReportError> {
         let trace_name = if o.trace_gz { "trace.json.gz" } else { "trace.json" };
         let json_file = dir.temp(trace_name).map_err(output)?;
         let vcd_file = dir.temp("trace.vcd").map_err(output)?;
-        let (a, b) = o.trace_steps;
+        let profile = exp.scenario.chip().builder.profile();
+        let step_ps = profile.step_ps;
         let (from, to) = (Picos(a.saturating_mul(step_ps)), Picos(b.saturating_mul(step_ps)));
-        let (names, grid) = (tracks.cores.clone(), tracks.grid.clone());
+        let tracks = tracks(exp);
+        let grid = tracks.grid.clone();
+        // The counters' bin: the statistics window, or a 200th of the trace window.
+        let bin = o.stats.window_steps.unwrap_or((b - a).div_ceil(200)).max(1).saturating_mul(step_ps);
+        let cores = profile.grid.columns as f64 * profile.grid.rows as f64;
+        let counters = Counters { bin: Picos(bin), active_mw: profile.max_power_mw / cores.max(1.0), suspended_mw: profile.suspended_nw * 1e-6 };
         let stream = Stream::new(json_file.handle().map_err(output)?, o.trace_gz);
-        let trace = ChromeTrace::new(stream, from, to, tracks, o.trace_max_bytes);
-        let vcd = Vcd::new(std::io::BufWriter::new(vcd_file.handle().map_err(output)?), from, to, &names, grid, o.trace_max_bytes);
+        let trace = ChromeTrace::new(stream, (from, to), tracks, Some(counters), o.trace_max_bytes);
+        let vcd = Vcd::new(std::io::BufWriter::new(vcd_file.handle().map_err(output)?), (from, to), &scopes(exp), grid, o.trace_max_bytes);
         Ok(TraceWriters { trace, vcd, json_file, vcd_file, trace_name })
     }
 
@@ -152,22 +215,25 @@ pub fn run_with_report<O: Observer>(
     interrupt: Option<Arc<AtomicBool>>,
 ) -> Result<(Measured, Vec<TraceCut>), ReportError> {
     let step = sim.profile().step_ps;
-    let mut writers = TraceWriters::start(dir, o, step, tracks(exp))?;
     let grid_len = sim.board().len();
-    // The whole run on the engine asked for: the utilisation and each
-    // core's latest transfer take events in any order.
-    let mut whole = (watch, (Utilisation::new(grid_len, Picos(step * 100)), LastTransfers::new(grid_len)));
+    // The whole run on the engine asked for: the utilisation, each core's
+    // latest transfer and the statistics take events in any order.
+    let window = o.stats.window_steps.map(|w| Picos(w.max(1).saturating_mul(step)));
+    let noc = NocStats::new(grid_len, step, window, Picos(o.stats.warmup_steps.saturating_mul(step)));
+    let mut whole = (watch, ((Utilisation::new(grid_len, Picos(step * 100)), LastTransfers::new(grid_len)), noc));
     let (mut m, graph) = match o.critical_path {
         true => exp.run_recorded(sim, &mut whole),
         false => (exp.run_on(sim, &mut whole), None),
     };
-    let (_, (util, last)) = whole;
-    if o.trace_steps.0 >= m.report.steps && m.stop.is_none() {
-        return Err(ReportError::EmptyWindow { from: o.trace_steps.0, steps: m.report.steps });
+    let (_, ((util, last), noc)) = whole;
+    let (steps, said) = trace_window(o.trace, &m)?;
+    if steps.0 >= m.report.steps && m.stop.is_none() {
+        return Err(ReportError::EmptyWindow { from: steps.0, steps: m.report.steps });
     }
+    let mut writers = TraceWriters::start(dir, o, steps, exp)?;
     let mut window = exp.scenario.chip().builder.clone().engine(Engine::Reference);
-    if o.trace_steps.1 < m.report.steps {
-        window = window.step_limit(o.trace_steps.1);
+    if steps.1 < m.report.steps {
+        window = window.step_limit(steps.1);
     }
     let mut replay = window.build().map_err(|error| ScenarioError::Map(s40_mapping::MapError::Build { file: exp.scenario.chip().file.clone(), error }))?;
     if let Some(flag) = interrupt {
@@ -180,18 +246,106 @@ pub fn run_with_report<O: Observer>(
     }
     (writers.trace, writers.vcd) = pair;
     writers.trace.close_at_window_end(|c, since| last.moves_after(c, since));
+    writers.trace.close_counters(Picos(m.report.end_ps));
     let trace_name = writers.trace_name;
     let cuts = writers.finish(step)?;
+    m.summary.lines.push(("trace".to_string(), format!("steps {} to {}{said}", s40_reports::group(steps.0), s40_reports::group(steps.1))));
     let mb = o.trace_max_bytes >> 20;
     m.summary.lines.extend(cuts.iter().map(|c| ("trace".to_string(), format!("{} stops at step {}, where it reached --trace-max {mb} MB", c.file, s40_reports::group(c.step)))));
     if !cuts.is_empty() {
         m.doc.trace_cut_at_step = Some(cuts.iter().map(|c| (c.file.to_string(), c.step)).collect());
     }
+    let record = noc.finish(Picos(m.report.end_ps));
+    statistics(exp, &mut m, record, o.stats)?;
     if let (Some(g), None) = (graph, &m.stop) {
         explain(exp, &mut m, &g)?;
     }
     write_outputs(dir, exp, &m, Some((util, trace_name)), o.theme)?;
     Ok((m, cuts))
+}
+
+/// The trace window in steps, and what it covers, for the summary.
+fn trace_window(w: TraceWindow, m: &Measured) -> Result<((u64, u64), String), ReportError> {
+    let step = m.report.step_ps.max(1);
+    let rows = &m.row_times;
+    match w {
+        TraceWindow::Steps(a, b) => Ok(((a, b), String::new())),
+        TraceWindow::Rows(from, to) => {
+            let why = match rows.len() {
+                0 => Some("this run has no frame rows (a stereo run's depth stream has)".to_string()),
+                n if from >= to || to > n => Some(format!("the frame has rows 0..{n} (the first chip's band on a board)")),
+                _ => None,
+            };
+            if let Some(why) = why {
+                return Err(ReportError::Rows { from, to, why });
+            }
+            let start = rows[from..to].iter().map(|r| r.0).min().unwrap_or(0) / step;
+            let end = rows[from..to].iter().map(|r| r.1).max().unwrap_or(0).div_ceil(step) + 1;
+            Ok(((start, end.max(start + 1)), format!(" (rows {from} to {}: the first camera word in to the last depth word out)", to - 1)))
+        }
+        TraceWindow::Default if rows.len() > 2 => {
+            let start = rows[2].0 / step;
+            Ok(((start, start + DEFAULT_TRACE_STEPS), " (from row 2's first camera word, when every row ring holds a row; --trace-rows or --trace-from/--trace-to choose)".to_string()))
+        }
+        TraceWindow::Default => Ok(((0, DEFAULT_TRACE_STEPS), String::new())),
+    }
+}
+
+/// The latency distributions and time series of `record` into `m`: the
+/// document's `latency`, summary lines, and the files `latency.csv`,
+/// `latency-histogram.csv`, `latency.png/.svg` and with windows
+/// `series-cores.csv` and `series-links.csv`.
+fn statistics(exp: &Experiment, m: &mut Measured, record: NocRecord, o: StatsOptions) -> Result<(), ReportError> {
+    let step = m.report.step_ps.max(1);
+    let tracks = tracks(exp);
+    let links: Vec<LinkLatency> = record
+        .links
+        .iter()
+        .filter_map(|((from, to), counts)| Some(LinkLatency { writer: tracks.peer(*from), reader: tracks.peer(*to), latency: Distribution::of(counts)? }))
+        .collect();
+    let pixel = Latency::pixels(&m.pixel_latency, step, o.warmup_steps.saturating_mul(step));
+    let mut rows: Vec<LatencyRow<'_>> = pixel.iter().map(|d| LatencyRow { what: "pixel", writer: "camera", reader: "depth", dist: d }).collect();
+    rows.extend(links.iter().map(|l| LatencyRow { what: "link", writer: &l.writer, reader: &l.reader, dist: &l.latency }));
+    let csv = |e: String| ReportError::Picture(format!("csv: {e}"));
+    let mut files = vec![("latency.csv".to_string(), s40_reports::tables::latency(&rows).map_err(csv)?), ("latency-histogram.csv".to_string(), s40_reports::tables::latency_histogram(&rows).map_err(csv)?)];
+    let from = if o.warmup_steps > 0 { format!(", after a warm-up of {} steps", s40_reports::group(o.warmup_steps)) } else { String::new() };
+    let mut pooled = s40_reports::noc::Counts::new();
+    for c in record.links.values() {
+        for (v, n) in c {
+            *pooled.entry(*v).or_default() += n;
+        }
+    }
+    let pooled = Distribution::of(&pooled);
+    let pictured = match (&pixel, &pooled) {
+        (Some(d), _) => Some(("camera to depth map, each pixel", d)),
+        (None, Some(d)) => Some(("each word from its writer's arrival to the transfer, every link", d)),
+        _ => None,
+    };
+    if let Some((what, d)) = pictured {
+        let (png, svg) = s40_reports::plots::latency(&exp.scenario.title(), &format!("{what}{from}"), d).map_err(|e| ReportError::Picture(format!("plot: {e}")))?;
+        files.push(("latency.png".into(), png));
+        files.push(("latency.svg".into(), svg.into_bytes()));
+    }
+    let said = |d: &Distribution| format!("p50 {}, p90 {}, p99 {}, max {} steps", s40_reports::group(d.p50), s40_reports::group(d.p90), s40_reports::group(d.p99), s40_reports::group(d.max));
+    if let Some(d) = &pixel {
+        m.summary.lines.push(("latency".into(), format!("camera to depth map: {} over {} pixels{from}", said(d), s40_reports::group(d.count))));
+    }
+    if let (Some(d), Some(worst)) = (&pooled, links.iter().max_by_key(|l| (l.latency.p99, l.latency.count))) {
+        m.summary.lines.push(("latency".into(), format!("words from writer to transfer: {} over {} links; the slowest at p99: {} -> {}, {}", said(d), links.len(), worst.writer, worst.reader, said(&worst.latency))));
+    }
+    if let Some(s) = &record.series {
+        let chip = exp.scenario.chip();
+        let board = chip.builder.board_shape();
+        let first = o.warmup_steps.saturating_mul(step).div_ceil(s.window_ps) as usize;
+        let at = (m.report.end_ps, step, first);
+        files.push(("series-cores.csv".into(), s40_reports::tables::series_cores(s, at, &table_roles(chip), board).map_err(csv)?));
+        files.push(("series-links.csv".into(), s40_reports::tables::series_links(s, at, &|(a, b)| (tracks.peer(*a), tracks.peer(*b))).map_err(csv)?));
+    }
+    m.files.extend(files);
+    if pixel.is_some() || !links.is_empty() {
+        m.doc.latency = Some(Latency { pixel, links, warmup_steps: o.warmup_steps });
+    }
+    Ok(())
 }
 
 /// The critical path of `m`'s run from its graph `g`: lines in the
@@ -267,7 +421,7 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option
     files.push(("summary.json".into(), format!("the run document (schema {})", crate::document::DOC_SCHEMA)));
     files.push(("summary.md".into(), "this summary as Markdown".into()));
     files.extend(tables.iter().map(|(n, _)| (n.clone(), "CSV".to_string())));
-    files.extend(m.files.iter().map(|(n, _)| (n.clone(), if n.starts_with("critical-path") { "the critical path (--critical-path)" } else { "written by the scenario" }.to_string())));
+    files.extend(m.files.iter().map(|(n, _)| (n.clone(), describe(n).to_string())));
     let page = s40_reports::html::page(&s40_reports::html::Page { title: &title, facts: &m.summary.lines, figures: &m.figures, pictures, tables, files });
     dir.write("report.html", page.as_bytes()).map_err(output)?;
     let mut written: Vec<&str> = m.files.iter().map(|(n, _)| n.as_str()).collect();
@@ -277,8 +431,18 @@ fn write_outputs(dir: &ReportDir, exp: &Experiment, m: &Measured, traced: Option
     remove_stale(dir, &written)
 }
 
+/// What a file of `Measured::files` is, for the page's list.
+fn describe(name: &str) -> &'static str {
+    match name {
+        n if n.starts_with("critical-path") => "the critical path (--critical-path)",
+        n if n.starts_with("latency") => "latency distributions: camera to depth map, each link's words",
+        n if n.starts_with("series") => "time series in windows of --stats-window steps",
+        _ => "written by the scenario",
+    }
+}
+
 /// Report files only some runs write (traces, the kind's own pictures).
-const OPTIONAL_FILES: [&str; 17] = [
+const OPTIONAL_FILES: [&str; 23] = [
     "trace.json",
     "trace.json.gz",
     "trace.vcd",
@@ -296,6 +460,12 @@ const OPTIONAL_FILES: [&str; 17] = [
     "critical-path.svg",
     "critical-path-heatmap.png",
     "critical-path-heatmap.svg",
+    "latency.csv",
+    "latency-histogram.csv",
+    "latency.png",
+    "latency.svg",
+    "series-cores.csv",
+    "series-links.csv",
 ];
 
 /// Files an earlier run left in this folder that this one does not write

@@ -726,6 +726,10 @@ fn stereo_cases() -> Vec<Case> {
     let fps = |v: &str| scenario(&synthetic(64, 8), &format!(r#", "camera-fps": {v}"#));
     let run = "run scenarios/stereo/s.json";
     vec![
+        case("run: trace rows past the frame", scenario(&synthetic(64, 8), ""), "run scenarios/stereo/s.json --report o --trace-rows 6..9", 2, &["--trace-rows 6..9", "rows 0..8", "nothing written"]),
+        case("run: trace rows reversed", scenario(&synthetic(64, 8), ""), "run scenarios/stereo/s.json --report o --trace-rows 3..1", 2, &["--trace-rows", "3..1", "A < B"]),
+        case("run: trace rows not numbers", scenario(&synthetic(64, 8), ""), "run scenarios/stereo/s.json --report o --trace-rows a..b", 2, &["--trace-rows", "a..b"]),
+        case("run: a stats window of 0 steps", scenario(&synthetic(64, 8), ""), "run scenarios/stereo/s.json --report o --stats-window 0", 2, &["--stats-window", "0"]),
         case("scenario: unknown kind", scenario_on(r#""mono""#, "placement-wta.json", &synthetic(64, 8), "", vec![]), run, 2, &["s.json", "`kind`", "\"mono\""]),
         case("scenario: kind is a number", scenario_on("5", "placement-wta.json", &synthetic(64, 8), "", vec![]), run, 2, &["s.json", "`kind`", "5"]),
         case(
@@ -863,6 +867,9 @@ fn tool_cases() -> Vec<Case> {
         case("disasm: not hex", words("00000\nzz\n"), "disasm w.txt", 2, &["w.txt:2", "`zz`"]),
         case("disasm: over 18 bits", words("40000\n"), "disasm w.txt", 2, &["w.txt:1", "`40000`", "18-bit"]),
         case("disasm: empty", words(""), "disasm w.txt", 2, &["w.txt", "no words"]),
+        case("run: trace rows of a run without frame rows", demo(), "run scenarios/demo/run.json --report o --trace-rows 0..1", 2, &["--trace-rows 0..1", "no frame rows", "nothing written"]),
+        case("sweep: --metric not a figure", demo(), "sweep scenarios/demo/run.json --out o --metric speed", 2, &["--metric", "speed", "not a figure of the tables", "mj_per_frame"]),
+        case("run: statistics without a report", demo(), "run scenarios/demo/run.json --stats-window 100", 2, &["--stats-window", "need --report DIR"]),
         case("run: a trace window after the run's end", demo(), "run scenarios/demo/run.json --report o --trace-from 99999999 --trace-to 100000000", 2, &["--trace-from 99999999", "ended at step", "nothing written"]),
     ]
 }

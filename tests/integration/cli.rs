@@ -290,7 +290,15 @@ fn json_sinks_survive_a_deadlock() {
 
 #[test]
 fn a_trace_window_needs_a_report() {
-    bad(&["run", "--demo", "--trace-to", "100"], "--trace-from and --trace-to need --report DIR");
+    for flag in [&["--trace-to", "100"][..], &["--trace-rows", "0..2"], &["--stats-window", "100"], &["--warmup", "100"]] {
+        let mut args = vec!["run", "--demo"];
+        args.extend(flag);
+        bad(&args, "--trace-from, --trace-to, --trace-rows, --stats-window and --warmup need --report DIR");
+    }
+    // Refused by the argument parser, in one line too.
+    bad(&["run", "--demo", "--trace-rows", "0..2", "--trace-from", "5", "--report", "r"], "cannot be used with");
+    bad(&["run", "--demo", "--stats-window", "0", "--report", "r"], "--stats-window");
+    bad(&["run", "--demo", "--trace-too", "5"], "tip: a similar argument exists: '--trace-to'");
 }
 
 #[test]

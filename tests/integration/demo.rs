@@ -103,7 +103,7 @@ impl s40_scenarios::Scenario for Pipeline {
             sinks: &sim.sinks(),
             chips: &chips,
         });
-        s40_scenarios::Measured { report, chips, stop, mismatch, figures: vec![], summary, doc, output, files: vec![] }
+        s40_scenarios::Measured { report, chips, stop, mismatch, figures: vec![], summary, doc, output, files: vec![], pixel_latency: vec![], row_times: vec![] }
     }
 }
 

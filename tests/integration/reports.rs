@@ -23,10 +23,11 @@ fn relay_run() -> (s40_engine::ChipReport, s40_engine::Grid, Vec<summary::CoreRo
     let tracks = Tracks {
         title: "relays".into(),
         cores: sim.grid().ids().map(|i| i.to_string()).collect(),
+        programmed: vec![true; 40],
         devices: run.builder.devices().iter().map(|d| d.name.clone()).collect(),
         grid: sim.board().clone(),
     };
-    let mut t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), tracks, u64::MAX);
+    let mut t = ChromeTrace::new(Vec::new(), (Picos(0), Picos(u64::MAX)), tracks, None, u64::MAX);
     sim.run(&mut t).unwrap();
     let trace = t.finish().unwrap();
     let roles = run.roles.iter().map(|r| summary::CoreRole { core: r.core.0, name: r.core.to_string(), role: r.role.clone(), program: r.program.clone() }).collect();
@@ -110,9 +111,9 @@ fn a_trace_at_its_size_limit_stops_and_stays_valid() {
     let (_, _, _, _, full) = relay_run();
     let mut sim = relay_placement().builder.build().unwrap();
     let grid = sim.board().clone();
-    let tracks = Tracks { title: "cut".into(), cores: grid.ids().map(|i| i.to_string()).collect(), devices: vec![], grid: grid.clone() };
-    let t = ChromeTrace::new(Vec::new(), Picos(0), Picos(u64::MAX), tracks.clone(), 20_000);
-    let v = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &tracks.cores, grid.clone(), 20_000);
+    let tracks = Tracks { title: "cut".into(), cores: grid.ids().map(|i| i.to_string()).collect(), programmed: vec![true; 40], devices: vec![], grid: grid.clone() };
+    let t = ChromeTrace::new(Vec::new(), (Picos(0), Picos(u64::MAX)), tracks.clone(), None, 20_000);
+    let v = s40_reports::vcd::Vcd::new(Vec::new(), (Picos(0), Picos(u64::MAX)), &tracks.cores, grid.clone(), 20_000);
     let mut obs = (t, v);
     sim.run(&mut obs).unwrap();
     assert!(obs.0.cut_at().is_some() && obs.1.cut_at().is_some());
@@ -120,7 +121,10 @@ fn a_trace_at_its_size_limit_stops_and_stays_valid() {
     assert!(cut.len() < 22_000 && cut.len() < full.len() / 4, "{} bytes", cut.len());
     let parsed: serde_json::Value = serde_json::from_slice(&cut).unwrap();
     assert!(parsed["traceEvents"].as_array().unwrap().len() > 10);
-    assert!(obs.1.finish().unwrap().len() < 22_000);
+    // The VCD's head (every signal's definition) comes first, whatever the limit.
+    let vcd = obs.1.finish().unwrap();
+    let head = String::from_utf8_lossy(&vcd).find("$enddefinitions").unwrap();
+    assert!(vcd.len() < head + 22_000, "{} bytes, {head} of them the head", vcd.len());
 }
 
 #[test]
@@ -140,7 +144,7 @@ fn plots_decode_and_vcd_parses() {
     let text = std::fs::read_to_string(format!("{root}/scenarios/demo/placement-relays.json")).unwrap();
     let mut sim = load_placement("p.json", &text, &files).unwrap().builder.build().unwrap();
     let names: Vec<String> = grid.ids().map(|i| format!("{i} core")).collect();
-    let vcd = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, s40_engine::Board::single(grid), u64::MAX);
+    let vcd = s40_reports::vcd::Vcd::new(Vec::new(), (Picos(0), Picos(u64::MAX)), &names, s40_engine::Board::single(grid), u64::MAX);
     let mut obs = (vcd, s40_reports::plots::Utilisation::new(40, Picos(1600)));
     sim.run(&mut obs).unwrap();
     let report = sim.report();
@@ -164,7 +168,7 @@ fn plots_decode_and_vcd_parses() {
     assert!(stamps > 1000, "{stamps}");
     assert!(text.lines().any(|l| l.starts_with('b') && l.contains(' ')), "word values dumped");
     // Every word a core moves flips its `moved` bit: square (core 17) reads and writes 100 words each.
-    let code17 = text.lines().skip_while(|l| !l.starts_with("$scope module c17")).find(|l| l.ends_with(" moved $end")).unwrap().split(' ').nth(3).unwrap().to_string();
+    let code17 = text.lines().skip_while(|l| !l.starts_with("$scope module 17_core")).find(|l| l.ends_with(" moved $end")).unwrap().split(' ').nth(3).unwrap().to_string();
     let flips = text.lines().skip_while(|l| *l != "$end").filter(|l| l.len() == code17.len() + 1 && l.ends_with(code17.as_str()) && (l.starts_with('0') || l.starts_with('1'))).count();
     assert_eq!(flips, 200, "one flip per word core 17 moved");
 }
@@ -303,8 +307,8 @@ fn a_late_vcd_window_starts_from_the_true_state() {
     let grid = sim.board().clone();
     let names: Vec<String> = grid.ids().map(|i| i.to_string()).collect();
     let from = Picos(3000 * 1600);
-    let full = s40_reports::vcd::Vcd::new(Vec::new(), Picos(0), Picos(u64::MAX), &names, grid.clone(), u64::MAX);
-    let late = s40_reports::vcd::Vcd::new(Vec::new(), from, Picos(u64::MAX), &names, grid.clone(), u64::MAX);
+    let full = s40_reports::vcd::Vcd::new(Vec::new(), (Picos(0), Picos(u64::MAX)), &names, grid.clone(), u64::MAX);
+    let late = s40_reports::vcd::Vcd::new(Vec::new(), (from, Picos(u64::MAX)), &names, grid.clone(), u64::MAX);
     let mut obs = (full, late);
     sim.run(&mut obs).unwrap();
     let (full, late) = (String::from_utf8(obs.0.finish().unwrap()).unwrap(), String::from_utf8(obs.1.finish().unwrap()).unwrap());
@@ -347,6 +351,7 @@ fn a_trace_cut_at_the_window_end_is_the_whole_runs() {
     let tracks = |sim: &s40_engine::Simulation| Tracks {
         title: "relays".into(),
         cores: sim.grid().ids().map(|i| i.to_string()).collect(),
+        programmed: vec![true; 40],
         devices: run.builder.devices().iter().map(|d| d.name.clone()).collect(),
         grid: sim.board().clone(),
     };
@@ -359,11 +364,11 @@ fn a_trace_cut_at_the_window_end_is_the_whole_runs() {
     for (from, to) in [(0u64, 2000u64), (3000, 7000), (9000, 20000)] {
         let (a, b) = (Picos(from * 1600), Picos(to * 1600));
         let mut reference = run.builder.clone().engine(s40_engine::Engine::Reference).build().unwrap();
-        let mut t = ChromeTrace::new(Vec::new(), a, b, tracks(&reference), u64::MAX);
+        let mut t = ChromeTrace::new(Vec::new(), (a, b), tracks(&reference), None, u64::MAX);
         reference.run(&mut t).unwrap();
         let want = events(t.finish().unwrap());
         let mut cut = run.builder.clone().engine(s40_engine::Engine::Reference).step_limit(to).build().unwrap();
-        let mut t = ChromeTrace::new(Vec::new(), a, b, tracks(&cut), u64::MAX);
+        let mut t = ChromeTrace::new(Vec::new(), (a, b), tracks(&cut), None, u64::MAX);
         let _ = cut.run(&mut t);
         t.close_at_window_end(|c, since| last.moves_after(c, since));
         let got = events(t.finish().unwrap());
@@ -393,5 +398,127 @@ fn a_board_report_has_the_tables_of_a_chip_per_chip() {
     assert_eq!((pe("a"), pe("(all)")), (16, 64), "{roles}");
     let links = csv("links.csv");
     assert!(links.lines().skip(1).all(|l| ["a", "b", "c", "d"].contains(&l.split(',').nth(4).unwrap())), "{links}");
+    // The trace: a process per chip, named; a thread per core named `chip:core role`, in its chip's process.
+    let trace: serde_json::Value = serde_json::from_str(&csv("trace.json")).unwrap();
+    let events = trace["traceEvents"].as_array().unwrap();
+    let process = |pid: u64| events.iter().find(|e| e["name"] == "process_name" && e["pid"] == pid).map(|e| e["args"]["name"].as_str().unwrap().to_string());
+    assert!(process(3).unwrap().ends_with(": chip c"), "{:?}", process(3));
+    assert!(process(5).is_none());
+    let thread = events.iter().find(|e| e["name"] == "thread_name" && e["args"]["name"].as_str().unwrap().starts_with("c:12 ")).unwrap();
+    assert_eq!(thread["pid"], 3, "{thread}");
+    assert!(events.iter().filter(|e| e["ph"] == "X").all(|e| e["pid"].as_u64().unwrap() == 1 + e["tid"].as_u64().unwrap() / 40), "every slice in its chip's process");
+    // The VCD: a scope per chip, in it a scope per core named by role, the handshake per port.
+    let vcd = csv("trace.vcd");
+    assert!(vcd.contains("$scope module c $end\n$scope module"), "a scope per chip");
+    let pe0 = vcd.split("$scope module c $end").nth(1).unwrap();
+    assert!(pe0.contains("$scope module pe0 $end") && pe0.contains("$var string 1 "), "c.pe0 with a named side");
+    assert!(vcd.contains("$scope module right $end\n$var wire 1 ") && vcd.contains(" transfer $end"));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A CSV as rows of cells by column name.
+fn csv_rows(text: &str) -> Vec<std::collections::BTreeMap<String, String>> {
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let head: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    r.records().map(|rec| head.iter().cloned().zip(rec.unwrap().iter().map(String::from)).collect()).collect()
+}
+
+/// The statistics of a report run against the engine's own counters: each
+/// core's activity over the windows of `series-cores.csv` is its
+/// `active_pct` in `cores.csv`, the words of `series-links.csv` are the
+/// words the chip moved, and `latency.csv` counts one word a pixel and
+/// every word of every link. A warm-up leaves its windows and words out.
+#[test]
+fn report_statistics_agree_with_the_engines_counters() {
+    let d = crate::support::tree("stats");
+    let small = r#"{ "version": 1, "kind": "stereo", "name": "small", "placement": "placement-wta.json", "cost": "sad", "input": { "synthetic": { "width": 48, "height": 12 } } }"#;
+    std::fs::write(d.join("scenarios/stereo/small.json"), small).unwrap();
+    let (code, out, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "r", "--stats-window", "700"], &d);
+    assert_eq!(code, 0, "{err}");
+    let read = |p: &str| std::fs::read_to_string(d.join(p)).unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&read("r/summary.json")).unwrap();
+    let steps = doc["chip"]["steps"].as_u64().unwrap();
+    // Activity: the windows' mean, weighted by their length, against the whole-run counter.
+    let series = csv_rows(&read("r/series-cores.csv"));
+    let cores = csv_rows(&read("r/cores.csv"));
+    let mut checked = 0;
+    for c in cores.iter().filter(|c| !c["role"].is_empty()) {
+        let (mut busy, mut span) = (0.0, 0.0);
+        for w in series.iter().filter(|w| w["core"] == c["core"]) {
+            let len = w["to_step"].parse::<f64>().unwrap() - w["from_step"].parse::<f64>().unwrap();
+            busy += w["activity_pct"].parse::<f64>().unwrap() * len;
+            span += len;
+        }
+        let (binned, counted) = (busy / span, c["active_pct"].parse::<f64>().unwrap());
+        assert!((binned - counted).abs() < 0.5, "core {} ({}): {binned} % in windows, {counted} % counted", c["core"], c["role"]);
+        checked += 1;
+    }
+    assert!(checked > 30, "{checked}");
+    assert_eq!(series.iter().map(|w| w["window"].parse::<u64>().unwrap()).max().unwrap() + 1, steps.div_ceil(700));
+    let links = csv_rows(&read("r/series-links.csv"));
+    let words: u64 = links.iter().map(|l| l["words"].parse::<u64>().unwrap()).sum();
+    assert_eq!(words, doc["chip"]["words_moved"].as_u64().unwrap(), "every word the chip moved, in some window");
+    // Latency: one sample a pixel, every word of every link.
+    let latency = csv_rows(&read("r/latency.csv"));
+    assert_eq!(latency[0]["what"], "pixel");
+    assert_eq!(latency[0]["count"], "576");
+    assert_eq!(doc["latency"]["pixel"]["count"], 576);
+    let link_words: u64 = latency[1..].iter().map(|l| l["count"].parse::<u64>().unwrap()).sum();
+    assert_eq!(link_words, words);
+    let p = &doc["latency"]["pixel"];
+    assert!(p["min"].as_u64() <= p["p50"].as_u64() && p["p50"].as_u64() <= p["p99"].as_u64() && p["p99"].as_u64() <= p["max"].as_u64() && p["max"].as_u64().unwrap() < steps, "{p}");
+    let hist: u64 = csv_rows(&read("r/latency-histogram.csv")).iter().filter(|b| b["what"] == "pixel").map(|b| b["count"].parse::<u64>().unwrap()).sum();
+    assert_eq!(hist, 576);
+    assert!(out.contains("latency   camera to depth map: p50 ") && out.contains("over 576 pixels"), "{out}");
+    assert!(image::load_from_memory(&std::fs::read(d.join("r/latency.png")).unwrap()).is_ok());
+    // The trace's counter tracks: activity of programmed cores, the chip's power, words a second per link.
+    let trace: serde_json::Value = serde_json::from_str(&read("r/trace.json")).unwrap();
+    let counters: Vec<&serde_json::Value> = trace["traceEvents"].as_array().unwrap().iter().filter(|e| e["ph"] == "C").collect();
+    assert!(counters.iter().any(|e| e["name"] == "power mW (estimate)"));
+    assert!(counters.iter().any(|e| e["name"].as_str().unwrap().ends_with("pe3 activity %")));
+    assert!(counters.iter().any(|e| e["name"].as_str().unwrap().starts_with("words/s ")));
+    assert!(!counters.iter().any(|e| e["name"].as_str().unwrap().contains("(idle)")), "idle cores get no counter");
+    // A warm-up: fewer pixels and words, and no window before it.
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "w", "--stats-window", "700", "--warmup", "7000"], &d);
+    assert_eq!(code, 0, "{err}");
+    let warm: serde_json::Value = serde_json::from_str(&read("w/summary.json")).unwrap();
+    assert_eq!(warm["latency"]["warmup_steps"], 7000);
+    assert!(warm["latency"]["pixel"]["count"].as_u64().unwrap() < 576);
+    assert!(csv_rows(&read("w/series-cores.csv")).iter().all(|w| w["from_step"].parse::<u64>().unwrap() >= 7000));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The default trace window of a stereo frame starts at row 2, when every
+/// row ring holds a row; `--trace-rows` picks rows; rows a run lacks are refused.
+#[test]
+fn the_trace_window_follows_the_frame_rows() {
+    let d = crate::support::tree("trace-rows");
+    let small = r#"{ "version": 1, "kind": "stereo", "name": "small", "placement": "placement-wta.json", "cost": "sad", "input": { "synthetic": { "width": 48, "height": 12 } } }"#;
+    std::fs::write(d.join("scenarios/stereo/small.json"), small).unwrap();
+    let window = |out: &str| -> (u64, u64) {
+        let line = out.lines().find(|l| l.starts_with("trace     steps ")).unwrap_or_else(|| panic!("{out}"));
+        let nums: Vec<u64> = line["trace     steps ".len()..].split(" to ").map(|n| n.split(' ').next().unwrap().replace(',', "").parse().unwrap()).take(2).collect();
+        (nums[0], nums[1])
+    };
+    let (code, out, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "r"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("from row 2's first camera word"), "{out}");
+    let (a, b) = window(&out);
+    assert!(a > 0 && b - a == 20_000, "{a}..{b}");
+    let (code, out, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "r", "--trace-rows", "3..5"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("(rows 3 to 4: the first camera word in to the last depth word out)"), "{out}");
+    let (c, e) = window(&out);
+    assert!(c > a && e > c, "rows 3..5 come after row 2: {c}..{e} against {a}");
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "x", "--trace-rows", "10..13"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--trace-rows 10..13: the frame has rows 0..12") && err.lines().count() == 1, "{err}");
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/run.json", "--report", "x", "--trace-rows", "0..1"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("this run has no frame rows"), "{err}");
+    assert!(!d.join("x/summary.json").exists(), "nothing written");
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "x", "--trace-rows", "4..2"], &d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("give rows as A..B with A < B"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -3,11 +3,12 @@
 //! pictures, and the run document.
 
 use super::{accuracy, figure_rows, interior_vs_reference, load_inputs, pixel_checks, steering, summary, StereoResult, StereoScenario};
-use crate::document::{DocParts, Results, RunDocument};
+use crate::document::{DocParts, Latency, Results, RunDocument};
 use crate::error::ScenarioError;
 use crate::experiment::{Inputs, Kinds, Measured, Scenario};
 use crate::gray::Gray;
-use s40_engine::{Finished, SimError, Simulation};
+use s40_engine::{DeviceLog, Finished, Picos, SimError, Simulation};
+use s40_isa::Word;
 use s40_mapping::{InputFile, LoadedRun};
 
 /// `kinds` with the stereo kinds: `stereo` and `oa` (obstacle avoidance,
@@ -58,7 +59,7 @@ impl Scenario for StereoScenario {
             _ => None,
         };
         let figures = figure_rows(self, &r);
-        let doc = RunDocument::new(DocParts {
+        let mut doc = RunDocument::new(DocParts {
             file,
             title: &self.name,
             kind: if self.oa.is_some() { "oa" } else { "stereo" },
@@ -71,7 +72,46 @@ impl Scenario for StereoScenario {
             sinks: &sim.sinks(),
             chips: &r.chips,
         });
-        Measured { chips: r.chips.clone(), figures, summary: summary(file, self, &r), doc, output, files, mismatch, report: r.report, stop: r.stop }
+        let pixel_latency = self.pixel_latency(sim);
+        let width = self.parts.first().map_or(self.left.width, |p| p.view.x1 - p.view.x0).max(1);
+        let first_band = self.parts.first().map_or(pixel_latency.len(), |p| (p.view.x1 - p.view.x0) * (p.view.y1 - p.view.y0)).min(pixel_latency.len());
+        let row_times = pixel_latency[..first_band]
+            .chunks(width)
+            .map(|row| row.iter().fold((u64::MAX, 0), |(a, b), &(out, lat)| (a.min(out - lat), b.max(out))))
+            .collect();
+        if let Some(pixel) = Latency::pixels(&pixel_latency, r.report.step_ps, 0) {
+            doc.latency = Some(Latency { pixel: Some(pixel), links: vec![], warmup_steps: 0 });
+        }
+        Measured { chips: r.chips.clone(), figures, summary: summary(file, self, &r), doc, output, files, mismatch, report: r.report, stop: r.stop, pixel_latency, row_times }
+    }
+}
+
+/// The words of device `name` among `logs`.
+fn words_of<'a>(logs: &'a [DeviceLog], name: &str) -> &'a [(Picos, Word)] {
+    logs.iter().find(|l| l.name == name).map_or(&[], |l| l.words.as_slice())
+}
+
+impl StereoScenario {
+    /// Each depth word's time out and its latency, ps: from the first of
+    /// its pixel's two camera words into the chip (the k-th word of each
+    /// camera; the stream has one depth word a pixel) to the k-th depth
+    /// word out; on a board, each chip's band on its own. None for
+    /// obstacle avoidance, whose UART words are not per pixel.
+    fn pixel_latency(&self, sim: &Simulation) -> Vec<(u64, u64)> {
+        if self.oa.is_some() {
+            return vec![];
+        }
+        let (sources, sinks) = (sim.sources(), sim.sinks());
+        let prefixes: Vec<String> = if self.parts.is_empty() { vec![String::new()] } else { self.parts.iter().map(|p| format!("{}/", p.chip)).collect() };
+        let mut out = vec![];
+        for p in prefixes {
+            let (l, r) = (words_of(&sources, &format!("{p}left-camera")), words_of(&sources, &format!("{p}right-camera")));
+            for (k, (t, _)) in words_of(&sinks, &format!("{p}depth")).iter().enumerate() {
+                let Some(first) = l.get(k).into_iter().chain(r.get(k)).map(|(at, _)| *at).min() else { break };
+                out.push((t.0, t.0.saturating_sub(first.0)));
+            }
+        }
+        out
     }
 }
 

@@ -9,7 +9,7 @@ use s40_core::{Picos, PortRequest};
 use s40_isa::{Port, Word};
 
 /// One end of a transfer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Endpoint {
     /// A core, through one of its ports.
     Core(CoreId, Port),

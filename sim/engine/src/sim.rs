@@ -109,6 +109,7 @@ pub(crate) struct Device {
     pub(crate) next: usize,
     /// Sink: earliest time it takes the next word.
     pub(crate) free_at: Picos,
+    /// Each word it moved, with the end of its transfer.
     pub(crate) log: Vec<(Picos, Word)>,
     /// Sink: fingerprint hash of the words it took.
     pub(crate) taken: u64,
@@ -129,12 +130,13 @@ impl Device {
     }
 }
 
-/// Words a sink collected.
+/// The words a device moved: a sink's as it took them, a source's as the
+/// chip took them.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SinkLog {
+pub struct DeviceLog {
     /// The device name.
     pub name: String,
-    /// Each word with the time it arrived.
+    /// Each word with the time its transfer ended.
     pub words: Vec<(Picos, Word)>,
 }
 
@@ -145,7 +147,7 @@ pub struct Finished {
     /// Time of the last activity.
     pub end: Picos,
     /// What the sinks got.
-    pub sinks: Vec<SinkLog>,
+    pub sinks: Vec<DeviceLog>,
     /// Sources that still held words nobody read: (name, words left).
     pub undelivered: Vec<(String, usize)>,
 }
@@ -423,11 +425,20 @@ impl Simulation {
     }
 
     /// Words the sinks have taken so far.
-    pub fn sinks(&self) -> Vec<SinkLog> {
+    pub fn sinks(&self) -> Vec<DeviceLog> {
+        self.device_logs(false)
+    }
+
+    /// Words the chip has taken from the sources so far.
+    pub fn sources(&self) -> Vec<DeviceLog> {
+        self.device_logs(true)
+    }
+
+    fn device_logs(&self, sources: bool) -> Vec<DeviceLog> {
         self.devices
             .iter()
-            .filter(|d| !d.is_source())
-            .map(|d| SinkLog { name: d.setup.name.clone(), words: d.log.clone() })
+            .filter(|d| d.is_source() == sources)
+            .map(|d| DeviceLog { name: d.setup.name.clone(), words: d.log.clone() })
             .collect()
     }
 
@@ -851,6 +862,7 @@ impl Simulation {
                 let DeviceKind::Source { words, .. } = &dev.setup.kind else { unreachable!("writer devices are sources") };
                 let v = words[dev.next];
                 dev.next += 1;
+                dev.log.push((done, v));
                 v
             }
             Endpoint::Core(..) => match self.nodes[from_code as usize].wait.map(|w| w.req) {
