@@ -108,6 +108,9 @@ pub enum Command {
         /// Override the run file's step limit.
         #[arg(long)]
         step_limit: Option<u64>,
+        /// What a core does at a `+` or `+*` right after an opcode that changed S, T or P9 (the F18A carry timing hazard): off, warn (count them in the summary; the profiles' default) or trap (stop there, naming core, role and file:line:col); overrides the profile's `hazards`.
+        #[arg(long, value_parser = hazards)]
+        hazards: Option<s40_engine::HazardCheck>,
         /// The engine: direct (the default, fast) or reference (the
         /// time-ordered queue the direct one is checked against).
         #[arg(long, default_value = "direct")]
@@ -401,4 +404,9 @@ fn rows(text: &str) -> Result<(usize, usize), String> {
     let (a, b) = text.split_once("..").ok_or_else(bad)?;
     let (a, b): (usize, usize) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
     if a < b { Ok((a, b)) } else { Err(bad()) }
+}
+
+/// A carry-hazard check by name.
+fn hazards(name: &str) -> Result<s40_engine::HazardCheck, String> {
+    s40_engine::hazard_check(name).ok_or_else(|| format!("`{name}`: give off, warn or trap"))
 }

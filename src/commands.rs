@@ -52,7 +52,7 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_rows, stats_window, warmup, trace_max, trace_gz, theme, json, profile, step_limit, engine, critical_path, what_if, verify, record, dump_on_stop } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_rows, stats_window, warmup, trace_max, trace_gz, theme, json, profile, step_limit, hazards, engine, critical_path, what_if, verify, record, dump_on_stop } => {
             use s40_scenarios::report::{TraceWindow, DEFAULT_TRACE_STEPS};
             let trace = match (trace_from, trace_to, trace_rows) {
                 (_, _, Some((a, b))) => TraceWindow::Rows(a, b),
@@ -75,7 +75,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             if (record.is_some() || dump_on_stop.is_some()) && (report.is_some() || analysis.is_some()) {
                 bail!("--record and --dump-on-stop go with a plain run: not with --report, --critical-path or --what-if (run those separately)");
             }
-            let opts = RunOpts { json, profile, step_limit, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, stats, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis, record, dump_on_stop };
+            let opts = RunOpts { json, profile, step_limit, hazards, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, stats, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis, record, dump_on_stop };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from, --trace-to, --trace-rows, --stats-window and --warmup need --report DIR: the trace and the statistics are written into the report folder");
@@ -123,6 +123,7 @@ struct RunOpts {
     json: bool,
     profile: Option<String>,
     step_limit: Option<u64>,
+    hazards: Option<s40_engine::HazardCheck>,
     engine: s40_engine::Engine,
     verbose: u8,
     data: Option<PathBuf>,
@@ -399,6 +400,9 @@ pub(crate) fn prepare(file: Option<&Path>, demo: bool, placement: Option<&Path>,
 fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let (i, mut exp) = prepare(file, demo, o.placement.as_deref(), o.data.as_deref(), o.profile.as_deref(), o.step_limit)?;
     exp.set_engine(o.engine);
+    if let Some(h) = o.hazards {
+        exp.set_hazards(h)?;
+    }
     // Built before the report folder is taken, so refused input writes nothing.
     let mut sim = exp.build()?;
     let chip = exp.scenario.chip();

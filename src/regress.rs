@@ -79,6 +79,8 @@ fn run_one(root: &Path, rel: &str, engine: s40_engine::Engine) -> Result<Option<
         Err(e) => return Err(e.into()),
     };
     exp.set_engine(engine);
+    // Every pinned program is one an F18A runs as written: a carry-hazard add stops the run.
+    exp.set_hazards(s40_engine::HazardCheck::Trap)?;
     let m = exp.run()?;
     reads_back(rel, &m.doc)?;
     if let Some(e) = m.stop {

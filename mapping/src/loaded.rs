@@ -178,6 +178,7 @@ pub(crate) fn assemble_role(
         source: Some(SourceMap {
             file: program.to_string(),
             slots: p.slot_lines.clone(),
+            cols: p.slot_cols.clone(),
             data: p.kinds.iter().map(|k| k.is_some_and(|k| k != s40_asm::WordKind::Code)).collect(),
             text: src.lines().map(str::to_string).collect(),
         }),

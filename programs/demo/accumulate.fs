@@ -3,4 +3,4 @@ needs in
 needs out
 : main
   in b!  out a!  0
-  begin @b + dup ! again
+  begin @b . + dup ! again

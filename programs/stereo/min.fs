@@ -14,13 +14,13 @@ needs fwd
   in b!
   begin
     ' vals a!  @b !+ @b !+ @b !+ @b !+
-    out a!  [if] fwd  fwd -1 + for @b ! unext  [then]
+    out a!  [if] fwd  fwd -1 . + for @b ! unext  [then]
     [if] fresh  0 0x1FFFF  [else]  @b @b  [then]        \ disparity best (T = best)
     ' vals a!
-    @+ dup >r inv over + -if drop r> drop else drop drop drop base r> then
-    @+ dup >r inv over + -if drop r> drop else drop drop drop base 1 + r> then
-    @+ dup >r inv over + -if drop r> drop else drop drop drop base 2 + r> then
-    @+ dup >r inv over + -if drop r> drop else drop drop drop base 3 + r> then
+    @+ dup >r inv over . + -if drop r> drop else drop drop drop base r> then
+    @+ dup >r inv over . + -if drop r> drop else drop drop drop base 1 . + r> then
+    @+ dup >r inv over . + -if drop r> drop else drop drop drop base 2 . + r> then
+    @+ dup >r inv over . + -if drop r> drop else drop drop drop base 3 . + r> then
     out a!  over ! ! drop
   again
 : vals 0 , 0 , 0 , 0 ,

@@ -13,7 +13,7 @@ needs tiles
   begin
     in b!
     3 for
-      ' tot a!  11 for  @b  [if] tiles dup out b! !b in b! [then]  @ + !+  next
+      ' tot a!  11 for  @b  [if] tiles dup out b! !b in b! [then]  @ . + !+  next
     next
     ' best b!  0x1FFFF !b
     ' tot5 a!  0 5  6 for cand next
@@ -22,7 +22,7 @@ needs tiles
   again
 \ One candidate: ( k idx -- k+1 idx' ) with the best value at B; the total
 \ at A is read, cleared, and A moves on.
-: cand  @ 0 !+  @b over inv + -if drop drop else drop !b >r drop r> dup then 1 + ;
+: cand  @ 0 !+  @b over inv + -if drop drop else drop !b >r drop r> dup then 1 . + ;
 : best 0 ,
 : tot zeros 5
 : tot5 zeros 7

@@ -18,14 +18,14 @@ needs tail
     in b!
     rows for
       ' cnt a!  15 px  14 px
-      10 for  a 1 + a!  15 px2  14 px  next
+      10 for  a 1 . + a!  15 px2  14 px  next
       tail px
     next
     ' cnt a!  11 for  @ out b! !b  0 !+  next
   again
 \ Add the next n+1 flags into the stripe at A.
-: px  for  @b @ + !  next ;
+: px  for  @b @ . + !  next ;
 \ The same into the stripes at A and A-1 (the overlap).
-: px2  for  @b dup @ + !  a -1 + a!  @ + !  a 1 + a!  next ;
+: px2  for  @b dup @ + !  a -1 + a!  @ . + !  a 1 + a!  next ;
 : cnt
 zeros 12

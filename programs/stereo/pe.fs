@@ -31,25 +31,25 @@ needs wta
     [if] fwd succ b! !b !b !b [else] drop drop drop [then]
     ' col a! !+ !+ !+
     ' col a!  0
-    2 for  lin b! @b  [if] fwd dup succ b! !b [then]  @+  inv + cost  +  next
-    @+ @  ' c1 a!  dup !+ +  over ! +
+    2 for  lin b! @b  [if] fwd dup succ b! !b [then]  @+  inv . + cost  +  next
+    @+ @  ' c1 a!  dup !+ +  over ! . +
     succ a!  rin b!
     [if] wta
       >r  [if] j @b @b [else] 0 0x1FFFF [then]
-      r> dup >r inv over + -if drop r> drop else drop drop drop j r> then
+      r> dup >r inv over . + -if drop r> drop else drop drop drop j r> then
       over ! ! drop
     [else]
-      j if dup -1 + for @b ! unext then drop
+      j if dup -1 . + for @b ! unext then drop
       !
     [then]
   again
 [if] sq
 \ (L - R)^2 / 2 from x = L + ~R = L - R - 1, with eighteen +* steps; A is
 \ saved on the return stack.
-: cost  1 + -if inv 1 + then  a >r  dup a! 0  17 for +* unext  drop drop a 2/  r> a! ;
+: cost  1 . + -if inv 1 . + then  a >r  dup a! 0  17 for +* unext  drop drop a 2/  r> a! ;
 [else]
 \ |L - R| from x = L + ~R = L - R - 1.
-: cost  -if inv ; then 1 + ;
+: cost  -if inv ; then 1 . + ;
 [then]
 : col 0 , 0 , 0 ,
 : c1 0 , 0 ,

@@ -6,4 +6,4 @@ needs out
 needs near
 : main
   in b!  out a!
-  begin  @b @b drop  inv near +  -if drop 1 else drop 0 then  !  again
+  begin  @b @b drop  inv near . +  -if drop 1 else drop 0 then  !  again

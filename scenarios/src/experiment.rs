@@ -237,6 +237,13 @@ impl Experiment {
         chip.builder = chip.builder.clone().step_limit(steps);
     }
 
+    /// What every core does at a carry-hazard add (the profile's `hazards`).
+    pub fn set_hazards(&mut self, check: s40_engine::HazardCheck) -> Result<(), ScenarioError> {
+        let mut profile = self.scenario.chip().builder.profile().clone();
+        profile.hazards = check;
+        self.set_profile(profile)
+    }
+
     /// Run on `engine`.
     pub fn set_engine(&mut self, engine: s40_engine::Engine) {
         let chip = self.scenario.chip_mut();
@@ -257,7 +264,7 @@ impl Experiment {
     /// state where it stopped, a traffic log).
     pub fn run_in<O: Observer>(&self, sim: &mut Simulation, obs: &mut O) -> Measured {
         let result = sim.run(obs);
-        self.scenario.measure(&self.file, sim, result)
+        noted(self.scenario.measure(&self.file, sim, result))
     }
 
     /// Run `sim` with its happens-before graph recorded
@@ -265,7 +272,7 @@ impl Experiment {
     pub fn run_recorded<O: Observer>(&self, mut sim: Simulation, obs: &mut O) -> (Measured, Option<s40_engine::Graph>) {
         sim.record_graph();
         let result = sim.run(obs);
-        let m = self.scenario.measure(&self.file, &sim, result);
+        let m = noted(self.scenario.measure(&self.file, &sim, result));
         (m, sim.take_graph())
     }
 
@@ -273,6 +280,27 @@ impl Experiment {
     pub fn run(&self) -> Result<Measured, ScenarioError> {
         Ok(self.run_on(self.build()?, &mut s40_engine::NoObserver))
     }
+}
+
+/// `m` with a summary line for the carry-hazard adds its cores ran, when
+/// any did (the profile's `hazards` is `warn`).
+fn noted(mut m: Measured) -> Measured {
+    let cores: Vec<&s40_engine::CoreReport> = m.report.cores.iter().filter(|c| c.hazards > 0).collect();
+    if let Some(first) = cores.first() {
+        let total: u64 = cores.iter().map(|c| c.hazards).sum();
+        let role = first.role.as_deref().unwrap_or("(no program)");
+        let at = first.first_hazard.as_deref().unwrap_or("?");
+        m.summary.lines.push((
+            "hazards".into(),
+            format!(
+                "{} `+`/`+*` ran right after an opcode that changed S, T or P9 (the F18A carry timing hazard: a chip may add wrong) on {} cores; the first on core {} `{role}` at {at}; --hazards trap stops there",
+                s40_reports::group(total),
+                cores.len(),
+                first.id
+            ),
+        ));
+    }
+    m
 }
 
 /// Scenario `input` with its placement replaced by `placement`, named by

@@ -100,13 +100,17 @@ fn a_pe_replayed_against_its_traffic_is_the_full_run() {
     // A changed program: a cost one higher, at the same opcodes and times,
     // makes different words; an extra `1 +` makes them later.
     let pe = std::fs::read_to_string(d.join("programs/stereo/pe.fs")).unwrap();
-    std::fs::write(d.join("programs/stereo/pe.fs"), pe.replace(": cost  -if inv ; then 1 + ;", ": cost  -if inv ; then 2 + ;")).unwrap();
+    let edit = |from: &str, to: &str| {
+        assert!(pe.contains(from), "pe.fs no longer has `{from}`");
+        std::fs::write(d.join("programs/stereo/pe.fs"), pe.replace(from, to)).unwrap();
+    };
+    edit(": cost  -if inv ; then 1 . + ;", ": cost  -if inv ; then 2 . + ;");
     let (code, out, err) = s40(&["replay", "frame.rec", "--role", "pe3", "--with", "scenarios/stereo/sad-synthetic-wta.json"], &d);
     assert_eq!(code, 6, "{out}{err}");
     assert!(out.contains("differs from the recorded one in"), "{out}");
     assert!(out.contains("traffic departs from the recording at access"), "{out}");
     assert!(out.contains("the recording has a write of"), "{out}");
-    std::fs::write(d.join("programs/stereo/pe.fs"), pe.replace("@+  inv + cost  +  next", "@+  inv + cost 1 + +  next")).unwrap();
+    edit("@+  inv . + cost  +  next", "@+  inv . + cost 1 . + +  next");
     let (code, out, err) = s40(&["replay", "frame.rec", "--role", "pe3", "--with", "scenarios/stereo/sad-synthetic-wta.json"], &d);
     assert_eq!(code, 6, "{out}{err}");
     assert!(out.contains("only after the recorded one completed"), "{out}");

@@ -142,8 +142,8 @@ fn mutual_read_is_a_deadlock_naming_both() {
     assert_eq!(
         text,
         "deadlock: 2 core(s) can never move\n  \
-         core 0 (x0,y0) `left`: read on right (east, core 1) since step 2 (3200 ps) at a.fs:2 `@b`\n  \
-         core 1 (x1,y0) `right`: read on right (west, core 0) since step 2 (3200 ps) at b.fs:1 `: main in b! @b`\n  \
+         core 0 (x0,y0) `left`: read on right (east, core 1) since step 2 (3200 ps) at a.fs:2:1 `@b`\n  \
+         core 1 (x1,y0) `right`: read on right (west, core 0) since step 2 (3200 ps) at b.fs:1:14 `: main in b! @b`\n  \
          wait-for cycle: 0 -> 1 -> 0"
     );
 }

@@ -9,6 +9,7 @@ mod demo;
 mod document;
 mod engine;
 mod engines;
+mod hazards;
 mod jitter;
 mod place;
 mod placement;

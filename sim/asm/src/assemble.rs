@@ -58,7 +58,8 @@ pub fn assemble_with(file: &str, src: &str, symbols: &Symbols, options: &AsmOpti
 struct Cur {
     addr: usize,
     ops: Vec<Opcode>,
-    op_lines: Vec<u32>,
+    /// (line, column) of each opcode.
+    op_lines: Vec<(u32, u32)>,
     field: u32,
     lits: Vec<Lit>,
     line: u32,
@@ -110,6 +111,7 @@ struct Asm<'s> {
     kinds: Vec<Option<WordKind>>,
     lines: Vec<Option<u32>>,
     slot_lines: Vec<[Option<u32>; 4]>,
+    slot_cols: Vec<[Option<u32>; 4]>,
     lc: usize,
     cur: Option<Cur>,
     labels: BTreeMap<String, u16>,
@@ -152,6 +154,7 @@ impl<'s> Asm<'s> {
             kinds: vec![],
             lines: vec![],
             slot_lines: vec![],
+            slot_cols: vec![],
             lc: 0,
             cur: None,
             labels: BTreeMap::new(),
@@ -215,6 +218,7 @@ impl<'s> Asm<'s> {
             self.kinds.resize(addr + 1, None);
             self.lines.resize(addr + 1, None);
             self.slot_lines.resize(addr + 1, [None; 4]);
+            self.slot_cols.resize(addr + 1, [None; 4]);
         }
         self.slot_lines[addr] = [Some(line); 4];
         if self.words[addr].is_some() {
@@ -251,8 +255,9 @@ impl<'s> Asm<'s> {
             }
         };
         self.put(cur.addr, word, WordKind::Code, cur.line);
-        for (slot, &l) in cur.op_lines.iter().enumerate() {
+        for (slot, &(l, c)) in cur.op_lines.iter().enumerate() {
             self.slot_lines[cur.addr][slot] = Some(l);
+            self.slot_cols[cur.addr][slot] = Some(c);
         }
         self.lc = cur.addr + 1 + cur.lits.len();
         for (i, lit) in cur.lits.into_iter().enumerate() {
@@ -274,14 +279,14 @@ impl<'s> Asm<'s> {
     }
 
     /// Make room for `op` in the open word and put it there.
-    fn place(&mut self, op: Opcode, line: u32) {
+    fn place(&mut self, op: Opcode, at: (u32, u32)) {
         self.last_call = None;
-        if self.open(line).ops.len() == 3 && !op.fits_slot3() {
+        if self.open(at.0).ops.len() == 3 && !op.fits_slot3() {
             self.close();
         }
-        let cur = self.open(line);
+        let cur = self.open(at.0);
         cur.ops.push(op);
-        cur.op_lines.push(line);
+        cur.op_lines.push(at);
     }
 
     /// Close the open word when it is full or its last opcode ends it.
@@ -293,14 +298,14 @@ impl<'s> Asm<'s> {
         }
     }
 
-    fn op(&mut self, op: Opcode, line: u32) {
-        self.place(op, line);
+    fn op(&mut self, op: Opcode, at: (u32, u32)) {
+        self.place(op, at);
         self.settle();
     }
 
-    fn literal(&mut self, lit: Lit, line: u32) {
-        self.place(Opcode::FetchP, line);
-        self.open(line).lits.push(lit);
+    fn literal(&mut self, lit: Lit, at: (u32, u32)) {
+        self.place(Opcode::FetchP, at);
+        self.open(at.0).lits.push(lit);
         self.settle();
     }
 
@@ -311,7 +316,7 @@ impl<'s> Asm<'s> {
         let (addr, slot) = (cur.addr, cur.ops.len());
         let Some(kind) = cur.ops.last().and_then(|&prev| carry_hazard(prev, op, slot)) else { return };
         if self.options.fix_hazards {
-            self.op(Opcode::Nop, t.line);
+            self.op(Opcode::Nop, (t.line, t.col));
         } else {
             self.warn((t.line, t.col), addr, slot, kind);
         }
@@ -334,7 +339,7 @@ impl<'s> Asm<'s> {
                     Some(field) => {
                         let addr = cur.addr;
                         cur.ops.push(op);
-                        cur.op_lines.push(t.line);
+                        cur.op_lines.push((t.line, t.col));
                         cur.field = field;
                         self.close();
                         return (addr, None);
@@ -350,7 +355,7 @@ impl<'s> Asm<'s> {
                 Target::Label(_) | Target::Later => {
                     let addr = cur.addr;
                     cur.ops.push(op);
-                    cur.op_lines.push(t.line);
+                    cur.op_lines.push((t.line, t.col));
                     let label = match &target {
                         Target::Label(name) => Some(name.clone()),
                         _ => None,
@@ -513,7 +518,7 @@ impl<'s> Asm<'s> {
             return 2;
         }
         if let Some(w) = w {
-            self.literal(Lit::Value(w), t.line);
+            self.literal(Lit::Value(w), (t.line, t.col));
         }
         1
     }
@@ -531,7 +536,7 @@ impl<'s> Asm<'s> {
             }
             self.last_call = None;
         } else {
-            self.op(Opcode::Ret, t.line);
+            self.op(Opcode::Ret, (t.line, t.col));
         }
     }
 
@@ -559,7 +564,7 @@ impl<'s> Asm<'s> {
                 }
             }
             "for" => {
-                self.op(Opcode::ToR, t.line);
+                self.op(Opcode::ToR, (t.line, t.col));
                 self.boundary();
                 self.ctl.push((Ctl::For(self.lc), t.text.into(), at));
             }
@@ -576,7 +581,7 @@ impl<'s> Asm<'s> {
                     if !same_word {
                         self.error(at, AsmErrorKind::UnextBodyTooLong);
                     }
-                    self.op(Opcode::Unext, t.line);
+                    self.op(Opcode::Unext, (t.line, t.col));
                 }
                 other => self.unmatched(other, t, "for"),
             },
@@ -663,8 +668,8 @@ impl<'s> Asm<'s> {
                 }
             }
             "'" => match self.labels.get(arg.text) {
-                Some(&a) => self.literal(Lit::Value(Word::masked(a as u32)), t.line),
-                None => self.literal(Lit::Label(arg.text.to_string(), arg_at), t.line),
+                Some(&a) => self.literal(Lit::Value(Word::masked(a as u32)), (t.line, t.col)),
+                None => self.literal(Lit::Label(arg.text.to_string(), arg_at), (t.line, t.col)),
             },
             _ => {
                 let op = if t.text == "jump" { Opcode::Jump } else { Opcode::Call };
@@ -702,6 +707,9 @@ impl<'s> Asm<'s> {
         match Bundle::new(&ops, field) {
             Ok(b) => {
                 self.put(self.lc, b.emit(), WordKind::Code, t.line);
+                for (slot, at) in op_at.iter().enumerate().take(4) {
+                    self.slot_cols[self.lc][slot] = Some(at.1);
+                }
                 for slot in 1..ops.len() {
                     if let Some(kind) = carry_hazard(ops[slot - 1], ops[slot], slot) {
                         self.warn(op_at[slot], self.lc, slot, kind);
@@ -719,17 +727,17 @@ impl<'s> Asm<'s> {
                 self.error((t.line, t.col), AsmErrorKind::UnknownWord(name.to_string()));
             } else {
                 self.guard_carry(op, t);
-                self.op(op, t.line);
+                self.op(op, (t.line, t.col));
             }
             return;
         }
         if let Some(a) = port_addr(name).or_else(|| self.symbols.ports.get(name).copied()) {
-            self.literal(Lit::Value(Word::masked(a as u32)), t.line);
+            self.literal(Lit::Value(Word::masked(a as u32)), (t.line, t.col));
             return;
         }
         if let Some(&v) = self.symbols.constants.get(name) {
             if let Some(w) = self.word(Some(v), Value::Named(name.to_string(), v), (t.line, t.col)) {
-                self.literal(Lit::Value(w), t.line);
+                self.literal(Lit::Value(w), (t.line, t.col));
             }
             return;
         }
@@ -793,6 +801,7 @@ impl<'s> Asm<'s> {
             kinds: self.kinds,
             lines: self.lines,
             slot_lines: self.slot_lines,
+            slot_cols: self.slot_cols,
             entry,
             labels: self.labels,
             source: src.to_string(),

@@ -33,6 +33,8 @@ pub struct Program {
     pub lines: Vec<Option<u32>>,
     /// Source line of each slot of each word (literals and data: the word's line).
     pub slot_lines: Vec<[Option<u32>; 4]>,
+    /// Source column of each opcode of each word (none for literals and data).
+    pub slot_cols: Vec<[Option<u32>; 4]>,
     /// Where execution starts.
     pub entry: u16,
     /// Labels and their addresses.

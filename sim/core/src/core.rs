@@ -62,6 +62,27 @@ pub enum PortRequest {
     IoWrite(Word),
 }
 
+/// What a core does at a `+` or `+*` that the carry timing hazard makes
+/// unreliable (ISA.md "Timing hazard rule", DB001 §2.3.3, §2.4.2): the
+/// previously executed opcode changed S, T or P9, so on an F18A the carry
+/// has rippled only about 9 bits when the add ends. `+` in slot 3 is exempt
+/// (the prefetch stretches its time); `+*` in slot 3 is not. The rule is
+/// about the opcode executed just before, so it holds across a word boundary
+/// (a slot-0 add after the previous word's last opcode) and after a port
+/// fetch (the opcode before the fetched word); `.` and `unext` leave S, T
+/// and P9 alone, and so do the jumps, calls, returns, `next`, `if` and `-if`
+/// unless the P they set differs from the old one in bit 9.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HazardCheck {
+    /// Add correctly and say nothing.
+    Off,
+    /// Add correctly and count it ([`Core::hazards`]).
+    #[default]
+    Warn,
+    /// Stop with [`Trap::CarryHazard`] before the add.
+    Trap,
+}
+
 /// A fault: the core did something DB001 says may hang a node. The core stays
 /// where it was; a run that meets a trap cannot continue.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,6 +97,15 @@ pub enum Trap {
         /// The 9-bit address.
         addr: u16,
     },
+    /// A `+` or `+*` whose inputs may not have settled ([`HazardCheck::Trap`]).
+    CarryHazard {
+        /// The `+` or `+*`.
+        op: Opcode,
+        /// Its slot.
+        slot: u8,
+        /// The opcode executed before it.
+        after: Opcode,
+    },
 }
 
 impl std::fmt::Display for Trap {
@@ -83,6 +113,9 @@ impl std::fmt::Display for Trap {
         match self {
             Trap::UndefinedIo { addr } => write!(f, "access to undefined I/O address 0x{addr:03X}"),
             Trap::RomWrite { addr } => write!(f, "write into ROM at 0x{addr:03X}"),
+            Trap::CarryHazard { op, slot, after } => {
+                write!(f, "`{op}` in slot {slot} right after `{after}`: the carry may not ripple (F18A timing hazard, ISA.md); put `.` before it")
+            }
         }
     }
 }
@@ -141,6 +174,13 @@ pub struct Core {
     /// Programs fetch the same few words millions of times and store into
     /// code rarely, so this takes decoding off the fetch path.
     ram_decoded: [[Opcode; 4]; 64],
+    /// The opcode retired last, and whether it changed P9 (the carry hazard's inputs).
+    prev: Opcode,
+    p9_flipped: bool,
+    hazard_check: HazardCheck,
+    /// Carry-hazard adds run, and where the first was: (word address, slot).
+    hazards: u64,
+    first_hazard: Option<(u16, u8)>,
 }
 
 impl Default for Core {
@@ -188,7 +228,61 @@ impl Core {
             ram_decoded: [[Opcode::Nop; 4]; 64],
             ram_decoded_ok: 0,
             pending: None,
+            prev: Opcode::Nop,
+            p9_flipped: false,
+            hazard_check: HazardCheck::default(),
+            hazards: 0,
+            first_hazard: None,
         }
+    }
+
+    /// What the core does at a carry-hazard add ([`HazardCheck`]).
+    pub fn set_hazard_check(&mut self, check: HazardCheck) {
+        self.hazard_check = check;
+    }
+
+    /// Carry-hazard adds run so far (counted under [`HazardCheck::Warn`]).
+    pub fn hazards(&self) -> u64 {
+        self.hazards
+    }
+
+    /// The first carry-hazard add: (word address, slot).
+    pub fn first_hazard(&self) -> Option<(u16, u8)> {
+        self.first_hazard
+    }
+
+    /// Whether `op` in `slot` would add with unsettled inputs now.
+    #[inline(always)]
+    fn carry_hazard(&self, op: Opcode, slot: u8) -> bool {
+        use Opcode::*;
+        let exempt = op == Add && slot == 3;
+        let unsettled = match self.prev {
+            Nop | Unext => false,
+            Ret | Ex | Jump | Call | Next | If | MinusIf => self.p9_flipped,
+            _ => true,
+        };
+        !exempt && unsettled
+    }
+
+    /// Before a `+` or `+*` in `slot`: count or trap a carry hazard.
+    #[inline(always)]
+    fn check_carry(&mut self, op: Opcode, slot: u8) -> Result<(), Step> {
+        if self.hazard_check == HazardCheck::Off || !self.carry_hazard(op, slot) {
+            return Ok(());
+        }
+        if self.hazard_check == HazardCheck::Trap {
+            return Err(Step::Trap(Trap::CarryHazard { op, slot, after: self.prev }));
+        }
+        self.hazards += 1;
+        self.first_hazard.get_or_insert((self.iaddr as u16, slot));
+        Ok(())
+    }
+
+    /// P becomes `p`: a control opcode notes whether P9 changed.
+    #[inline(always)]
+    fn set_p(&mut self, p: u32) {
+        self.p9_flipped = (self.p ^ p) & P9 != 0;
+        self.p = p;
     }
 
     /// A reset core with `image` in RAM from address 0 and P = `entry`.
@@ -367,6 +461,7 @@ impl Core {
             }
             (PortRequest::Read { .. } | PortRequest::IoRead, Some(op)) => {
                 self.finish_read(op, w.get(), true);
+                self.prev = op;
                 Some(op)
             }
             _ => {
@@ -384,6 +479,7 @@ impl Core {
         match (pending.req, pending.op) {
             (PortRequest::Write { .. } | PortRequest::IoWrite(_), Some(op)) => {
                 self.finish_write(op, true);
+                self.prev = op;
                 Some(op)
             }
             _ => {
@@ -462,7 +558,10 @@ impl Core {
             _ => self.exec(op, 3),
         };
         match done {
-            Ok(()) => Step::Retired(op),
+            Ok(()) => {
+                self.prev = op;
+                Step::Retired(op)
+            }
             Err(step) => step,
         }
     }
@@ -558,13 +657,17 @@ impl Core {
             StorePlus | Store => self.store(self.a, op)?,
             StoreB => self.store(self.b, op)?,
             MulStep => {
+                self.check_carry(op, slot)?;
                 self.mul_step();
                 self.next_slot();
             }
             TwoStar => self.unary((self.t << 1) & MASK),
             TwoSlash => self.unary((self.t >> 1) | (self.t & SIGN)),
             Inv => self.unary(!self.t & MASK),
-            Add => self.add(),
+            Add => {
+                self.check_carry(op, slot)?;
+                self.add();
+            }
             And => self.binary(self.s & self.t),
             Xor => self.binary(self.s ^ self.t),
             Drop => {
@@ -591,7 +694,8 @@ impl Core {
     /// `;`: P from R, which pops; the word ends.
     #[inline(always)]
     fn ret(&mut self) {
-        self.p = self.rpop() & 0x3FF;
+        let p = self.rpop() & 0x3FF;
+        self.set_p(p);
         self.slot = FETCH;
     }
 
@@ -599,7 +703,7 @@ impl Core {
     #[inline(always)]
     fn ex(&mut self) {
         let p = self.p;
-        self.p = self.r & 0x3FF;
+        self.set_p(self.r & 0x3FF);
         self.r = p;
         self.slot = FETCH;
     }
@@ -607,7 +711,7 @@ impl Core {
     /// `jump` from `slot`: P from the address field; the word ends.
     #[inline(always)]
     fn jump(&mut self, slot: u8) {
-        self.p = self.dest(slot);
+        self.set_p(self.dest(slot));
         self.slot = FETCH;
     }
 
@@ -616,7 +720,7 @@ impl Core {
     fn call(&mut self, slot: u8) {
         let d = self.dest(slot);
         self.rpush(self.p);
-        self.p = d;
+        self.set_p(d);
         self.slot = FETCH;
     }
 
@@ -639,9 +743,10 @@ impl Core {
     fn next(&mut self, slot: u8) {
         if self.r == 0 {
             self.rpop();
+            self.p9_flipped = false;
         } else {
             self.r = (self.r - 1) & MASK;
-            self.p = self.dest(slot);
+            self.set_p(self.dest(slot));
         }
         self.slot = FETCH;
     }
@@ -650,7 +755,9 @@ impl Core {
     #[inline(always)]
     fn jump_if(&mut self, taken: bool, slot: u8) {
         if taken {
-            self.p = self.dest(slot);
+            self.set_p(self.dest(slot));
+        } else {
+            self.p9_flipped = false;
         }
         self.slot = FETCH;
     }

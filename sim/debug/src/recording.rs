@@ -50,6 +50,9 @@ pub struct SourceRecord {
     pub slots: Vec<[Option<u32>; 4]>,
     /// Which words are literals or data.
     pub data: Vec<bool>,
+    /// Column of each slot of each word (left out by recordings that predate it).
+    #[serde(default)]
+    pub cols: Vec<[Option<u32>; 4]>,
     /// The program's lines.
     pub text: Vec<String>,
 }
@@ -129,7 +132,7 @@ impl CoreRecord {
 
     /// Its source map.
     pub fn source_map(&self) -> Option<SourceMap> {
-        self.source.as_ref().map(|s| SourceMap { file: s.file.clone(), slots: s.slots.clone(), data: s.data.clone(), text: s.text.clone() })
+        self.source.as_ref().map(|s| SourceMap { file: s.file.clone(), slots: s.slots.clone(), cols: s.cols.clone(), data: s.data.clone(), text: s.text.clone() })
     }
 
     /// "12 `pe3`".
@@ -169,7 +172,7 @@ impl Recording {
                     ram,
                     p,
                     costs_ps: sim.costs(c).time.iter().map(|t| t.0).collect(),
-                    source: st.source.map(|s| SourceRecord { file: s.file.clone(), slots: s.slots.clone(), data: s.data.clone(), text: s.text.clone() }),
+                    source: st.source.map(|s| SourceRecord { file: s.file.clone(), slots: s.slots.clone(), data: s.data.clone(), cols: s.cols.clone(), text: s.text.clone() }),
                     accesses: traffic.accesses[i],
                     bytes: traffic.cores[i].len() as u64,
                     opcodes: st.counts.iter().sum(),

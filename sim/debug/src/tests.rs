@@ -16,6 +16,7 @@ fn cursor(src: &str) -> (Cursor, SourceMap) {
     let map = SourceMap {
         file: "t.fs".into(),
         slots: p.slot_lines.clone(),
+        cols: p.slot_cols.clone(),
         data: p.kinds.iter().map(|k| k.is_some_and(|k| k != s40_asm::WordKind::Code)).collect(),
         text: src.lines().map(str::to_string).collect(),
     };

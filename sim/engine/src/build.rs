@@ -18,6 +18,8 @@ pub struct SourceMap {
     pub slots: Vec<[Option<u32>; 4]>,
     /// Which words are not code: literals `@p` reads and data words.
     pub data: Vec<bool>,
+    /// Column (1-based) of each opcode of each word, where known.
+    pub cols: Vec<[Option<u32>; 4]>,
     /// The program's source lines.
     pub text: Vec<String>,
 }
@@ -25,12 +27,24 @@ pub struct SourceMap {
 impl SourceMap {
     /// "file:line `text`" for slot `slot` of the word at `addr`, if known.
     pub fn describe(&self, addr: u16, slot: u8) -> Option<String> {
+        self.at(addr, slot, false)
+    }
+
+    /// "file:line:col `text`" for slot `slot` of the word at `addr`: the
+    /// opcode itself, where its column is known (else as [`SourceMap::describe`]).
+    pub fn site(&self, addr: u16, slot: u8) -> Option<String> {
+        self.at(addr, slot, true)
+    }
+
+    fn at(&self, addr: u16, slot: u8, with_col: bool) -> Option<String> {
         if addr & 0x180 != 0 {
             return None;
         }
-        let line = (*self.slots.get(addr as usize & 0x3F)?.get(slot as usize)?)?;
+        let (word, slot) = (addr as usize & 0x3F, slot as usize);
+        let line = (*self.slots.get(word)?.get(slot)?)?;
         let text = self.text.get(line as usize - 1)?.trim();
-        Some(format!("{}:{line} `{text}`", self.file))
+        let col = self.cols.get(word).and_then(|c| c.get(slot).copied().flatten()).filter(|_| with_col);
+        Some(format!("{}:{line}{} `{text}`", self.file, col.map(|c| format!(":{c}")).unwrap_or_default()))
     }
 }
 

@@ -39,7 +39,7 @@
 //! writing core.
 
 use crate::grid::{CoreId, Grid};
-use s40_core::{CostTable, Femtojoules, Picos};
+use s40_core::{CostTable, Femtojoules, HazardCheck, Picos};
 use s40_isa::Class;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -98,6 +98,34 @@ pub struct ChipProfile {
     /// What a word over a SerDes link between chips costs.
     #[serde(default)]
     pub serdes: SerdesCost,
+    /// What a core does at a `+` or `+*` the carry timing hazard makes
+    /// unreliable: `"off"`, `"warn"` (the default: add, and count it) or
+    /// `"trap"` ([`HazardCheck`]).
+    #[serde(default, with = "hazard_check")]
+    pub hazards: HazardCheck,
+}
+
+/// [`HazardCheck`] in a profile file, by name.
+mod hazard_check {
+    use s40_core::HazardCheck;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// The names, in the order of the variants.
+    pub(super) const NAMES: [(&str, HazardCheck); 3] = [("off", HazardCheck::Off), ("warn", HazardCheck::Warn), ("trap", HazardCheck::Trap)];
+
+    pub(super) fn serialize<S: Serializer>(h: &HazardCheck, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(NAMES.iter().find(|(_, v)| v == h).map_or("warn", |(n, _)| n))
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<HazardCheck, D::Error> {
+        let name = String::deserialize(d)?;
+        NAMES.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| serde::de::Error::custom(format!("`{name}` is not a hazard check (off, warn, trap)")))
+    }
+}
+
+/// The hazard check called `name` (`off`, `warn`, `trap`).
+pub fn hazard_check(name: &str) -> Option<HazardCheck> {
+    hazard_check::NAMES.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
 }
 
 /// What a word over a SerDes link costs (module docs, "SerDes").

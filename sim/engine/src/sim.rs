@@ -298,6 +298,7 @@ impl Simulation {
             })
             .collect();
         for n in &mut nodes {
+            n.core.set_hazard_check(b.profile.hazards);
             n.linked = Port::ALL.iter().filter(|p| n.links[p.index()] != Link::None).map(|&p| PortSet::single(p).bits()).sum();
         }
         let step = b.profile.step_ps;
@@ -490,7 +491,7 @@ impl Simulation {
                     role: node.role.clone().unwrap_or_else(|| "(no program)".into()),
                     trap,
                     time: node.now,
-                    site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr(), node.core.slot())),
+                    site: node.source.as_ref().and_then(|s| s.site(node.core.word_addr(), node.core.slot())),
                 }));
             }
         }
@@ -1161,7 +1162,7 @@ impl Simulation {
                 dir,
                 since,
                 since_steps: since.0 / step,
-                site: node.source.as_ref().and_then(|s| s.describe(node.core.word_addr(), node.core.slot())),
+                site: node.source.as_ref().and_then(|s| s.site(node.core.word_addr(), node.core.slot())),
             });
         }
         let mut cycles = vec![];

@@ -65,6 +65,14 @@ pub struct CoreReport {
     pub activity: f64,
     /// Energy: opcodes plus leakage while suspended or idle, joules.
     pub energy_j: f64,
+    /// `+` and `+*` run with unsettled inputs (the carry timing hazard;
+    /// counted when the profile's `hazards` is `warn`).
+    #[serde(default)]
+    pub hazards: u64,
+    /// Where the first of them is: "file:line:col `source`", or the word
+    /// address and slot when the core's program has no source.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_hazard: Option<String>,
 }
 
 /// One device's log summary.
@@ -192,6 +200,8 @@ fn core_report(sim: &Simulation, n: &Node, id: CoreId, chip: Option<usize>, end:
         ops: n.counts.iter().sum(),
         ops_by_opcode: ops_by_opcode(n),
         port_fetches: n.port_fetches,
+        hazards: n.core.hazards(),
+        first_hazard: n.core.first_hazard().map(|(addr, slot)| n.source.as_ref().and_then(|s| s.site(addr, slot)).unwrap_or_else(|| format!("word 0x{addr:02X} slot {slot}"))),
         active_ps: active,
         suspended_ps: n.suspended.iter().map(|[r, w]| r + w).sum(),
         idle_ps: n.idle,

@@ -530,3 +530,104 @@ fn unext_rounds_at_once_match_single_steps() {
         })
         .unwrap();
 }
+
+/// Run `image` from 0 under `check` until `ops` opcodes have retired or it
+/// traps; the core and the trap, if any.
+fn run_checked(image: &[Word], check: HazardCheck, ops: usize) -> (Core, Option<Trap>) {
+    let mut c = Core::with_program(image, 0);
+    c.set_hazard_check(check);
+    for _ in 0..ops {
+        match c.step() {
+            Step::Retired(_) => {}
+            Step::Trap(t) => return (c, Some(t)),
+            Step::Port(p) => panic!("port {p:?}"),
+        }
+    }
+    (c, None)
+}
+
+/// The carry timing hazard, rule by rule (ISA.md "Timing hazard rule",
+/// DB001 §2.3.3, §2.4.2): `+` and `+*` need the opcode executed before
+/// them to have left S, T and P9 unchanged.
+#[test]
+fn test_add_after_an_opcode_that_changes_t_is_a_hazard() {
+    let image = [w(&[Dup, Add])];
+    let (c, trap) = run_checked(&image, HazardCheck::Trap, 2);
+    assert_eq!(trap, Some(Trap::CarryHazard { op: Add, slot: 1, after: Dup }));
+    assert_eq!(c.slot(), 1, "the core stays on the add");
+    assert_eq!(trap.unwrap().to_string(), "`+` in slot 1 right after `dup`: the carry may not ripple (F18A timing hazard, ISA.md); put `.` before it");
+    let (c, trap) = run_checked(&image, HazardCheck::Warn, 2);
+    assert_eq!((trap, c.hazards(), c.first_hazard()), (None, 1, Some((0, 1))), "warn: counted, the add done");
+    assert_eq!(c.t().get(), (0x15555 * 2) & 0x3FFFF);
+    let (c, _) = run_checked(&image, HazardCheck::Off, 2);
+    assert_eq!(c.hazards(), 0, "off: not even counted");
+}
+
+#[test]
+fn test_nop_and_unext_settle_the_adder() {
+    assert_eq!(run_checked(&[w(&[Dup, Nop, Add])], HazardCheck::Trap, 3).1, None);
+    // 1 for dup unext +: the loop's last opcode before `+` is `unext`.
+    let image = [w(&[FetchP, ToR, Nop, Nop]), lit(1), w(&[Dup, Unext, Add])];
+    let (c, trap) = run_checked(&image, HazardCheck::Trap, 4 + 2 * 2 + 1);
+    assert_eq!((trap, c.hazards()), (None, 0));
+}
+
+#[test]
+fn test_slot_3_exempts_add_but_not_mul_step() {
+    assert_eq!(run_checked(&[w(&[Dup, Dup, Dup, Add])], HazardCheck::Trap, 4).1, None, "`+` in slot 3: the prefetch stretches it");
+    assert_eq!(run_checked(&[w(&[Dup, Dup, Dup, MulStep])], HazardCheck::Trap, 4).1, Some(Trap::CarryHazard { op: MulStep, slot: 3, after: Dup }));
+    assert_eq!(run_checked(&[w(&[Dup, MulStep])], HazardCheck::Trap, 2).1, Some(Trap::CarryHazard { op: MulStep, slot: 1, after: Dup }));
+    assert_eq!(run_checked(&[w(&[MulStep, MulStep])], HazardCheck::Trap, 2).1, Some(Trap::CarryHazard { op: MulStep, slot: 1, after: MulStep }), "`+*` changes T");
+}
+
+/// Across a word boundary the opcode before a slot-0 add is the last one of
+/// the word before: a word that ends in `dup` makes it a hazard, one padded
+/// with `.` does not.
+#[test]
+fn test_the_rule_holds_across_a_word_boundary() {
+    let ends_in_dup = [w(&[Dup, Dup, Dup, Dup]), w(&[Add])];
+    assert_eq!(run_checked(&ends_in_dup, HazardCheck::Trap, 5).1, Some(Trap::CarryHazard { op: Add, slot: 0, after: Dup }));
+    let padded = [w(&[Dup]), w(&[Add])];
+    assert_eq!(run_checked(&padded, HazardCheck::Trap, 5).1, None);
+}
+
+/// A jump, call or return leaves S and T alone; it unsettles the adder
+/// only when it changes P9 (entering or leaving extended arithmetic).
+#[test]
+fn test_control_transfers_hazard_only_when_they_change_p9() {
+    // dup, jump 2 (same P9), then `+` at 2: settled.
+    let same = [w(&[Dup, Nop, Nop, Nop]), j(&[Jump], 0x002), w(&[Add])];
+    assert_eq!(run_checked(&same, HazardCheck::Trap, 7).1, None);
+    // A slot-0 jump to 0x202 sets P9: the `+` there is a hazard.
+    let into_p9 = [j(&[Jump], 0x202), w(&[]), w(&[Add])];
+    assert_eq!(run_checked(&into_p9, HazardCheck::Trap, 2).1, Some(Trap::CarryHazard { op: Add, slot: 0, after: Jump }));
+    // A return to a P9-clear address from P9-set code changes P9 back.
+    let mut c = Core::with_program(&[w(&[Ret]), w(&[Add])], 0x200);
+    c.r = 0x001;
+    c.set_hazard_check(HazardCheck::Trap);
+    assert!(matches!(c.step(), Step::Retired(Ret)));
+    assert_eq!(c.step(), Step::Trap(Trap::CarryHazard { op: Add, slot: 0, after: Ret }));
+}
+
+/// A word fetched from a port runs after the opcode before the fetch: that
+/// opcode decides, as for a word fetched from RAM.
+#[test]
+fn test_a_port_fetch_keeps_the_opcode_before_it() {
+    // `dup` then a jump to the right port: the jump keeps P9, so a `+` in the
+    // word the port sends is settled.
+    let right = u32::from(Port::Right.addr());
+    let mut c = Core::with_program(&[w(&[Dup]), j(&[Jump], right)], 0);
+    c.set_hazard_check(HazardCheck::Trap);
+    for _ in 0..5 {
+        assert!(matches!(c.step(), Step::Retired(_)));
+    }
+    assert!(matches!(c.step(), Step::Port(PortRequest::Read { kind: ReadKind::Fetch, .. })));
+    assert_eq!(c.complete_read(w(&[Add])), None);
+    assert_eq!(c.step(), Step::Retired(Add));
+    // A port read's `@b`, then `+`: the read changed T.
+    let mut c = Core::with_program(&[w(&[FetchB, Add])], 0);
+    c.set_hazard_check(HazardCheck::Trap);
+    assert!(matches!(c.step(), Step::Port(_)));
+    assert_eq!(c.complete_read(lit(5)), Some(FetchB));
+    assert_eq!(c.step(), Step::Trap(Trap::CarryHazard { op: Add, slot: 1, after: FetchB }));
+}
