@@ -85,6 +85,11 @@ pub trait Scenario: std::fmt::Debug {
     /// The chip, to change its profile or step limit before it is built.
     fn chip_mut(&mut self) -> &mut LoadedRun;
 
+    /// Called just before `sim` runs: work of the scenario's own that the
+    /// run does not feed (a split frame's one-chip baseline) may start here,
+    /// on another thread, for [`Scenario::measure`] to collect.
+    fn start(&self, _sim: &Simulation) {}
+
     /// The figures of a run that ended with `result` on `sim`.
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured;
 }
@@ -263,6 +268,7 @@ impl Experiment {
     /// [`Experiment::run_on`], leaving `sim` to look at afterwards (its
     /// state where it stopped, a traffic log).
     pub fn run_in<O: Observer>(&self, sim: &mut Simulation, obs: &mut O) -> Measured {
+        self.scenario.start(sim);
         let result = sim.run(obs);
         noted(self.scenario.measure(&self.file, sim, result))
     }
@@ -271,6 +277,7 @@ impl Experiment {
     /// ([`Simulation::record_graph`]), measured; the graph, once it ran.
     pub fn run_recorded<O: Observer>(&self, mut sim: Simulation, obs: &mut O) -> (Measured, Option<s40_engine::Graph>) {
         sim.record_graph();
+        self.scenario.start(&sim);
         let result = sim.run(obs);
         let m = noted(self.scenario.measure(&self.file, &sim, result));
         (m, sim.take_graph())

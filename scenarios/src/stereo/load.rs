@@ -100,6 +100,7 @@ pub fn load_inputs(input: &InputFile, inputs: Inputs<'_>) -> Result<StereoScenar
         parts,
         board: s.board,
         one_chip,
+        baseline: Default::default(),
     })
 }
 

@@ -7,7 +7,9 @@ use crate::document::{DocParts, Latency, Results, RunDocument};
 use crate::error::ScenarioError;
 use crate::experiment::{Inputs, Kinds, Measured, Scenario};
 use crate::gray::Gray;
-use s40_engine::{DeviceLog, Finished, Picos, SimError, Simulation};
+use s40_engine::{DeviceLog, Finished, NoObserver, Picos, SimError, Simulation};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use s40_isa::Word;
 use s40_mapping::{InputFile, LoadedRun};
 
@@ -36,6 +38,18 @@ impl Scenario for StereoScenario {
 
     fn chip_mut(&mut self) -> &mut LoadedRun {
         &mut self.run
+    }
+
+    /// A split frame's one-chip baseline runs on its own thread beside the
+    /// board (the two share nothing), so the speedup figure costs no wall time.
+    fn start(&self, sim: &Simulation) {
+        let Some(mut base) = self.baseline_sim(sim) else { return };
+        // Raised when the board's run stops early (a Ctrl-C among the ways):
+        // the baseline's figure is then not wanted.
+        let stop = Arc::new(AtomicBool::new(false));
+        base.set_interrupt(stop.clone());
+        let steps = std::thread::spawn(move || base.run(&mut NoObserver).ok().map(|_| base.report().steps));
+        *self.baseline.lock().unwrap_or_else(|e| e.into_inner()) = Some(super::Baseline { steps, stop });
     }
 
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {

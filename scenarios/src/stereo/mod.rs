@@ -224,6 +224,16 @@ pub struct StereoScenario {
     /// placement's own board), when it fits: the speedup's baseline, run
     /// with each frame on the profile and engine the board ran.
     pub one_chip: Option<LoadedRun>,
+    /// The baseline's run under way beside the board's ([`Scenario::start`]),
+    /// and the flag that stops it when its figure is not wanted.
+    pub(crate) baseline: std::sync::Mutex<Option<Baseline>>,
+}
+
+/// The one-chip baseline running on its own thread: its steps, when it finished.
+#[derive(Debug)]
+pub(crate) struct Baseline {
+    pub(crate) steps: std::thread::JoinHandle<Option<u64>>,
+    pub(crate) stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
 }
 
 /// What one frame gave.
