@@ -85,13 +85,19 @@ pub struct NocRecord {
     pub series: Option<Series>,
 }
 
+/// Most windows a time series keeps (a CSV row a core or a link each):
+/// past them the series stops, and says so ([`Series::of_windows`]).
+pub const MAX_WINDOWS: usize = 10_000;
+
 /// Time series in fixed windows.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Series {
     /// Window width, ps.
     pub window_ps: u64,
-    /// Windows in all (up to the run's end).
+    /// Windows kept: up to the run's end, at most [`MAX_WINDOWS`].
     pub windows: usize,
+    /// Windows the whole run spans (more than `windows` when the series stopped at the limit).
+    pub of_windows: usize,
     /// Per core, its suspended ps in each window.
     pub suspended: Vec<Vec<u64>>,
     /// Per link, its words in each window.
@@ -142,7 +148,7 @@ impl NocStats {
     /// Statistics of `cores` cores at `step_ps` a step; `window` (ps) adds
     /// time series; nothing before `warmup` counts.
     pub fn new(cores: usize, step_ps: u64, window: Option<Picos>, warmup: Picos) -> NocStats {
-        let series = window.map(|w| Series { window_ps: w.0.max(1), windows: 0, suspended: vec![vec![]; cores], words: BTreeMap::new() });
+        let series = window.map(|w| Series { window_ps: w.0.max(1), windows: 0, of_windows: 0, suspended: vec![vec![]; cores], words: BTreeMap::new() });
         NocStats {
             step_ps,
             warmup,
@@ -192,9 +198,10 @@ impl NocStats {
             }
         }
         if let Some(s) = &mut self.record.series {
-            s.windows = end.0.div_ceil(s.window_ps).max(1) as usize;
+            s.of_windows = end.0.div_ceil(s.window_ps).max(1) as usize;
+            s.windows = s.of_windows.min(MAX_WINDOWS);
             for v in s.suspended.iter_mut().chain(s.words.values_mut()) {
-                v.resize(s.windows.max(v.len()), 0);
+                v.resize(s.windows, 0);
             }
             let first = self.warmup.0.div_ceil(s.window_ps) as usize;
             if first > 0 {
@@ -210,6 +217,9 @@ impl NocStats {
         let Some(bins) = s.suspended.get_mut(c) else { return };
         while a < b {
             let k = (a.0 / s.window_ps) as usize;
+            if k >= MAX_WINDOWS {
+                break;
+            }
             let end = Picos(((k as u64 + 1) * s.window_ps).min(b.0));
             if bins.len() <= k {
                 bins.resize(k + 1, 0);
@@ -265,10 +275,12 @@ impl Observer for NocStats {
                 }
                 if let Some(s) = &self.record.series {
                     let w = (start.0 / s.window_ps) as usize;
-                    if g.words.len() <= w {
-                        g.words.resize(w + 1, 0);
+                    if w < MAX_WINDOWS {
+                        if g.words.len() <= w {
+                            g.words.resize(w + 1, 0);
+                        }
+                        g.words[w] += 1;
                     }
-                    g.words[w] += 1;
                 }
             }
         }
@@ -281,6 +293,16 @@ mod tests {
     use s40_core::ReadKind;
     use s40_engine::CoreId;
     use s40_isa::{Port, PortSet, Word};
+
+    /// A window of 1 ps over a long run keeps the first windows and says how many the run spans.
+    #[test]
+    fn a_series_stops_at_its_limit() {
+        let mut n = NocStats::new(1, 1, Some(Picos(1)), Picos::ZERO);
+        n.on_event(&SimEvent::Suspend { time: Picos(0), core: CoreId(0), request: PortRequest::IoRead });
+        let s = n.finish(Picos(50_000_000)).series.unwrap();
+        assert_eq!((s.windows, s.of_windows), (MAX_WINDOWS, 50_000_000));
+        assert_eq!(s.suspended[0].len(), MAX_WINDOWS);
+    }
 
     #[test]
     fn percentiles_and_histogram() {

@@ -340,6 +340,13 @@ fn statistics(exp: &Experiment, m: &mut Measured, record: NocRecord, o: StatsOpt
         let at = (m.report.end_ps, step, first);
         files.push(("series-cores.csv".into(), s40_reports::tables::series_cores(s, at, &table_roles(chip), board).map_err(csv)?));
         files.push(("series-links.csv".into(), s40_reports::tables::series_links(s, at, &|(a, b)| (tracks.peer(*a), tracks.peer(*b))).map_err(csv)?));
+        if s.of_windows > s.windows {
+            let width = s.window_ps / step;
+            m.summary.lines.push((
+                "series".into(),
+                format!("series-*.csv hold the first {} of the run's {} windows of {} steps (at most {}); a wider --stats-window covers the run", s40_reports::group(s.windows as u64), s40_reports::group(s.of_windows as u64), s40_reports::group(width), s40_reports::group(s40_reports::noc::MAX_WINDOWS as u64)),
+            ));
+        }
     }
     m.files.extend(files);
     if pixel.is_some() || !links.is_empty() {
