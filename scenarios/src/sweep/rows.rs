@@ -165,7 +165,7 @@ fn figure_name(key: &str) -> String {
     if known.is_empty() { key.to_string() } else { format!("{known} [{key}]") }
 }
 
-/// `setting` (axis name, a path below it, its value) flattened to columns.
+/// How a leaf of a setting becomes its cell: (its axis, the keys above it, its value) to the cell's value.
 type Rebase<'a> = dyn Fn(&str, &[&str], &Value) -> Value + 'a;
 
 /// Settings as columns, the axes in `order` first: see the module's docs.
