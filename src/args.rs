@@ -121,7 +121,8 @@ pub enum Command {
         #[arg(long)]
         critical_path: bool,
         /// A what-if, NAME=FACTOR (repeatable): a factor on the time of a role
-        /// (`pe3`; `pe*` for every role starting `pe`), a core (`core:12`,
+        /// (`pe3`; `pe*` for every role starting `pe`; on a board, every chip's unless
+        /// named `a/pe3`), a core (`core:12`,
         /// `core:b:12`), `serdes` (a SerDes word) or `camera` (between a
         /// camera's words); the frame time estimated from the recorded graph.
         #[arg(long = "what-if", value_name = "NAME=FACTOR")]

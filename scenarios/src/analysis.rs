@@ -114,13 +114,25 @@ fn cores_of(chip: &LoadedRun, w: &WhatIf) -> Result<Vec<CoreId>, AnalysisError> 
     let by_core = name.strip_prefix("core:").and_then(|n| {
         board.ids().find(|&id| n.parse::<u16>().ok() == Some(id.0) || board.name(id) == n)
     });
+    // On a board a role is `chip/role`: a name without a chip names the role on every chip.
+    let unprefixed = |role: &str| role.split_once('/').map_or(role, |(_, r)| r).to_string();
+    let named = |role: &str| matches(name, role) || (!name.contains('/') && matches(name, &unprefixed(role)));
     let cores: Vec<CoreId> = match by_core {
         Some(c) => vec![c],
-        None => chip.roles.iter().filter(|r| matches(name, &r.role)).map(|r| r.core).collect(),
+        None => chip.roles.iter().filter(|r| named(&r.role)).map(|r| r.core).collect(),
     };
     if cores.is_empty() {
-        let known: Vec<&str> = chip.roles.iter().map(|r| r.role.as_str()).filter(|r| !r.starts_with("relay:")).collect();
-        return Err(AnalysisError::Unknown { spec: w.spec.clone(), name: name.clone(), known: known.join(", ") });
+        let mut known: Vec<String> = vec![];
+        for r in chip.roles.iter().filter(|r| !r.role.starts_with("relay:")).map(|r| unprefixed(&r.role)) {
+            if !known.contains(&r) {
+                known.push(r);
+            }
+        }
+        let mut known = known.join(", ");
+        if board.is_board() {
+            known += &format!("; a role without a chip is every chip's, `{}/pe3` names one chip's", board.chips[0]);
+        }
+        return Err(AnalysisError::Unknown { spec: w.spec.clone(), name: name.clone(), known });
     }
     Ok(cores)
 }

@@ -227,3 +227,34 @@ fn the_critical_path_of_the_relay_demo_reads_as_its_golden() {
     assert_eq!(code, 0, "{err}");
     assert!(!d.join("rep/critical-path.csv").exists());
 }
+
+/// On a board a role named without its chip is that role on every chip:
+/// `pe*` slows or speeds every chip's PEs, `a/pe*` only chip a's (which
+/// leaves the frame to the other chips); a name no chip has lists the roles
+/// once, not once a chip.
+#[test]
+fn a_role_without_a_chip_is_every_chips() {
+    let d = crate::support::tree("what-if-board");
+    let f = d.join("scenarios/stereo/sad-synthetic-4stripes.json");
+    let small = std::fs::read_to_string(&f).unwrap().replace("\"width\": 384", "\"width\": 64").replace("\"height\": 288", "\"height\": 24");
+    std::fs::write(&f, small).unwrap();
+    let s = "scenarios/stereo/sad-synthetic-4stripes.json";
+    let estimate = |w: &str| -> (i64, String) {
+        let (code, out, err) = crate::support::s40(&["run", s, "--what-if", w, "--verify"], &d);
+        assert_eq!(code, 0, "{w}: {err}");
+        let line = out.lines().find(|l| l.starts_with("what-if")).unwrap_or_else(|| panic!("{out}")).to_string();
+        let steps: i64 = line.split(": ").nth(1).unwrap().split(' ').next().unwrap().replace(',', "").parse().unwrap();
+        (steps, out)
+    };
+    let (all, out) = estimate("pe*=0.5");
+    assert!(out.contains(&format!("rerun   {}", s40_reports::group(all as u64))) && out.contains("the estimate is exact"), "{out}");
+    let (one, _) = estimate("a/pe*=0.5");
+    let base: i64 = out.lines().find(|l| l.starts_with("steps per frame")).unwrap().split_whitespace().nth(3).unwrap().replace(',', "").parse().unwrap();
+    assert!(all < base * 7 / 10, "every chip's PEs at half: {all} against {base}");
+    assert!(one > all, "one chip's alone leaves the frame to the others: {one} against {all}");
+    let (code, _, err) = crate::support::s40(&["run", s, "--what-if", "px=0.5"], &d);
+    assert_eq!(code, 2);
+    assert_eq!(err.matches(" pe3,").count(), 1, "each role once: {err}");
+    assert!(err.contains("a role without a chip is every chip's"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
