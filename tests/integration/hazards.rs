@@ -1,9 +1,8 @@
 //! The carry timing hazard at run time (`--hazards`, the profile's
 //! `hazards`): a `+` in slot 0 right after the previous word's `dup`, which
-//! only a run can see (the assembler checks slots 1 to 3), counted by
-//! default, a trap naming core, role and `file:line:col` on request, silent
-//! when off. The rules themselves are tested opcode by opcode in
-//! `sim/core/src/core/tests.rs`.
+//! the assembler warns of too, counted by default, a trap naming core, role
+//! and `file:line:col` on request, silent when off. The rules themselves are
+//! tested opcode by opcode in `sim/core/src/core/tests.rs`.
 
 use crate::support::s40;
 use std::path::{Path, PathBuf};
@@ -41,10 +40,10 @@ fn col() -> usize {
 fn a_hazard_is_counted_by_default_trapped_on_request_and_silent_when_off() {
     let d = tree();
     let at = format!("p.fs:1:{}", col());
-    // The assembler cannot see it: slot 0 depends on how the word is entered.
+    // The assembler sees it too: the word before runs into the `+`, at the same line and column.
     let (code, _, err) = s40(&["asm", "p.fs", "--port", "in=left", "--port", "out=down"], &d);
     assert_eq!(code, 0, "{err}");
-    assert!(!err.contains("hazard"), "{err}");
+    assert!(err.contains(&format!("{at}: `+` at the start of a word the word before runs into, right after its `dup`")), "{err}");
     // Warn (the profiles' default): the sums are right, and counted.
     let (code, out, err) = s40(&["run", "r.json"], &d);
     assert_eq!(code, 0, "{err}");

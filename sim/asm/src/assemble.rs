@@ -4,7 +4,7 @@ use crate::error::{AsmError, AsmErrorKind, AsmErrors, Value};
 use crate::lex::{tokens, Token};
 use crate::number::{is_number, parse_number, FIELD, ORG, TARGET, ZEROS};
 use crate::program::{Program, WordKind, RAM_WORDS};
-use crate::warning::{carry_hazard, AsmWarning, AsmWarningKind};
+use crate::warning::{carry_hazard, carry_hazard_across, AsmWarning, AsmWarningKind};
 use s40_isa::addr::{incr, IO_REG};
 use s40_isa::{Bundle, Opcode, PortSet, Word};
 use std::collections::BTreeMap;
@@ -319,6 +319,24 @@ impl<'s> Asm<'s> {
             self.op(Opcode::Nop, (t.line, t.col));
         } else {
             self.warn((t.line, t.col), addr, slot, kind);
+        }
+    }
+
+    /// Warn of each `+` or `+*` in slot 0 that the code word before (past its
+    /// literals) runs into after an opcode changing its inputs ([`crate::warning`]).
+    fn cross_word_hazards(&mut self) {
+        for a in 1..self.words.len() {
+            let (Some(w), Some(WordKind::Code)) = (self.words[a], self.kinds[a]) else { continue };
+            let mut v = a - 1;
+            while v > 0 && self.kinds[v] == Some(WordKind::Literal) {
+                v -= 1;
+            }
+            let (Some(before), Some(WordKind::Code)) = (self.words[v], self.kinds[v]) else { continue };
+            let op = Bundle::slot_opcodes(w.get())[0];
+            if let Some(kind) = carry_hazard_across(Bundle::slot_opcodes(before.get()), op) {
+                let at = (self.slot_lines[a][0].unwrap_or(0), self.slot_cols[a][0].unwrap_or(1));
+                self.warn(at, a, 0, kind);
+            }
         }
     }
 
@@ -793,6 +811,7 @@ impl<'s> Asm<'s> {
             self.errors.sort_by_key(|e| e.at.unwrap_or((u32::MAX, 0)));
             return Err(AsmErrors(self.errors));
         }
+        self.cross_word_hazards();
         let entry = self.labels.get("main").copied().unwrap_or(0);
         self.warnings.sort_by_key(|w| w.at);
         Ok(Program {

@@ -57,11 +57,13 @@
 //! Carry timing hazard (ISA.md §3, DB001 §2.3.3): a `+` in slot 1 or 2, or a
 //! `+*` in slot 1, 2 or 3, right after an opcode of the same word other than
 //! `.` or `unext` (which leave S, T and P9 alone) gets an [`AsmWarning`] in
-//! [`Program::warnings`] and a `! hazard` note in the listing; slot 0 is not
-//! checked ([`warning`] says why). The words stay exactly as written unless
-//! [`AsmOptions::fix_hazards`] is set ([`assemble_with`]): then the packer puts
-//! a `.` before each such opcode instead of warning. `{ … }` words are never
-//! changed.
+//! [`Program::warnings`] and a `! hazard` note in the listing; so does one in
+//! slot 0 that the word before runs into after such an opcode in its slot 3
+//! ([`warning`] says what the assembler can and cannot see there). The words
+//! stay exactly as written unless [`AsmOptions::fix_hazards`] is set
+//! ([`assemble_with`]): then the packer puts a `.` before each such opcode of
+//! slots 1 to 3 instead of warning (a slot-0 site stays a warning). `{ … }`
+//! words are never changed.
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod assemble;

@@ -88,6 +88,7 @@ impl Program {
             .filter(|w| w.addr == addr)
             .map(|w| match &w.kind {
                 AsmWarningKind::CarryHazard { op, after } => format!("`{op}` after `{after}` in slot {}", w.slot),
+                AsmWarningKind::CarryHazardAcross { op, after } => format!("`{op}` in slot 0 after `{after}` that ends the word before"),
             })
             .collect();
         (!hazards.is_empty()).then(|| format!("! hazard: {}", hazards.join(", ")))

@@ -11,9 +11,16 @@
 //! may change S, T or P9. Only `.` (nothing) and `unext` (R only) leave all
 //! three alone; every other opcode that can precede another in a word pushes,
 //! pops or rewrites T (DB001 Fig. 3), and `;`, `ex` and the address opcodes
-//! end the word, so no opcode after them runs. Slot 0 is not checked: the
-//! opcode before it is not in the word, it depends on how the word is entered
-//! (falling in, a jump, a return, `unext`), and a word fetch lies between them.
+//! end the word, so no opcode after them runs.
+//!
+//! Slot 0 is checked where the word before runs into it: a `+` or `+*` in
+//! slot 0 of a word whose preceding code word (past its literals) ends, in
+//! slot 3, with an opcode that may change S, T or P9, which is then the
+//! opcode executed before it whenever the code falls into the word. A word
+//! entered only by a jump, a call's return or `unext` is settled by that
+//! control opcode; what a jump does to P9 the assembler cannot tell, so the
+//! run-time check (`s40_core::HazardCheck`) is the complete one. These sites
+//! are warned about, never fixed: the `.` would go into the word before.
 
 use s40_isa::Opcode;
 use std::fmt;
@@ -31,6 +38,17 @@ pub enum AsmWarningKind {
         /// The `+` or `+*`.
         op: Opcode,
         /// The opcode in the slot before it.
+        after: Opcode,
+    },
+    /// A `+` or `+*` in slot 0 that the word before runs into, after an
+    /// opcode that changes its inputs.
+    #[error(
+        "`{op}` at the start of a word the word before runs into, right after its `{after}`: the carry may not ripple (F18A timing hazard); put `.` before it"
+    )]
+    CarryHazardAcross {
+        /// The `+` or `+*`.
+        op: Opcode,
+        /// The last opcode of the word before.
         after: Opcode,
     },
 }
@@ -75,6 +93,18 @@ pub(crate) fn carry_hazard(prev: Opcode, op: Opcode, slot: usize) -> Option<AsmW
     hazard.then_some(AsmWarningKind::CarryHazard { op, after: prev })
 }
 
+/// The hazard when `op` opens a word (slot 0) that code falls into from a
+/// word whose opcodes are `before` (slot by slot), or `None`.
+pub(crate) fn carry_hazard_across(before: [Opcode; 4], op: Opcode) -> Option<AsmWarningKind> {
+    // A word that ends early (a jump, a call, a return, `if`...) reaches the
+    // next word, if at all, through that control opcode, which is settled.
+    if before.iter().any(|o| o.ends_word()) || !matches!(op, Opcode::Add | Opcode::MulStep) {
+        return None;
+    }
+    let after = before[3];
+    (!keeps_adder_inputs(after)).then_some(AsmWarningKind::CarryHazardAcross { op, after })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -93,6 +123,16 @@ mod tests {
         assert!(carry_hazard(TwoStar, Add, 3).is_none(), "`+` in slot 3 is exempt");
         assert!(carry_hazard(Dup, MulStep, 3).is_some(), "`+*` in slot 3 is not");
         assert!(carry_hazard(Dup, Drop, 1).is_none());
+    }
+
+    #[test]
+    fn across_a_word_only_a_full_word_before_counts() {
+        assert!(carry_hazard_across([Dup, Dup, Dup, Dup], Add).is_some());
+        assert!(carry_hazard_across([Dup, Dup, Dup, Dup], MulStep).is_some());
+        assert!(carry_hazard_across([Dup, Nop, Nop, Nop], Add).is_none(), "padded with `.`");
+        assert!(carry_hazard_across([Dup, Dup, Unext, Nop], Add).is_none());
+        assert!(carry_hazard_across([Dup, Next, Nop, Nop], Add).is_none(), "reached through `next`");
+        assert!(carry_hazard_across([Dup, Dup, Dup, Dup], Drop).is_none());
     }
 
     #[test]

@@ -304,13 +304,28 @@ fn no_carry_hazard_after_nop_unext_or_in_the_exempt_slots() {
         "dup . +",
         "dup . +*",
         "3 for dup unext +",
-        "dup dup dup dup +",
         "17 for +* unext",
         "{ ; + . . }",
         "dup 2* drop",
     ] {
         assert_eq!(warnings(src), Vec::<String>::new(), "{src}");
     }
+}
+
+/// A `+` in slot 0 that a full word ending in `dup` runs into is the
+/// hazard too; one entered after a padded word or through `next` is not.
+#[test]
+fn a_word_that_runs_into_a_slot_0_add_warns() {
+    assert_eq!(
+        warnings("dup dup dup dup +"),
+        ["t.fs:1:17: `+` at the start of a word the word before runs into, right after its `dup`: the carry may not ripple (F18A timing hazard); put `.` before it"]
+    );
+    assert!(asm("dup dup dup dup +").listing().contains("! hazard: `+` in slot 0 after `dup` that ends the word before"));
+    assert_eq!(warnings("1 dup dup dup +*").len(), 1, "past the word's literal");
+    assert_eq!(warnings("dup dup dup : x +"), Vec::<String>::new(), "the label pads the word before with `.`");
+    assert_eq!(warnings("3 for dup unext +"), Vec::<String>::new());
+    // `--fix-hazards` leaves it: the `.` would go into the word before.
+    assert_eq!(asm_fixed("dup dup dup dup +").warnings().len(), 1);
 }
 
 #[test]
