@@ -116,7 +116,7 @@ pub fn sweep(spec: &Path, o: &SweepOpts) -> Result<()> {
     let mut done: Vec<Row> = vec![];
     if !o.fresh {
         if let Ok(text) = std::fs::read_to_string(&meta_path) {
-            let old: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a sweep's meta file", meta_path.display()))?;
+            let old: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a sweep's meta file of this version (--fresh starts the folder over)", meta_path.display()))?;
             // The same sweep file, grown or changed, reuses the rows whose
             // settings and inputs are unchanged; another file's rows, or
             // another shard's, are not this folder's to extend.
