@@ -15,13 +15,14 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 26] = [
+pub const SCENARIOS: [&str; 27] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
     "scenarios/stereo/sad-synthetic.json",
     "scenarios/stereo/ssd-synthetic.json",
     "scenarios/stereo/sad-synthetic-wta.json",
+    "scenarios/stereo/sad-synthetic-wta-unrolled.json",
     "scenarios/stereo/ssd-synthetic-wta.json",
     "scenarios/stereo/sad-synthetic-3fps.json",
     "scenarios/stereo/sad-synthetic-wta-25fps.json",
