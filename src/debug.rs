@@ -225,7 +225,14 @@ pub fn replay(path: &Path, pick: &Pick, json: bool, data: Option<&Path>) -> Resu
     let info = r.info().clone();
     let o = r.run_to_end();
     let step = |ps: u64| ps / rec.header.step_ps.max(1);
-    let same = o.departed.is_none() && o.trapped.is_none() && o.accesses as u64 == info.accesses && o.opcodes == info.opcodes && o.end.0 == info.end_ps && o.port_fetches == info.port_fetches;
+    // A trap is the same when the recorded run stopped on it too.
+    let trap_as_recorded = o.trapped.as_ref().is_some_and(|t| rec.header.ended.contains(t.as_str()));
+    let same = o.departed.is_none()
+        && (o.trapped.is_none() || trap_as_recorded)
+        && o.accesses as u64 == info.accesses
+        && o.opcodes == info.opcodes
+        && o.end.0 == info.end_ps
+        && o.port_fetches == info.port_fetches;
     if json {
         out(&format!(
             "{}\n",
@@ -255,7 +262,8 @@ pub fn replay(path: &Path, pick: &Pick, json: bool, data: Option<&Path>) -> Resu
         }
         match (&o.departed, &o.trapped, same) {
             (Some(why), _, _) => s.push_str(&format!("  {why}\n")),
-            (_, Some(t), _) => s.push_str(&format!("  the replay trapped: {t}\n")),
+            (_, Some(t), true) => s.push_str(&format!("  the replay trapped where the full run did: {t}\n")),
+            (_, Some(t), false) => s.push_str(&format!("  the replay trapped: {t}\n")),
             (_, _, true) => s.push_str("  the same opcodes, steps and words as in the full run\n"),
             (_, _, false) => s.push_str("  the replay ended otherwise than the full run\n"),
         }

@@ -102,6 +102,11 @@ pub fn main() -> ExitCode {
             let _ = e.print();
             return ExitCode::from(EXIT_OK);
         }
+        // `s40` alone: the help, as a refusal.
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = writeln!(std::io::stderr(), "{}", e.render());
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
         Err(e) => {
             let _ = writeln!(std::io::stderr(), "{}", one_line(&e));
             return ExitCode::from(EXIT_BAD_INPUT);

@@ -101,7 +101,8 @@ impl<W: Write> ChromeTrace<W> {
     pub fn new(out: W, (from, to): (Picos, Picos), tracks: Tracks, counters: Option<Counters>, max_bytes: u64) -> ChromeTrace<W> {
         let cores = tracks.cores.len();
         let bins = counters.map(|how| Bins {
-            how: Counters { bin: Picos(how.bin.0.max(1)), ..how },
+            // A bin longer than the window is the window.
+            how: Counters { bin: Picos(how.bin.0.clamp(1, to.0.saturating_sub(from.0).max(1))), ..how },
             start: from.0,
             suspended: vec![0; cores],
             words: BTreeMap::new(),
@@ -135,7 +136,12 @@ impl<W: Write> ChromeTrace<W> {
     fn bins_to(&mut self, t: Picos) {
         let Some(mut b) = self.bins.take() else { return };
         let end = t.min(self.to).0;
-        while b.start + b.how.bin.0 <= end && self.cut.is_none() {
+        while b.start.saturating_add(b.how.bin.0) <= end && self.cut.is_none() {
+            // Counters obey the size limit as slices do.
+            if self.written >= self.max_bytes {
+                self.cut = Some(Picos(b.start));
+                break;
+            }
             let bin_end = b.start + b.how.bin.0;
             for c in 0..b.suspended.len() {
                 if let Some(since) = self.suspended[c] {
@@ -250,6 +256,8 @@ impl<W: Write> ChromeTrace<W> {
 
     fn wake(&mut self, core: usize, at: Picos) {
         if let (Some(b), Some(Some(since))) = (self.bins.as_mut(), self.suspended.get(core)) {
+            // A wake past the window (a SerDes word's wire time) counts to its end only.
+            let at = at.min(self.to);
             if at.0 > b.start {
                 b.suspended[core] += at.0.saturating_sub(since.0.max(b.start));
             }

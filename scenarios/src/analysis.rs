@@ -115,7 +115,8 @@ fn cores_of(chip: &LoadedRun, w: &WhatIf) -> Result<Vec<CoreId>, AnalysisError> 
         board.ids().find(|&id| n.parse::<u16>().ok() == Some(id.0) || board.name(id) == n)
     });
     // On a board a role is `chip/role`: a name without a chip names the role on every chip.
-    let unprefixed = |role: &str| role.split_once('/').map_or(role, |(_, r)| r).to_string();
+    // A relay (`relay:a/pe15.succ#1`) keeps its whole name: `pe*` names no relay.
+    let unprefixed = |role: &str| if role.starts_with("relay:") { role.to_string() } else { role.split_once('/').map_or(role, |(_, r)| r).to_string() };
     let named = |role: &str| matches(name, role) || (!name.contains('/') && matches(name, &unprefixed(role)));
     let cores: Vec<CoreId> = match by_core {
         Some(c) => vec![c],

@@ -288,6 +288,14 @@ fn json_sinks_survive_a_deadlock() {
     assert_eq!(v["sinks"][0]["words"].as_array().map(Vec::len), Some(1), "{out}");
 }
 
+/// `s40` alone shows the commands, as a refusal.
+#[test]
+fn no_command_shows_the_help() {
+    let (code, out, err) = s40(&[]);
+    assert_eq!((code, out.as_str()), (2, ""), "{err}");
+    assert!(err.contains("Usage: s40") && err.contains("Commands:"), "{err}");
+}
+
 #[test]
 fn a_trace_window_needs_a_report() {
     for flag in [&["--trace-to", "100"][..], &["--trace-rows", "0..2"], &["--stats-window", "100"], &["--warmup", "100"]] {

@@ -74,6 +74,12 @@ fn a_hazard_is_counted_by_default_trapped_on_request_and_silent_when_off() {
     assert_eq!(doc["cores"][0]["hazards"], 0);
     let (_, out, _) = s40(&["run", "r.json", "--hazards", "off"], &d);
     assert!(!out.contains("hazards "), "{out}");
+    // A recording of the trapped run replays to the same trap: the recording keeps the check.
+    let (code, _, err) = s40(&["run", "r.json", "--hazards", "trap", "--record", "trap.rec"], &d);
+    assert_eq!(code, 5, "{err}");
+    let (code, out, err) = s40(&["replay", "trap.rec", "--core", "0"], &d);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("the replay trapped where the full run did"), "{out}");
     let (code, _, err) = s40(&["run", "r.json", "--hazards", "sometimes"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("give off, warn or trap"), "{err}");

@@ -522,3 +522,24 @@ fn the_trace_window_follows_the_frame_rows() {
     assert!(err.contains("give rows as A..B with A < B"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// The trace's counter tracks obey `--trace-max` as its slices do, and a
+/// statistics window longer than the trace window is the trace window (no
+/// overflow, no bins before the window).
+#[test]
+fn counter_tracks_keep_to_the_size_limit_and_the_window() {
+    let d = crate::support::tree("counters");
+    let run = r#"{ "version": 1, "cores": [{ "core": 0, "role": "copy", "program": "../../programs/relay.fs", "ports": { "in": "west", "out": "south" } }],
+      "devices": [{ "name": "src", "kind": "source", "core": 0, "side": "west", "rate-bps": 225000, "words": [1, 2, 3, 4] }, { "name": "out", "kind": "sink", "core": 0, "side": "south" }] }"#;
+    std::fs::write(d.join("scenarios/demo/slow.json"), run).unwrap();
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/slow.json", "--report", "r", "--trace-from", "0", "--trace-to", "200000", "--stats-window", "1", "--trace-max", "1"], &d);
+    assert_eq!(code, 0, "{err}");
+    let size = std::fs::metadata(d.join("r/trace.json")).unwrap().len();
+    assert!(size < 1_100_000, "{size} bytes against --trace-max 1");
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/run.json", "--report", "w", "--trace-from", "10", "--trace-to", "100", "--stats-window", "18446744073709551615"], &d);
+    assert_eq!(code, 0, "{err}");
+    let trace: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("w/trace.json")).unwrap()).unwrap();
+    let ts: Vec<f64> = trace["traceEvents"].as_array().unwrap().iter().filter(|e| e["ph"] == "C").map(|e| e["ts"].as_f64().unwrap()).collect();
+    assert!(!ts.is_empty() && ts.iter().all(|&t| t >= 0.016 - 1e-9), "every counter inside the window: {ts:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -73,7 +73,16 @@ impl StereoScenario {
             // the board's when it started (else now); not wanted after a stop.
             let started = self.baseline.lock().unwrap_or_else(|e| e.into_inner()).take();
             let one_chip_steps = match (started, &stop) {
-                (Some(b), None) => b.steps.join().ok().flatten(),
+                (Some(b), None) => {
+                    // Ctrl-C while the baseline still runs stops it too.
+                    while !b.steps.is_finished() {
+                        if sim.interrupt_flag().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                            b.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                        }
+                        std::thread::sleep(std::time::Duration::from_millis(10));
+                    }
+                    b.steps.join().ok().flatten()
+                }
                 (Some(b), Some(_)) => {
                     b.stop.store(true, std::sync::atomic::Ordering::Relaxed);
                     let _ = b.steps.join();

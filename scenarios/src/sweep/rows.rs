@@ -49,6 +49,13 @@ pub fn label(settings: &BTreeMap<String, Value>) -> String {
     settings.iter().map(|(k, v)| format!("{}={}", k.rsplit('.').next().unwrap_or(k), short(v))).collect::<Vec<_>>().join(" ")
 }
 
+/// A cell of `sweep.md` in column `head`: figures written for people; ids,
+/// digests and settings as they are.
+fn md_cell(head: &str, c: &str) -> String {
+    let c = if figures().contains(&head) { rounded(c) } else { c.to_string() };
+    c.replace('|', "\\|")
+}
+
 /// A figure for people, in `sweep.md` and every chart alike.
 fn rounded(c: &str) -> String {
     match c.parse::<f64>() {
@@ -251,7 +258,7 @@ fn table(meta: &Meta, out: &Path, rows: &[Row], brief: bool) -> (Vec<String>, Ve
             }
         }
     }
-    let settings: Vec<String> = rows.iter().flat_map(|r| paths.settings(&r.settings).into_iter().map(|(k, _)| k)).collect();
+    let settings: std::collections::BTreeSet<String> = rows.iter().flat_map(|r| paths.settings(&r.settings).into_iter().map(|(k, _)| k)).collect();
     let body = columns
         .iter()
         .map(|c| {
@@ -382,7 +389,7 @@ pub fn write_tables(title: &str, stem: &str, meta: &Meta, rows: &[Row], out: &Pa
         " --- |".repeat(head.len())
     );
     for r in &body {
-        md += &format!("| {} |\n", r.iter().map(|c| rounded(c).replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
+        md += &format!("| {} |\n", head.iter().zip(r).map(|(h, c)| md_cell(h, c)).collect::<Vec<_>>().join(" | "));
     }
     files.push((format!("{stem}.md"), md.into_bytes()));
     let measured: Vec<&Row> = rows.iter().filter(|r| r.status == "ok" && r.metrics.is_some()).collect();
@@ -502,6 +509,16 @@ mod tests {
         assert_eq!(v["steps"], 7);
         assert_eq!(Row::parse(&line, &m), Ok(row));
         assert_eq!(Row::parse(&line, &meta(&[])), Err("run a is not one of the sweep's".into()));
+    }
+
+    /// An id or digest of digits only is no figure: `sweep.md` writes it as it is.
+    #[test]
+    fn ids_and_settings_are_not_rounded() {
+        assert_eq!(md_cell("id", "467174346717"), "467174346717");
+        assert_eq!(md_cell("inputs", "1e10"), "1e10");
+        assert_eq!(md_cell("scene_width", "1920"), "1920");
+        assert_eq!(md_cell("steps", "20607769"), "20,607,769");
+        assert_eq!(md_cell("fps", "9.99997"), "10.00");
     }
 
     #[test]

@@ -86,6 +86,10 @@ pub struct CoreRecord {
     pub end_ps: u64,
     /// Instruction words it fetched from a port.
     pub port_fetches: u64,
+    /// The carry-hazard check it ran with (`off`, `warn`, `trap`); left out
+    /// by recordings that predate it, which ran with `warn`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hazards: Option<String>,
 }
 
 /// The header line.
@@ -115,6 +119,11 @@ pub struct Recording {
 }
 
 impl CoreRecord {
+    /// The carry-hazard check it ran with.
+    pub fn hazard_check(&self) -> s40_engine::HazardCheck {
+        self.hazards.as_deref().and_then(s40_engine::hazard_check).unwrap_or_default()
+    }
+
     /// The core as it started.
     pub fn start(&self) -> Core {
         let image: Vec<Word> = self.ram.iter().map(|&w| Word::masked(w)).collect();
@@ -178,6 +187,7 @@ impl Recording {
                     opcodes: st.counts.iter().sum(),
                     end_ps: st.now.0,
                     port_fetches: st.port_fetches,
+                    hazards: Some(s40_engine::hazard_name(sim.profile().hazards).to_string()),
                 }
             })
             .collect();

@@ -51,7 +51,9 @@ impl Replay {
     /// Core `info` from the start, against `log`; `program` replaces its
     /// start state and source map (a changed program).
     pub fn new(info: CoreRecord, log: Vec<Access>, step_ps: u64, program: Option<(Core, Option<SourceMap>)>) -> Replay {
-        let (core, source) = program.unwrap_or_else(|| (info.start(), info.source_map()));
+        let (mut core, source) = program.unwrap_or_else(|| (info.start(), info.source_map()));
+        // As the run had it: a trap there is a trap here.
+        core.set_hazard_check(info.hazard_check());
         let start = Cursor::new(core, Picos::ZERO, [0; 32]);
         Replay { id: CoreId(info.id), costs: info.costs(), source, log, cur: start.clone(), start, next: 0, step_ps, ended: None, info }
     }

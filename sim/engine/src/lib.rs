@@ -115,7 +115,7 @@ pub use build::{ChipBuilder, CoreSetup, DeviceKind, DeviceSetup, SourceMap};
 pub use error::{BlockedCore, BuildError, DeadlockReport, SimError};
 pub use event::{Endpoint, Fingerprint, NoObserver, Observer, SimEvent};
 pub use grid::{Board, CoreId, Grid, Side};
-pub use profile::{hazard_check, ChipProfile, ProfileError, SerdesCost};
+pub use profile::{hazard_check, hazard_name, ChipProfile, ProfileError, SerdesCost};
 pub use record::{Costs, CriticalPath, DeviceTiming, Graph, Segment};
 pub use s40_core::{CostTable, Femtojoules, HazardCheck, Picos};
 pub use sim::{Engine, Finished, Ran, DeviceLog, Simulation};

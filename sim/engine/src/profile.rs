@@ -114,7 +114,7 @@ mod hazard_check {
     pub(super) const NAMES: [(&str, HazardCheck); 3] = [("off", HazardCheck::Off), ("warn", HazardCheck::Warn), ("trap", HazardCheck::Trap)];
 
     pub(super) fn serialize<S: Serializer>(h: &HazardCheck, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(NAMES.iter().find(|(_, v)| v == h).map_or("warn", |(n, _)| n))
+        s.serialize_str(super::hazard_name(*h))
     }
 
     pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<HazardCheck, D::Error> {
@@ -126,6 +126,11 @@ mod hazard_check {
 /// The hazard check called `name` (`off`, `warn`, `trap`).
 pub fn hazard_check(name: &str) -> Option<HazardCheck> {
     hazard_check::NAMES.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+}
+
+/// The name of hazard check `h`.
+pub fn hazard_name(h: HazardCheck) -> &'static str {
+    hazard_check::NAMES.iter().find(|(_, v)| *v == h).map_or("warn", |(n, _)| n)
 }
 
 /// What a word over a SerDes link costs (module docs, "SerDes").
