@@ -414,6 +414,9 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         );
     }
     sim.set_interrupt(interrupt_flag());
+    if o.report.is_some() {
+        s40_scenarios::report::check_trace_rows(&exp, o.trace).map_err(report_error)?;
+    }
     let report_dir = claim_report(o)?;
     let step = sim.profile().step_ps;
     let grid = sim.board().clone();

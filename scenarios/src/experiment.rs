@@ -85,6 +85,13 @@ pub trait Scenario: std::fmt::Debug {
     /// The chip, to change its profile or step limit before it is built.
     fn chip_mut(&mut self) -> &mut LoadedRun;
 
+    /// The rows of the frame a run streams (a stereo depth stream's; on a
+    /// board, the first chip's band), for `--trace-rows`; `None` for a run
+    /// without frame rows.
+    fn frame_rows(&self) -> Option<usize> {
+        None
+    }
+
     /// Called just before `sim` runs: work of the scenario's own that the
     /// run does not feed (a split frame's one-chip baseline) may start here,
     /// on another thread, for [`Scenario::measure`] to collect.

@@ -264,6 +264,27 @@ pub fn run_with_report<O: Observer>(
     Ok((m, cuts))
 }
 
+/// `--trace-rows` checked before the run: a run without frame rows, or rows
+/// past the frame, are refused without running (a run that stops early can
+/// still lack them; the report says so then).
+pub fn check_trace_rows(exp: &Experiment, w: TraceWindow) -> Result<(), ReportError> {
+    let TraceWindow::Rows(from, to) = w else { return Ok(()) };
+    let why = match exp.scenario.frame_rows() {
+        None => Some(no_rows()),
+        Some(n) if from >= to || to > n => Some(rows_past(n)),
+        Some(_) => None,
+    };
+    why.map_or(Ok(()), |why| Err(ReportError::Rows { from, to, why }))
+}
+
+fn no_rows() -> String {
+    "this run has no frame rows (a stereo run's depth stream has)".to_string()
+}
+
+fn rows_past(n: usize) -> String {
+    format!("the frame has rows 0..{n} (the first chip's band on a board)")
+}
+
 /// The trace window in steps, and what it covers, for the summary.
 fn trace_window(w: TraceWindow, m: &Measured) -> Result<((u64, u64), String), ReportError> {
     let step = m.report.step_ps.max(1);
@@ -272,8 +293,8 @@ fn trace_window(w: TraceWindow, m: &Measured) -> Result<((u64, u64), String), Re
         TraceWindow::Steps(a, b) => Ok(((a, b), String::new())),
         TraceWindow::Rows(from, to) => {
             let why = match rows.len() {
-                0 => Some("this run has no frame rows (a stereo run's depth stream has)".to_string()),
-                n if from >= to || to > n => Some(format!("the frame has rows 0..{n} (the first chip's band on a board)")),
+                0 => Some(no_rows()),
+                n if from >= to || to > n => Some(rows_past(n)),
                 _ => None,
             };
             if let Some(why) = why {

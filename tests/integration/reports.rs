@@ -516,7 +516,7 @@ fn the_trace_window_follows_the_frame_rows() {
     let (code, _, err) = crate::support::s40(&["run", "scenarios/demo/run.json", "--report", "x", "--trace-rows", "0..1"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("this run has no frame rows"), "{err}");
-    assert!(!d.join("x/summary.json").exists(), "nothing written");
+    assert!(!d.join("x").exists(), "refused before the run: the report folder is not even taken");
     let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", "x", "--trace-rows", "4..2"], &d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("give rows as A..B with A < B"), "{err}");

@@ -40,6 +40,13 @@ impl Scenario for StereoScenario {
         &mut self.run
     }
 
+    fn frame_rows(&self) -> Option<usize> {
+        match self.oa {
+            Some(_) => None,
+            None => Some(self.parts.first().map_or(self.left.height, |p| p.view.y1 - p.view.y0)),
+        }
+    }
+
     /// A split frame's one-chip baseline runs on its own thread beside the
     /// board (the two share nothing), so the speedup figure costs no wall time.
     fn start(&self, sim: &Simulation) {
