@@ -188,7 +188,8 @@ fn finish(dir: &ReportDir, title: &str, meta: &Meta, rows: &[Row], interrupted: 
         write_file(dir, &name, &bytes)?;
     }
     let total = meta.shard_ids().count();
-    let missing: Vec<&MetaRun> = meta.runs.iter().filter(|r| meta.shard_ids().any(|id| id == r.id) && !rows.iter().any(|x| x.id == r.id)).collect();
+    let have: std::collections::HashSet<&str> = rows.iter().map(|r| r.id.as_str()).collect();
+    let missing: Vec<&MetaRun> = meta.shard_runs().filter(|r| !have.contains(r.id.as_str())).collect();
     let failed: Vec<&Row> = rows.iter().filter(|r| r.status != "ok").collect();
     let shard = match meta.shard {
         [_, 1] => String::new(),
@@ -252,6 +253,7 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path, metric: Option<&str>) -> Result<(
 fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>, charts: Charts<'_>) -> Result<()> {
     let mut metas: Vec<Meta> = vec![];
     let mut rows: Vec<Row> = vec![];
+    let mut seen: std::collections::HashSet<String> = Default::default();
     for d in dirs {
         let path = d.join("sweep.meta.json");
         let text = std::fs::read_to_string(&path).with_context(|| format!("{}: not a sweep folder (no sweep.meta.json)", d.display()))?;
@@ -270,12 +272,13 @@ fn merge_all(dirs: &[PathBuf], out_dir: &Path, whole: Option<&Meta>, charts: Cha
         let jsonl = d.join("sweep.jsonl");
         let text = std::fs::read_to_string(&jsonl).with_context(|| format!("cannot read {}", jsonl.display()))?;
         let ours: std::collections::HashSet<&str> = meta.shard_ids().collect();
+        let runs = meta.index();
         for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-            let r = Row::parse(line, &meta).map_err(|e| anyhow::anyhow!("{}:{}: not a row of this sweep ({e}): a torn or foreign line; run the shard again to complete it", jsonl.display(), n + 1))?;
+            let r = Row::parse(line, &runs).map_err(|e| anyhow::anyhow!("{}:{}: not a row of this sweep ({e}): a torn or foreign line; run the shard again to complete it", jsonl.display(), n + 1))?;
             if !ours.contains(r.id.as_str()) {
                 bail!("{}:{}: run {} is not one of shard {}/{}'s runs", jsonl.display(), n + 1, r.id, meta.shard[0], meta.shard[1]);
             }
-            if !rows.iter().any(|x| x.id == r.id) {
+            if seen.insert(r.id.clone()) {
                 rows.push(r);
             }
         }

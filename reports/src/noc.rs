@@ -98,6 +98,8 @@ pub struct Series {
     pub windows: usize,
     /// Windows the whole run spans (more than `windows` when the series stopped at the limit).
     pub of_windows: usize,
+    /// The first window after the warm-up: those before it are left out.
+    pub first: usize,
     /// Per core, its suspended ps in each window.
     pub suspended: Vec<Vec<u64>>,
     /// Per link, its words in each window.
@@ -148,7 +150,7 @@ impl NocStats {
     /// Statistics of `cores` cores at `step_ps` a step; `window` (ps) adds
     /// time series; nothing before `warmup` counts.
     pub fn new(cores: usize, step_ps: u64, window: Option<Picos>, warmup: Picos) -> NocStats {
-        let series = window.map(|w| Series { window_ps: w.0.max(1), windows: 0, of_windows: 0, suspended: vec![vec![]; cores], words: BTreeMap::new() });
+        let series = window.map(|w| Series { window_ps: w.0.max(1), windows: 0, of_windows: 0, first: 0, suspended: vec![vec![]; cores], words: BTreeMap::new() });
         NocStats {
             step_ps,
             warmup,
@@ -203,10 +205,7 @@ impl NocStats {
             for v in s.suspended.iter_mut().chain(s.words.values_mut()) {
                 v.resize(s.windows, 0);
             }
-            let first = self.warmup.0.div_ceil(s.window_ps) as usize;
-            if first > 0 {
-                s.suspended.iter_mut().chain(s.words.values_mut()).for_each(|v| v.iter_mut().take(first).for_each(|x| *x = 0));
-            }
+            s.first = (self.warmup.0.div_ceil(s.window_ps) as usize).min(s.windows);
         }
         self.record
     }

@@ -7,7 +7,7 @@
 //! [`core_table`]).
 
 use crate::{group, FigureRow};
-use s40_engine::{ChipReport, DeviceLog};
+use s40_engine::{ChipReport, SinkLog};
 use std::fmt::Write as _;
 
 /// A run's summary for people.
@@ -101,7 +101,7 @@ pub struct TableRole {
 
 /// The per-core table, the relay tax, what the sinks got and what the
 /// sources kept.
-pub fn core_table(r: &ChipReport, roles: &[TableRole], sinks: &[DeviceLog], undelivered: &[(String, usize)]) -> String {
+pub fn core_table(r: &ChipReport, roles: &[TableRole], sinks: &[SinkLog], undelivered: &[(String, usize)]) -> String {
     let mut s = String::new();
     let width = roles.iter().map(|t| t.program.chars().count()).max().unwrap_or(0).max(7);
     let _ = writeln!(s, "core  pos     role                 {:<width$} words  opcodes      active   energy", "program");
@@ -146,7 +146,7 @@ pub fn core_table(r: &ChipReport, roles: &[TableRole], sinks: &[DeviceLog], unde
     s
 }
 
-fn sink_line(sink: &DeviceLog, r: &ChipReport) -> String {
+fn sink_line(sink: &SinkLog, r: &ChipReport) -> String {
     let words: Vec<String> = sink.words.iter().map(|(_, w)| w.get().to_string()).collect();
     let shown = if words.len() > 12 {
         format!("{} … {}", words[..8].join(" "), words[words.len() - 3..].join(" "))

@@ -205,30 +205,39 @@ pub fn latency_histogram(rows: &[LatencyRow<'_>]) -> Result<Vec<u8>, String> {
     write(&head, body)
 }
 
-/// `series-cores.csv`: each core's activity in each window (`end`: the
-/// run's end, ps; windows before `first` are the warm-up, left out).
-pub fn series_cores(s: &crate::noc::Series, (end, step_ps, first): (u64, u64, usize), roles: &[TableRole], grid: &Board) -> Result<Vec<u8>, String> {
+/// `series-cores.csv`: each core's activity in each window after the
+/// warm-up (`end`: the run's end, ps).
+pub fn series_cores(s: &crate::noc::Series, (end, step_ps): (u64, u64), roles: &[TableRole], grid: &Board) -> Result<Vec<u8>, String> {
     let head = ["window", "from_step", "to_step", "chip", "core", "role", "activity_pct"];
-    let mut body = vec![];
-    for k in first..s.windows {
-        let (a, b) = (k as u64 * s.window_ps, ((k as u64 + 1) * s.window_ps).min(end));
-        for c in grid.ids() {
-            let role = roles.iter().find(|r| r.core == c.0).map(|r| r.role.clone()).unwrap_or_default();
+    // Each core's chip, number and role, once.
+    let labels: Vec<[String; 3]> = grid
+        .ids()
+        .map(|c| {
             let [chip, core] = chip_core(grid, c);
-            let pct = s.activity(c.0 as usize, k, end) * 100.0;
-            body.push(vec![k.to_string(), (a / step_ps.max(1)).to_string(), b.div_ceil(step_ps.max(1)).to_string(), chip, core, role, format!("{pct:.3}")]);
+            [chip, core, roles.iter().find(|r| r.core == c.0).map(|r| r.role.clone()).unwrap_or_default()]
+        })
+        .collect();
+    let mut body = vec![];
+    for k in s.first..s.windows {
+        let (a, b) = (k as u64 * s.window_ps, ((k as u64 + 1) * s.window_ps).min(end));
+        for (c, label) in labels.iter().enumerate() {
+            let pct = s.activity(c, k, end) * 100.0;
+            let mut row = vec![k.to_string(), (a / step_ps.max(1)).to_string(), b.div_ceil(step_ps.max(1)).to_string()];
+            row.extend(label.iter().cloned());
+            row.push(format!("{pct:.3}"));
+            body.push(row);
         }
     }
     write(&head, body)
 }
 
-/// `series-links.csv`: each link's words in each window, and as words a
-/// second; `name` names a link's ends.
-pub fn series_links(s: &crate::noc::Series, (end, step_ps, first): (u64, u64, usize), name: &dyn Fn(&crate::noc::LinkEnds) -> (String, String)) -> Result<Vec<u8>, String> {
+/// `series-links.csv`: each link's words in each window after the warm-up,
+/// and as words a second; `name` names a link's ends.
+pub fn series_links(s: &crate::noc::Series, (end, step_ps): (u64, u64), name: &dyn Fn(&crate::noc::LinkEnds) -> (String, String)) -> Result<Vec<u8>, String> {
     let head = ["window", "from_step", "to_step", "writer", "reader", "words", "words_per_s"];
     let names: Vec<(&crate::noc::LinkEnds, (String, String))> = s.words.keys().map(|k| (k, name(k))).collect();
     let mut body = vec![];
-    for k in first..s.windows {
+    for k in s.first..s.windows {
         let (a, b) = (k as u64 * s.window_ps, ((k as u64 + 1) * s.window_ps).min(end));
         for (key, (w, r)) in &names {
             let words = s.words[*key].get(k).copied().unwrap_or(0);

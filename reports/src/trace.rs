@@ -59,10 +59,9 @@ struct Bins {
     start: u64,
     /// Per core: suspended ps in this bin.
     suspended: Vec<u64>,
-    /// Words per link (writer, reader) in this bin.
+    /// Words per link (writer, reader) in this bin, every link seen so far
+    /// a key, so a bin without words writes 0.
     words: BTreeMap<(Endpoint, Endpoint), u64>,
-    /// Every link seen, so a bin without words writes 0.
-    links: std::collections::BTreeSet<(Endpoint, Endpoint)>,
 }
 
 impl Tracks {
@@ -106,7 +105,6 @@ impl<W: Write> ChromeTrace<W> {
             start: from.0,
             suspended: vec![0; cores],
             words: BTreeMap::new(),
-            links: Default::default(),
         });
         let mut t = ChromeTrace { out, from, to, first: true, suspended: vec![None; cores], flows: 0, tracks, written: 0, max_bytes, cut: None, bins, error: None };
         if let Err(e) = t.out.write_all(b"{\"traceEvents\":[\n") {
@@ -149,8 +147,7 @@ impl<W: Write> ChromeTrace<W> {
                 }
             }
             self.write_bin(&b);
-            b.suspended.iter_mut().for_each(|x| *x = 0);
-            b.words.clear();
+            b.suspended.iter_mut().chain(b.words.values_mut()).for_each(|x| *x = 0);
             b.start = bin_end;
         }
         self.bins = Some(b);
@@ -172,8 +169,7 @@ impl<W: Write> ChromeTrace<W> {
         for (k, mw) in chip_mw.into_iter().enumerate() {
             self.emit(serde_json::json!({"name": "power mW (estimate)", "ph": "C", "pid": k + 1, "ts": ts, "args": {"mW": (mw * 1000.0).round() / 1000.0}}));
         }
-        for &(from, to) in &b.links {
-            let words = b.words.get(&(from, to)).copied().unwrap_or(0);
+        for (&(from, to), &words) in &b.words {
             let pid = match (from, to) {
                 (Endpoint::Core(c, _), _) | (_, Endpoint::Core(c, _)) => self.pid(c.0 as usize),
                 _ => 1,
@@ -348,7 +344,6 @@ impl<W: Write> Observer for ChromeTrace<W> {
                 }
                 if let Some(b) = self.bins.as_mut() {
                     *b.words.entry((from, to)).or_default() += 1;
-                    b.links.insert((from, to));
                 }
                 let done = done.min(self.to).max(start);
                 self.end_slice((start, done), from, to, value.get(), true);

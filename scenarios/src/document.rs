@@ -16,7 +16,7 @@
 //!                                                            └─► Metrics::of, Results::table ─► sweep and place rows
 //! ```
 
-use s40_engine::{ChipReport, CoreReport, DeviceLog, DeviceReport, SimError};
+use s40_engine::{ChipReport, CoreReport, DeviceReport, SimError, SinkLog};
 use s40_reports::noc::{Counts, Distribution};
 use s40_mapping::LoadedRun;
 use s40_reports::FigureRow;
@@ -311,7 +311,7 @@ pub struct DocParts<'a> {
     /// The kind's results.
     pub results: Results,
     /// What the sinks got.
-    pub sinks: &'a [DeviceLog],
+    pub sinks: &'a [SinkLog],
     /// Each chip's counters (one for a lone chip, which the document leaves out).
     pub chips: &'a [ChipReport],
 }

@@ -31,7 +31,7 @@
 
 use crate::document::{DocParts, Results, RunDocument};
 use crate::error::ScenarioError;
-use s40_engine::{ChipProfile, Finished, Observer, SimError, Simulation, DeviceLog};
+use s40_engine::{ChipProfile, Finished, Observer, SimError, Simulation, SinkLog};
 use s40_mapping::{load_any, FileKind, InputFile, LoadedRun, ProgramSource};
 use s40_reports::run_summary::{self, Summary, TableRole};
 use s40_reports::FigureRow;
@@ -397,7 +397,7 @@ impl Scenario for PlainRun {
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {
         let report = sim.report();
         let chips = sim.chip_reports();
-        let sinks: Vec<DeviceLog> = sim.sinks();
+        let sinks: Vec<SinkLog> = sim.sinks();
         let (stop, undelivered) = match result {
             Ok(f) => (None, f.undelivered),
             Err(e) => (Some(e), vec![]),

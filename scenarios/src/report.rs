@@ -269,20 +269,17 @@ pub fn run_with_report<O: Observer>(
 /// still lack them; the report says so then).
 pub fn check_trace_rows(exp: &Experiment, w: TraceWindow) -> Result<(), ReportError> {
     let TraceWindow::Rows(from, to) = w else { return Ok(()) };
-    let why = match exp.scenario.frame_rows() {
-        None => Some(no_rows()),
-        Some(n) if from >= to || to > n => Some(rows_past(n)),
-        Some(_) => None,
+    rows_of((from, to), exp.scenario.frame_rows().unwrap_or(0))
+}
+
+/// Rows `from..to` of a frame of `rows` rows (0: a run without frame rows), or why not.
+fn rows_of((from, to): (usize, usize), rows: usize) -> Result<(), ReportError> {
+    let why = match rows {
+        0 => "this run has no frame rows (a stereo run's depth stream has)".to_string(),
+        n if from >= to || to > n => format!("the frame has rows 0..{n} (the first chip's band on a board)"),
+        _ => return Ok(()),
     };
-    why.map_or(Ok(()), |why| Err(ReportError::Rows { from, to, why }))
-}
-
-fn no_rows() -> String {
-    "this run has no frame rows (a stereo run's depth stream has)".to_string()
-}
-
-fn rows_past(n: usize) -> String {
-    format!("the frame has rows 0..{n} (the first chip's band on a board)")
+    Err(ReportError::Rows { from, to, why })
 }
 
 /// The trace window in steps, and what it covers, for the summary.
@@ -292,14 +289,7 @@ fn trace_window(w: TraceWindow, m: &Measured) -> Result<((u64, u64), String), Re
     match w {
         TraceWindow::Steps(a, b) => Ok(((a, b), String::new())),
         TraceWindow::Rows(from, to) => {
-            let why = match rows.len() {
-                0 => Some(no_rows()),
-                n if from >= to || to > n => Some(rows_past(n)),
-                _ => None,
-            };
-            if let Some(why) = why {
-                return Err(ReportError::Rows { from, to, why });
-            }
+            rows_of((from, to), rows.len())?;
             let start = rows[from..to].iter().map(|r| r.0).min().unwrap_or(0) / step;
             let end = rows[from..to].iter().map(|r| r.1).max().unwrap_or(0).div_ceil(step) + 1;
             Ok(((start, end.max(start + 1)), format!(" (rows {from} to {}: the first camera word in to the last depth word out)", to - 1)))
@@ -357,8 +347,7 @@ fn statistics(exp: &Experiment, m: &mut Measured, record: NocRecord, o: StatsOpt
     if let Some(s) = &record.series {
         let chip = exp.scenario.chip();
         let board = chip.builder.board_shape();
-        let first = o.warmup_steps.saturating_mul(step).div_ceil(s.window_ps) as usize;
-        let at = (m.report.end_ps, step, first);
+        let at = (m.report.end_ps, step);
         files.push(("series-cores.csv".into(), s40_reports::tables::series_cores(s, at, &table_roles(chip), board).map_err(csv)?));
         files.push(("series-links.csv".into(), s40_reports::tables::series_links(s, at, &|(a, b)| (tracks.peer(*a), tracks.peer(*b))).map_err(csv)?));
         if s.of_windows > s.windows {

@@ -7,10 +7,9 @@ use crate::document::{DocParts, Latency, Results, RunDocument};
 use crate::error::ScenarioError;
 use crate::experiment::{Inputs, Kinds, Measured, Scenario};
 use crate::gray::Gray;
-use s40_engine::{DeviceLog, Finished, NoObserver, Picos, SimError, Simulation};
+use s40_engine::{Finished, NoObserver, SimError, Simulation};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use s40_isa::Word;
 use s40_mapping::{InputFile, LoadedRun};
 
 /// `kinds` with the stereo kinds: `stereo` and `oa` (obstacle avoidance,
@@ -41,10 +40,7 @@ impl Scenario for StereoScenario {
     }
 
     fn frame_rows(&self) -> Option<usize> {
-        match self.oa {
-            Some(_) => None,
-            None => Some(self.parts.first().map_or(self.left.height, |p| p.view.y1 - p.view.y0)),
-        }
+        self.oa.is_none().then(|| self.first_band().1)
     }
 
     /// A split frame's one-chip baseline runs on its own thread beside the
@@ -94,10 +90,9 @@ impl Scenario for StereoScenario {
             chips: &r.chips,
         });
         let pixel_latency = self.pixel_latency(sim);
-        let width = self.parts.first().map_or(self.left.width, |p| p.view.x1 - p.view.x0).max(1);
-        let first_band = self.parts.first().map_or(pixel_latency.len(), |p| (p.view.x1 - p.view.x0) * (p.view.y1 - p.view.y0)).min(pixel_latency.len());
-        let row_times = pixel_latency[..first_band]
-            .chunks(width)
+        let (width, height) = self.first_band();
+        let row_times = pixel_latency[..(width * height).min(pixel_latency.len())]
+            .chunks(width.max(1))
             .map(|row| row.iter().fold((u64::MAX, 0), |(a, b), &(out, lat)| (a.min(out - lat), b.max(out))))
             .collect();
         if let Some(pixel) = Latency::pixels(&pixel_latency, r.report.step_ps, 0) {
@@ -107,12 +102,12 @@ impl Scenario for StereoScenario {
     }
 }
 
-/// The words of device `name` among `logs`.
-fn words_of<'a>(logs: &'a [DeviceLog], name: &str) -> &'a [(Picos, Word)] {
-    logs.iter().find(|l| l.name == name).map_or(&[], |l| l.words.as_slice())
-}
-
 impl StereoScenario {
+    /// The frame's width and height, or on a board the first chip's band's.
+    fn first_band(&self) -> (usize, usize) {
+        self.parts.first().map_or((self.left.width, self.left.height), |p| (p.view.x1 - p.view.x0, p.view.y1 - p.view.y0))
+    }
+
     /// Each depth word's time out and its latency, ps: from the first of
     /// its pixel's two camera words into the chip (the k-th word of each
     /// camera; the stream has one depth word a pixel) to the k-th depth
@@ -122,12 +117,11 @@ impl StereoScenario {
         if self.oa.is_some() {
             return vec![];
         }
-        let (sources, sinks) = (sim.sources(), sim.sinks());
         let prefixes: Vec<String> = if self.parts.is_empty() { vec![String::new()] } else { self.parts.iter().map(|p| format!("{}/", p.chip)).collect() };
         let mut out = vec![];
         for p in prefixes {
-            let (l, r) = (words_of(&sources, &format!("{p}left-camera")), words_of(&sources, &format!("{p}right-camera")));
-            for (k, (t, _)) in words_of(&sinks, &format!("{p}depth")).iter().enumerate() {
+            let (l, r) = (sim.device_words(&format!("{p}left-camera")), sim.device_words(&format!("{p}right-camera")));
+            for (k, (t, _)) in sim.device_words(&format!("{p}depth")).iter().enumerate() {
                 let Some(first) = l.get(k).into_iter().chain(r.get(k)).map(|(at, _)| *at).min() else { break };
                 out.push((t.0, t.0.saturating_sub(first.0)));
             }

@@ -27,7 +27,7 @@
 
 mod rows;
 
-pub use rows::{cell, figures, label, read_rows, short, snake, write_tables, Charts, Meta, MetaRun, Row};
+pub use rows::{cell, figures, label, read_rows, short, snake, write_tables, Charts, Meta, MetaRun, Row, RunIndex};
 
 use crate::experiment::{Experiment, Inputs, Kinds};
 use s40_engine::ChipProfile;

@@ -113,14 +113,12 @@ impl Row {
     /// The row as one flat JSON line (no newline), columns in table order;
     /// paths relative to `out`, the folder the line goes into.
     pub fn line(&self, meta: &Meta, out: &Path) -> String {
-        let cols = self.columns(&Paths::new(meta, out));
-        let body: Vec<String> = cols.iter().map(|(k, v)| format!("{}:{v}", Value::from(k.as_str()))).collect();
-        format!("{{{}}}", body.join(","))
+        json_line(&self.columns(&Paths::new(meta, out)))
     }
 
-    /// A row from one of its lines; the settings come from `meta`, so a
-    /// run not in it is refused.
-    pub fn parse(line: &str, meta: &Meta) -> Result<Row, String> {
+    /// A row from one of its lines; the settings come from the meta file's
+    /// runs (`runs`, [`Meta::index`]), so a run not among them is refused.
+    pub fn parse(line: &str, runs: &RunIndex<'_>) -> Result<Row, String> {
         let mut m: Map<String, Value> = serde_json::from_str(line).map_err(|e| e.to_string())?;
         let mut text = |k: &str| match m.remove(k) {
             Some(Value::String(s)) => Ok(s),
@@ -131,7 +129,7 @@ impl Row {
         let status = text("status")?;
         let error = Some(text("error")?).filter(|e| !e.is_empty());
         let inputs = text("inputs")?;
-        let run = meta.runs.iter().find(|r| r.id == id).ok_or_else(|| format!("run {id} is not one of the sweep's"))?;
+        let run = runs.0.get(id.as_str()).ok_or_else(|| format!("run {id} is not one of the sweep's"))?;
         let wall_s = m.remove("wall_s").and_then(|v| v.as_f64()).ok_or("no `wall_s` number")?;
         let metrics = if m.contains_key("steps") {
             let fields: Map<String, Value> = METRICS.iter().filter_map(|k| m.remove(*k).map(|v| (k.to_string(), v))).collect();
@@ -238,13 +236,18 @@ impl<'a> Paths<'a> {
     }
 }
 
-/// The table: a header and one row of cells per run; paths relative to
-/// `out`, or `brief` (a file by its name only).
-fn table(meta: &Meta, out: &Path, rows: &[Row], brief: bool) -> (Vec<String>, Vec<Vec<String>>) {
-    let paths = Paths::new(meta, out);
-    let columns: Vec<Vec<(String, Value)>> = rows.iter().map(|r| r.columns(&paths)).collect();
+/// Columns as one flat JSON object, in their order.
+fn json_line(cols: &[(String, Value)]) -> String {
+    let body: Vec<String> = cols.iter().map(|(k, v)| format!("{}:{v}", Value::from(k.as_str()))).collect();
+    format!("{{{}}}", body.join(","))
+}
+
+/// The table of the rows' `columns` ([`Row::columns`]): a header and one row
+/// of cells per run; a value of a `settings` column `brief` is a file by its
+/// name only.
+fn table(columns: &[Vec<(String, Value)>], settings: &std::collections::BTreeSet<String>, brief: bool) -> (Vec<String>, Vec<Vec<String>>) {
     let mut head: Vec<String> = vec![];
-    for c in &columns {
+    for c in columns {
         // A column missing from the rows before takes its place after the
         // last column they share with this row.
         let mut at = 0;
@@ -258,7 +261,6 @@ fn table(meta: &Meta, out: &Path, rows: &[Row], brief: bool) -> (Vec<String>, Ve
             }
         }
     }
-    let settings: std::collections::BTreeSet<String> = rows.iter().flat_map(|r| paths.settings(&r.settings).into_iter().map(|(k, _)| k)).collect();
     let body = columns
         .iter()
         .map(|c| {
@@ -319,16 +321,31 @@ impl Meta {
         }
     }
 
+    /// This shard's runs, in order.
+    pub fn shard_runs(&self) -> impl Iterator<Item = &MetaRun> {
+        self.runs.iter().enumerate().filter(|(k, _)| k % self.shard[1].max(1) == self.shard[0]).map(|(_, r)| r)
+    }
+
     /// The ids of this shard's runs, in order.
     pub fn shard_ids(&self) -> impl Iterator<Item = &str> {
-        self.runs.iter().enumerate().filter(|(k, _)| k % self.shard[1].max(1) == self.shard[0]).map(|(_, r)| r.id.as_str())
+        self.shard_runs().map(|r| r.id.as_str())
+    }
+
+    /// Every run by id, for reading rows back ([`Row::parse`]).
+    pub fn index(&self) -> RunIndex<'_> {
+        RunIndex(self.runs.iter().map(|r| (r.id.as_str(), r)).collect())
     }
 }
+
+/// A sweep's runs by id ([`Meta::index`]).
+#[derive(Debug)]
+pub struct RunIndex<'a>(std::collections::HashMap<&'a str, &'a MetaRun>);
 
 /// The rows in `jsonl`, one a line; a line that does not parse (the last
 /// line of a run that was killed while writing it) is dropped.
 pub fn read_rows(jsonl: &str, meta: &Meta) -> Vec<Row> {
-    jsonl.lines().filter_map(|l| Row::parse(l, meta).ok()).collect()
+    let runs = meta.index();
+    jsonl.lines().filter_map(|l| Row::parse(l, &runs).ok()).collect()
 }
 
 /// What the tables show beyond the rows.
@@ -367,9 +384,13 @@ pub fn write_tables(title: &str, stem: &str, meta: &Meta, rows: &[Row], out: &Pa
     let mut rows = rows.to_vec();
     rows.sort_by_key(|r| order.get(r.id.as_str()).copied().unwrap_or(usize::MAX));
     let mut files = vec![];
-    let jsonl: String = rows.iter().map(|r| r.line(meta, out) + "\n").collect();
+    // Each row's columns once, for the JSON lines, the CSV and the Markdown.
+    let paths = Paths::new(meta, out);
+    let columns: Vec<Vec<(String, Value)>> = rows.iter().map(|r| r.columns(&paths)).collect();
+    let settings = rows.iter().flat_map(|r| flat_settings(&r.settings, &[], &|_, _, v| v.clone()).into_iter().map(|(k, _)| k)).collect();
+    let jsonl: String = columns.iter().map(|c| json_line(c) + "\n").collect();
     files.push((format!("{stem}.jsonl"), jsonl.into_bytes()));
-    let (head, body) = table(meta, out, &rows, false);
+    let (head, body) = table(&columns, &settings, false);
     let mut w = csv::Writer::from_writer(vec![]);
     w.write_record(&head).map_err(|e| e.to_string())?;
     for r in &body {
@@ -379,7 +400,7 @@ pub fn write_tables(title: &str, stem: &str, meta: &Meta, rows: &[Row], out: &Pa
     let ok = rows.iter().filter(|r| r.status == "ok").count();
     let shard = meta.shard_ids().count();
     let missing = if rows.len() < shard { format!(" ({} of its runs are not here)", shard - rows.len()) } else { String::new() };
-    let (head, body) = table(meta, out, &rows, true);
+    let (head, body) = table(&columns, &settings, true);
     let mut md = format!(
         "# {title}\n\n{} runs, {ok} ok; {stem} {}, {}{missing}\n\n| {} |\n|{}\n",
         rows.len(),
@@ -507,8 +528,8 @@ mod tests {
         assert_eq!(v["scene"], "files");
         assert_eq!(v["scene_left"], "../stereo/data/l.png");
         assert_eq!(v["steps"], 7);
-        assert_eq!(Row::parse(&line, &m), Ok(row));
-        assert_eq!(Row::parse(&line, &meta(&[])), Err("run a is not one of the sweep's".into()));
+        assert_eq!(Row::parse(&line, &m.index()), Ok(row));
+        assert_eq!(Row::parse(&line, &meta(&[]).index()), Err("run a is not one of the sweep's".into()));
     }
 
     /// An id or digest of digits only is no figure: `sweep.md` writes it as it is.
@@ -528,7 +549,8 @@ mod tests {
             Row { id: "a".into(), status: "error".into(), error: Some("no".into()), ..Row::default() },
             Row { id: "b".into(), status: "ok".into(), metrics: Some(Metrics::default()), ..Row::default() },
         ];
-        let (head, body) = table(&m, Path::new("/w/out"), &rows, false);
+        let paths = Paths::new(&m, Path::new("/w/out"));
+        let (head, body) = table(&rows.iter().map(|r| r.columns(&paths)).collect::<Vec<_>>(), &Default::default(), false);
         assert_eq!(head[..5], ["id", "status", "error", "steps", "fps"]);
         assert_eq!(body[0][3], "");
         assert_eq!(body[1][3], "0");

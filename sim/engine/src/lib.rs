@@ -118,5 +118,5 @@ pub use grid::{Board, CoreId, Grid, Side};
 pub use profile::{hazard_check, hazard_name, ChipProfile, ProfileError, SerdesCost};
 pub use record::{Costs, CriticalPath, DeviceTiming, Graph, Segment};
 pub use s40_core::{CostTable, Femtojoules, HazardCheck, Picos};
-pub use sim::{Engine, Finished, Ran, DeviceLog, Simulation};
+pub use sim::{Engine, Finished, Ran, SinkLog, Simulation};
 pub use stats::{ChipReport, CoreReport, DeviceReport};

@@ -119,7 +119,7 @@ mod hazard_check {
 
     pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<HazardCheck, D::Error> {
         let name = String::deserialize(d)?;
-        NAMES.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| serde::de::Error::custom(format!("`{name}` is not a hazard check (off, warn, trap)")))
+        super::hazard_check(&name).ok_or_else(|| serde::de::Error::custom(format!("`{name}` is not a hazard check (off, warn, trap)")))
     }
 }
 

@@ -130,13 +130,12 @@ impl Device {
     }
 }
 
-/// The words a device moved: a sink's as it took them, a source's as the
-/// chip took them.
+/// Words a sink collected.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct DeviceLog {
+pub struct SinkLog {
     /// The device name.
     pub name: String,
-    /// Each word with the time its transfer ended.
+    /// Each word with the time it arrived.
     pub words: Vec<(Picos, Word)>,
 }
 
@@ -147,7 +146,7 @@ pub struct Finished {
     /// Time of the last activity.
     pub end: Picos,
     /// What the sinks got.
-    pub sinks: Vec<DeviceLog>,
+    pub sinks: Vec<SinkLog>,
     /// Sources that still held words nobody read: (name, words left).
     pub undelivered: Vec<(String, usize)>,
 }
@@ -426,21 +425,17 @@ impl Simulation {
     }
 
     /// Words the sinks have taken so far.
-    pub fn sinks(&self) -> Vec<DeviceLog> {
-        self.device_logs(false)
-    }
-
-    /// Words the chip has taken from the sources so far.
-    pub fn sources(&self) -> Vec<DeviceLog> {
-        self.device_logs(true)
-    }
-
-    fn device_logs(&self, sources: bool) -> Vec<DeviceLog> {
+    pub fn sinks(&self) -> Vec<SinkLog> {
         self.devices
             .iter()
-            .filter(|d| d.is_source() == sources)
-            .map(|d| DeviceLog { name: d.setup.name.clone(), words: d.log.clone() })
+            .filter(|d| !d.is_source())
+            .map(|d| SinkLog { name: d.setup.name.clone(), words: d.log.clone() })
             .collect()
+    }
+
+    /// The words device `name` moved so far, each with its transfer's end, borrowed.
+    pub fn device_words(&self, name: &str) -> &[(Picos, Word)] {
+        self.devices.iter().find(|d| d.setup.name == name).map_or(&[], |d| d.log.as_slice())
     }
 
     /// Run a core from its local time to its next port access and post it
