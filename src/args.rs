@@ -115,6 +115,12 @@ pub enum Command {
         /// time-ordered queue the direct one is checked against).
         #[arg(long, default_value = "direct")]
         engine: EngineArg,
+        /// Threads for a board on the direct engine, a group of chips each
+        /// (a split frame's parts whole); the result is the one-thread result.
+        /// One thread with --report, --record, --dump-on-stop, --critical-path,
+        /// --what-if or -vvv, which watch the run's events.
+        #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+        threads: u16,
         /// Record the run's happens-before graph and print its critical path
         /// (by kind, role and link), the roles without slack, and every role's
         /// sensitivity (the frame time with its opcode costs at 0.5 and 0.9).

@@ -52,7 +52,7 @@ pub fn out(text: &str) -> Result<()> {
 /// Run the parsed command.
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_rows, stats_window, warmup, trace_max, trace_gz, theme, json, profile, step_limit, hazards, engine, critical_path, what_if, verify, record, dump_on_stop } => {
+        Command::Run { file, demo, data, placement, report, trace_from, trace_to, trace_rows, stats_window, warmup, trace_max, trace_gz, theme, json, profile, step_limit, hazards, engine, threads, critical_path, what_if, verify, record, dump_on_stop } => {
             use s40_scenarios::report::{TraceWindow, DEFAULT_TRACE_STEPS};
             let trace = match (trace_from, trace_to, trace_rows) {
                 (_, _, Some((a, b))) => TraceWindow::Rows(a, b),
@@ -75,7 +75,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             if (record.is_some() || dump_on_stop.is_some()) && (report.is_some() || analysis.is_some()) {
                 bail!("--record and --dump-on-stop go with a plain run: not with --report, --critical-path or --what-if (run those separately)");
             }
-            let opts = RunOpts { json, profile, step_limit, hazards, engine: engine.into(), verbose: cli.verbose, data, placement, report, trace, stats, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis, record, dump_on_stop };
+            let opts = RunOpts { json, profile, step_limit, hazards, engine: engine.into(), threads: threads.into(), verbose: cli.verbose, data, placement, report, trace, stats, trace_max_bytes: trace_max.saturating_mul(1 << 20), trace_gz, theme, analysis, record, dump_on_stop };
             check_trace_window(&opts)?;
             if traced && opts.report.is_none() {
                 bail!("--trace-from, --trace-to, --trace-rows, --stats-window and --warmup need --report DIR: the trace and the statistics are written into the report folder");
@@ -125,6 +125,8 @@ struct RunOpts {
     step_limit: Option<u64>,
     hazards: Option<s40_engine::HazardCheck>,
     engine: s40_engine::Engine,
+    /// Threads for a board on the direct engine.
+    threads: usize,
     verbose: u8,
     data: Option<PathBuf>,
     placement: Option<PathBuf>,
@@ -177,6 +179,8 @@ pub(crate) struct Progress {
     /// The latest step seen: the direct engine hands out events of
     /// different cores out of time order, so a sample can be behind.
     step: u64,
+    /// Asks for no events ([`Progress::threaded`]).
+    silent: bool,
 }
 
 impl Progress {
@@ -201,7 +205,16 @@ impl Progress {
             None => indicatif::ProgressBar::new_spinner(),
         };
         bar.set_message("starting");
-        Progress { bar, events: 0, step_ps, estimate, step: 0 }
+        Progress { bar, events: 0, step_ps, estimate, step: 0, silent: false }
+    }
+
+    /// A spinner that turns on its own and asks for no events, so a board
+    /// may run on `threads` threads (which tell no observer anything).
+    fn threaded(threads: usize) -> Progress {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.set_message(format!("running on {threads} threads"));
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        Progress { bar, events: 0, step_ps: 1, estimate: None, step: 0, silent: true }
     }
 
     /// Show the step and event count (every 2^18 events).
@@ -244,11 +257,27 @@ impl Observer for Progress {
         self.step = 0;
         self.bar.reset();
     }
+
+    fn ignores_events(&self) -> bool {
+        self.silent
+    }
 }
 
 impl Drop for Progress {
     fn drop(&mut self) {
         self.bar.finish_and_clear();
+    }
+}
+
+/// Where `s40 run` caches figures that cost a run of their own (a split
+/// frame's one-chip baseline): `$S40_CACHE_DIR` (`off`: nowhere), else
+/// `$XDG_CACHE_HOME/s40`, else `~/.cache/s40`.
+fn cache_dir() -> Option<PathBuf> {
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    match var("S40_CACHE_DIR") {
+        Some(d) if d.as_os_str() == "off" => None,
+        Some(d) => Some(d),
+        None => var("XDG_CACHE_HOME").map(|x| x.join("s40")).or_else(|| var("HOME").map(|h| h.join(".cache").join("s40"))),
     }
 }
 
@@ -400,6 +429,10 @@ pub(crate) fn prepare(file: Option<&Path>, demo: bool, placement: Option<&Path>,
 fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let (i, mut exp) = prepare(file, demo, o.placement.as_deref(), o.data.as_deref(), o.profile.as_deref(), o.step_limit)?;
     exp.set_engine(o.engine);
+    exp.set_threads(o.threads);
+    if let Some(dir) = cache_dir() {
+        exp.set_cache_dir(dir);
+    }
     if let Some(h) = o.hazards {
         exp.set_hazards(h)?;
     }
@@ -457,6 +490,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         None => match &o.analysis {
             Some(a) => return analyse(a, &exp, sim),
             None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
+            None if o.threads > 1 && grid.is_board() => exp.run_on(sim, &mut Progress::threaded(o.threads)),
             None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
         },
     };

@@ -117,6 +117,40 @@ impl LoadedRun {
     pub fn build(&self) -> Result<Simulation, MapError> {
         self.builder.clone().build().map_err(|error| MapError::Build { file: self.file.clone(), error })
     }
+
+    /// The board's chips in groups that a link of the placement joins (a
+    /// link routed over SerDes puts its chips in one group), each group's
+    /// chips by index, in order; chips no link joins to another stand alone.
+    /// Words go only along links, so a group shares nothing with another:
+    /// what [`ChipBuilder::thread_atoms`] wants.
+    pub fn chips_joined(&self) -> Vec<Vec<usize>> {
+        let board = self.builder.board_shape();
+        let mut group: Vec<usize> = (0..board.chips.len()).collect();
+        fn root(group: &mut [usize], mut k: usize) -> usize {
+            while group[k] != k {
+                group[k] = group[group[k]];
+                k = group[k];
+            }
+            k
+        }
+        for l in &self.links {
+            for pair in l.path.windows(2) {
+                let (x, y) = (root(&mut group, board.chip_of(pair[0])), root(&mut group, board.chip_of(pair[1])));
+                group[x.max(y)] = x.min(y);
+            }
+        }
+        let mut joined: Vec<Vec<usize>> = vec![];
+        let mut index = std::collections::HashMap::new();
+        for k in 0..group.len() {
+            let r = root(&mut group, k);
+            let i = *index.entry(r).or_insert_with(|| {
+                joined.push(vec![]);
+                joined.len() - 1
+            });
+            joined[i].push(k);
+        }
+        joined
+    }
 }
 
 pub(crate) fn schema<T: for<'de> Deserialize<'de>>(file: &str, text: &str) -> Result<T, MapError> {

@@ -92,6 +92,10 @@ pub trait Scenario: std::fmt::Debug {
         None
     }
 
+    /// Keep figures that cost a run of their own (a split frame's one-chip
+    /// baseline) in `dir`, by what they are made of.
+    fn set_cache_dir(&mut self, _dir: std::path::PathBuf) {}
+
     /// Called just before `sim` runs: work of the scenario's own that the
     /// run does not feed (a split frame's one-chip baseline) may start here,
     /// on another thread, for [`Scenario::measure`] to collect.
@@ -260,6 +264,21 @@ impl Experiment {
     pub fn set_engine(&mut self, engine: s40_engine::Engine) {
         let chip = self.scenario.chip_mut();
         chip.builder = chip.builder.clone().engine(engine);
+    }
+
+    /// Let the direct engine run a board on up to `threads` threads
+    /// ([`s40_engine::ChipBuilder::threads`]), the chips a link joins on
+    /// one thread ([`s40_mapping::LoadedRun::chips_joined`]): a chain over
+    /// SerDes whose every word crossed threads would run slower than on one.
+    /// The result is the one-thread result.
+    pub fn set_threads(&mut self, threads: usize) {
+        let chip = self.scenario.chip_mut();
+        chip.builder = chip.builder.clone().threads(threads).thread_atoms(chip.chips_joined());
+    }
+
+    /// Keep figures that cost a run of their own in `dir` ([`Scenario::set_cache_dir`]).
+    pub fn set_cache_dir(&mut self, dir: std::path::PathBuf) {
+        self.scenario.set_cache_dir(dir);
     }
 
     /// Build the chip; a refusal names the file. Nothing has run.

@@ -1100,7 +1100,7 @@ struct Outcome {
 
 /// Run `s40 args` in `dir`, killing it after [`HANG`].
 fn run_s40(dir: &Path, args: &[String]) -> Outcome {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_s40"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_s40")).env("S40_CACHE_DIR", crate::support::cache_dir())
         .args(args)
         .current_dir(dir)
         .env_remove("RUST_LOG")

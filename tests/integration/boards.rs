@@ -238,3 +238,80 @@ fn the_speedups_baseline_runs_on_the_boards_profile() {
     assert_eq!(r.one_chip_steps, Some(one.report().steps));
     assert_eq!(r.report.profile, "s40c18-db001");
 }
+
+/// A split frame's parts, each a chain over SerDes, run on a thread each to
+/// the one-thread result; a chain is never cut between threads.
+#[test]
+fn a_boards_parts_run_on_threads_to_the_one_thread_result() {
+    let cases = [
+        ("placement-deep32.json", 120, 6, r#", "board": "board-4.json", "split": "bands""#, 4, vec![vec![0, 1], vec![2, 3]], "direct on 2 threads"),
+        ("placement-wta.json", 64, 24, r#", "board": "board-4.json", "split": "stripes""#, 3, vec![vec![0], vec![1], vec![2], vec![3]], "direct on 3 threads"),
+        ("placement-deep64.json", 74, 6, "", 4, vec![vec![0, 1, 2, 3]], "direct"),
+    ];
+    for (placement, w, h, extra, threads, joined, engine) in cases {
+        let s = scenario(placement, w, h, extra);
+        assert_eq!(s.run.chips_joined(), joined, "{placement}");
+        let one = s.run_on(s.run.build().unwrap(), &mut s40_engine::NoObserver);
+        let sim = s.run.builder.clone().threads(threads).thread_atoms(s.run.chips_joined()).build().unwrap();
+        let many = s.run_on(sim, &mut s40_engine::NoObserver);
+        assert!(many.stop.is_none(), "{placement}: {:?}", many.stop);
+        assert_eq!(many.report.engine, engine, "{placement}");
+        assert_eq!(crate::support::engine_blind(many.report.clone()), crate::support::engine_blind(one.report.clone()), "{placement}");
+        assert_eq!(many.chips.into_iter().map(crate::support::engine_blind).collect::<Vec<_>>(), one.chips.into_iter().map(crate::support::engine_blind).collect::<Vec<_>>());
+        assert_eq!(many.depth.pixels, one.depth.pixels, "{placement}");
+        assert_eq!((many.mismatches, many.one_chip_steps), (0, one.one_chip_steps), "{placement}");
+    }
+}
+
+/// `s40 run` keeps a split frame's one-chip baseline in its cache folder:
+/// the second run reads it and prints the same; a cache file it cannot read
+/// is run again, and a run on threads prints the same but for the engine.
+#[test]
+fn the_baseline_is_cached_by_its_inputs() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("s40-baseline-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&cache);
+    let run = |extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_s40"))
+            .args(["run", "scenarios/stereo/sad-synthetic-4stripes.json"])
+            .args(extra)
+            .current_dir(root)
+            .env("S40_CACHE_DIR", &cache)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let first = run(&[]);
+    assert!(first.contains("speedup over one chip"), "{first}");
+    let files: Vec<_> = std::fs::read_dir(cache.join("baselines")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    assert_eq!(std::fs::read_to_string(&files[0]).unwrap().trim(), "20607769", "the chain-winner frame's steps");
+    assert_eq!(run(&[]), first);
+    std::fs::write(&files[0], "not steps").unwrap();
+    assert_eq!(run(&[]), first);
+    assert_eq!(std::fs::read_to_string(&files[0]).unwrap().trim(), "20607769", "written again");
+    let threaded = run(&["-j", "2", "--json"]);
+    let single = run(&["--json"]);
+    assert!(threaded.contains(r#""engine": "direct on 2 threads""#), "{threaded}");
+    assert_eq!(threaded.replace("direct on 2 threads", "direct"), single);
+    let _ = std::fs::remove_dir_all(&cache);
+}
+
+/// A run on threads interrupted goes on, when run again, to the one-thread result.
+#[test]
+fn a_threaded_run_interrupted_goes_on_to_the_same_end() {
+    let s = scenario("placement-deep32.json", 120, 6, r#", "board": "board-4.json", "split": "bands""#);
+    let mut one = s.run.build().unwrap();
+    let want = one.run(&mut s40_engine::NoObserver);
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let mut two = s.run.builder.clone().threads(2).thread_atoms(s.run.chips_joined()).build().unwrap();
+    two.set_interrupt(flag.clone());
+    assert!(matches!(two.run(&mut s40_engine::NoObserver), Err(s40_engine::SimError::Interrupted { .. })));
+    assert!(two.report().ops < one.report().ops, "stopped before the end");
+    flag.store(false, std::sync::atomic::Ordering::Relaxed);
+    let got = two.run(&mut s40_engine::NoObserver);
+    assert_eq!(got, want);
+    assert_eq!(two.fingerprint(), one.fingerprint());
+    assert_eq!(crate::support::engine_blind(two.report()), crate::support::engine_blind(one.report()));
+}

@@ -3,7 +3,7 @@
 use std::process::Command;
 
 fn s40(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).env("S40_CACHE_DIR", crate::support::cache_dir()).args(args).output().unwrap();
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
 }
 
@@ -192,7 +192,7 @@ fn signals_stop_a_computing_run_cleanly() {
     let f = write(&d, "spin.json", r#"{ "version": 1, "step-limit": 10000000000, "cores": [ { "core": 0, "role": "spin", "program": "spin.fs" } ] }"#);
     for signal in ["INT", "TERM"] {
         let rep = d.join(format!("rep-{signal}"));
-        let mut child = Command::new(env!("CARGO_BIN_EXE_s40"))
+        let mut child = Command::new(env!("CARGO_BIN_EXE_s40")).env("S40_CACHE_DIR", crate::support::cache_dir())
             .args(["run", &f, "--report", &rep.display().to_string()])
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
@@ -224,12 +224,12 @@ fn signals_stop_a_computing_run_cleanly() {
 #[test]
 fn output_errors_exit_1_without_a_panic() {
     let full = std::fs::File::create("/dev/full").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_s40")).arg("isa").stdout(full).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).env("S40_CACHE_DIR", crate::support::cache_dir()).arg("isa").stdout(full).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("cannot write output: stdout: No space left on device"), "{err}");
     // A reader that has gone: the write fails with a broken pipe.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_s40"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_s40")).env("S40_CACHE_DIR", crate::support::cache_dir())
         .args(["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "demo"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -242,7 +242,7 @@ fn output_errors_exit_1_without_a_panic() {
     assert!(err.contains("Broken pipe") && !err.contains("panicked"), "{err}");
     // Errors to a full stderr are dropped, not a panic.
     let full = std::fs::File::create("/dev/full").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(["run", "/nonexistent.json"]).stderr(full).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).env("S40_CACHE_DIR", crate::support::cache_dir()).args(["run", "/nonexistent.json"]).stderr(full).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
 
@@ -307,6 +307,7 @@ fn a_trace_window_needs_a_report() {
     bad(&["run", "--demo", "--trace-rows", "0..2", "--trace-from", "5", "--report", "r"], "cannot be used with");
     bad(&["run", "--demo", "--stats-window", "0", "--report", "r"], "--stats-window");
     bad(&["run", "--demo", "--trace-too", "5"], "tip: a similar argument exists: '--trace-to'");
+    bad(&["run", "--demo", "-j", "0"], "0 is not in 1..=256");
 }
 
 #[test]
@@ -322,7 +323,7 @@ fn a_report_folder_another_run_holds_is_refused() {
     write(&d, "spin.fs", ": main begin again");
     let f = write(&d, "spin.json", r#"{ "version": 1, "step-limit": 10000000000, "cores": [ { "core": 0, "role": "spin", "program": "spin.fs" } ] }"#);
     let rep = d.join("rep").display().to_string();
-    let mut first = Command::new(env!("CARGO_BIN_EXE_s40"))
+    let mut first = Command::new(env!("CARGO_BIN_EXE_s40")).env("S40_CACHE_DIR", crate::support::cache_dir())
         .args(["run", &f, "--report", &rep])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())

@@ -1,9 +1,9 @@
 //! The direct engine against the reference engine: random small networks
 //! (relays, computing cores, multiport readers and writers, io pollers,
 //! cores that deadlock or trap, random device rates and step limits), on one
-//! chip and across a SerDes link between two chips at random word times, end
-//! the same way with the same report, fingerprint, sink logs and utilisation
-//! on both.
+//! chip and across a SerDes link between two chips at random word times (the
+//! board also on two threads, a chip each), end the same way with the same
+//! report, fingerprint, sink logs and utilisation on both.
 
 use crate::support::same_on_both;
 use proptest::prelude::*;
@@ -156,6 +156,8 @@ proptest! {
     ) {
         let b = board(&kinds, words, (source_ps, sink_ps, serdes_ps), step_limit);
         let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
+        // On two threads, a chip each: every word between them goes through the mailbox.
+        let mut two = b.clone().threads(2).build().unwrap();
         let mut direct = b.build().unwrap();
         let (mut seen_ref, mut seen_direct) = (Utilisation::new(8, Picos(8000)), Utilisation::new(8, Picos(8000)));
         let want = reference.run(&mut seen_ref);
@@ -164,6 +166,13 @@ proptest! {
         prop_assert_eq!(direct.chip_reports(), reference.chip_reports().into_iter().map(|mut r| { r.engine = direct.report().engine; r }).collect::<Vec<_>>());
         let end = Picos(reference.report().end_ps);
         prop_assert_eq!(seen_direct.finish(end), seen_ref.finish(end));
+        let threaded = two.run(&mut NoObserver);
+        same_on_both(&want, &reference, &threaded, &two);
+        prop_assert_eq!(two.chip_reports(), reference.chip_reports().into_iter().map(|mut r| { r.engine = two.report().engine; r }).collect::<Vec<_>>());
+        // Where one thread stayed direct, two did too.
+        if direct.report().engine == "direct" {
+            prop_assert_eq!(two.report().engine, "direct on 2 threads");
+        }
     }
 }
 

@@ -86,9 +86,15 @@ pub fn same_on_both(want: &Result<Finished, SimError>, reference: &Simulation, g
     assert_eq!(engine_blind(direct.report()), engine_blind(reference.report()));
 }
 
+/// The cache folder every `s40` the tests start is given (`S40_CACHE_DIR`),
+/// in the build's scratch folder rather than the user's.
+pub fn cache_dir() -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join("s40-cache")
+}
+
 /// Run the `s40` binary in `cwd`: exit code, stdout, stderr.
 pub fn s40(args: &[&str], cwd: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).current_dir(cwd).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).current_dir(cwd).env("S40_CACHE_DIR", cache_dir()).output().unwrap();
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
 }
 

@@ -101,6 +101,7 @@ pub fn load_inputs(input: &InputFile, inputs: Inputs<'_>) -> Result<StereoScenar
         board: s.board,
         one_chip,
         baseline: Default::default(),
+        cache_dir: None,
     })
 }
 

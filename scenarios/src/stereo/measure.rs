@@ -7,9 +7,7 @@ use crate::document::{DocParts, Latency, Results, RunDocument};
 use crate::error::ScenarioError;
 use crate::experiment::{Inputs, Kinds, Measured, Scenario};
 use crate::gray::Gray;
-use s40_engine::{Finished, NoObserver, SimError, Simulation};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
+use s40_engine::{Finished, SimError, Simulation};
 use s40_mapping::{InputFile, LoadedRun};
 
 /// `kinds` with the stereo kinds: `stereo` and `oa` (obstacle avoidance,
@@ -43,16 +41,14 @@ impl Scenario for StereoScenario {
         self.oa.is_none().then(|| self.first_band().1)
     }
 
+    fn set_cache_dir(&mut self, dir: std::path::PathBuf) {
+        self.cache_dir = Some(dir);
+    }
+
     /// A split frame's one-chip baseline runs on its own thread beside the
-    /// board (the two share nothing), so the speedup figure costs no wall time.
+    /// board (module `baseline`).
     fn start(&self, sim: &Simulation) {
-        let Some(mut base) = self.baseline_sim(sim) else { return };
-        // Raised when the board's run stops early (a Ctrl-C among the ways):
-        // the baseline's figure is then not wanted.
-        let stop = Arc::new(AtomicBool::new(false));
-        base.set_interrupt(stop.clone());
-        let steps = std::thread::spawn(move || base.run(&mut NoObserver).ok().map(|_| base.report().steps));
-        *self.baseline.lock().unwrap_or_else(|e| e.into_inner()) = Some(super::Baseline { steps, stop });
+        self.start_baseline(sim);
     }
 
     fn measure(&self, file: &str, sim: &Simulation, result: Result<Finished, SimError>) -> Measured {

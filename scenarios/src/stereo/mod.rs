@@ -48,11 +48,13 @@
 //! | `load` | the scenario file: its schema and checks, the images, the placement configured (one chip, or split over a board) |
 //! | `configure` | a placement set for a frame: ring segments' lengths and rounds, the PEs' cost, camera and UART rates |
 //! | `split` | a frame split over a board's chips: stripes or bands, each part's view and output, the parts' copies merged |
-//! | `run` | a frame run: the depth map from the sink against the reference, a split frame stitched, the one-chip baseline |
+//! | `run` | a frame run: the depth map from the sink against the reference, a split frame stitched |
+//! | `baseline` | a split frame's one-chip baseline: run beside the board, its steps cached by inputs |
 //! | `figures` | the paper's columns, accuracy against ground truth, the interior against the shared map, steering |
 //! | `summary` | what a stereo or obstacle-avoidance run prints |
 //! | `measure` | the kinds `stereo` and `oa` as a [`Scenario`](crate::Scenario): results, pictures, the run document; [`register`] |
 
+mod baseline;
 mod configure;
 mod figures;
 mod load;
@@ -226,14 +228,9 @@ pub struct StereoScenario {
     pub one_chip: Option<LoadedRun>,
     /// The baseline's run under way beside the board's ([`Scenario::start`]),
     /// and the flag that stops it when its figure is not wanted.
-    pub(crate) baseline: std::sync::Mutex<Option<Baseline>>,
-}
-
-/// The one-chip baseline running on its own thread: its steps, when it finished.
-#[derive(Debug)]
-pub(crate) struct Baseline {
-    pub(crate) steps: std::thread::JoinHandle<Option<u64>>,
-    pub(crate) stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    pub(crate) baseline: std::sync::Mutex<Option<baseline::Baseline>>,
+    /// Where the baseline's steps are cached (module `baseline`); `None`: not cached.
+    pub cache_dir: Option<std::path::PathBuf>,
 }
 
 /// What one frame gave.

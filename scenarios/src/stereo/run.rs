@@ -8,12 +8,6 @@ use s40_engine::{Finished, NoObserver, Observer, SimError, Simulation};
 use s40_mapping::ProgramSource;
 
 impl StereoScenario {
-    /// The one-chip baseline's simulation, on the profile and engine `sim`
-    /// (the board's) has; `None` when the frame does not split or fit.
-    pub(crate) fn baseline_sim(&self, sim: &Simulation) -> Option<Simulation> {
-        self.one_chip.as_ref()?.builder.clone().with_profile(sim.profile().clone()).ok()?.engine(sim.engine()).build().ok()
-    }
-
     /// The chip, built and checked. A caller that writes output builds first
     /// (so bad settings are refused before anything is written) and runs it
     /// with [`StereoScenario::run_on`].
@@ -69,33 +63,7 @@ impl StereoScenario {
                 let border = differ.iter().filter(|&&i| i % w < self.disparities || i % w == w - 1).count();
                 (differ.len(), border, w * h)
             });
-            // The baseline: the same placement on the whole frame, run beside
-            // the board's when it started (else now); not wanted after a stop.
-            let started = self.baseline.lock().unwrap_or_else(|e| e.into_inner()).take();
-            let one_chip_steps = match (started, &stop) {
-                (Some(b), None) => {
-                    // Ctrl-C while the baseline still runs stops it too.
-                    while !b.steps.is_finished() {
-                        if sim.interrupt_flag().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
-                            b.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-                        }
-                        std::thread::sleep(std::time::Duration::from_millis(10));
-                    }
-                    b.steps.join().ok().flatten()
-                }
-                (Some(b), Some(_)) => {
-                    b.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-                    let _ = b.steps.join();
-                    None
-                }
-                (None, None) => self.baseline_sim(sim).and_then(|mut base| {
-                    if let Some(flag) = sim.interrupt_flag() {
-                        base.set_interrupt(flag);
-                    }
-                    base.run(&mut NoObserver).ok().map(|_| base.report().steps)
-                }),
-                (None, Some(_)) => None,
-            };
+            let one_chip_steps = self.baseline_steps(sim, stop.is_some());
             return StereoResult { report, depth, mismatches, outputs, stop, oa_values: None, expected, chips, whole_frame, one_chip_steps, part_done_ps };
         }
         let words = words_of(sink);

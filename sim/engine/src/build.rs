@@ -108,6 +108,10 @@ pub struct ChipBuilder {
     pub(crate) core_costs: Vec<(CoreId, CostTable)>,
     /// The chips and their SerDes links (one chip unless told).
     pub(crate) board: Board,
+    /// Threads the direct engine may use on a board.
+    pub(crate) threads: usize,
+    /// Chips that share a thread, by index.
+    pub(crate) atoms: Vec<Vec<usize>>,
 }
 
 impl ChipBuilder {
@@ -115,7 +119,7 @@ impl ChipBuilder {
     /// on all ports, as after reset. The step limit defaults to 10^10 steps.
     pub fn new(profile: ChipProfile) -> ChipBuilder {
         let board = Board::single(profile.grid);
-        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000, core_costs: vec![], engine: crate::sim::Engine::Direct, board }
+        ChipBuilder { profile, cores: vec![], devices: vec![], step_limit: 10_000_000_000, core_costs: vec![], engine: crate::sim::Engine::Direct, board, threads: 1, atoms: vec![] }
     }
 
     /// Make it a board: chips `chips` of the profile's grid, joined by
@@ -182,6 +186,23 @@ impl ChipBuilder {
     /// Run on `engine` ([`crate::sim::Engine::Direct`] unless told).
     pub fn engine(mut self, engine: crate::sim::Engine) -> ChipBuilder {
         self.engine = engine;
+        self
+    }
+
+    /// Let the direct engine run a board on up to `threads` threads, a
+    /// group of chips each (1, the default, is one thread). The result is
+    /// the one-thread result; the engine module `threads` says when a run
+    /// uses them and how the chips are grouped.
+    pub fn threads(mut self, threads: usize) -> ChipBuilder {
+        self.threads = threads.max(1);
+        self
+    }
+
+    /// Keep each list of chips (by index on the board) on one thread: parts
+    /// of a board that talk to each other, so no word between them crosses
+    /// threads. Chips not listed go one by one.
+    pub fn thread_atoms(mut self, atoms: Vec<Vec<usize>>) -> ChipBuilder {
+        self.atoms = atoms;
         self
     }
 

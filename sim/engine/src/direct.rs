@@ -24,44 +24,71 @@
 
 use crate::event::{Endpoint, Observer, SimEvent};
 use crate::grid::CoreId;
-use crate::sim::{Finished, Link, Outcome, Ready, Simulation, Wait, DEVICE};
+use crate::sim::{Finished, Halt, Link, Outcome, Ready, Simulation, Wait, DEVICE};
 use crate::SimError;
 use s40_core::PortRequest;
 use s40_isa::PortSet;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 impl Simulation {
     /// Run on the direct engine. `None`: it handed over (the reason is in
     /// `self.handover`) and the run must start again on the reference engine.
     pub(crate) fn run_direct<O: Observer>(&mut self, obs: &mut O) -> Option<Result<Finished, SimError>> {
         self.direct = true;
+        if let Some(threaded) = self.run_threaded(obs.ignores_events()) {
+            return threaded;
+        }
         if !self.started {
             self.started = true;
             for c in 0..self.nodes.len() {
-                match self.resume(c) {
-                    Outcome::Done => {}
-                    Outcome::Stop(e) => return Some(Err(*e)),
-                    Outcome::Handover => return None,
+                if let Err(h) = self.resume(c).halt() {
+                    return self.halted(h);
                 }
             }
         }
+        match self.drain(obs, None) {
+            Ok(()) => self.end_direct(),
+            Err(h) => self.halted(h),
+        }
+    }
+
+    /// Handle the cores on the ready stack until none is left, or the
+    /// interrupt flag or `stop` (another thread's end) is seen.
+    pub(crate) fn drain<O: Observer>(&mut self, obs: &mut O, stop: Option<&AtomicBool>) -> Result<(), Halt> {
         let mut handled: u32 = 0;
         loop {
             if std::mem::take(&mut self.preempted) {
-                return Some(Err(SimError::Interrupted { time: self.end_time() }));
+                return Err(Halt::Interrupted);
             }
-            let Some(next) = self.ready.pop() else { break };
+            let Some(next) = self.ready.pop() else { return Ok(()) };
             handled = handled.wrapping_add(1);
-            if handled.is_multiple_of(4096) && self.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
-                self.ready.push(next);
-                return Some(Err(SimError::Interrupted { time: self.end_time() }));
+            if handled.is_multiple_of(4096) {
+                let flagged = |f: Option<&AtomicBool>| f.is_some_and(|f| f.load(Ordering::Relaxed));
+                let halt = match (flagged(self.interrupt.as_deref()), flagged(stop)) {
+                    (true, _) => Some(Halt::Interrupted),
+                    (_, true) => Some(Halt::Stopped),
+                    _ => None,
+                };
+                if let Some(h) = halt {
+                    self.ready.push(next);
+                    return Err(h);
+                }
             }
-            match self.arrive_direct(next, obs) {
-                Outcome::Done => {}
-                Outcome::Stop(e) => return Some(Err(*e)),
-                Outcome::Handover => return None,
-            }
+            self.arrive_direct(next, obs).halt()?;
         }
+    }
+
+    /// What a run halted by `h` returns (`None`: hand over).
+    pub(crate) fn halted(&mut self, h: Halt) -> Option<Result<Finished, SimError>> {
+        match h {
+            Halt::Interrupted | Halt::Stopped => Some(Err(SimError::Interrupted { time: self.end_time() })),
+            Halt::Stop(e) => Some(Err(*e)),
+            Halt::Handover => None,
+        }
+    }
+
+    /// The ready stack is empty: the run went past its step limit, or it ends.
+    pub(crate) fn end_direct(&mut self) -> Option<Result<Finished, SimError>> {
         if self.beyond {
             self.now = self.limit;
             self.stopped_at = Some(self.limit);
@@ -96,6 +123,9 @@ impl Simulation {
             PortRequest::IoRead => return self.hand_over(c, "reads io status"),
         };
         let live = self.live(c, ports);
+        if self.remote.is_some() && live.iter().any(|q| self.is_away(c, q)) {
+            return self.arrive_away(c, req, live, t);
+        }
         let Some(p) = live.only() else {
             if live.is_multi() && self.could_meet(c, live, reading) {
                 return self.hand_over(c, if reading { "reads from several live ports" } else { "writes to several live ports" });
@@ -160,14 +190,14 @@ impl Simulation {
     }
 
     /// The ports of `ports` with something on them at core `c`.
-    fn live(&self, c: usize, ports: PortSet) -> PortSet {
+    pub(crate) fn live(&self, c: usize, ports: PortSet) -> PortSet {
         PortSet::from_bits(ports.bits() & self.nodes[c].linked)
     }
 
     /// Whether a multiport access of `c` on `live` could ever meet a partner
     /// on one of them: a core parked on the matching access now, a source
     /// with words left, or a sink.
-    fn could_meet(&self, c: usize, live: PortSet, reading: bool) -> bool {
+    pub(crate) fn could_meet(&self, c: usize, live: PortSet, reading: bool) -> bool {
         live.iter().any(|q| match self.nodes[c].links[q.index()] {
             Link::Core(n, theirs) => match self.nodes[n as usize].wait.map(|w| w.req) {
                 Some(PortRequest::Write { ports, .. }) => reading && ports.contains(theirs),

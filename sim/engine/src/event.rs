@@ -72,6 +72,12 @@ pub trait Observer {
     fn wants_pause(&mut self) -> bool {
         false
     }
+
+    /// True when the observer does nothing with events, so a run may go on
+    /// several threads ([`crate::ChipBuilder::threads`]) without telling it.
+    fn ignores_events(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that ignores everything.
@@ -83,6 +89,10 @@ impl Observer for NoObserver {
     fn on_event(&mut self, _: &SimEvent) {}
 
     fn any_order(&self) -> bool {
+        true
+    }
+
+    fn ignores_events(&self) -> bool {
         true
     }
 }
@@ -107,6 +117,10 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     fn wants_pause(&mut self) -> bool {
         self.0.wants_pause() | self.1.wants_pause()
     }
+
+    fn ignores_events(&self) -> bool {
+        self.0.ignores_events() && self.1.ignores_events()
+    }
 }
 
 /// An observer lent to a run watches it as it would itself.
@@ -126,6 +140,10 @@ impl<O: Observer + ?Sized> Observer for &mut O {
 
     fn wants_pause(&mut self) -> bool {
         (**self).wants_pause()
+    }
+
+    fn ignores_events(&self) -> bool {
+        (**self).ignores_events()
     }
 }
 

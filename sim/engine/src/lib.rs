@@ -11,6 +11,7 @@
 //! | `queue` | the pending events in (time, sequence) order |
 //! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
 //! | `direct` | the direct engine: rendezvous from the two local clocks, no queue |
+//! | `threads` | the direct engine on a thread a group of a board's chips, joined by a mailbox where SerDes links cross |
 //! | [`debug`] | a run that pauses, each core's state and last resume state, the traffic log a replay runs against |
 //! | [`record`] | the run's happens-before graph: exact re-timing under other costs (what-if), the critical path, each core's slack |
 //! | [`event`] | [`SimEvent`], [`Observer`], the event-stream [`Fingerprint`] |
@@ -76,7 +77,10 @@
 //! board whose chips do not talk costs what its chips cost one by one (the
 //! engine's work is per opcode and per word). A SerDes word waits its wire
 //! time (`serdes` in the profile) before the usual memory-class transfer,
-//! both ends suspended.
+//! both ends suspended. The direct engine can still run the chips on
+//! threads ([`ChipBuilder::threads`], module `threads`): a copy of the board
+//! a thread, each moving its own chips' cores, joined where a SerDes link
+//! crosses between them, with the one-thread result.
 //!
 //! # Ordering contract
 //!
@@ -109,6 +113,7 @@ mod queue;
 pub mod record;
 pub mod sim;
 pub mod stats;
+mod threads;
 
 pub use debug::{Access, AccessKind, CoreState, Partner, Progress, Resumed, Traffic, TrafficError};
 pub use build::{ChipBuilder, CoreSetup, DeviceKind, DeviceSetup, SourceMap};

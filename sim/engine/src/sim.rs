@@ -176,7 +176,7 @@ pub struct Simulation {
     /// Direct engine: cores that can go on, as a stack.
     pub(crate) ready: Vec<Ready>,
     /// Direct engine: the chip as built, to hand to the reference engine.
-    snapshot: Option<Box<Simulation>>,
+    pub(crate) snapshot: Option<Box<Simulation>>,
     /// Direct engine: a core or rendezvous went past the step limit.
     pub(crate) beyond: bool,
     /// The direct engine is running (cores go on the `ready` stack).
@@ -198,12 +198,32 @@ pub struct Simulation {
     pub(crate) resumes: Option<Box<crate::debug::Resumes>>,
     /// Every access of every core, when asked for ([`Simulation::record_traffic`]).
     pub(crate) traffic: Option<Box<crate::debug::Traffic>>,
+    /// Threads the direct engine may use on a board (module `threads`).
+    pub(crate) threads: usize,
+    /// Chips kept on one thread, by index.
+    pub(crate) atoms: Vec<Vec<usize>>,
+    /// A copy's place in a threaded run (module `threads`); `None` on one thread.
+    pub(crate) remote: Option<crate::threads::Remote>,
+    /// Threads the last run used.
+    pub(crate) threads_used: usize,
 }
 
 /// Opcodes a computing core runs between looks at the interrupt flag (at the
 /// cheapest opcode's cost): a few milliseconds of wall time, so Ctrl-C stops
 /// a core that never touches a port as quickly as one that does.
 const SLICE_OPS: u64 = 1 << 20;
+
+/// Why the direct engine's loop stopped before the chip was quiet.
+pub(crate) enum Halt {
+    /// The interrupt flag was seen.
+    Interrupted,
+    /// Another thread of a threaded run ended it.
+    Stopped,
+    /// An error ends the run.
+    Stop(Box<SimError>),
+    /// The reference engine must run it (the reason is in `Simulation::handover`).
+    Handover,
+}
 
 /// What handling an arrival decided.
 pub(crate) enum Outcome {
@@ -213,6 +233,18 @@ pub(crate) enum Outcome {
     /// The direct engine met an access it cannot resolve alone; the reason
     /// is in `Simulation::handover`.
     Handover,
+}
+
+impl Outcome {
+    /// As the direct engine's loop takes it: go on, or halt.
+    #[inline(always)]
+    pub(crate) fn halt(self) -> Result<(), Halt> {
+        match self {
+            Outcome::Done => Ok(()),
+            Outcome::Stop(e) => Err(Halt::Stop(e)),
+            Outcome::Handover => Err(Halt::Handover),
+        }
+    }
 }
 
 /// Which engine resolves the rendezvous. The crate docs ("Two engines")
@@ -336,6 +368,10 @@ impl Simulation {
             recorder: None,
             resumes: None,
             traffic: None,
+            threads: b.threads,
+            atoms: b.atoms,
+            remote: None,
+            threads_used: 1,
         }
     }
 
@@ -826,7 +862,7 @@ impl Simulation {
     /// the later arrival and completes a memory-class cost after that (a
     /// SerDes word takes at least a memory-class cost).
     #[inline(always)]
-    fn wire(&self, c: usize, p: Port) -> Picos {
+    pub(crate) fn wire(&self, c: usize, p: Port) -> Picos {
         if self.nodes[c].is_serdes(p) {
             Picos(self.profile.serdes_word().0 - self.profile.classes.memory.ps)
         } else {
@@ -911,7 +947,7 @@ impl Simulation {
     /// finish its read, and record the transfer.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn deliver<O: Observer>(&mut self, from: Endpoint, r: usize, p: Port, value: Word, start: Picos, done: Picos, obs: &mut O) {
+    pub(crate) fn deliver<O: Observer>(&mut self, from: Endpoint, r: usize, p: Port, value: Word, start: Picos, done: Picos, obs: &mut O) {
         self.nodes[r].words_in[p.index()] += 1;
         if self.traffic.is_some() {
             if let Some(req) = self.nodes[r].core.pending() {
@@ -949,7 +985,7 @@ impl Simulation {
 
     /// Finish the pending write of core `w` once its word is taken.
     #[inline(always)]
-    fn finish_write(&mut self, w: usize) {
+    pub(crate) fn finish_write(&mut self, w: usize) {
         let node = &mut self.nodes[w];
         if let Some(op) = node.core.complete_write() {
             node.counts[op.code() as usize] += 1;
@@ -982,7 +1018,7 @@ impl Simulation {
 
     /// Close a core's wait on `p`: book the suspended time and set its clock to `done`.
     #[inline(always)]
-    fn settle(&mut self, c: usize, p: Port, start: Picos, done: Picos) {
+    pub(crate) fn settle(&mut self, c: usize, p: Port, start: Picos, done: Picos) {
         let node = &mut self.nodes[c];
         if let Some(w) = node.wait.take() {
             node.book_wait(w.req, p, (start - w.since).0);

@@ -169,7 +169,11 @@ impl ChipReport {
             power_mw,
             power_pct_of_max: power_mw / (p.max_power_mw * chips as f64) * 100.0,
             fingerprint: sim.fingerprint().to_string(),
-            engine: sim.ran.as_ref().map_or_else(|| "not run".to_string(), ToString::to_string),
+            engine: match (&sim.ran, sim.threads_used) {
+                (None, _) => "not run".to_string(),
+                (Some(ran), n) if n > 1 => format!("{ran} on {n} threads"),
+                (Some(ran), _) => ran.to_string(),
+            },
             cores,
             devices,
         }
