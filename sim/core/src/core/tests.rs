@@ -531,6 +531,68 @@ fn unext_rounds_at_once_match_single_steps() {
         .unwrap();
 }
 
+/// [`Core::run`] on random RAM (any word: ports, ROM, traps, hazards, stores
+/// into code) ends where stepping opcode by opcode does, with the same
+/// state, counts and time, wherever the limit falls; twice in a row, so a
+/// run that stopped at its limit goes on from mid-word.
+#[test]
+fn run_matches_single_steps_on_random_programs() {
+    let costs = CostTable::db001();
+    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config { cases: 2000, ..Default::default() });
+    // A word: any 18 bits, or opcodes (mostly ALU, stack and control) with
+    // an address field in RAM, so runs go on for a while and loop.
+    let word = prop_oneof![
+        1 => (0u32..0x40000).prop_map(Word::masked),
+        3 => (proptest::collection::vec(0u8..32, 4), 0u32..64).prop_map(|(codes, field)| {
+            // `;` and `ex` return to R's reset value and `@b`/`!b`/`b!` reach
+            // the io register: the raw words have those.
+            let mut ops = vec![];
+            for (slot, op) in codes.iter().filter_map(|&c| Opcode::from_code(c)).enumerate() {
+                let op = if matches!(op, Ret | Ex | FetchB | StoreB | BStore) || (slot == 3 && (op.takes_address() || !op.fits_slot3())) { Nop } else { op };
+                ops.push(op);
+                if op.takes_address() {
+                    break;
+                }
+            }
+            let field = field & [0x3F, 0x3F, 0x7, 0][ops.len() - 1];
+            Bundle::new(&ops, field).map_or(Word::ZERO, |b| b.emit())
+        }),
+    ];
+    let strategy = (proptest::collection::vec(word, 64), 0u16..64, 0u64..400_000, 0u64..400_000, 0usize..3);
+    runner
+        .run(&strategy, |(image, entry, first, second, check)| {
+            let mut fast = Core::with_program(&image, entry);
+            fast.set_hazard_check([HazardCheck::Off, HazardCheck::Warn, HazardCheck::Trap][check]);
+            let mut slow = fast.clone();
+            let (mut t_fast, mut c_fast) = (Picos(0), [0u64; 32]);
+            let (mut t_slow, mut c_slow) = (0u64, [0u64; 32]);
+            for limit in [first, first + second] {
+                let end = fast.run(&costs, &mut t_fast, Picos(limit), &mut c_fast);
+                let end_slow = loop {
+                    match slow.step() {
+                        Step::Retired(op) => {
+                            t_slow += costs.time[op.code() as usize].0;
+                            c_slow[op.code() as usize] += 1;
+                            if t_slow > limit {
+                                break Step::Retired(op);
+                            }
+                        }
+                        other => break other,
+                    }
+                };
+                prop_assert_eq!(end, end_slow);
+                prop_assert_eq!(t_fast.0, t_slow);
+                prop_assert_eq!(c_fast, c_slow);
+                prop_assert_eq!(format!("{fast:?}"), format!("{slow:?}"));
+                if !matches!(end, Step::Retired(_)) {
+                    break;
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+}
+
 /// Run `image` from 0 under `check` until `ops` opcodes have retired or it
 /// traps; the core and the trap, if any.
 fn run_checked(image: &[Word], check: HazardCheck, ops: usize) -> (Core, Option<Trap>) {
