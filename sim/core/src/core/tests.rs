@@ -482,6 +482,23 @@ fn run_charges_costs_and_stops_at_port() {
     assert_eq!(CostTable::db001().energy[Dup.code() as usize], Femtojoules(6750));
 }
 
+/// Step `core` opcode by opcode as [`Core::run`] does: until an opcode ends
+/// past `limit` (the time `t` counts up) or one stops it.
+fn steps_to(core: &mut Core, costs: &CostTable, limit: u64, t: &mut u64, counts: &mut [u64; 32]) -> Step {
+    loop {
+        match core.step() {
+            Step::Retired(op) => {
+                *t += costs.time[op.code() as usize].0;
+                counts[op.code() as usize] += 1;
+                if *t > limit {
+                    return Step::Retired(op);
+                }
+            }
+            other => return other,
+        }
+    }
+}
+
 /// `n for X unext` with X in `. 2* 2/ +*` gives, through [`Core::run`] (which
 /// runs the rounds at once), the state, counts and time of stepping opcode
 /// by opcode, wherever the limit falls.
@@ -509,18 +526,7 @@ fn unext_rounds_at_once_match_single_steps() {
             let (mut t_fast, mut c_fast) = (Picos(0), [0u64; 32]);
             let end = fast.run(&costs, &mut t_fast, Picos(limit), &mut c_fast);
             let (mut t_slow, mut c_slow) = (0u64, [0u64; 32]);
-            let end_slow = loop {
-                match slow.step() {
-                    Step::Retired(op) => {
-                        t_slow += costs.time[op.code() as usize].0;
-                        c_slow[op.code() as usize] += 1;
-                        if t_slow > limit {
-                            break Step::Retired(op);
-                        }
-                    }
-                    other => break other,
-                }
-            };
+            let end_slow = steps_to(&mut slow, &costs, limit, &mut t_slow, &mut c_slow);
             prop_assert_eq!(end, end_slow);
             prop_assert_eq!(t_fast.0, t_slow);
             prop_assert_eq!(c_fast, c_slow);
@@ -568,18 +574,7 @@ fn run_matches_single_steps_on_random_programs() {
             let (mut t_slow, mut c_slow) = (0u64, [0u64; 32]);
             for limit in [first, first + second] {
                 let end = fast.run(&costs, &mut t_fast, Picos(limit), &mut c_fast);
-                let end_slow = loop {
-                    match slow.step() {
-                        Step::Retired(op) => {
-                            t_slow += costs.time[op.code() as usize].0;
-                            c_slow[op.code() as usize] += 1;
-                            if t_slow > limit {
-                                break Step::Retired(op);
-                            }
-                        }
-                        other => break other,
-                    }
-                };
+                let end_slow = steps_to(&mut slow, &costs, limit, &mut t_slow, &mut c_slow);
                 prop_assert_eq!(end, end_slow);
                 prop_assert_eq!(t_fast.0, t_slow);
                 prop_assert_eq!(c_fast, c_slow);
