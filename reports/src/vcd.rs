@@ -185,19 +185,28 @@ impl<W: Write> Vcd<W> {
             }
             self.ends.pop();
             self.state[i].ports[p][2] = false;
-            self.emit(Picos(at), vec![format!("0{}", port_sig(i, p, 2))]);
+            if at >= self.from.0 {
+                self.emit(Picos(at), vec![format!("0{}", port_sig(i, p, 2))]);
+            }
         }
     }
 
-    /// Apply `event` to the cores' state; the changes, as VCD lines.
-    fn apply(&mut self, event: &SimEvent) -> Vec<String> {
+    /// Apply `event` to the cores' state; the changes, as VCD lines when
+    /// `lines` (inside the window: before it, formatting them was most of a
+    /// late window's cost).
+    fn apply(&mut self, event: &SimEvent, lines: bool) -> Vec<String> {
         let mut out = vec![];
+        let line = |out: &mut Vec<String>, l: &dyn Fn() -> String| {
+            if lines {
+                out.push(l());
+            }
+        };
         match *event {
             SimEvent::Suspend { core, request, .. } => {
                 let i = core.0 as usize;
                 let Some(st) = self.state.get_mut(i) else { return out };
                 st.suspended = true;
-                out.push(format!("1{}", sig(i, 0)));
+                line(&mut out, &|| format!("1{}", sig(i, 0)));
                 let (ports, h) = match request {
                     PortRequest::Read { ports, .. } => (ports, 0),
                     PortRequest::Write { ports, .. } => (ports, 1),
@@ -205,7 +214,7 @@ impl<W: Write> Vcd<W> {
                 };
                 for p in ports.iter() {
                     st.ports[p.index()][h] = true;
-                    out.push(format!("1{}", port_sig(i, p.index(), h)));
+                    line(&mut out, &|| format!("1{}", port_sig(i, p.index(), h)));
                 }
             }
             SimEvent::Transfer { done, from, to, value, .. } => {
@@ -217,22 +226,22 @@ impl<W: Write> Vcd<W> {
                     st.suspended = false;
                     st.moved = !st.moved;
                     st.side = Some(side);
-                    out.push(format!("0{}", sig(i, 0)));
-                    out.push(format!("{}{}", bit(st.moved), sig(i, 2)));
-                    out.push(format!("s{side} {}", sig(i, 3)));
+                    line(&mut out, &|| format!("0{}", sig(i, 0)));
+                    line(&mut out, &|| format!("{}{}", bit(st.moved), sig(i, 2)));
+                    line(&mut out, &|| format!("s{side} {}", sig(i, 3)));
                     for (p, hs) in st.ports.iter_mut().enumerate() {
                         for (h, waiting) in hs.iter_mut().take(2).enumerate() {
                             if std::mem::take(waiting) {
-                                out.push(format!("0{}", port_sig(i, p, h)));
+                                line(&mut out, &|| format!("0{}", port_sig(i, p, h)));
                             }
                         }
                     }
                     st.ports[port.index()][2] = true;
-                    out.push(format!("1{}", port_sig(i, port.index(), 2)));
+                    line(&mut out, &|| format!("1{}", port_sig(i, port.index(), 2)));
                     self.ends.push(Reverse((done.0, i, port.index())));
                     if reads {
                         st.word = value.get();
-                        out.push(format!("b{:b} {}", value.get(), sig(i, 1)));
+                        line(&mut out, &|| format!("b{:b} {}", value.get(), sig(i, 1)));
                     }
                 }
             }
@@ -288,7 +297,7 @@ impl<W: Write> Observer for Vcd<W> {
             self.open_at_from();
         }
         self.ends_to(time);
-        let lines = self.apply(event);
+        let lines = self.apply(event, time >= self.from);
         self.emit(time, lines);
     }
 }
