@@ -196,6 +196,10 @@ pub enum Command {
         /// The engine: direct (the default) or reference (the goldens hold on both).
         #[arg(long, default_value = "direct")]
         engine: EngineArg,
+        /// Threads for each board scenario on the direct engine (the goldens
+        /// hold on any number).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+        threads: u16,
     },
     /// Stop a run and look inside: breakpoints on steps, source lines, RAM
     /// words, stores and links; stepping; every core's state (`help` inside).

@@ -64,7 +64,7 @@ fn record(doc: &s40_scenarios::RunDocument, output: String) -> Value {
 }
 
 /// Run one scenario file and return its record, or `None` when its data is absent.
-fn run_one(root: &Path, rel: &str, engine: s40_engine::Engine) -> Result<Option<Value>> {
+fn run_one(root: &Path, rel: &str, engine: s40_engine::Engine, threads: usize) -> Result<Option<Value>> {
     let path = root.join(rel);
     let text = s40_mapping::files::read_text(&path).with_context(|| format!("cannot read {}", path.display()))?;
     let input = s40_mapping::InputFile::parse(rel, text)?;
@@ -80,6 +80,7 @@ fn run_one(root: &Path, rel: &str, engine: s40_engine::Engine) -> Result<Option<
         Err(e) => return Err(e.into()),
     };
     exp.set_engine(engine);
+    exp.set_threads(threads);
     // Every pinned program is one an F18A runs as written: a carry-hazard add stops the run.
     exp.set_hazards(s40_engine::HazardCheck::Trap)?;
     let m = exp.run()?;
@@ -122,8 +123,8 @@ type Finished = Option<(Result<Option<Value>>, f64)>;
 
 /// Run the regression (only scenarios whose path contains `only`, if given);
 /// with `bless`, record their goldens instead of comparing. Every scenario
-/// runs on `engine`.
-pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize, engine: s40_engine::Engine) -> Result<()> {
+/// runs on `engine`, a board on up to `threads` threads.
+pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize, (engine, threads): (s40_engine::Engine, usize)) -> Result<()> {
     let golden_path: PathBuf = root.join("scenarios/goldens.json");
     let mut goldens: serde_json::Map<String, Value> = match std::fs::read_to_string(&golden_path) {
         Ok(t) => serde_json::from_str(&t).with_context(|| format!("{}: not valid JSON", golden_path.display()))?,
@@ -144,7 +145,7 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize, engine
                 let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(rel) = chosen.get(k) else { break };
                 let t = std::time::Instant::now();
-                let r = run_one(root, rel, engine);
+                let r = run_one(root, rel, engine, threads);
                 results.lock().unwrap_or_else(|e| e.into_inner())[k] = Some((r, t.elapsed().as_secs_f64()));
             });
         }
