@@ -209,12 +209,12 @@ impl Progress {
     }
 
     /// A spinner that turns on its own and asks for no events, so a board
-    /// may run on `threads` threads (which tell no observer anything).
-    fn threaded(threads: usize) -> Progress {
+    /// may run on up to `threads` threads (which tell no observer anything).
+    fn threaded(step_ps: u64, threads: usize) -> Progress {
         let bar = indicatif::ProgressBar::new_spinner();
-        bar.set_message(format!("running on {threads} threads"));
+        bar.set_message(format!("running, up to {threads} threads"));
         bar.enable_steady_tick(std::time::Duration::from_millis(120));
-        Progress { bar, events: 0, step_ps: 1, estimate: None, step: 0, silent: true }
+        Progress { bar, events: 0, step_ps: step_ps.max(1), estimate: None, step: 0, silent: true }
     }
 
     /// Show the step and event count (every 2^18 events).
@@ -490,7 +490,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
         None => match &o.analysis {
             Some(a) => return analyse(a, &exp, sim),
             None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
-            None if o.threads > 1 && grid.is_board() => exp.run_on(sim, &mut Progress::threaded(o.threads)),
+            None if o.threads > 1 && grid.is_board() => exp.run_on(sim, &mut Progress::threaded(step, o.threads)),
             None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
         },
     };

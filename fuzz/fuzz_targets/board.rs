@@ -1,12 +1,13 @@
 //! Fuzz target `board`: arbitrary bytes as a board file, read with the
 //! repository's profiles in memory; a board that is taken builds (a chip of
 //! it, every SerDes link checked by the engine too) and, with a relay on
-//! each end of every SerDes link, runs twice to the same result.
+//! each end of every SerDes link, runs twice to the same result, and on
+//! threads to it too.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use s40_engine::{ChipBuilder, CoreSetup};
-use s40_fuzz::{run_twice, MemFiles};
+use s40_fuzz::{run_once, run_twice, MemFiles};
 use s40_mapping::BoardSpec;
 
 fuzz_target!(|data: &[u8]| {
@@ -38,7 +39,9 @@ fuzz_target!(|data: &[u8]| {
     }
     match b.clone().build() {
         Ok(_) => {
-            run_twice(b);
+            // On threads, a chip each (up to 3): the one-thread outcome.
+            let one = run_twice(b.clone());
+            assert_eq!(run_once(b.threads(3)), one, "the board ran otherwise on threads");
         }
         Err(e) => panic!("a board the board file took was refused by the engine: {e}"),
     }

@@ -3,7 +3,8 @@
 //! paper's mapping, on each engine. Loading and the reference are outside the timed loop;
 //! `load_sad_frame` times loading and building the default frame alone.
 //! `board_frame` simulates the 4-stripe frame on the 4-chip board (one
-//! simulation of 160 cores) and the same 4 stripes on 4 chips one by one.
+//! simulation of 160 cores), the board on 2 threads (a chip group each) and
+//! the same 4 stripes on 4 chips one by one.
 //! `analysis` times the chain-winner frame with its happens-before graph
 //! recorded (against `sad_frame/sad-synthetic-wta/direct`, the plain run),
 //! its critical path and slack from the graph, and one what-if re-timing.
@@ -42,6 +43,13 @@ fn frame(c: &mut Criterion) {
         sim.run(&mut NoObserver).map(|f| f.end.0).unwrap_or(0)
     };
     g.bench_function("4-stripes/board", |b| b.iter(|| run(&s.run)));
+    let threaded = s.run.builder.clone().threads(2).thread_atoms(s.run.chips_joined());
+    g.bench_function("4-stripes/board-2-threads", |b| {
+        b.iter(|| {
+            let mut sim = threaded.clone().build().unwrap_or_else(|e| panic!("{e}"));
+            sim.run(&mut NoObserver).map(|f| f.end.0).unwrap_or(0)
+        })
+    });
     g.bench_function("4-stripes/4-chips-one-by-one", |b| b.iter(|| s.parts.iter().map(|p| run(&p.alone)).sum::<u64>()));
     g.finish();
     let name = "sad-synthetic-wta.json";

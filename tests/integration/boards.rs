@@ -245,7 +245,8 @@ fn the_speedups_baseline_runs_on_the_boards_profile() {
 fn a_boards_parts_run_on_threads_to_the_one_thread_result() {
     let cases = [
         ("placement-deep32.json", 120, 6, r#", "board": "board-4.json", "split": "bands""#, 4, vec![vec![0, 1], vec![2, 3]], "direct on 2 threads"),
-        ("placement-wta.json", 64, 24, r#", "board": "board-4.json", "split": "stripes""#, 3, vec![vec![0], vec![1], vec![2], vec![3]], "direct on 3 threads"),
+        // 4 chips on 3 threads: 2 chips a thread is the least the largest can have.
+        ("placement-wta.json", 64, 24, r#", "board": "board-4.json", "split": "stripes""#, 3, vec![vec![0], vec![1], vec![2], vec![3]], "direct on 2 threads"),
         ("placement-deep64.json", 74, 6, "", 4, vec![vec![0, 1, 2, 3]], "direct"),
     ];
     for (placement, w, h, extra, threads, joined, engine) in cases {
@@ -298,20 +299,27 @@ fn the_baseline_is_cached_by_its_inputs() {
     let _ = std::fs::remove_dir_all(&cache);
 }
 
-/// A run on threads interrupted goes on, when run again, to the one-thread result.
+/// A run on threads interrupted goes on, when run again, to the one-thread
+/// result: a split's parts a thread each, and a chain over SerDes cut
+/// between two threads (no atoms: every pixel's words cross, and cores wait
+/// on the link when the run stops).
 #[test]
 fn a_threaded_run_interrupted_goes_on_to_the_same_end() {
-    let s = scenario("placement-deep32.json", 120, 6, r#", "board": "board-4.json", "split": "bands""#);
-    let mut one = s.run.build().unwrap();
-    let want = one.run(&mut s40_engine::NoObserver);
-    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
-    let mut two = s.run.builder.clone().threads(2).thread_atoms(s.run.chips_joined()).build().unwrap();
-    two.set_interrupt(flag.clone());
-    assert!(matches!(two.run(&mut s40_engine::NoObserver), Err(s40_engine::SimError::Interrupted { .. })));
-    assert!(two.report().ops < one.report().ops, "stopped before the end");
-    flag.store(false, std::sync::atomic::Ordering::Relaxed);
-    let got = two.run(&mut s40_engine::NoObserver);
-    assert_eq!(got, want);
-    assert_eq!(two.fingerprint(), one.fingerprint());
-    assert_eq!(crate::support::engine_blind(two.report()), crate::support::engine_blind(one.report()));
+    let split = scenario("placement-deep32.json", 120, 6, r#", "board": "board-4.json", "split": "bands""#);
+    let chain = scenario("placement-deep32.json", 42, 6, "");
+    for (s, atoms) in [(&split, split.run.chips_joined()), (&chain, vec![])] {
+        let mut one = s.run.build().unwrap();
+        let want = one.run(&mut s40_engine::NoObserver);
+        let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+        let mut two = s.run.builder.clone().threads(2).thread_atoms(atoms).build().unwrap();
+        two.set_interrupt(flag.clone());
+        assert!(matches!(two.run(&mut s40_engine::NoObserver), Err(s40_engine::SimError::Interrupted { .. })));
+        assert!(two.report().ops < one.report().ops, "stopped before the end");
+        flag.store(false, std::sync::atomic::Ordering::Relaxed);
+        let got = two.run(&mut s40_engine::NoObserver);
+        assert_eq!(got, want);
+        assert_eq!(two.fingerprint(), one.fingerprint());
+        assert_eq!(crate::support::engine_blind(two.report()), crate::support::engine_blind(one.report()));
+        assert_eq!(two.report().engine, "direct on 2 threads");
+    }
 }

@@ -5,15 +5,18 @@
 //!
 //! The cache is one small file a baseline, in the folder the scenario is
 //! given ([`crate::experiment::Experiment::set_cache_dir`]; the `s40` binary
-//! gives `$S40_CACHE_DIR`, else `$XDG_CACHE_HOME/s40`, else `~/.cache/s40`;
-//! none, no cache). Its name is a digest of the chip as built (every program image, device
-//! word, cost and setting: the builder's whole state) and of the `s40`
-//! binary (its path, size and modification time), so a change to either
-//! runs the baseline again. A file that cannot be read or written is a miss,
-//! never an error: the figure is then computed, as without a cache.
+//! gives `$S40_CACHE_DIR`, else `$XDG_CACHE_HOME/s40`, else `~/.cache/s40`,
+//! and `S40_CACHE_DIR=off` none). Its name is a 112-bit digest (two
+//! independent hashes) of the chip as built (every program image, device
+//! word, cost and setting: the builder's whole state, but the engine, which
+//! gives the same steps) and of the `s40` binary (its path, size and
+//! modification time), so a change to either runs the baseline again. A
+//! file that cannot be read or written is a miss, never an error: the
+//! figure is then computed, as without a cache. The digest is taken on the
+//! baseline's own thread.
 
 use super::StereoScenario;
-use s40_engine::{NoObserver, Simulation};
+use s40_engine::{ChipBuilder, Engine, NoObserver, Simulation};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -26,25 +29,22 @@ pub(crate) struct Baseline {
 }
 
 impl StereoScenario {
-    /// The one-chip baseline's simulation, on the profile and engine `sim`
-    /// (the board's) has, and its cache file; `None` when the frame does not
-    /// split or fit.
-    fn baseline_sim(&self, sim: &Simulation) -> Option<(Simulation, Option<PathBuf>)> {
-        let builder = self.one_chip.as_ref()?.builder.clone().with_profile(sim.profile().clone()).ok()?.engine(sim.engine());
-        let file = self.cache_dir.as_deref().and_then(|dir| cache_file(dir, &format!("{builder:?}")));
-        Some((builder.build().ok()?, file))
+    /// The one-chip baseline's builder, on the profile and engine `sim`
+    /// (the board's) has; `None` when the frame does not split or fit.
+    fn baseline_builder(&self, sim: &Simulation) -> Option<ChipBuilder> {
+        self.one_chip.as_ref()?.builder.clone().with_profile(sim.profile().clone()).ok().map(|b| b.engine(sim.engine()))
     }
 
     /// Start the baseline beside the board's run on `sim`: from the cache,
     /// or on its own thread (the two share nothing), so the speedup figure
     /// costs no wall time.
     pub(crate) fn start_baseline(&self, sim: &Simulation) {
-        let Some((mut base, file)) = self.baseline_sim(sim) else { return };
+        let Some(builder) = self.baseline_builder(sim) else { return };
         // Raised when the board's run stops early (a Ctrl-C among the ways):
         // the baseline's figure is then not wanted.
         let stop = Arc::new(AtomicBool::new(false));
-        base.set_interrupt(stop.clone());
-        let steps = std::thread::spawn(move || cached_or_run(&mut base, file));
+        let (flag, dir) = (stop.clone(), self.cache_dir.clone());
+        let steps = std::thread::spawn(move || cached_or_run(builder, dir, flag));
         *self.baseline.lock().unwrap_or_else(|e| e.into_inner()) = Some(Baseline { steps, stop });
     }
 
@@ -70,23 +70,25 @@ impl StereoScenario {
                 None
             }
             (None, false) => {
-                let (mut base, file) = self.baseline_sim(sim)?;
-                if let Some(flag) = sim.interrupt_flag() {
-                    base.set_interrupt(flag);
-                }
-                cached_or_run(&mut base, file)
+                let builder = self.baseline_builder(sim)?;
+                let flag = sim.interrupt_flag().unwrap_or_default();
+                cached_or_run(builder, self.cache_dir.clone(), flag)
             }
             (None, true) => None,
         }
     }
 }
 
-/// The steps `base` takes: from `file` when it holds them, else run (and
-/// written there when the run finished).
-fn cached_or_run(base: &mut Simulation, file: Option<PathBuf>) -> Option<u64> {
+/// The steps the chip of `builder` takes: from its cache file in `dir`
+/// when that holds them, else run (stopped when `stop` is raised) and
+/// written there when the run finished.
+fn cached_or_run(builder: ChipBuilder, dir: Option<PathBuf>, stop: Arc<AtomicBool>) -> Option<u64> {
+    let file = dir.and_then(|d| cache_file(&d, &format!("{:?}", builder.clone().engine(Engine::Direct))));
     if let Some(steps) = file.as_ref().and_then(|f| std::fs::read_to_string(f).ok()).and_then(|t| t.trim().parse().ok()) {
         return Some(steps);
     }
+    let mut base = builder.build().ok()?;
+    base.set_interrupt(stop);
     let steps = base.run(&mut NoObserver).ok().map(|_| base.report().steps)?;
     if let Some(f) = file {
         remember(&f, steps);
@@ -110,6 +112,8 @@ fn cache_file(dir: &std::path::Path, built: &str) -> Option<PathBuf> {
     let meta = std::fs::metadata(&exe).ok()?;
     let modified = meta.modified().ok()?.duration_since(std::time::UNIX_EPOCH).ok()?.as_nanos();
     let binary = format!("{}:{}:{modified}", exe.display(), meta.len());
-    let key = crate::sweep::hash_bytes(binary.bytes().chain(built.bytes()));
-    Some(dir.join("baselines").join(format!("{key}.steps")))
+    let fnv = crate::sweep::hash_bytes(binary.bytes().chain(built.bytes()));
+    let mut sip = std::hash::DefaultHasher::new();
+    std::hash::Hash::hash(&(&binary, built), &mut sip);
+    Some(dir.join("baselines").join(format!("{fnv}{:016x}.steps", std::hash::Hasher::finish(&sip))))
 }

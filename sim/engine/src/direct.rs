@@ -55,14 +55,14 @@ impl Simulation {
     /// Handle the cores on the ready stack until none is left, or the
     /// interrupt flag or `stop` (another thread's end) is seen.
     pub(crate) fn drain<O: Observer>(&mut self, obs: &mut O, stop: Option<&AtomicBool>) -> Result<(), Halt> {
-        let mut handled: u32 = 0;
         loop {
             if std::mem::take(&mut self.preempted) {
                 return Err(Halt::Interrupted);
             }
             let Some(next) = self.ready.pop() else { return Ok(()) };
-            handled = handled.wrapping_add(1);
-            if handled.is_multiple_of(4096) {
+            // Counted across calls: a thread of a threaded run drains often, a few cores at a time.
+            self.handled = self.handled.wrapping_add(1);
+            if self.handled.is_multiple_of(4096) {
                 let flagged = |f: Option<&AtomicBool>| f.is_some_and(|f| f.load(Ordering::Relaxed));
                 let halt = match (flagged(self.interrupt.as_deref()), flagged(stop)) {
                     (true, _) => Some(Halt::Interrupted),

@@ -206,6 +206,8 @@ pub struct Simulation {
     pub(crate) remote: Option<crate::threads::Remote>,
     /// Threads the last run used.
     pub(crate) threads_used: usize,
+    /// Direct engine: ready cores handled, for the looks at the interrupt flag.
+    pub(crate) handled: u32,
 }
 
 /// Opcodes a computing core runs between looks at the interrupt flag (at the
@@ -372,6 +374,7 @@ impl Simulation {
             atoms: b.atoms,
             remote: None,
             threads_used: 1,
+            handled: 0,
         }
     }
 

@@ -24,9 +24,10 @@
 //! events from several threads have no order to give), and no happens-before
 //! graph, traffic log or resume notes being kept. Else the run is one thread.
 //!
-//! What a group is: chips kept together ([`crate::ChipBuilder::thread_atoms`],
-//! a split frame's parts) are dealt out whole, in order, to as many groups
-//! as threads, each group about the same number of chips. A SerDes word
+//! What a group is: chips kept together ([`crate::ChipBuilder::thread_atoms`]:
+//! chips a placement's links join) go whole into one group; the groups are
+//! runs of them in board order, at most as many as threads, the largest as
+//! small as it can be (3 parts of 4 chips on 2 threads: 8 and 4 chips). A SerDes word
 //! between groups costs a lock and a wake-up, so a chain whose every word
 //! crosses gains little; parts that share nothing gain the most.
 
@@ -129,15 +130,22 @@ impl Simulation {
         let mut atoms: Vec<Vec<usize>> = self.atoms.iter().map(|a| a.iter().copied().filter(|&k| k < chips && covered.insert(k)).collect()).collect();
         atoms.extend((0..chips).filter(|&k| covered.insert(k)).map(|k| vec![k]));
         atoms.retain(|a| !a.is_empty());
-        let n = self.threads.min(atoms.len());
-        let mut groups: Vec<Vec<usize>> = vec![vec![]; n];
-        let mut dealt = 0;
-        for atom in atoms {
-            // Group k takes atoms until it holds its share of the chips.
-            let k = (dealt * n / chips).min(n - 1);
-            dealt += atom.len();
-            groups[k].extend(atom);
-        }
+        // Contiguous runs of atoms, as few chips in the largest as can be.
+        let pack = |most: usize| {
+            let mut groups: Vec<Vec<usize>> = vec![vec![]];
+            for atom in &atoms {
+                if groups.last().is_some_and(|g| !g.is_empty() && g.len() + atom.len() > most) {
+                    groups.push(vec![]);
+                }
+                if let Some(g) = groups.last_mut() {
+                    g.extend(atom);
+                }
+            }
+            groups
+        };
+        let widest = atoms.iter().map(Vec::len).max().unwrap_or(1);
+        let most = (widest..=chips).find(|&m| pack(m).len() <= self.threads).unwrap_or(chips);
+        let mut groups = pack(most);
         groups.retain(|g| !g.is_empty());
         (groups.len() > 1).then_some(groups)
     }
@@ -150,6 +158,10 @@ impl Simulation {
             return None;
         }
         let groups = self.thread_groups()?;
+        if std::mem::take(&mut self.preempted) {
+            // As on one thread: a core saw the interrupt flag and posted its continuation.
+            return Some(Some(Err(SimError::Interrupted { time: self.end_time() })));
+        }
         let cores_a_chip = self.board.grid.len();
         let mut group_of = vec![0u16; self.nodes.len()];
         for (k, g) in groups.iter().enumerate() {
@@ -158,8 +170,20 @@ impl Simulation {
             }
         }
         let group_of: Arc<[u16]> = group_of.into();
+        // A run going on after an interrupt: cores parked on a port whose
+        // partner is in another group wait in the mailbox.
+        let mut parked = HashMap::new();
+        for (c, node) in self.nodes.iter().enumerate() {
+            let Some(w) = node.wait else { continue };
+            let (PortRequest::Read { ports, .. } | PortRequest::Write { ports, .. }) = w.req else { continue };
+            for q in self.live(c, ports).iter() {
+                if matches!(node.links[q.index()], Link::Core(n, _) if group_of[n as usize] != group_of[c]) {
+                    parked.insert((c as u16, q.index() as u8), w);
+                }
+            }
+        }
         let shared = Arc::new(Shared {
-            mailbox: Mutex::new(Mailbox { inbox: vec![vec![]; groups.len()], ..Mailbox::default() }),
+            mailbox: Mutex::new(Mailbox { parked, inbox: vec![vec![]; groups.len()], ..Mailbox::default() }),
             wake: Condvar::new(),
             stop: AtomicBool::new(false),
             groups: groups.len(),
@@ -225,10 +249,24 @@ impl Simulation {
             GroupEnd::Quiet => None,
         });
         // Halves posted to a thread that had stopped: booked here, on the
-        // whole board, which goes on as one thread if run again.
+        // whole board, which a later run goes on with.
         for h in halves {
             if let Err(e) = self.book(h).halt() {
                 halt.get_or_insert(e);
+            }
+        }
+        if matches!(halt, Some(Halt::Handover)) {
+            // Which thread met its hand-over first is a matter of timing: the
+            // run starts again on one thread, which hands over where, and
+            // why, one thread does (the reference engine then runs it).
+            if let Some(built) = self.snapshot.take() {
+                let interrupt = self.interrupt.take();
+                *self = (*built).clone();
+                self.snapshot = Some(built);
+                self.interrupt = interrupt;
+                self.threads = 1;
+                self.direct = true;
+                return None;
             }
         }
         Some(match halt {
@@ -255,9 +293,10 @@ impl Simulation {
         }
         loop {
             if let Err(h) = self.drain(&mut NoObserver, Some(&shared.stop)) {
-                return match shared.stop.load(Ordering::Relaxed) && matches!(h, Halt::Stopped) {
-                    true => GroupEnd::Quiet,
-                    false => halt(h),
+                // Stopped: another thread ended the run, and says why.
+                return match h {
+                    Halt::Stopped => GroupEnd::Quiet,
+                    h => halt(h),
                 };
             }
             let halves = {
@@ -275,8 +314,14 @@ impl Simulation {
                         shared.wake.notify_all();
                         return GroupEnd::Quiet;
                     }
+                    if self.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+                        drop(m);
+                        return halt(Halt::Interrupted);
+                    }
                     m.waiting += 1;
-                    m = shared.wake.wait(m).unwrap_or_else(|e| e.into_inner());
+                    // Woken by a half or the run's end; a look at the
+                    // interrupt flag every 50 ms while waiting.
+                    m = shared.wake.wait_timeout(m, std::time::Duration::from_millis(50)).map_or_else(|e| e.into_inner().0, |(m, _)| m);
                     m.waiting -= 1;
                 }
             };
@@ -327,23 +372,21 @@ impl Simulation {
             PortRequest::Read { ports, .. } => !reading && ports.contains(theirs),
             _ => false,
         };
-        let single = live.only();
-        if single.is_none() {
+        let Some(p) = live.only() else {
             // A multiport access: as on one thread, it hands over when it
-            // could meet a partner; else it waits on every port.
+            // could meet a partner; else it waits on every port. The lock is
+            // held throughout, so a partner cannot park unseen meanwhile.
             let away = live.iter().any(|q| parked_partner(&m, q).is_some_and(|(_, theirs, w)| meets(&w, theirs)));
-            drop(m);
-            let here = PortSet::from_bits(live.iter().filter(|&q| !self.is_away(c, q)).map(|q| PortSet::single(q).bits()).sum());
+            let here = PortSet::from_bits(live.iter().filter(|&q| !self.is_away(c, q)).fold(0, |bits, q| bits | PortSet::single(q).bits()));
             if away || self.could_meet(c, here, reading) {
+                drop(m);
                 return self.hand_over(c, if reading { "reads from several live ports" } else { "writes to several live ports" });
             }
-            let mut m = remote.shared.lock();
             for q in live.iter().filter(|&q| self.is_away(c, q)) {
                 m.parked.insert((c as u16, q.index() as u8), Wait { since: t, req });
             }
             return Outcome::Done;
-        }
-        let p = single.unwrap_or(Port::Right);
+        };
         let Some((n, q, w)) = parked_partner(&m, p).filter(|(_, q, w)| meets(w, *q)) else {
             m.parked.insert((c as u16, p.index() as u8), Wait { since: t, req });
             return Outcome::Done;
