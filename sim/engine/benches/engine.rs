@@ -1,6 +1,6 @@
 //! Engine speed: (a) one core in a tight ALU loop, simulated opcodes per
 //! second, through the bare interpreter and through each engine; (b) a chain
-//! through all 40 cores passing words, transfers per second, on each engine.
+//! of 2, 8 and all 40 cores passing words, transfers per second, on each engine.
 //!
 //! `cargo bench -p s40-engine`
 
@@ -64,43 +64,58 @@ fn snake(grid: Grid) -> Vec<(CoreId, Side, Side)> {
     out
 }
 
-fn chain(c: &mut Criterion) {
-    const WORDS: usize = 20_000;
+/// A word stream from a source through the first `n` cores of the snake
+/// (relays passing each word on) to a sink.
+fn stream(n: usize, words: usize) -> ChipBuilder {
     let profile = ChipProfile::default_profile();
     let grid = profile.grid;
     let mut builder = ChipBuilder::new(profile.clone());
-    for (id, input, output) in snake(grid) {
+    let cores = snake(grid);
+    let last = cores[n - 1].0;
+    // The last core's output side faces the next core on the snake; a sink
+    // needs an outward side, which the snake's ends and row ends have.
+    let out_side = [Side::East, Side::West, Side::North, Side::South].into_iter().find(|&s| grid.is_outward(last, s)).unwrap_or(Side::East);
+    for (k, &(id, input, output)) in cores.iter().take(n).enumerate() {
         let mut syms = Symbols::default();
         syms.ports.insert("in".into(), grid.port_of(id, input).addr());
+        let output = if k + 1 == n { out_side } else { output };
         syms.ports.insert("out".into(), grid.port_of(id, output).addr());
         let p = assemble("pass.fs", ": main in b! out a! begin @b ! again", &syms).unwrap();
         builder = builder.core(CoreSetup { core: id, role: format!("p{id}"), image: p.image(), entry: p.entry, source: None });
     }
-    let words: Vec<Word> = (0..WORDS as u32).map(Word::masked).collect();
-    builder = builder
+    let word_list: Vec<Word> = (0..words as u32).map(Word::masked).collect();
+    builder
         .device(DeviceSetup {
             name: "in".into(),
             core: CoreId(0),
             side: Side::West,
-            kind: DeviceKind::Source { words, interval: Picos::ZERO, start: Picos::ZERO },
+            kind: DeviceKind::Source { words: word_list, interval: Picos::ZERO, start: Picos::ZERO },
         })
-        .device(DeviceSetup { name: "out".into(), core: CoreId(39), side: Side::East, kind: DeviceKind::Sink { interval: Picos::ZERO } });
-    let transfers = (WORDS * 41) as u64;
-    let mut g = c.benchmark_group("b_chain_40");
-    g.throughput(Throughput::Elements(transfers));
-    g.sample_size(20);
-    for (name, engine) in ENGINES {
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                let mut sim = builder.clone().engine(engine).build().unwrap();
-                let f = sim.run(&mut NoObserver).unwrap();
-                assert_eq!(f.sinks[0].words.len(), WORDS);
-                assert_eq!(sim.transfers(), transfers);
-                sim.transfers()
-            })
-        });
+        .device(DeviceSetup { name: "out".into(), core: last, side: out_side, kind: DeviceKind::Sink { interval: Picos::ZERO } })
+}
+
+fn chain(c: &mut Criterion) {
+    const WORDS: usize = 20_000;
+    // 2 and 8 cores (a producer, relays, a consumer) and all 40.
+    for n in [2, 8, 40] {
+        let builder = stream(n, WORDS);
+        let transfers = (WORDS * (n + 1)) as u64;
+        let mut g = c.benchmark_group(format!("b_chain_{n}"));
+        g.throughput(Throughput::Elements(transfers));
+        g.sample_size(20);
+        for (name, engine) in ENGINES {
+            g.bench_function(name, |b| {
+                b.iter(|| {
+                    let mut sim = builder.clone().engine(engine).build().unwrap();
+                    let f = sim.run(&mut NoObserver).unwrap();
+                    assert_eq!(f.sinks[0].words.len(), WORDS);
+                    assert_eq!(sim.transfers(), transfers);
+                    sim.transfers()
+                })
+            });
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(benches, alu, chain);
