@@ -269,6 +269,23 @@ impl Drop for Progress {
     }
 }
 
+/// Why a run asked for threads (`-j`) took one, if it did: `engine` is the
+/// report's, which names the threads a run took.
+fn one_thread_why(o: &RunOpts, grid: &s40_engine::Board, engine: &str) -> Option<&'static str> {
+    if o.threads < 2 || engine.contains("threads") {
+        return None;
+    }
+    Some(match () {
+        _ if !grid.is_board() => "threads are for boards, a group of chips each",
+        _ if o.report.is_some() || o.analysis.is_some() || o.record.is_some() || o.dump_on_stop.is_some() || o.verbose >= 3 => {
+            "--report, --critical-path, --what-if, --record, --dump-on-stop and -vvv watch the run's events in one thread"
+        }
+        _ if engine.starts_with("reference (") => "the direct engine handed the run to the reference engine (the document's `engine` says why)",
+        _ if engine != "direct" => "threads are for the direct engine, and this run is on the reference engine",
+        _ => "a link of the placement joins all its chips (a chain over SerDes is not cut between threads)",
+    })
+}
+
 /// Where `s40 run` caches figures that cost a run of their own (a split
 /// frame's one-chip baseline): `$S40_CACHE_DIR` (`off`: nowhere), else
 /// `$XDG_CACHE_HOME/s40`, else `~/.cache/s40`.
@@ -496,6 +513,9 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     };
     set_time(m.report.end_ps);
     tracing::info!(target: "s40::run", "{}: {} steps, {} opcodes, {} words moved, {:.2} mW, fingerprint {}, engine {}", s40_scenarios::experiment::status(m.stop.as_ref()), s40_reports::group(m.report.steps), s40_reports::group(m.report.ops), s40_reports::group(m.report.transfers), m.report.power_mw, m.report.fingerprint, m.report.engine);
+    if let Some(why) = one_thread_why(o, &grid, &m.report.engine) {
+        let _ = writeln!(std::io::stderr(), "note: -j {}: the run took one thread: {why}", o.threads);
+    }
     let text = m.summary.text();
     out(&if o.json { m.doc.to_json() } else { text })?;
     if let Some(dir) = &report_dir {

@@ -307,7 +307,18 @@ fn a_trace_window_needs_a_report() {
     bad(&["run", "--demo", "--trace-rows", "0..2", "--trace-from", "5", "--report", "r"], "cannot be used with");
     bad(&["run", "--demo", "--stats-window", "0", "--report", "r"], "--stats-window");
     bad(&["run", "--demo", "--trace-too", "5"], "tip: a similar argument exists: '--trace-to'");
+}
+
+/// `-j` takes 1 to 256 threads; threads asked for and not taken get a note
+/// saying why, and the run is the same.
+#[test]
+fn threads_not_taken_say_why() {
     bad(&["run", "--demo", "-j", "0"], "0 is not in 1..=256");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (code, out, err) = crate::support::s40(&["run", "--demo", "-j", "2"], root);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("note: -j 2: the run took one thread: threads are for boards"), "{err}");
+    assert_eq!(out, crate::support::s40(&["run", "--demo"], root).1);
 }
 
 #[test]
