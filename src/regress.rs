@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 27] = [
+pub const SCENARIOS: [&str; 30] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -23,7 +23,9 @@ pub const SCENARIOS: [&str; 27] = [
     "scenarios/stereo/ssd-synthetic.json",
     "scenarios/stereo/sad-synthetic-wta.json",
     "scenarios/stereo/sad-synthetic-wta-unrolled.json",
+    "scenarios/stereo/sad-synthetic-wta-lean.json",
     "scenarios/stereo/ssd-synthetic-wta.json",
+    "scenarios/stereo/ssd-synthetic-wta-lean.json",
     "scenarios/stereo/sad-synthetic-3fps.json",
     "scenarios/stereo/sad-synthetic-wta-25fps.json",
     "scenarios/stereo/sad-synthetic-wta-27fps.json",
@@ -36,6 +38,7 @@ pub const SCENARIOS: [&str; 27] = [
     "scenarios/stereo/oa-stripes-tsukuba.json",
     "scenarios/stereo/oa-tiles-tsukuba.json",
     "scenarios/stereo/sad-synthetic-4stripes.json",
+    "scenarios/stereo/sad-synthetic-4stripes-lean.json",
     "scenarios/stereo/sad-tsukuba-4stripes.json",
     "scenarios/stereo/sad-synthetic-vga.json",
     "scenarios/stereo/sad-tsukuba-bands.json",

@@ -1,0 +1,56 @@
+\ pe-lean: the PE of pe.fs for the chain-winner mapping (`wta` 1), written so
+\ that less of each pixel waits on the neighbours. Its inputs and outputs are
+\ pe.fs's, word for word (the comment of pe.fs says what they are); two things
+\ differ inside:
+\   the winner goes on fast: the chain runs in lockstep (three rendezvous with
+\     each neighbour a pixel), so the time from taking the running winner to
+\     passing it on adds up along the 16 PEs into every pixel. ~SAD is made
+\     before the winner comes, the disparity goes onto the return stack as it
+\     arrives, and the value is compared and the pair written before anything
+\     else: 8 opcodes from the value's arrival to the first write, against
+\     13 to 15 in pe.fs (-12.9 % steps on the chain-winner SAD frame);
+\   the left phase keeps the new right column on the data stack (it arrives
+\     with the bottom row on top, the order the rows are used in) and the row
+\     costs on the return stack, A on `succ` and B on `lin` throughout, so a row
+\     is `@b dup ! inv . + cost >r` with no address to set (fewer opcodes, 3 %
+\     less energy; alone it took 0.4 % more steps). A row's cost is |R - L|,
+\     from x = R + ~L.
+\ With `j` 0 (P0) the winner starts from 0, 0x1FFFF, as in pe.fs. B stays on
+\ `lin` for the winner, which on P1..P15 is `rin` (both the previous PE).
+\ With `wta` 0 (min cores after the chain) it is pe.fs's delivery.
+\ SAD and SSD (`sq`) both fit: 53 and 62 of 64 words.
+needs rin
+needs lin
+needs succ
+needs j
+needs sq
+needs fwd
+needs wta
+: main
+  begin
+    rin b! @b @b @b  ' col a! @+ @+ @+
+    [if] fwd succ b! !b !b !b [else] drop drop drop [then]
+    ' col a!  dup !+  over !+  >r over !+ r>
+    succ a!  lin b!
+    @b [if] fwd dup ! [then]  inv . + cost >r
+    @b [if] fwd dup ! [then]  inv . + cost >r
+    @b [if] fwd dup ! [then]  inv . + cost
+    r> . + r> . +
+    ' c1 a!  @+ @  ' c1 a!  dup !+ . +  over ! . +
+    [if] wta
+      succ a!  dup inv
+      [if] j @b >r @b dup >r + [else] 0 >r 0x1FFFF dup >r . + [then]
+      -if drop r> r> ! ! drop else drop j ! ! r> r> drop drop then
+    [else]
+      succ a!  rin b!
+      j if dup -1 . + for @b ! unext then drop
+      !
+    [then]
+  again
+[if] sq
+: cost  1 . + -if inv 1 . + then  a >r  dup a! 0  17 for +* unext  drop drop a 2/  r> a! ;
+[else]
+: cost  -if inv ; then 1 . + ;
+[then]
+: col 0 , 0 , 0 ,
+: c1 0 , 0 ,
