@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 30] = [
+pub const SCENARIOS: [&str; 31] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -34,6 +34,7 @@ pub const SCENARIOS: [&str; 30] = [
     "scenarios/stereo/sad-tsukuba-wta.json",
     "scenarios/stereo/ssd-tsukuba-wta.json",
     "scenarios/stereo/oa-stripes-synthetic.json",
+    "scenarios/stereo/oa-stripes-synthetic-lean.json",
     "scenarios/stereo/oa-tiles-synthetic.json",
     "scenarios/stereo/oa-stripes-tsukuba.json",
     "scenarios/stereo/oa-tiles-tsukuba.json",
