@@ -1,24 +1,29 @@
 \ pe-lean: the PE of pe.fs for the chain-winner mapping (`wta` 1), written so
 \ that less of each pixel waits on the neighbours. Its inputs and outputs are
-\ pe.fs's, word for word (the comment of pe.fs says what they are); two things
-\ differ inside:
+\ pe.fs's (the comment of pe.fs says what they are) but for the left pixels
+\ between PEs, which go inverted; three things differ inside:
 \   the winner goes on fast: the chain runs in lockstep (three rendezvous with
 \     each neighbour a pixel), so the time from taking the running winner to
 \     passing it on adds up along the 16 PEs into every pixel. ~SAD is made
 \     before the winner comes, the disparity goes onto the return stack as it
 \     arrives, and the value is compared and the pair written before anything
 \     else: 8 opcodes from the value's arrival to the first write, against
-\     13 to 15 in pe.fs (-12.9 % steps on the chain-winner SAD frame);
+\     13 to 15 in pe.fs (-12.9 % steps on the chain-winner SAD frame; with
+\     the other two, -14.5 %);
 \   the left phase keeps the new right column on the data stack (it arrives
 \     with the bottom row on top, the order the rows are used in) and the row
 \     costs on the return stack, A on `succ` and B on `lin` throughout, so a row
-\     is `@b dup ! inv . + cost >r` with no address to set (fewer opcodes, 3 %
+\     is `@b dup ! . + cost >r` with no address to set (fewer opcodes, 3 %
 \     less energy; alone it took 0.4 % more steps). A row's cost is |R - L|,
-\     from x = R + ~L.
+\     from x = R + ~L;
+\   the left pixels go on inverted: P0 (`j` 0) inverts each as it comes from
+\     the camera core and passes ~L on, and every other PE adds the ~L it takes
+\     straight to R (no `inv` a row; -1.8 % more steps). The last PE passes
+\     no pixels on, so nothing outside the chain sees them.
 \ With `j` 0 (P0) the winner starts from 0, 0x1FFFF, as in pe.fs. B stays on
 \ `lin` for the winner, which on P1..P15 is `rin` (both the previous PE).
 \ With `wta` 0 (min cores after the chain) it is pe.fs's delivery.
-\ SAD and SSD (`sq`) both fit: 53 and 62 of 64 words.
+\ SAD and SSD (`sq`) both fit: 48 to 55 and 57 to 64 of 64 words.
 needs rin
 needs lin
 needs succ
@@ -32,9 +37,9 @@ needs wta
     [if] fwd succ b! !b !b !b [else] drop drop drop [then]
     ' col a!  dup !+  over !+  >r over !+ r>
     succ a!  lin b!
-    @b [if] fwd dup ! [then]  inv . + cost >r
-    @b [if] fwd dup ! [then]  inv . + cost >r
-    @b [if] fwd dup ! [then]  inv . + cost
+    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + cost >r
+    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + cost >r
+    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + cost
     r> . + r> . +
     ' c1 a!  @+ @  ' c1 a!  dup !+ . +  over ! . +
     [if] wta
