@@ -1,7 +1,7 @@
 \ pe-lean: the PE of pe.fs for the chain-winner mapping (`wta` 1), written so
 \ that less of each pixel waits on the neighbours. Its inputs and outputs are
 \ pe.fs's (the comment of pe.fs says what they are) but for the left pixels
-\ between PEs, which go inverted; three things differ inside:
+\ between PEs, which go inverted; four things differ inside:
 \   the winner goes on fast: the chain runs in lockstep (three rendezvous with
 \     each neighbour a pixel), so the time from taking the running winner to
 \     passing it on adds up along the 16 PEs into every pixel. ~SAD is made
@@ -9,21 +9,23 @@
 \     arrives, and the value is compared and the pair written before anything
 \     else: 8 opcodes from the value's arrival to the first write, against
 \     13 to 15 in pe.fs (-12.9 % steps on the chain-winner SAD frame; with
-\     the other two, -14.5 %);
+\     the other three, -16.1 %);
 \   the left phase keeps the new right column on the data stack (it arrives
 \     with the bottom row on top, the order the rows are used in) and the row
 \     costs on the return stack, A on `succ` and B on `lin` throughout, so a row
-\     is `@b dup ! . + cost >r` with no address to set (fewer opcodes, 3 %
+\     is `@b dup ! . +`, the cost, `>r` with no address to set (fewer opcodes, 3 %
 \     less energy; alone it took 0.4 % more steps). A row's cost is |R - L|,
 \     from x = R + ~L;
 \   the left pixels go on inverted: P0 (`j` 0) inverts each as it comes from
 \     the camera core and passes ~L on, and every other PE adds the ~L it takes
 \     straight to R (no `inv` a row; -1.8 % more steps). The last PE passes
-\     no pixels on, so nothing outside the chain sees them.
+\     no pixels on, so nothing outside the chain sees them;
+\   the SAD cost is inline in each row (no call and return; -1.9 % more
+\     steps); SSD's, longer, stays a word of its own.
 \ With `j` 0 (P0) the winner starts from 0, 0x1FFFF, as in pe.fs. B stays on
 \ `lin` for the winner, which on P1..P15 is `rin` (both the previous PE).
 \ With `wta` 0 (min cores after the chain) it is pe.fs's delivery.
-\ SAD and SSD (`sq`) both fit: 48 to 55 and 57 to 64 of 64 words.
+\ SAD and SSD (`sq`) both fit: 53 to 60 and 57 to 64 of 64 words.
 needs rin
 needs lin
 needs succ
@@ -37,9 +39,9 @@ needs wta
     [if] fwd succ b! !b !b !b [else] drop drop drop [then]
     ' col a!  dup !+  over !+  >r over !+ r>
     succ a!  lin b!
-    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + cost >r
-    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + cost >r
-    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + cost
+    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then] >r
+    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then] >r
+    @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then]
     r> . + r> . +
     ' c1 a!  @+ @  ' c1 a!  dup !+ . +  over ! . +
     [if] wta
@@ -54,8 +56,6 @@ needs wta
   again
 [if] sq
 : cost  1 . + -if inv 1 . + then  a >r  dup a! 0  17 for +* unext  drop drop a 2/  r> a! ;
-[else]
-: cost  -if inv ; then 1 . + ;
 [then]
 : col 0 , 0 , 0 ,
 : c1 0 , 0 ,
