@@ -1,7 +1,7 @@
 \ pe-lean: the PE of pe.fs for the chain-winner mapping (`wta` 1), written so
 \ that less of each pixel waits on the neighbours. Its inputs and outputs are
 \ pe.fs's (the comment of pe.fs says what they are) but for the left pixels
-\ between PEs, which go inverted; four things differ inside:
+\ between PEs, which go inverted; five things differ inside:
 \   the winner goes on fast: the chain runs in lockstep (three rendezvous with
 \     each neighbour a pixel), so the time from taking the running winner to
 \     passing it on adds up along the 16 PEs into every pixel. ~SAD is made
@@ -9,7 +9,8 @@
 \     arrives, and the value is compared and the pair written before anything
 \     else: 8 opcodes from the value's arrival to the first write, against
 \     13 to 15 in pe.fs (-12.9 % steps on the chain-winner SAD frame; with
-\     the other three, -16.1 %);
+\     the other four, -16.9 %, though the last of them moves the add to a
+\     word of its own and makes it 11);
 \   the left phase keeps the new right column on the data stack (it arrives
 \     with the bottom row on top, the order the rows are used in) and the row
 \     costs on the return stack, A on `succ` and B on `lin` throughout, so a row
@@ -21,11 +22,15 @@
 \     straight to R (no `inv` a row; -1.8 % more steps). The last PE passes
 \     no pixels on, so nothing outside the chain sees them;
 \   the SAD cost is inline in each row (no call and return; -1.9 % more
-\     steps); SSD's, longer, stays a word of its own.
+\     steps); SSD's, longer, stays a word of its own;
+\   the window's two previous column sums live on the return stack (the
+\     older under the newer), not in RAM, so A stays on `succ` from the left
+\     phase to the winner's writes (-0.9 % more steps: as many opcodes a
+\     pixel, 111.7 on pe3, but 6 more of them `.` and 6 fewer that work).
 \ With `j` 0 (P0) the winner starts from 0, 0x1FFFF, as in pe.fs. B stays on
 \ `lin` for the winner, which on P1..P15 is `rin` (both the previous PE).
 \ With `wta` 0 (min cores after the chain) it is pe.fs's delivery.
-\ SAD and SSD (`sq`) both fit: 53 to 60 and 57 to 64 of 64 words.
+\ SAD and SSD (`sq`) both fit: 52 to 59 and 56 to 63 of 64 words.
 needs rin
 needs lin
 needs succ
@@ -34,6 +39,7 @@ needs sq
 needs fwd
 needs wta
 : main
+  0 >r 0 >r
   begin
     rin b! @b @b @b  ' col a! @+ @+ @+
     [if] fwd succ b! !b !b !b [else] drop drop drop [then]
@@ -43,10 +49,10 @@ needs wta
     @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then] >r
     @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then]
     r> . + r> . +
-    ' c1 a!  @+ @  ' c1 a!  dup !+ . +  over ! . +
+    r> r> over >r . + over >r . +
     [if] wta
-      succ a!  dup inv
-      [if] j @b >r @b dup >r + [else] 0 >r 0x1FFFF dup >r . + [then]
+      dup inv
+      [if] j @b >r @b dup >r . + [else] 0 >r 0x1FFFF dup >r . + [then]
       -if drop r> r> ! ! drop else drop j ! ! r> r> drop drop then
     [else]
       succ a!  rin b!
@@ -58,4 +64,3 @@ needs wta
 : cost  1 . + -if inv 1 . + then  a >r  dup a! 0  17 for +* unext  drop drop a 2/  r> a! ;
 [then]
 : col 0 , 0 , 0 ,
-: c1 0 , 0 ,
