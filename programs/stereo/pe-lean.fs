@@ -1,16 +1,16 @@
 \ pe-lean: the PE of pe.fs for the chain-winner mapping (`wta` 1), written so
 \ that less of each pixel waits on the neighbours. Its inputs and outputs are
 \ pe.fs's (the comment of pe.fs says what they are) but for the left pixels
-\ between PEs, which go inverted; five things differ inside:
+\ between PEs, which go inverted; six things differ inside:
 \   the winner goes on fast: the chain runs in lockstep (three rendezvous with
 \     each neighbour a pixel), so the time from taking the running winner to
 \     passing it on adds up along the 16 PEs into every pixel. ~SAD is made
 \     before the winner comes, the disparity goes onto the return stack as it
 \     arrives, and the value is compared and the pair written before anything
-\     else: 8 opcodes from the value's arrival to the first write, against
+\     else: 8 opcodes from the value's arrival to the first write (as first
+\     written; the packing of the later changes moves it by a few), against
 \     13 to 15 in pe.fs (-12.9 % steps on the chain-winner SAD frame; with
-\     the other four, -16.9 %, though the last of them moves the add to a
-\     word of its own and makes it 11);
+\     the other five, -19.4 %);
 \   the left phase keeps the new right column on the data stack (it arrives
 \     with the bottom row on top, the order the rows are used in) and the row
 \     costs on the return stack, A on `succ` and B on `lin` throughout, so a row
@@ -26,11 +26,13 @@
 \   the window's two previous column sums live on the return stack (the
 \     older under the newer), not in RAM, so A stays on `succ` from the left
 \     phase to the winner's writes (-0.9 % more steps: as many opcodes a
-\     pixel, 111.7 on pe3, but 6 more of them `.` and 6 fewer that work).
+\     pixel, 111.7 on pe3, but 6 more of them `.` and 6 fewer that work);
+\   the rows' sum and the window are one run of adds, packed so that each
+\     `+` follows a `.` or sits in slot 3 with the fewest `.`s (-3.0 % more).
 \ With `j` 0 (P0) the winner starts from 0, 0x1FFFF, as in pe.fs. B stays on
 \ `lin` for the winner, which on P1..P15 is `rin` (both the previous PE).
 \ With `wta` 0 (min cores after the chain) it is pe.fs's delivery.
-\ SAD and SSD (`sq`) both fit: 52 to 59 and 56 to 63 of 64 words.
+\ SAD and SSD (`sq`) both fit: 51 to 58 and 55 to 62 of 64 words.
 needs rin
 needs lin
 needs succ
@@ -48,8 +50,7 @@ needs wta
     @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then] >r
     @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then] >r
     @b [if] j [else] inv [then]  [if] fwd dup ! [then]  . + [if] sq cost [else] -if inv else 1 . + then [then]
-    r> . + r> . +
-    r> r> over >r . + over >r . +
+    r> r> . + . +  r> r> over >r . + over >r . +
     [if] wta
       dup inv
       [if] j @b >r @b dup >r . + [else] 0 >r 0x1FFFF dup >r . + [then]
