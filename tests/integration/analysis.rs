@@ -234,10 +234,7 @@ fn the_critical_path_of_the_relay_demo_reads_as_its_golden() {
 /// once, not once a chip.
 #[test]
 fn a_role_without_a_chip_is_every_chips() {
-    let d = crate::support::tree("what-if-board");
-    let f = d.join("scenarios/stereo/sad-synthetic-4stripes.json");
-    let small = std::fs::read_to_string(&f).unwrap().replace("\"width\": 384", "\"width\": 64").replace("\"height\": 288", "\"height\": 24");
-    std::fs::write(&f, small).unwrap();
+    let d = crate::support::small_stripes_tree("what-if-board");
     let s = "scenarios/stereo/sad-synthetic-4stripes.json";
     let estimate = |w: &str| -> (i64, String) {
         let (code, out, err) = crate::support::s40(&["run", s, "--what-if", w, "--verify"], &d);

@@ -381,10 +381,7 @@ fn a_trace_cut_at_the_window_end_is_the_whole_runs() {
 /// in `cores.csv` and `links.csv`, and `roles.csv` per chip and pooled.
 #[test]
 fn a_board_report_has_the_tables_of_a_chip_per_chip() {
-    let d = crate::support::tree("board-tables");
-    let f = d.join("scenarios/stereo/sad-synthetic-4stripes.json");
-    let small = std::fs::read_to_string(&f).unwrap().replace("\"width\": 384", "\"width\": 64").replace("\"height\": 288", "\"height\": 24");
-    std::fs::write(&f, small).unwrap();
+    let d = crate::support::small_stripes_tree("board-tables");
     let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/sad-synthetic-4stripes.json", "--report", "rep"], &d);
     assert_eq!(code, 0, "{err}");
     let csv = |name: &str| std::fs::read_to_string(d.join("rep").join(name)).unwrap();

@@ -92,6 +92,16 @@ pub fn cache_dir() -> PathBuf {
     Path::new(env!("CARGO_TARGET_TMPDIR")).join("s40-cache")
 }
 
+/// [`tree`] with `sad-synthetic-4stripes.json` cut to a 64x24 frame (the
+/// 4-chip board in about a second).
+pub fn small_stripes_tree(name: &str) -> PathBuf {
+    let d = tree(name);
+    let f = d.join("scenarios/stereo/sad-synthetic-4stripes.json");
+    let small = std::fs::read_to_string(&f).unwrap().replace("\"width\": 384", "\"width\": 64").replace("\"height\": 288", "\"height\": 24");
+    std::fs::write(&f, small).unwrap();
+    d
+}
+
 /// Run the `s40` binary in `cwd`: exit code, stdout, stderr.
 pub fn s40(args: &[&str], cwd: &Path) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_s40")).args(args).current_dir(cwd).env("S40_CACHE_DIR", cache_dir()).output().unwrap();

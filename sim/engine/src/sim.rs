@@ -837,15 +837,21 @@ impl Simulation {
         if self.traffic.is_some() {
             self.log_write(w, wp, value, done);
         }
-        self.nodes[w].words_out[wp.index()] += 1;
-        self.settle(w, wp, start, done);
-        let from = Endpoint::Core(CoreId(w as u16), wp);
-        self.deliver(from, r, rp, value, start, done, obs);
-        self.finish_write(w);
+        self.taken(w, wp, start, done);
+        self.deliver(Endpoint::Core(CoreId(w as u16), wp), r, rp, value, start, done, obs);
         match self.resume(w) {
             Outcome::Done => self.resume(r),
             stop => stop,
         }
+    }
+
+    /// The writer's side of a word core `w` wrote on its port `p` to one
+    /// reader: counted, its wait closed at `start`, its write finished at `done`.
+    #[inline(always)]
+    pub(crate) fn taken(&mut self, w: usize, p: Port, start: Picos, done: Picos) {
+        self.nodes[w].words_out[p.index()] += 1;
+        self.settle(w, p, start, done);
+        self.finish_write(w);
     }
 
     /// Tell `obs` that core `c`, meeting its partner on port `p` at `time`,

@@ -13,11 +13,12 @@
 //! parked there on the matching access, the core completes its own side of
 //! the rendezvous and posts the partner's side (the word, the transfer's
 //! start and end) to the partner's thread, which books it as `pass` books
-//! that side; else the core parks in the mailbox. A multiport access on such
-//! a port hands the run over when it could meet a partner, as on one thread.
-//! The run is over when every thread has nothing ready and nothing posted;
-//! the copies' cores, devices and counts then go back into the board, which
-//! ends the run as one thread does (finished, deadlocked or limited).
+//! that side (`Simulation::taken`, `Simulation::deliver`); else the core
+//! parks in the mailbox. A multiport access on such a port hands the run
+//! over when it could meet a partner, as on one thread. The run is over when
+//! every thread has nothing ready and nothing posted; the copies' cores,
+//! devices and counts then go back into the board, which ends the run as
+//! one thread does (finished, deadlocked or limited).
 //!
 //! When it applies: a board of more than one chip on the direct engine, with
 //! an observer that ignores events ([`crate::Observer::ignores_events`]:
@@ -337,12 +338,7 @@ impl Simulation {
     fn book(&mut self, h: Half) -> Outcome {
         match h {
             Half::Read { core, port, from, value, start, done } => self.deliver(from, core as usize, port, value, start, done, &mut NoObserver),
-            Half::Write { core, port, start, done } => {
-                let w = core as usize;
-                self.nodes[w].words_out[port.index()] += 1;
-                self.settle(w, port, start, done);
-                self.finish_write(w);
-            }
+            Half::Write { core, port, start, done } => self.taken(core as usize, port, start, done),
         }
         self.resume(h.core())
     }
@@ -404,9 +400,7 @@ impl Simulation {
         let done = start + Picos(self.profile.classes.memory.ps);
         let half = match (req, w.req) {
             (PortRequest::Write { value, .. }, _) => {
-                self.nodes[c].words_out[p.index()] += 1;
-                self.settle(c, p, start, done);
-                self.finish_write(c);
+                self.taken(c, p, start, done);
                 Half::Read { core: n as u16, port: q, from: Endpoint::Core(CoreId(c as u16), p), value, start, done }
             }
             (_, PortRequest::Write { value, .. }) => {
