@@ -1,0 +1,23 @@
+\ feed: the core before the first PE of pe-stream.fs. Each pixel it takes
+\ the right column from `rin` (a camera core with `rev` 1: rows y, y-1,
+\ y-2) and the left one from `lin` (`rev` 0: rows y-2, y-1, y), scales the
+\ pixels by 16 and negates the left ones, and gives the first PE on `pe`
+\ what a PE passes on: the right column bottom row last (s0 s1 s2 = rows
+\ y-2, y-1, y), then the left pixels L0 L1 L2 (rows y, y-1, y-2).
+\ The next pixel's columns are fetched as soon as the last left pixel is
+\ taken, while the PEs sum their windows, so the first PE never waits for
+\ them; the camera core's slow third word (its `rev` 1 unpacking) comes in
+\ last. At the end of a frame the feed waits for a pixel that never comes,
+\ having given all it had.
+needs rin
+needs lin
+needs pe
+: main
+  pe a!  fetch
+  begin  ! ! ! !  2* 2* 2* 2* inv 1 . + !  2* 2* 2* 2* inv 1 . + !  fetch  again
+\ fetch ( -- L2 L1 -16L0 16s2 16s1 16s0 )
+: fetch
+  rin b!  @b @b >r >r
+  lin b!  @b @b @b  2* 2* 2* 2* inv 1 . +
+  r> 2* 2* 2* 2*  r> 2* 2* 2* 2*
+  rin b!  @b 2* 2* 2* 2* ;
