@@ -6,10 +6,10 @@
 \ passes on. When every word is passed on the same number of opcodes after
 \ it is taken (the word's lag), each PE runs that many steps behind the one
 \ before it and nobody waits. When the lags differ, the differences add up
-\ along the chain: lags 2 for the column and the left pixels and 11 for the
-\ winner cost the first draft of this PE 52 steps of waiting a pixel (146
-\ steps a pixel for 94 opcodes, on the simulator and on a model of the chain
-\ alike). Here the lags are 6 to 10, and a PE waits about 18.
+\ along the first eight PEs of the chain: lags 2 for the column and the left
+\ pixels and 11 for the winner cost the first draft of this PE 55 steps of
+\ waiting a pixel (150 steps a pixel for 95 opcodes). Here the lags are 6 to
+\ 10, and a PE waits about 20 (104 steps a pixel for 84 opcodes).
 \
 \ What a PE takes from `prev` and passes on to `succ`, each pixel:
 \   the right column s0 s1 s2 (rows y-2, y-1, y): it takes the new column
