@@ -8,16 +8,18 @@
 \ taken, while the PEs sum their windows, so the first PE never waits for
 \ them; the camera core's slow third word (its `rev` 1 unpacking) comes in
 \ last. At the end of a frame the feed waits for a pixel that never comes,
-\ having given all it had.
+\ having given all it had. With `sq` 1 (SSD) the pixels go unscaled and the
+\ feed also gives the first PE its winner to beat: disparity 0 at 0x1FFFF.
 needs rin
 needs lin
 needs pe
+needs sq
 : main
   pe a!  fetch
-  begin  ! ! ! !  2* 2* 2* 2* inv 1 . + !  2* 2* 2* 2* inv 1 . + !  fetch  again
-\ fetch ( -- L2 L1 -16L0 16s2 16s1 16s0 )
+  begin  ! ! ! !  [if] sq [else] 2* 2* 2* 2* [then] inv 1 . + !  [if] sq [else] 2* 2* 2* 2* [then] inv 1 . + !  [if] sq 0 ! 0x1FFFF ! [then]  fetch  again
+\ fetch ( -- L2 L1 -16L0 16s2 16s1 16s0 ), without the 16s for SSD (`sq` 1)
 : fetch
   rin b!  @b @b >r >r
-  lin b!  @b @b @b  2* 2* 2* 2* inv 1 . +
-  r> 2* 2* 2* 2*  r> 2* 2* 2* 2*
-  rin b!  @b 2* 2* 2* 2* ;
+  lin b!  @b @b @b  [if] sq [else] 2* 2* 2* 2* [then] inv 1 . +
+  r> [if] sq [else] 2* 2* 2* 2* [then]  r> [if] sq [else] 2* 2* 2* 2* [then]
+  rin b!  @b [if] sq [else] 2* 2* 2* 2* [then] ;

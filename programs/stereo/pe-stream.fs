@@ -1,4 +1,4 @@
-\ pe-stream: a PE of the chain-winner mapping for SAD (`placement-wta-stream.json`)
+\ pe-stream: a PE of the chain-winner mapping (`placement-wta-stream.json`)
 \ that keeps nothing in RAM and runs in step with its neighbours.
 \
 \ Every PE of a chain runs this same program, so a PE reads each word of a
@@ -29,16 +29,24 @@
 \ D holds the window's last two column sums under the pixel's work, R the
 \ old column, a running sum, the left pixel until it is passed on and the
 \ winner until it is passed on. 45 of 64 words.
+\ With `sq` 1 it is the PE for SSD (`placement-wta-stream-ssd.json`): the
+\ pixels come unscaled, a row's cost is floor(d*d/2) as in pe.fs, made by
+\ `sqr` in 8 multiply steps (the multiplicand 128|d|, so the product's high
+\ half is the cost), and the winner is two words, disparity then SSD, as
+\ dout.fs takes them: the sums do not fit a key. 62 of 64 words.
 \ With `fwd` 0 (the last PE) nothing is passed on but the winner.
 needs prev
 needs succ
 needs j
 needs fwd
+needs sq
 : main
   prev b!  succ a!
   0 >r 0 >r 0 >r 0 >r  0 0 0  tail ;
+  [if] sq [else]
   begin
     drop r> !
+  [then]
 : tail
     drop r>
     @b @b @b @b
@@ -47,15 +55,26 @@ needs fwd
     r> [if] fwd ! [else] drop [then]
     [if] fwd dup ! [then]
     over >r . +
-    -if inv 1 . + then
+    -if inv 1 . + then  [if] sq sqr [then]
     over >r >r
     @b [if] fwd dup >r [then] . + [if] fwd r> ! [then]
-    -if inv 1 . + then  r> . +
+    -if inv 1 . + then  [if] sq sqr [then]  r> . +
     over >r >r
     @b [if] fwd dup >r [then] . + [if] fwd r> ! [then]
-    -if inv 1 . + then  r> . +
+    -if inv 1 . + then  [if] sq sqr [then]  r> . +
     >r over over +  r> dup >r +
+  [if] sq
+    dup inv >r  j
+    @b r> @b dup >r . +
+    -if drop ! r> ! drop tail ; then
+    drop drop ! ! r> tail ;
+  [else]
     j . + dup
     [if] j @b [else] 0x20000 [then] dup >r +
   -until
   drop inv ! r> tail ;
+  [then]
+[if] sq
+\ sqr ( d -- floor(d*d/2) ), A left on `succ`
+: sqr  dup a!  2* 2* 2* 2* 2* 2* 2*  0 7 for +* unext  succ a!  >r drop r> ;
+[then]
