@@ -1,7 +1,10 @@
-\ dout-key: take the winner from the last PE of pe-stream.fs (the complement
-\ of 16 x SAD + disparity) and write the disparity to the depth-map sink.
+\ dout-key: the depth-map core of the chain of pe-stream.fs. For SAD (`sq`
+\ 0) it takes the winner's one word (the complement of 16 x SAD +
+\ disparity) and writes the disparity to the sink; for SSD (`sq` 1) it takes
+\ the disparity and its SSD, as dout.fs does, and writes the disparity.
 needs in
 needs out
+needs sq
 : main
   in b! out a!
-  begin @b inv 15 and ! again
+  begin [if] sq @b @b drop ! [else] @b inv 15 and ! [then] again

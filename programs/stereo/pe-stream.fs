@@ -29,7 +29,7 @@
 \ D holds the window's last two column sums under the pixel's work, R the
 \ old column, a running sum, the left pixel until it is passed on and the
 \ winner until it is passed on. 45 of 64 words.
-\ With `sq` 1 it is the PE for SSD (`placement-wta-stream-ssd.json`): the
+\ With `sq` 1 it is the PE for SSD (`ssd-synthetic-wta-stream.json`): the
 \ pixels come unscaled, a row's cost is floor(d*d/2) as in pe.fs, made by
 \ `sqr` in 8 multiply steps (the multiplicand 128|d|, so the product's high
 \ half is the cost), and the winner is two words, disparity then SSD, as

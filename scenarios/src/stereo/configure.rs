@@ -24,11 +24,13 @@ pub(super) fn ring_capacity(p: &Placement) -> usize {
     p.roles_of_kind("camera-in").map(|cam| ring_of(p, cam).len() * RING_WORDS).min().unwrap_or(0)
 }
 
-/// Set ring lengths, the PE cost and the camera streams in the placement.
+/// Set ring lengths, the cost and the camera streams in the placement.
 /// Roles are found by their `kind`: `camera-in` (two, each heading a row
 /// ring of `ring` segments, walked from its `head` port along each
-/// segment's `out` port, however those links are routed), `pe`, and for
-/// obstacle avoidance `white`, `obavoid` and `min-stripe`.
+/// segment's `out` port, however those links are routed), `pe`, `feed` and
+/// `dout` (each given the cost as constant `sq`, 1 for SSD, which a program
+/// that does not need it ignores: so one placement serves both costs), and
+/// for obstacle avoidance `white`, `obavoid` and `min-stripe`.
 pub(super) fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right): (&Gray, &Gray), fps: Option<f64>, oa: Option<OaParams>) -> Result<(), ScenarioError> {
     let width = left.width;
     let cams: Vec<String> = p.roles_of_kind("camera-in").map(str::to_string).collect();
@@ -63,7 +65,9 @@ pub(super) fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right)
         let roles: Vec<String> = p.roles_of_kind(kind).map(str::to_string).collect();
         roles.iter().try_for_each(|r| p.set_constant(file, r, name, value)).map_err(Into::into)
     };
-    set_all(p, "pe", "sq", cost.pe_constant())?;
+    for kind in ["pe", "feed", "dout"] {
+        set_all(p, kind, "sq", cost.pe_constant())?;
+    }
     if let Some(oa) = oa {
         set_all(p, "white", "near", oa.near as i64)?;
         set_all(p, "obavoid", "rows", (left.height / 4) as i64 - 1)?;
