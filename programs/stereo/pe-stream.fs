@@ -17,7 +17,7 @@
 \     j pixels late, which makes PE j's disparity j); the old column waits
 \     on the return stack, s0 on top, pushed as the rows use it;
 \   the left pixels L0 L1 L2 (rows y, y-1, y-2), taken one a row and passed on
-\     after the row's sum: PE j pairs its new column with them;
+\     once the row's difference is made: PE j pairs its new column with them;
 \   the winner u: the complement of a key, 16 x SAD + disparity, the least
 \     key of the PEs before it. A PE passes on the complement of its own key
 \     when that is less, else u; the least key wins, and the smallest
@@ -33,7 +33,8 @@
 \ pixels come unscaled, a row's cost is floor(d*d/2) as in pe.fs, made by
 \ `sqr` in 8 multiply steps (the multiplicand 128|d|, so the product's high
 \ half is the cost), and the winner is two words, disparity then SSD, as
-\ dout.fs takes them: the sums do not fit a key. 62 of 64 words.
+\ dout.fs takes them (the sums do not fit a key), the first PE's from the
+\ feed. 62 of 64 words.
 \ With `fwd` 0 (the last PE) nothing is passed on but the winner.
 needs prev
 needs succ
