@@ -1,5 +1,6 @@
 //! Stereo on the chip: small frames bit-exact against the reference, SAD and
-//! SSD; the full Tsukuba frame when `../shared/data` is present.
+//! SSD; the streaming PE on extreme frames; the full Tsukuba frame when
+//! `../shared/data` is present.
 
 use crate::support::Mem;
 use s40_scenarios::reference::Cost;
@@ -283,3 +284,49 @@ fn the_decidable_bad_pixel_rate_is_the_same_on_one_chip_and_in_bands() {
     assert!(one_decided < one_all);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A frame's pixel at `(x, y)`.
+type Pixels = Box<dyn Fn(usize, usize) -> u8>;
+
+/// A binary PGM of `w` x `h` pixels, `f(x, y)` each.
+fn pgm(path: &Path, (w, h): (usize, usize), f: impl Fn(usize, usize) -> u8) {
+    let mut bytes = format!("P5\n{w} {h}\n255\n").into_bytes();
+    bytes.extend((0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)));
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// The streaming PE (`pe-stream.fs` fed by `feed.fs`) on frames made to break
+/// it, both costs, bit-exact and hazard-free (`--hazards trap`; exit 6 would
+/// be a wrong depth word, 5 a trap): every window at the largest SAD and SSD
+/// there is (2,295 and 9 x 32,512, a cost the key must hold in 18 bits),
+/// columns alternating black and white against their shift, noise, and
+/// frames of odd sizes down to the smallest the window and 16 disparities take.
+#[test]
+fn the_streaming_pe_is_bit_exact_on_extreme_frames() {
+    let d = crate::support::tree("stream-extremes");
+    let noise = |x: usize, y: usize, k: usize| ((x * 7919 + y * 104_729 + k * 31) * 2_654_435_761 % 256) as u8;
+    let frames: [(&str, (usize, usize), Pixels, Pixels); 5] = [
+        ("white-black", (64, 12), Box::new(|_, _| 255), Box::new(|_, _| 0)),
+        ("black-white", (64, 12), Box::new(|_, _| 0), Box::new(|_, _| 255)),
+        ("stripes", (64, 12), Box::new(|x, _| if x % 2 == 0 { 255 } else { 0 }), Box::new(|x, _| if x % 2 == 1 { 255 } else { 0 })),
+        ("noise", (97, 13), Box::new(move |x, y| noise(x, y, 1)), Box::new(move |x, y| noise(x, y, 2))),
+        ("smallest", (18, 3), Box::new(move |x, y| noise(x, y, 3)), Box::new(move |x, y| noise(x, y, 4))),
+    ];
+    for (name, size, left, right) in frames {
+        pgm(&d.join(format!("scenarios/stereo/{name}_l.pgm")), size, left);
+        pgm(&d.join(format!("scenarios/stereo/{name}_r.pgm")), size, right);
+        for cost in ["sad", "ssd"] {
+            let file = format!("scenarios/stereo/{name}-{cost}.json");
+            let text = format!(
+                r#"{{ "version": 1, "kind": "stereo", "name": "{name}", "placement": "placement-wta-stream.json", "cost": "{cost}",
+                     "input": {{ "files": {{ "dir": ".", "left": "{name}_l.pgm", "right": "{name}_r.pgm" }} }} }}"#
+            );
+            std::fs::write(d.join(&file), text).unwrap();
+            let (code, out, err) = crate::support::s40(&["run", &file, "--hazards", "trap"], &d);
+            assert_eq!(code, 0, "{name} {cost}: {out}{err}");
+            assert!(out.contains("equal the reference (bit-exact)"), "{name} {cost}: {out}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
