@@ -1,6 +1,6 @@
 //! One full 384x288 SAD frame of the synthetic scene, simulated: the wall
-//! time the stereo targets speak of, for the chain-winner mapping and for the
-//! paper's mapping, on each engine. Loading and the reference are outside the timed loop;
+//! time the stereo targets speak of, for the chain-winner mapping (with
+//! `pe.fs` and with the streaming PE) and for the paper's mapping, on each engine. Loading and the reference are outside the timed loop;
 //! `load_sad_frame` times loading and building the default frame alone.
 //! `board_frame` simulates the 4-stripe frame on the 4-chip board (one
 //! simulation of 160 cores), the board on 2 threads (a chip group each) and
@@ -21,7 +21,7 @@ fn frame(c: &mut Criterion) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("stereo");
     let mut g = c.benchmark_group("sad_frame");
     g.sample_size(10).measurement_time(std::time::Duration::from_secs(40));
-    for name in ["sad-synthetic-wta.json", "sad-synthetic.json"] {
+    for name in ["sad-synthetic-wta.json", "sad-synthetic-wta-stream.json", "sad-synthetic.json"] {
         let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         let files = Folder { base: dir.clone() };
         let input = s40_mapping::InputFile::parse(name, text).unwrap_or_else(|e| panic!("{e}"));
