@@ -5,9 +5,10 @@
 \ what a PE passes on: the right column bottom row last (s0 s1 s2 = rows
 \ y-2, y-1, y), then the left pixels L0 L1 L2 (rows y, y-1, y-2).
 \ The next pixel's columns are fetched as soon as the last left pixel is
-\ taken, while the PEs sum their windows, so the first PE never waits for
-\ them; the camera core's slow third word (its `rev` 1 unpacking) comes in
-\ last. At the end of a frame the feed waits for a pixel that never comes,
+\ taken, while the PEs sum their windows, with the camera core's slow third
+\ word (its `rev` 1 unpacking) last. The fetch takes about as long as the
+\ first PE's window and winner (some 38 steps), so the feed is still on a
+\ third of the frame's critical path. At the end of a frame the feed waits for a pixel that never comes,
 \ having given all it had. With `sq` 1 (SSD) the pixels go unscaled and the
 \ feed also gives the first PE its winner to beat: disparity 0 at 0x1FFFF.
 needs rin
