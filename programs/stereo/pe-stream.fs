@@ -9,7 +9,7 @@
 \ along the first eight PEs of the chain: lags 2 for the column and the left
 \ pixels and 11 for the winner cost the first draft of this PE 55 steps of
 \ waiting a pixel (150 steps a pixel for 95 opcodes). Here the lags are 6 to
-\ 10, and a PE waits about 20 (104 steps a pixel for 84 opcodes).
+\ 10, and a PE waits about 20 (102 steps a pixel for 82 opcodes).
 \
 \ What a PE takes from `prev` and passes on to `succ`, each pixel:
 \   the right column s0 s1 s2 (rows y-2, y-1, y): it takes the new column
@@ -23,9 +23,10 @@
 \     when that is less, else u; the least key wins, and the smallest
 \     disparity on a tie, as in pe.fs. With `j` 0 the first PE takes no
 \     winner: its u is the complement of the largest key.
-\ The pixels come scaled by 16 and the left ones negated (feed.fs), so a
-\ row's cost |16R - 16L| is the sum itself or its negation (no +1 on either
-\ side), and the window sum is already 16 x SAD. Both stacks hold the rest:
+\ The pixels come scaled by 16 (camin16.fs) and the left ones negated
+\ (feed.fs), so a row's cost |16R - 16L| is the sum itself or its negation
+\ (no +1 on either side), and the window sum is already 16 x SAD. Both
+\ stacks hold the rest:
 \ D holds the window's last two column sums under the pixel's work, R the
 \ old column, a running sum, the left pixel until it is passed on and the
 \ winner until it is passed on. 45 of 64 words.

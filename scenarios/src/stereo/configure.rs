@@ -28,9 +28,10 @@ pub(super) fn ring_capacity(p: &Placement) -> usize {
 /// Roles are found by their `kind`: `camera-in` (two, each heading a row
 /// ring of `ring` segments, walked from its `head` port along each
 /// segment's `out` port, however those links are routed), `pe`, `feed` and
-/// `dout` (each given the cost as constant `sq`, 1 for SSD, which a program
-/// that does not need it ignores: so one placement serves both costs), and
-/// for obstacle avoidance `white`, `obavoid` and `min-stripe`.
+/// `dout` (these, and the `camera-in` roles, given the cost as constant `sq`,
+/// 1 for SSD, which a program that does not need it ignores: so one
+/// placement serves both costs), and for obstacle avoidance `white`,
+/// `obavoid` and `min-stripe`.
 pub(super) fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right): (&Gray, &Gray), fps: Option<f64>, oa: Option<OaParams>) -> Result<(), ScenarioError> {
     let width = left.width;
     let cams: Vec<String> = p.roles_of_kind("camera-in").map(str::to_string).collect();
@@ -65,7 +66,7 @@ pub(super) fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right)
         let roles: Vec<String> = p.roles_of_kind(kind).map(str::to_string).collect();
         roles.iter().try_for_each(|r| p.set_constant(file, r, name, value)).map_err(Into::into)
     };
-    for kind in ["pe", "feed", "dout"] {
+    for kind in ["pe", "feed", "dout", "camera-in"] {
         set_all(p, kind, "sq", cost.pe_constant())?;
     }
     if let Some(oa) = oa {

@@ -1,0 +1,31 @@
+\ camin16: camin.fs for the streaming chain (feed.fs before pe-stream.fs):
+\ for SAD (`sq` 0) the three pixels it sends on `pe` are scaled by 16, the
+\ oldest (row y-2) shifted out of the ring word by 5 and masked rather than
+\ by 9 and shifted back; for SSD it sends them as camin.fs does. The ring
+\ words are camin.fs's. The scaling here, not in the feed, takes 20 opcodes
+\ a pixel out of the feed's fetch, which the first PE waits for: the
+\ chain-winner frame -1.8 % steps.
+needs cam
+needs head
+needs tail
+needs pe
+needs rev
+needs sq
+: main
+  begin
+    cam b! @b  tail b! @b
+  [if] rev
+    over [if] sq [else] 2* 2* 2* 2* [then] pe b! !b
+    dup 511 and dup [if] sq [else] 2* 2* 2* 2* [then] !b >r
+    [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then] !b
+    r>
+  [else]
+    dup 511 and >r
+    [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then]
+    pe b! !b
+    r> dup [if] sq [else] 2* 2* 2* 2* [then] !b
+    over [if] sq [else] 2* 2* 2* 2* [then] !b
+  [then]
+    8 for 2* unext  +
+    head b! !b
+  again
