@@ -285,16 +285,6 @@ fn the_decidable_bad_pixel_rate_is_the_same_on_one_chip_and_in_bands() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// A frame's pixel at `(x, y)`.
-type Pixels = Box<dyn Fn(usize, usize) -> u8>;
-
-/// A binary PGM of `w` x `h` pixels, `f(x, y)` each.
-fn pgm(path: &Path, (w, h): (usize, usize), f: impl Fn(usize, usize) -> u8) {
-    let mut bytes = format!("P5\n{w} {h}\n255\n").into_bytes();
-    bytes.extend((0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)));
-    std::fs::write(path, bytes).unwrap();
-}
-
 /// The streaming PE (`pe-stream.fs` fed by `feed.fs`) on frames made to break
 /// it, both costs, bit-exact and hazard-free (`--hazards trap`; exit 6 would
 /// be a wrong depth word, 5 a trap): every window at the largest SAD and SSD
@@ -304,17 +294,22 @@ fn pgm(path: &Path, (w, h): (usize, usize), f: impl Fn(usize, usize) -> u8) {
 #[test]
 fn the_streaming_pe_is_bit_exact_on_extreme_frames() {
     let d = crate::support::tree("stream-extremes");
-    let noise = |x: usize, y: usize, k: usize| ((x * 7919 + y * 104_729 + k * 31) * 2_654_435_761 % 256) as u8;
-    let frames: [(&str, (usize, usize), Pixels, Pixels); 5] = [
-        ("white-black", (64, 12), Box::new(|_, _| 255), Box::new(|_, _| 0)),
-        ("black-white", (64, 12), Box::new(|_, _| 0), Box::new(|_, _| 255)),
-        ("stripes", (64, 12), Box::new(|x, _| if x % 2 == 0 { 255 } else { 0 }), Box::new(|x, _| if x % 2 == 1 { 255 } else { 0 })),
-        ("noise", (97, 13), Box::new(move |x, y| noise(x, y, 1)), Box::new(move |x, y| noise(x, y, 2))),
-        ("smallest", (18, 3), Box::new(move |x, y| noise(x, y, 3)), Box::new(move |x, y| noise(x, y, 4))),
+    let image = |(width, height): (usize, usize), f: &dyn Fn(usize, usize) -> u8| s40_scenarios::Gray {
+        width,
+        height,
+        pixels: (0..height).flat_map(|y| (0..width).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect(),
+    };
+    let noise = |k: usize| move |x: usize, y: usize| ((x * 7919 + y * 104_729 + k * 31) * 2_654_435_761 % 256) as u8;
+    let frames = [
+        ("white-black", image((64, 12), &|_, _| 255), image((64, 12), &|_, _| 0)),
+        ("black-white", image((64, 12), &|_, _| 0), image((64, 12), &|_, _| 255)),
+        ("stripes", image((64, 12), &|x, _| if x % 2 == 0 { 255 } else { 0 }), image((64, 12), &|x, _| if x % 2 == 1 { 255 } else { 0 })),
+        ("noise", image((97, 13), &noise(1)), image((97, 13), &noise(2))),
+        ("smallest", image((18, 3), &noise(3)), image((18, 3), &noise(4))),
     ];
-    for (name, size, left, right) in frames {
-        pgm(&d.join(format!("scenarios/stereo/{name}_l.pgm")), size, left);
-        pgm(&d.join(format!("scenarios/stereo/{name}_r.pgm")), size, right);
+    for (name, left, right) in frames {
+        std::fs::write(d.join(format!("scenarios/stereo/{name}_l.pgm")), left.pgm()).unwrap();
+        std::fs::write(d.join(format!("scenarios/stereo/{name}_r.pgm")), right.pgm()).unwrap();
         for cost in ["sad", "ssd"] {
             let file = format!("scenarios/stereo/{name}-{cost}.json");
             let text = format!(
