@@ -133,6 +133,21 @@ pub enum Step {
     Trap(Trap),
 }
 
+/// What follows an opcode ([`Core::exec`]).
+#[derive(Clone, Copy, Debug)]
+enum Flow {
+    /// The next slot.
+    Next,
+    /// The word ended: fetch the next.
+    End,
+    /// A taken `unext`: slot 0 of the same word.
+    Restart,
+    /// It parked or trapped, not retired: the step to report is in the
+    /// caller's out-parameter (a payload here would make every opcode
+    /// return a large value).
+    Stop,
+}
+
 /// Pending access: the request and the opcode that finishes with it (`None` for
 /// an instruction fetch).
 #[derive(Clone, Copy, Debug)]
@@ -253,12 +268,12 @@ impl Core {
         self.first_hazard
     }
 
-    /// Whether `op` in `slot` would add with unsettled inputs now.
+    /// Whether `op` in `slot`, run after `prev`, would add with unsettled inputs now.
     #[inline(always)]
-    fn carry_hazard(&self, op: Opcode, slot: u8) -> bool {
+    fn carry_hazard(&self, op: Opcode, slot: u8, prev: Opcode) -> bool {
         use Opcode::*;
         let exempt = op == Add && slot == 3;
-        let unsettled = match self.prev {
+        let unsettled = match prev {
             Nop | Unext => false,
             Ret | Ex | Jump | Call | Next | If | MinusIf => self.p9_flipped,
             _ => true,
@@ -266,14 +281,14 @@ impl Core {
         !exempt && unsettled
     }
 
-    /// Before a `+` or `+*` in `slot`: count or trap a carry hazard.
+    /// Before a `+` or `+*` in `slot`, run after `prev`: count or trap a carry hazard.
     #[inline(always)]
-    fn check_carry(&mut self, op: Opcode, slot: u8) -> Result<(), Step> {
-        if self.hazard_check == HazardCheck::Off || !self.carry_hazard(op, slot) {
+    fn check_carry(&mut self, op: Opcode, slot: u8, prev: Opcode) -> Result<(), Step> {
+        if self.hazard_check == HazardCheck::Off || !self.carry_hazard(op, slot, prev) {
             return Ok(());
         }
         if self.hazard_check == HazardCheck::Trap {
-            return Err(Step::Trap(Trap::CarryHazard { op, slot, after: self.prev }));
+            return Err(Step::Trap(Trap::CarryHazard { op, slot, after: prev }));
         }
         self.hazards += 1;
         self.first_hazard.get_or_insert((self.iaddr as u16, slot));
@@ -433,7 +448,6 @@ impl Core {
             _ => {}
         }
         self.push(v);
-        self.next_slot();
     }
 
     /// The effects a write opcode has once its word is taken.
@@ -444,7 +458,6 @@ impl Core {
             _ => {}
         }
         self.pop();
-        self.next_slot();
     }
 
     /// Finish the pending read with `w`. Returns the opcode that retires with
@@ -463,6 +476,7 @@ impl Core {
             }
             (PortRequest::Read { .. } | PortRequest::IoRead, Some(op)) => {
                 self.finish_read(op, w.get(), true);
+                self.next_slot();
                 self.prev = op;
                 Some(op)
             }
@@ -481,6 +495,7 @@ impl Core {
         match (pending.req, pending.op) {
             (PortRequest::Write { .. } | PortRequest::IoWrite(_), Some(op)) => {
                 self.finish_write(op, true);
+                self.next_slot();
                 self.prev = op;
                 Some(op)
             }
@@ -541,14 +556,17 @@ impl Core {
                 return step;
             }
         }
-        let op = self.decoded[self.slot as usize & 3];
-        match self.exec(op, self.slot) {
-            Ok(()) => {
-                self.prev = op;
-                Step::Retired(op)
-            }
-            Err(step) => step,
+        let slot = self.slot & 3;
+        let op = self.decoded[slot as usize];
+        let mut stop = Step::Retired(op);
+        match self.exec(op, slot, self.prev, &mut stop) {
+            Flow::Next => self.slot = slot + 1,
+            Flow::End => self.slot = FETCH,
+            Flow::Restart => self.slot = 0,
+            Flow::Stop => return stop,
         }
+        self.prev = op;
+        Step::Retired(op)
     }
 
     /// Run opcodes until one needs a port or io access or traps, or until the
@@ -565,34 +583,50 @@ impl Core {
             return Step::Port(p.req);
         }
         let mut t = now.0;
-        // A word runs from its slot through four exec sites in a row, one a
-        // slot, each with its own jump table: the branch predictor learns
-        // what follows what within a word, and going from one slot to the
-        // next is a branch it predicts, not a dispatch on the slot number.
+        // The slot is a local, stored back only when the run stops: a word
+        // runs from its slot through four exec sites in a row, one a slot,
+        // each with its own jump table, and an opcode that goes on to the
+        // next slot falls into the next site with no slot kept in memory.
+        // The opcode run before a site's is the word's previous slot (slot
+        // 0: `prev`, kept where a word ends or restarts), for the carry
+        // hazard check.
+        let mut slot = self.slot;
+        let mut stop = Step::Retired(Opcode::Nop);
         let result = 'run: loop {
-            if self.slot == FETCH {
+            if slot == FETCH {
                 if let Err(step) = self.fetch() {
                     break step;
                 }
+                slot = 0;
             }
-            macro_rules! slot {
+            macro_rules! site {
                 ($k:literal) => {
-                    if self.slot == $k {
+                    if slot == $k {
                         let op = self.decoded[$k];
-                        if let Err(step) = self.exec(op, $k) {
-                            break 'run step;
+                        let prev = if $k == 0 { self.prev } else { self.decoded[($k + 3) & 3] };
+                        let flow = self.exec(op, $k, prev, &mut stop);
+                        if let Flow::Stop = flow {
+                            slot = $k;
+                            self.prev = prev;
+                            break 'run stop;
                         }
-                        self.prev = op;
                         // Codes are 0..32: the mask spares a bounds check.
                         let c = op.code() as usize & 31;
                         t += costs.time[c].0;
                         counts[c] += 1;
+                        slot = match flow {
+                            Flow::Next => $k + 1,
+                            Flow::Restart => 0,
+                            _ => FETCH,
+                        };
                         if t > limit.0 {
+                            self.prev = op;
                             break 'run Step::Retired(op);
                         }
-                        if self.slot != $k + 1 {
+                        if slot != $k + 1 {
                             // The word ended, or a taken `unext` restarts it.
-                            if op == Opcode::Unext && self.slot == 0 {
+                            self.prev = op;
+                            if $k == 1 && slot == 0 {
                                 self.unext_rounds(costs, &mut t, limit.0, counts);
                             }
                             continue 'run;
@@ -600,11 +634,14 @@ impl Core {
                     }
                 };
             }
-            slot!(0);
-            slot!(1);
-            slot!(2);
-            slot!(3);
+            site!(0);
+            site!(1);
+            site!(2);
+            site!(3);
+            self.prev = self.decoded[3];
+            slot = FETCH;
         };
+        self.slot = slot;
         *now = Picos(t);
         result
     }
@@ -639,64 +676,77 @@ impl Core {
         counts[cu] += k;
     }
 
-    /// Run `op`, the opcode in `slot` of the current word. `Err` carries the
-    /// step to report when it parks or traps.
+    /// Run `op`, the opcode in `slot` of the current word, run after `prev`:
+    /// what follows it ([`Flow`]), or the step to report when it parks or
+    /// traps. The slot itself is the caller's to move.
     ///
     /// One arm per opcode, the bodies in the helpers below (control flow,
     /// memory and ports, ALU, stacks), all inlined: each of
     /// [`Core::run`]'s sites is then one jump table, where a
-    /// `match` over the classes with a `match` per class dispatches twice.
+    /// `match` over the classes with a `match` per class dispatches twice,
+    /// and an arm whose opcode always goes on to the next slot says so as a
+    /// constant the site's branch folds away.
     #[inline(always)]
-    fn exec(&mut self, op: Opcode, slot: u8) -> Result<(), Step> {
+    fn exec(&mut self, op: Opcode, slot: u8, prev: Opcode, stop: &mut Step) -> Flow {
         use Opcode::*;
         match op {
             Ret => self.ret(),
             Ex => self.ex(),
             Jump => self.jump(slot),
             Call => self.call(slot),
-            Unext => self.unext(),
+            Unext => return self.unext(),
             Next => self.next(slot),
             If => self.jump_if(self.t == 0, slot),
             MinusIf => self.jump_if(self.t & SIGN == 0, slot),
-            FetchP => self.load(self.p, op)?,
-            FetchPlus | Fetch => self.load(self.a, op)?,
-            FetchB => self.load(self.b, op)?,
-            StoreP => self.store(self.p, op)?,
-            StorePlus | Store => self.store(self.a, op)?,
-            StoreB => self.store(self.b, op)?,
+            FetchP => return self.load(self.p, op, stop),
+            FetchPlus | Fetch => return self.load(self.a, op, stop),
+            FetchB => return self.load(self.b, op, stop),
+            StoreP => return self.store(self.p, op, stop),
+            StorePlus | Store => return self.store(self.a, op, stop),
+            StoreB => return self.store(self.b, op, stop),
             MulStep => {
-                self.check_carry(op, slot)?;
+                if let Err(step) = self.check_carry(op, slot, prev) {
+                    *stop = step;
+                    return Flow::Stop;
+                }
                 self.mul_step();
-                self.next_slot();
+                return Flow::Next;
             }
-            TwoStar => self.unary((self.t << 1) & MASK),
-            TwoSlash => self.unary((self.t >> 1) | (self.t & SIGN)),
-            Inv => self.unary(!self.t & MASK),
+            TwoStar => self.t = (self.t << 1) & MASK,
+            TwoSlash => self.t = (self.t >> 1) | (self.t & SIGN),
+            Inv => self.t = !self.t & MASK,
             Add => {
-                self.check_carry(op, slot)?;
+                if let Err(step) = self.check_carry(op, slot, prev) {
+                    *stop = step;
+                    return Flow::Stop;
+                }
                 self.add();
+                return Flow::Next;
             }
             And => self.binary(self.s & self.t),
             Xor => self.binary(self.s ^ self.t),
             Drop => {
-                self.pop_next();
+                self.pop();
             }
-            Dup => self.push_next(self.t),
+            Dup => self.push(self.t),
             FromR => {
                 let v = self.rpop();
-                self.push_next(v);
+                self.push(v);
             }
-            Over => self.push_next(self.s),
-            A => self.push_next(self.a),
-            Nop => self.next_slot(),
+            Over => self.push(self.s),
+            A => self.push(self.a),
+            Nop => {}
             ToR => {
-                let v = self.pop_next();
+                let v = self.pop();
                 self.rpush(v);
             }
-            BStore => self.b = self.pop_next() & 0x1FF,
-            AStore => self.a = self.pop_next(),
+            BStore => self.b = self.pop() & 0x1FF,
+            AStore => self.a = self.pop(),
         }
-        Ok(())
+        match op {
+            Ret | Ex | Jump | Call | Next | If | MinusIf => Flow::End,
+            _ => Flow::Next,
+        }
     }
 
     /// `;`: P from R, which pops; the word ends.
@@ -704,7 +754,6 @@ impl Core {
     fn ret(&mut self) {
         let p = self.rpop() & 0x3FF;
         self.set_p(p);
-        self.slot = FETCH;
     }
 
     /// `ex`: swap P and R; the word ends.
@@ -713,14 +762,12 @@ impl Core {
         let p = self.p;
         self.set_p(self.r & 0x3FF);
         self.r = p;
-        self.slot = FETCH;
     }
 
     /// `jump` from `slot`: P from the address field; the word ends.
     #[inline(always)]
     fn jump(&mut self, slot: u8) {
         self.set_p(self.dest(slot));
-        self.slot = FETCH;
     }
 
     /// `call` from `slot`: P onto the return stack, then as `jump`.
@@ -729,19 +776,18 @@ impl Core {
         let d = self.dest(slot);
         self.rpush(self.p);
         self.set_p(d);
-        self.slot = FETCH;
     }
 
     /// `unext`: at R = 0 pop R and go on; else count R down and restart the
     /// word at slot 0.
     #[inline(always)]
-    fn unext(&mut self) {
+    fn unext(&mut self) -> Flow {
         if self.r == 0 {
             self.rpop();
-            self.next_slot();
+            Flow::Next
         } else {
             self.r = (self.r - 1) & MASK;
-            self.slot = 0;
+            Flow::Restart
         }
     }
 
@@ -756,7 +802,6 @@ impl Core {
             self.r = (self.r - 1) & MASK;
             self.set_p(self.dest(slot));
         }
-        self.slot = FETCH;
     }
 
     /// `if` or `-if` from `slot`: jump when `taken`; the word ends either way.
@@ -767,30 +812,36 @@ impl Core {
         } else {
             self.p9_flipped = false;
         }
-        self.slot = FETCH;
     }
 
     /// A read opcode `op` (`@p`, `@+`, `@`, `@b`) from `addr`.
     #[inline(always)]
-    fn load(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
-        let v = self.read_at(addr, op)?;
-        self.finish_read(op, v, false);
-        Ok(())
+    fn load(&mut self, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
+        match self.read_at(addr, op) {
+            Ok(v) => {
+                self.finish_read(op, v, false);
+                Flow::Next
+            }
+            Err(step) => {
+                *stop = step;
+                Flow::Stop
+            }
+        }
     }
 
     /// A write opcode `op` (`!p`, `!+`, `!`, `!b`) to `addr`.
     #[inline(always)]
-    fn store(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
-        self.write_at(addr, op)?;
-        self.finish_write(op, false);
-        Ok(())
-    }
-
-    /// An ALU opcode on T alone (`2*`, `2/`, `inv`): T becomes `t`.
-    #[inline(always)]
-    fn unary(&mut self, t: u32) {
-        self.t = t;
-        self.next_slot();
+    fn store(&mut self, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
+        match self.write_at(addr, op) {
+            Ok(()) => {
+                self.finish_write(op, false);
+                Flow::Next
+            }
+            Err(step) => {
+                *stop = step;
+                Flow::Stop
+            }
+        }
     }
 
     /// An ALU opcode on S and T (`+`, `and`, `xor`): the stack pops and T
@@ -799,7 +850,6 @@ impl Core {
     fn binary(&mut self, t: u32) {
         self.pop();
         self.t = t;
-        self.next_slot();
     }
 
     /// `+`, with the carry in and out of extended arithmetic (P9 set).
@@ -810,21 +860,6 @@ impl Core {
             self.carry = sum >> 18 != 0;
         }
         self.binary(sum & MASK);
-    }
-
-    /// Push `v` and go on to the next slot.
-    #[inline(always)]
-    fn push_next(&mut self, v: u32) {
-        self.push(v);
-        self.next_slot();
-    }
-
-    /// Pop T and go on to the next slot; returns the old T.
-    #[inline(always)]
-    fn pop_next(&mut self) -> u32 {
-        let v = self.pop();
-        self.next_slot();
-        v
     }
 
     fn extended(&self) -> bool {

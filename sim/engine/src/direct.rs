@@ -22,19 +22,30 @@
 //! built, and [`crate::Simulation::engine_ran`] says why. The shipped stereo
 //! programs never hand over.
 
-use crate::event::{Endpoint, Observer, SimEvent};
+use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
 use crate::grid::CoreId;
 use crate::sim::{Finished, Halt, Link, Outcome, Ready, Simulation, Wait, DEVICE};
 use crate::SimError;
-use s40_core::PortRequest;
+use s40_core::{Picos, PortRequest, Step};
 use s40_isa::PortSet;
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// What [`Simulation::meet`] did with an access.
+enum Met {
+    /// The word moved; the partner (this core) can go on.
+    Moved(usize),
+    /// No partner there: the core is parked.
+    Parked,
+    /// Not the lean case: the general path decides.
+    Other,
+}
 
 impl Simulation {
     /// Run on the direct engine. `None`: it handed over (the reason is in
     /// `self.handover`) and the run must start again on the reference engine.
     pub(crate) fn run_direct<O: Observer>(&mut self, obs: &mut O) -> Option<Result<Finished, SimError>> {
         self.direct = true;
+        self.lean = self.recorder.is_none() && self.resumes.is_none() && self.traffic.is_none();
         if let Some(threaded) = self.run_threaded(obs.ignores_events()) {
             return threaded;
         }
@@ -74,8 +85,113 @@ impl Simulation {
                     return Err(h);
                 }
             }
-            self.arrive_direct(next, obs).halt()?;
+            let outcome = match (self.lean, next.req) {
+                (false, _) => self.arrive_direct(next, obs),
+                (true, None) => self.resume_lean(next.core as usize, obs),
+                (true, Some(req)) => match self.meet(next.core as usize, req, obs) {
+                    Met::Moved(n) => {
+                        self.ready.push(Ready { core: n as u32, req: None });
+                        self.resume_lean(next.core as usize, obs)
+                    }
+                    Met::Parked => Outcome::Done,
+                    Met::Other => self.arrive_direct(next, obs),
+                },
+            };
+            outcome.halt()?;
         }
+    }
+
+    /// Run core `c` on, and go on with it while its rendezvous take the
+    /// lean path: each word moved puts the partner on the ready stack and
+    /// lets `c` compute on at once. Any other access goes the general way.
+    fn resume_lean<O: Observer>(&mut self, c: usize, obs: &mut O) -> Outcome {
+        loop {
+            let step = self.compute(c);
+            if let Step::Port(req) = step {
+                if self.nodes[c].now <= self.limit {
+                    match self.meet(c, req, obs) {
+                        Met::Moved(n) => {
+                            self.ready.push(Ready { core: n as u32, req: None });
+                            continue;
+                        }
+                        Met::Parked => return Outcome::Done,
+                        Met::Other => {}
+                    }
+                }
+            }
+            return self.computed(c, step);
+        }
+    }
+
+    /// The lean rendezvous: core `c` has reached `req`, a read or write
+    /// with one live port, wired on the chip (no SerDes) to core `n`. When
+    /// `n` is parked on the matching access with one live port, the word
+    /// moves here, with exactly the counts, suspended time, fingerprint and
+    /// events of [`Simulation::pass`], and both cores are free (`Moved(n)`);
+    /// `c` parks when `n` is not there (`Parked`). Everything else (io,
+    /// several live ports, SerDes, devices, a partner on several live
+    /// ports) is `Other`, for [`Simulation::arrive_direct`].
+    #[inline(always)]
+    fn meet<O: Observer>(&mut self, c: usize, req: PortRequest, obs: &mut O) -> Met {
+        let (ports, reading) = match req {
+            PortRequest::Read { ports, .. } => (ports, true),
+            PortRequest::Write { ports, .. } => (ports, false),
+            _ => return Met::Other,
+        };
+        let node = &self.nodes[c];
+        let live = ports.bits() & node.linked;
+        if live & node.serdes != 0 {
+            return Met::Other;
+        }
+        let Some(p) = PortSet::from_bits(live).only() else { return Met::Other };
+        let Link::Core(n, q) = node.links[p.index()] else { return Met::Other };
+        let (n, t) = (n as usize, node.now);
+        let partner = &self.nodes[n];
+        let Some(Wait { since, req: theirs }) = partner.wait else { return self.park_lean(c, t, req, obs) };
+        let (value, their) = match (theirs, req) {
+            (PortRequest::Write { ports, value }, PortRequest::Read { .. }) if ports.contains(q) => (value, ports),
+            (PortRequest::Read { ports, .. }, PortRequest::Write { value, .. }) if ports.contains(q) => (value, ports),
+            _ => return self.park_lean(c, t, req, obs),
+        };
+        if their.bits() & partner.linked != PortSet::single(q).bits() {
+            return Met::Other;
+        }
+        let start = t.max(since);
+        if start > t {
+            obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
+        }
+        let done = start + Picos(self.profile.classes.memory.ps);
+        let ((w, wp, w_since), (r, rp, r_since, r_req)) = if reading { ((n, q, since), (c, p, t, req)) } else { ((c, p, t), (n, q, since, theirs)) };
+        let writer = &mut self.nodes[w];
+        writer.words_out[wp.index()] += 1;
+        writer.suspended[wp.index()][1] += (start - w_since).0;
+        writer.wait = None;
+        writer.now = done;
+        if let Some(op) = writer.core.complete_write() {
+            writer.counts[op.code() as usize] += 1;
+        }
+        let reader = &mut self.nodes[r];
+        reader.words_in[rp.index()] += 1;
+        reader.book_wait(r_req, rp, (start - r_since).0);
+        reader.wait = None;
+        reader.now = done;
+        match reader.core.complete_read(value) {
+            Some(op) => reader.counts[op.code() as usize] += 1,
+            None => reader.port_fetches += 1,
+        }
+        let from = Endpoint::Core(CoreId(w as u16), wp);
+        Fingerprint::transfer(&mut reader.taken[rp.index()], done, from, value);
+        self.transfers += 1;
+        obs.on_event(&SimEvent::Transfer { start, done, from, to: Endpoint::Core(CoreId(r as u16), rp), value });
+        Met::Moved(n)
+    }
+
+    /// [`Simulation::meet`] found no partner: `c` parks on `req` at `t`.
+    #[inline(always)]
+    fn park_lean<O: Observer>(&mut self, c: usize, t: Picos, req: PortRequest, obs: &mut O) -> Met {
+        self.nodes[c].wait = Some(Wait { since: t, req });
+        obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
+        Met::Parked
     }
 
     /// What a run halted by `h` returns (`None`: hand over).

@@ -90,7 +90,7 @@ impl Node {
     /// Book `waited` picoseconds of suspension on `req`: to the port `p` it
     /// waited on (read or write), or as idle when it waited for code on
     /// several ports.
-    fn book_wait(&mut self, req: PortRequest, p: Port, waited: u64) {
+    pub(crate) fn book_wait(&mut self, req: PortRequest, p: Port, waited: u64) {
         match req {
             PortRequest::Read { ports, kind: ReadKind::Fetch } if ports.is_multi() => self.idle += waited,
             PortRequest::Read { .. } => self.suspended[p.index()][0] += waited,
@@ -208,6 +208,10 @@ pub struct Simulation {
     pub(crate) threads_used: usize,
     /// Direct engine: ready cores handled, for the looks at the interrupt flag.
     pub(crate) handled: u32,
+    /// Direct engine: nothing records per-core detail (no recorder, resume
+    /// log or traffic log), so a rendezvous on a chip may take the lean
+    /// path (module `direct`).
+    pub(crate) lean: bool,
 }
 
 /// Opcodes a computing core runs between looks at the interrupt flag (at the
@@ -375,6 +379,7 @@ impl Simulation {
             remote: None,
             threads_used: 1,
             handled: 0,
+            lean: false,
         }
     }
 
@@ -490,8 +495,20 @@ impl Simulation {
             let n = &self.nodes[c];
             r.note(c, n.now, &n.core, &n.counts);
         }
+        let step = self.compute(c);
+        if let Some(r) = self.recorder.as_mut() {
+            r.leave(c, &self.nodes[c].counts);
+        }
+        self.computed(c, step)
+    }
+
+    /// Run core `c`'s interpreter from its local time to its next port
+    /// access, a trap, the step limit or (with an interrupt flag set) a
+    /// preemption, which sets `self.preempted`.
+    #[inline(always)]
+    pub(crate) fn compute(&mut self, c: usize) -> Step {
         let node = &mut self.nodes[c];
-        let step = loop {
+        loop {
             let until = match &self.interrupt {
                 Some(_) => self.limit.min(node.now + self.slice),
                 None => self.limit,
@@ -505,10 +522,13 @@ impl Simulation {
                 }
                 step => break step,
             }
-        };
-        if let Some(r) = self.recorder.as_mut() {
-            r.leave(c, &self.nodes[c].counts);
         }
+    }
+
+    /// What follows [`Simulation::compute`]: a trap reported (or handed
+    /// over), and the core's arrival posted (reference engine) or put on
+    /// the ready stack (direct engine).
+    pub(crate) fn computed(&mut self, c: usize, step: Step) -> Outcome {
         match step {
             // Retired: past the limit (the event posted below ends the run),
             // or preempted (the event continues the core).
