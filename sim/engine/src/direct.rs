@@ -24,16 +24,19 @@
 
 use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
 use crate::grid::CoreId;
+use crate::build::DeviceKind;
 use crate::sim::{Finished, Halt, Link, Outcome, Ready, Simulation, Wait, DEVICE};
 use crate::SimError;
 use s40_core::{Picos, PortRequest, Step};
-use s40_isa::PortSet;
+use s40_isa::{Port, PortSet, Word};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What [`Simulation::meet`] did with an access.
 enum Met {
     /// The word moved; the partner (this core) can go on.
     Moved(usize),
+    /// The word moved to or from a device; the core goes on.
+    Alone,
     /// No partner there: the core is parked.
     Parked,
     /// Not the lean case: the general path decides.
@@ -93,6 +96,7 @@ impl Simulation {
                         self.ready.push(Ready { core: n as u32, req: None });
                         self.resume_lean(next.core as usize, obs)
                     }
+                    Met::Alone => self.resume_lean(next.core as usize, obs),
                     Met::Parked => Outcome::Done,
                     Met::Other => self.arrive_direct(next, obs),
                 },
@@ -114,8 +118,9 @@ impl Simulation {
                             self.ready.push(Ready { core: n as u32, req: None });
                             continue;
                         }
+                        Met::Alone => continue,
                         Met::Parked => return Outcome::Done,
-                        Met::Other => {}
+                        Met::Other => return self.arrive_direct(Ready { core: c as u32, req: Some(req) }, obs),
                     }
                 }
             }
@@ -144,7 +149,11 @@ impl Simulation {
             return Met::Other;
         }
         let Some(p) = PortSet::from_bits(live).only() else { return Met::Other };
-        let Link::Core(n, q) = node.links[p.index()] else { return Met::Other };
+        let (n, q) = match node.links[p.index()] {
+            Link::Core(n, q) => (n, q),
+            Link::Device(d) => return self.meet_device(c, p, d as usize, req, obs),
+            Link::None => return Met::Other,
+        };
         let (n, t) = (n as usize, node.now);
         let partner = &self.nodes[n];
         let Some(Wait { since, req: theirs }) = partner.wait else { return self.park_lean(c, t, req, obs) };
@@ -161,29 +170,102 @@ impl Simulation {
             obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
         }
         let done = start + Picos(self.profile.classes.memory.ps);
-        let ((w, wp, w_since), (r, rp, r_since, r_req)) = if reading { ((n, q, since), (c, p, t, req)) } else { ((c, p, t), (n, q, since, theirs)) };
-        let writer = &mut self.nodes[w];
+        if reading {
+            self.moved((n, q, since), (c, p, t, req), value, start, done, obs);
+        } else {
+            self.moved((c, p, t), (n, q, since, theirs), value, start, done, obs);
+        }
+        Met::Moved(n)
+    }
+
+    /// [`Simulation::meet`] on a port with a device: a source's next word
+    /// or a sink's next place, ready at a time known now, so the core takes
+    /// it (`Alone`) or parks as [`Simulation::arrive_direct`] would, with
+    /// the counts and events of [`Simulation::transfer`].
+    #[inline(always)]
+    fn meet_device<O: Observer>(&mut self, c: usize, p: Port, d: usize, req: PortRequest, obs: &mut O) -> Met {
+        let t = self.nodes[c].now;
+        let dev = &mut self.devices[d];
+        let reading = matches!(req, PortRequest::Read { .. });
+        let at = match (&dev.setup.kind, reading) {
+            (DeviceKind::Source { words, interval, start }, true) if dev.next < words.len() => Picos(start.0.saturating_add(interval.0.saturating_mul(dev.next as u64))),
+            (DeviceKind::Sink { .. }, false) => dev.free_at,
+            _ => return self.park_lean(c, t, req, obs),
+        };
+        if at > self.limit {
+            // The reference engine ends the run at this wake-up.
+            self.beyond = true;
+            return self.park_lean(c, t, req, obs);
+        }
+        let start = t.max(at);
+        if start > t {
+            obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
+        }
+        let done = start + Picos(self.profile.classes.memory.ps);
+        let node = &mut self.nodes[c];
+        node.book_wait(req, p, (start - t).0);
+        node.now = done;
+        let (value, from, to) = match (&mut dev.setup.kind, req) {
+            (DeviceKind::Source { words, .. }, _) => {
+                let v = words[dev.next];
+                dev.next += 1;
+                node.words_in[p.index()] += 1;
+                match node.core.complete_read(v) {
+                    Some(op) => node.counts[op.code() as usize & 31] += 1,
+                    None => node.port_fetches += 1,
+                }
+                let from = Endpoint::Device(d);
+                Fingerprint::transfer(&mut node.taken[p.index()], done, from, v);
+                (v, from, Endpoint::Core(CoreId(c as u16), p))
+            }
+            (DeviceKind::Sink { interval }, _) => {
+                let value = match req {
+                    PortRequest::Write { value, .. } => value,
+                    _ => Word::ZERO,
+                };
+                dev.free_at = Picos(start.0.saturating_add(interval.0));
+                node.words_out[p.index()] += 1;
+                if let Some(op) = node.core.complete_write() {
+                    node.counts[op.code() as usize & 31] += 1;
+                }
+                let from = Endpoint::Core(CoreId(c as u16), p);
+                Fingerprint::transfer(&mut dev.taken, done, from, value);
+                (value, from, Endpoint::Device(d))
+            }
+        };
+        dev.log.push((done, value));
+        self.transfers += 1;
+        obs.on_event(&SimEvent::Transfer { start, done, from, to, value });
+        Met::Alone
+    }
+
+    /// The word `value` moved from core `w` (its port, the time it arrived)
+    /// to core `r` (its port, arrival and request) in `[start, done]`: both
+    /// sides booked as [`Simulation::pass`] books them. One call site per
+    /// direction, so each is laid out with its roles fixed.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn moved<O: Observer>(&mut self, (w, wp, w_since): (usize, Port, Picos), (r, rp, r_since, r_req): (usize, Port, Picos, PortRequest), value: Word, start: Picos, done: Picos, obs: &mut O) {
+        let Ok([writer, reader]) = self.nodes.get_disjoint_mut([w, r]) else { return };
         writer.words_out[wp.index()] += 1;
         writer.suspended[wp.index()][1] += (start - w_since).0;
         writer.wait = None;
         writer.now = done;
         if let Some(op) = writer.core.complete_write() {
-            writer.counts[op.code() as usize] += 1;
+            writer.counts[op.code() as usize & 31] += 1;
         }
-        let reader = &mut self.nodes[r];
         reader.words_in[rp.index()] += 1;
         reader.book_wait(r_req, rp, (start - r_since).0);
         reader.wait = None;
         reader.now = done;
         match reader.core.complete_read(value) {
-            Some(op) => reader.counts[op.code() as usize] += 1,
+            Some(op) => reader.counts[op.code() as usize & 31] += 1,
             None => reader.port_fetches += 1,
         }
         let from = Endpoint::Core(CoreId(w as u16), wp);
         Fingerprint::transfer(&mut reader.taken[rp.index()], done, from, value);
         self.transfers += 1;
         obs.on_event(&SimEvent::Transfer { start, done, from, to: Endpoint::Core(CoreId(r as u16), rp), value });
-        Met::Moved(n)
     }
 
     /// [`Simulation::meet`] found no partner: `c` parks on `req` at `t`.
