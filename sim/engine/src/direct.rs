@@ -15,6 +15,18 @@
 //! port takes the same words at the same times as on the reference engine,
 //! and every counter, suspended time, sink log and deadlock is the same.
 //!
+//! The common case has a lean path ([`Simulation::meet`]): when nothing
+//! records per-core detail (no happens-before recorder, resume log or
+//! traffic log), a core that reaches a read or write with one live port on
+//! the chip, its partner core already parked on the matching access, moves
+//! the word on the spot and computes on, the partner going on the ready
+//! stack; a core whose partner is not there parks; a device's word is taken
+//! the same way. So a word costs one check of the partner's wait and the
+//! counts it books, not a trip through the ready stack and the general
+//! arrival for each side. Everything else (SerDes, several live ports, io,
+//! a partner on several live ports) takes the general path below, which
+//! the lean one mirrors count for count: every golden holds on both.
+//!
 //! What does depend on global time is handed over: an `io` status read, a
 //! multiport read or write that could meet a partner on more than one port,
 //! and a trap (the reference engine reports the first in time order). The
