@@ -112,6 +112,28 @@ fn port_execution_loads_a_neighbours_ram() {
     assert_eq!(sim.report().cores[1].port_fetches, 4, "four instruction words came through the port");
 }
 
+/// A core that executes what one port brings (a single live port, so the
+/// direct engine takes each word on its lean path, as an instruction fetch
+/// or as the literal an `@p` reads there) ends as on the reference engine.
+#[test]
+fn executing_from_one_port_is_the_same_on_both_engines() {
+    let w = |ops: &[Opcode], field: u32| Bundle::new(ops, field).unwrap().emit().get();
+    use Opcode::*;
+    let values = [7u32, 0x3FFFF, 0, 12345, 99];
+    let msg: String = values.iter().map(|v| format!("{} , {v} ,\n", w(&[FetchP, StoreB, Nop, Nop], 0))).collect();
+    let feeder = format!(": main out b! ' msg a! {} for @+ !b unext jump rdlu\n: msg\n{msg}", 2 * values.len() - 1);
+    let run_json = r#"{ "version": 1,
+      "cores": [ { "core": 0, "role": "feeder", "program": "f.fs", "ports": { "out": "east" } },
+                 { "core": 1, "role": "exec", "program": "x.fs", "ports": { "in": "west", "out": "south" } } ],
+      "devices": [ { "name": "sink", "kind": "sink", "core": 1, "side": "south" } ] }"#;
+    let mut sim = build(run_json, &[("f.fs", &feeder), ("x.fs", ": main out b! in >r ;")]);
+    let (r, _) = run(&mut sim);
+    let f = r.unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(f.sinks[0].words.iter().map(|(_, w)| w.get()).collect::<Vec<_>>(), values);
+    assert_eq!(sim.report().cores[1].port_fetches, values.len() as u64, "one instruction word a value came through the port");
+    assert_eq!(sim.report().engine, "direct");
+}
+
 #[test]
 fn io_status_shows_a_waiting_writer() {
     // Core 1 writes to core 0 (east of 0 = right) and waits; core 0 reads io
