@@ -53,9 +53,10 @@
 //! and [`Fingerprint`] as the reference engine, which is kept as its oracle:
 //! the integration tests and the engine fuzz targets run both and compare.
 //! The direct one is the default because it is the fast one: no queue
-//! insertion and no time-ordered arrival per word moved makes a word chain
-//! through all 40 cores twice as fast and a stereo frame 1.3 to 1.6 times
-//! (the README's "Speed" section has the figures).
+//! insertion and no time-ordered arrival per word moved, and the lean
+//! rendezvous (module `direct`), make a word chain through all 40 cores 2.3
+//! times as fast and a stereo frame 1.4 to 2.1 times (the README's
+//! "Benchmarks" section has the figures).
 //!
 //! It hands a run to the reference engine, from time 0, when the answer
 //! depends on global time: an `io` status read, a multiport access that
