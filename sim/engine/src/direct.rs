@@ -45,7 +45,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What [`Simulation::meet`] did with an access.
 enum Met {
-    /// The word moved; the partner (this core) can go on.
+    /// The word moved; this partner core can go on too.
     Moved(usize),
     /// The word moved to or from a device; the core goes on.
     Alone,
@@ -145,9 +145,10 @@ impl Simulation {
     /// `n` is parked on the matching access with one live port, the word
     /// moves here, with exactly the counts, suspended time, fingerprint and
     /// events of [`Simulation::pass`], and both cores are free (`Moved(n)`);
-    /// `c` parks when `n` is not there (`Parked`). Everything else (io,
-    /// several live ports, SerDes, devices, a partner on several live
-    /// ports) is `Other`, for [`Simulation::arrive_direct`].
+    /// `c` parks when `n` is not there (`Parked`); a device's port goes to
+    /// [`Simulation::meet_device`]. Everything else (io, several live
+    /// ports, SerDes, a partner on several live ports) is `Other`, for
+    /// [`Simulation::arrive_direct`].
     #[inline(always)]
     fn meet<O: Observer>(&mut self, c: usize, req: PortRequest, obs: &mut O) -> Met {
         let (ports, reading) = match req {
@@ -198,10 +199,12 @@ impl Simulation {
     fn meet_device<O: Observer>(&mut self, c: usize, p: Port, d: usize, req: PortRequest, obs: &mut O) -> Met {
         let t = self.nodes[c].now;
         let dev = &mut self.devices[d];
-        let reading = matches!(req, PortRequest::Read { .. });
-        let at = match (&dev.setup.kind, reading) {
-            (DeviceKind::Source { words, interval, start }, true) if dev.next < words.len() => Picos(start.0.saturating_add(interval.0.saturating_mul(dev.next as u64))),
-            (DeviceKind::Sink { .. }, false) => dev.free_at,
+        // When the device is ready, the word that moves, and a sink's interval.
+        let (at, value, sink) = match (&dev.setup.kind, req) {
+            (DeviceKind::Source { words, interval, start }, PortRequest::Read { .. }) if dev.next < words.len() => {
+                (Picos(start.0.saturating_add(interval.0.saturating_mul(dev.next as u64))), words[dev.next], None)
+            }
+            (DeviceKind::Sink { interval }, PortRequest::Write { value, .. }) => (dev.free_at, value, Some(*interval)),
             _ => return self.park_lean(c, t, req, obs),
         };
         if at > self.limit {
@@ -217,32 +220,26 @@ impl Simulation {
         let node = &mut self.nodes[c];
         node.book_wait(req, p, (start - t).0);
         node.now = done;
-        let (value, from, to) = match (&mut dev.setup.kind, req) {
-            (DeviceKind::Source { words, .. }, _) => {
-                let v = words[dev.next];
-                dev.next += 1;
-                node.words_in[p.index()] += 1;
-                match node.core.complete_read(v) {
-                    Some(op) => node.counts[op.code() as usize & 31] += 1,
-                    None => node.port_fetches += 1,
-                }
-                let from = Endpoint::Device(d);
-                Fingerprint::transfer(&mut node.taken[p.index()], done, from, v);
-                (v, from, Endpoint::Core(CoreId(c as u16), p))
-            }
-            (DeviceKind::Sink { interval }, _) => {
-                let value = match req {
-                    PortRequest::Write { value, .. } => value,
-                    _ => Word::ZERO,
-                };
+        let here = Endpoint::Core(CoreId(c as u16), p);
+        let (from, to) = match sink {
+            Some(interval) => {
                 dev.free_at = Picos(start.0.saturating_add(interval.0));
                 node.words_out[p.index()] += 1;
                 if let Some(op) = node.core.complete_write() {
                     node.counts[op.code() as usize & 31] += 1;
                 }
-                let from = Endpoint::Core(CoreId(c as u16), p);
-                Fingerprint::transfer(&mut dev.taken, done, from, value);
-                (value, from, Endpoint::Device(d))
+                Fingerprint::transfer(&mut dev.taken, done, here, value);
+                (here, Endpoint::Device(d))
+            }
+            None => {
+                dev.next += 1;
+                node.words_in[p.index()] += 1;
+                match node.core.complete_read(value) {
+                    Some(op) => node.counts[op.code() as usize & 31] += 1,
+                    None => node.port_fetches += 1,
+                }
+                Fingerprint::transfer(&mut node.taken[p.index()], done, Endpoint::Device(d), value);
+                (Endpoint::Device(d), here)
             }
         };
         dev.log.push((done, value));
@@ -258,7 +255,7 @@ impl Simulation {
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn moved<O: Observer>(&mut self, (w, wp, w_since): (usize, Port, Picos), (r, rp, r_since, r_req): (usize, Port, Picos, PortRequest), value: Word, start: Picos, done: Picos, obs: &mut O) {
-        let Ok([writer, reader]) = self.nodes.get_disjoint_mut([w, r]) else { return };
+        let writer = &mut self.nodes[w];
         writer.words_out[wp.index()] += 1;
         writer.suspended[wp.index()][1] += (start - w_since).0;
         writer.wait = None;
@@ -266,6 +263,7 @@ impl Simulation {
         if let Some(op) = writer.core.complete_write() {
             writer.counts[op.code() as usize & 31] += 1;
         }
+        let reader = &mut self.nodes[r];
         reader.words_in[rp.index()] += 1;
         reader.book_wait(r_req, rp, (start - r_since).0);
         reader.wait = None;
@@ -318,7 +316,7 @@ impl Simulation {
     fn arrive_direct<O: Observer>(&mut self, next: Ready, obs: &mut O) -> Outcome {
         let c = next.core as usize;
         let Some(req) = next.req else {
-            // A continuation: the core was preempted while computing.
+            // A continuation: the core computes on.
             return self.resume(c);
         };
         let t = self.nodes[c].now;

@@ -18,8 +18,9 @@ use s40_isa::{Port, PortSet, Word};
 use std::collections::HashMap;
 
 /// A core the direct engine can go on with, and the access it has reached
-/// (`None`: it was preempted while computing). Carried here rather than read
-/// back from the core: the core has only just stored it.
+/// (`None`: it computes on, preempted while computing or freed by a lean
+/// rendezvous). Carried here rather than read back from the core: the core
+/// has only just stored it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Ready {
     pub(crate) core: u32,
