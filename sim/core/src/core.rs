@@ -15,16 +15,17 @@
 //! per slot (four sites the branch predictor tells apart, which took 13 % off
 //! a frame against one shared site) laid out in a row, so a word runs from
 //! slot to slot by predicted branches (20 % more opcodes a second on an ALU
-//! loop than a dispatch on the slot number before each), RAM words are decoded once and kept
-//! until a store changes them, and the hot registers sit together at the
-//! front of the struct. Within a run the slot is a local, and each opcode
-//! returns what follows it (`Flow`, no payload: a parked access's step
-//! goes through an out-parameter), so an opcode that goes on to the next
-//! slot falls into the next site with nothing stored: 22 % fewer
-//! instructions on a chain-winner frame with the engine's lean rendezvous
-//! (callgrind), where a `Flow` carrying the step cost 3 % more than before. A `unext` loop over one opcode that needs no
-//! dispatch to repeat (`. 2* 2/ +*`) runs its rounds at once
-//! ([`Core::run`] only, where the limit is known).
+//! loop than a dispatch on the slot number before each), RAM words are
+//! decoded once and kept until a store changes them, and the hot registers
+//! sit together at the front of the struct. Within a run the slot is a
+//! local, and each opcode returns what follows it (`Flow`, no payload: a
+//! parked access's step goes through an out-parameter), so an opcode that
+//! goes on to the next slot falls into the next site with nothing stored:
+//! with the engine's lean rendezvous, 22 % fewer instructions on a
+//! chain-winner frame (callgrind), where a `Flow` carrying the step cost 3 %
+//! more than before. A `unext` loop over one opcode that needs no dispatch
+//! to repeat (`. 2* 2/ +*`) runs its rounds at once ([`Core::run`] only,
+//! where the limit is known).
 
 use crate::time::{CostTable, Picos};
 use s40_isa::addr::{incr, IO_REG};
