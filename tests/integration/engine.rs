@@ -244,10 +244,10 @@ fn an_interrupt_stops_a_core_that_never_touches_a_port() {
     }
 }
 
-fn interrupt_stops_a_computing_core(engine: s40_engine::Engine) {
+/// Run `sim` with an interrupt flag set 100 ms in: how it ended, and how
+/// long after the flag.
+fn run_interrupted(sim: &mut s40_engine::Simulation) -> (SimError, std::time::Duration) {
     use std::sync::atomic::{AtomicBool, Ordering};
-    let mut sim = build(SPIN, &[("s.fs", ": main begin again")]);
-    sim.set_engine(engine);
     let flag = std::sync::Arc::new(AtomicBool::new(false));
     sim.set_interrupt(flag.clone());
     let setter = std::thread::spawn(move || {
@@ -257,9 +257,16 @@ fn interrupt_stops_a_computing_core(engine: s40_engine::Engine) {
     });
     let err = sim.run(&mut s40_engine::NoObserver).unwrap_err();
     let stopped = std::time::Instant::now();
-    let set = setter.join().unwrap();
+    (err, stopped.duration_since(setter.join().unwrap()))
+}
+
+fn interrupt_stops_a_computing_core(engine: s40_engine::Engine) {
+    use std::sync::atomic::AtomicBool;
+    let mut sim = build(SPIN, &[("s.fs", ": main begin again")]);
+    sim.set_engine(engine);
+    let (err, after) = run_interrupted(&mut sim);
     assert!(matches!(err, SimError::Interrupted { time } if time > Picos::ZERO), "{err}");
-    assert!(stopped.duration_since(set) < std::time::Duration::from_millis(500), "stopped {:?} after the flag", stopped.duration_since(set));
+    assert!(after < std::time::Duration::from_millis(500), "stopped {after:?} after the flag");
     let ops = sim.report().ops;
     assert!(ops > 0);
     // The continuation is queued: the core goes on where it stopped.
@@ -268,6 +275,23 @@ fn interrupt_stops_a_computing_core(engine: s40_engine::Engine) {
     sim2.set_interrupt(flag);
     assert!(matches!(sim2.run(&mut s40_engine::NoObserver), Err(SimError::Interrupted { .. })));
     assert!(sim2.report().ops > ops, "the continued run retired more opcodes");
+}
+
+/// A core that trades with a device alone (here an endless writer into a
+/// sink, which always takes) is stopped by the interrupt flag as quickly.
+#[test]
+fn an_interrupt_stops_a_core_that_only_feeds_a_sink() {
+    let run_json = r#"{ "version": 1, "step-limit": 10000000000,
+      "cores": [ { "core": 0, "role": "writer", "program": "w.fs", "ports": { "out": "west" } } ],
+      "devices": [ { "name": "sink", "kind": "sink", "core": 0, "side": "west" } ] }"#;
+    for engine in [s40_engine::Engine::Direct, s40_engine::Engine::Reference] {
+        let mut sim = build(run_json, &[("w.fs", ": main out b! begin dup !b again")]);
+        sim.set_engine(engine);
+        let (err, after) = run_interrupted(&mut sim);
+        assert!(matches!(err, SimError::Interrupted { .. }), "{engine:?}: {err}");
+        assert!(after < std::time::Duration::from_millis(500), "{engine:?}: stopped {after:?} after the flag");
+        assert!(sim.transfers() > 0);
+    }
 }
 
 /// Slicing a computing core to look at the flag changes nothing it computes.

@@ -43,6 +43,11 @@ use s40_core::{Picos, PortRequest, Step};
 use s40_isa::{Port, PortSet, Word};
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// Device words a core may move in a row before it goes back to the
+/// engine's loop (and its looks at the interrupt flag): with two cores a
+/// run of words ends on its own, the partner not being parked again.
+const ALONE: u32 = 256;
+
 /// What [`Simulation::meet`] did with an access.
 enum Met {
     /// The word moved; this partner core can go on too.
@@ -60,10 +65,13 @@ impl Simulation {
     /// `self.handover`) and the run must start again on the reference engine.
     pub(crate) fn run_direct<O: Observer>(&mut self, obs: &mut O) -> Option<Result<Finished, SimError>> {
         self.direct = true;
-        self.lean = self.recorder.is_none() && self.resumes.is_none() && self.traffic.is_none();
+        let lean = self.recorder.is_none() && self.resumes.is_none() && self.traffic.is_none();
+        self.lean = lean;
         if let Some(threaded) = self.run_threaded(obs.ignores_events()) {
             return threaded;
         }
+        // A threaded run that handed over put back the chip as built.
+        self.lean = lean;
         if !self.started {
             self.started = true;
             for c in 0..self.nodes.len() {
@@ -121,6 +129,7 @@ impl Simulation {
     /// lean path: each word moved puts the partner on the ready stack and
     /// lets `c` compute on at once. Any other access goes the general way.
     fn resume_lean<O: Observer>(&mut self, c: usize, obs: &mut O) -> Outcome {
+        let mut alone = 0;
         loop {
             let step = self.compute(c);
             if let Step::Port(req) = step {
@@ -130,7 +139,17 @@ impl Simulation {
                             self.ready.push(Ready { core: n as u32, req: None });
                             continue;
                         }
-                        Met::Alone => continue,
+                        Met::Alone if alone < ALONE => {
+                            alone += 1;
+                            continue;
+                        }
+                        Met::Alone => {
+                            // Back to the loop, which looks at the interrupt
+                            // and stop flags: a core trading with devices
+                            // alone would otherwise never return to it.
+                            self.ready.push(Ready { core: c as u32, req: None });
+                            return Outcome::Done;
+                        }
                         Met::Parked => return Outcome::Done,
                         Met::Other => return self.arrive_direct(Ready { core: c as u32, req: Some(req) }, obs),
                     }
