@@ -1,6 +1,7 @@
 //! One full 384x288 SAD frame of the synthetic scene, simulated: the wall
 //! time the stereo targets speak of, for the chain-winner mapping (with
-//! `pe.fs` and with the streaming PE) and for the paper's mapping, on each engine. Loading and the reference are outside the timed loop;
+//! `pe.fs` and with the streaming PE) and for the paper's mapping, on each
+//! engine. Loading and the reference are outside the timed loop;
 //! `load_sad_frame` times loading and building the default frame alone.
 //! `board_frame` simulates the 4-stripe frame on the 4-chip board (one
 //! simulation of 160 cores), the board on 2 threads (a chip group each) and

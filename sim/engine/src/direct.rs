@@ -36,7 +36,6 @@
 
 use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
 use crate::grid::CoreId;
-use crate::build::DeviceKind;
 use crate::sim::{Finished, Halt, Link, Outcome, Ready, Simulation, Wait, DEVICE};
 use crate::SimError;
 use s40_core::{Picos, PortRequest, Step};
@@ -65,13 +64,9 @@ impl Simulation {
     /// `self.handover`) and the run must start again on the reference engine.
     pub(crate) fn run_direct<O: Observer>(&mut self, obs: &mut O) -> Option<Result<Finished, SimError>> {
         self.direct = true;
-        let lean = self.recorder.is_none() && self.resumes.is_none() && self.traffic.is_none();
-        self.lean = lean;
         if let Some(threaded) = self.run_threaded(obs.ignores_events()) {
             return threaded;
         }
-        // A threaded run that handed over put back the chip as built.
-        self.lean = lean;
         if !self.started {
             self.started = true;
             for c in 0..self.nodes.len() {
@@ -89,6 +84,9 @@ impl Simulation {
     /// Handle the cores on the ready stack until none is left, or the
     /// interrupt flag or `stop` (another thread's end) is seen.
     pub(crate) fn drain<O: Observer>(&mut self, obs: &mut O, stop: Option<&AtomicBool>) -> Result<(), Halt> {
+        // The lean path when nothing records per-core detail (no recorder,
+        // resume log or traffic log): fixed for the run.
+        let lean = self.recorder.is_none() && self.resumes.is_none() && self.traffic.is_none();
         loop {
             if std::mem::take(&mut self.preempted) {
                 return Err(Halt::Interrupted);
@@ -108,7 +106,7 @@ impl Simulation {
                     return Err(h);
                 }
             }
-            let outcome = match (self.lean, next.req) {
+            let outcome = match (lean, next.req) {
                 (false, _) => self.arrive_direct(next, obs),
                 (true, None) => self.resume_lean(next.core as usize, obs),
                 (true, Some(req)) => match self.meet(next.core as usize, req, obs) {
@@ -211,66 +209,37 @@ impl Simulation {
     }
 
     /// [`Simulation::meet`] on a port with a device: a source's next word
-    /// or a sink's next place, ready at a time known now, so the core takes
-    /// it (`Alone`) or parks as [`Simulation::arrive_direct`] would, with
-    /// the counts and events of [`Simulation::transfer`].
+    /// or a sink's next place is ready at a time known now, so the core
+    /// takes it (`Alone`) or parks as [`Simulation::arrive_direct`] would,
+    /// booked as [`Simulation::transfer`] books it.
     #[inline(always)]
     fn meet_device<O: Observer>(&mut self, c: usize, p: Port, d: usize, req: PortRequest, obs: &mut O) -> Met {
         let t = self.nodes[c].now;
-        let dev = &mut self.devices[d];
-        // When the device is ready, the word that moves, and a sink's interval.
-        let (at, value, sink) = match (&dev.setup.kind, req) {
-            (DeviceKind::Source { words, interval, start }, PortRequest::Read { .. }) if dev.next < words.len() => {
-                (Picos(start.0.saturating_add(interval.0.saturating_mul(dev.next as u64))), words[dev.next], None)
-            }
-            (DeviceKind::Sink { interval }, PortRequest::Write { value, .. }) => (dev.free_at, value, Some(*interval)),
-            _ => return self.park_lean(c, t, req, obs),
-        };
-        if at > self.limit {
-            // The reference engine ends the run at this wake-up.
-            self.beyond = true;
-            return self.park_lean(c, t, req, obs);
-        }
-        let start = t.max(at);
-        if start > t {
-            obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
-        }
+        let Some(start) = self.device_start(c, d, req, obs) else { return self.park_lean(c, t, req, obs) };
         let done = start + Picos(self.profile.classes.memory.ps);
-        let node = &mut self.nodes[c];
-        node.book_wait(req, p, (start - t).0);
-        node.now = done;
-        let here = Endpoint::Core(CoreId(c as u16), p);
-        let (from, to) = match sink {
-            Some(interval) => {
-                dev.free_at = Picos(start.0.saturating_add(interval.0));
-                node.words_out[p.index()] += 1;
-                if let Some(op) = node.core.complete_write() {
-                    node.counts[op.code() as usize & 31] += 1;
-                }
-                Fingerprint::transfer(&mut dev.taken, done, here, value);
-                (here, Endpoint::Device(d))
+        self.nodes[c].wait = Some(Wait { since: t, req });
+        match req {
+            PortRequest::Write { value, .. } => {
+                self.taken(c, p, start, done);
+                self.devices[d].take(value, start, done);
+                self.record(Endpoint::Core(CoreId(c as u16), p), Endpoint::Device(d), value, start, done, obs);
             }
-            None => {
-                dev.next += 1;
-                node.words_in[p.index()] += 1;
-                match node.core.complete_read(value) {
-                    Some(op) => node.counts[op.code() as usize & 31] += 1,
-                    None => node.port_fetches += 1,
-                }
-                Fingerprint::transfer(&mut node.taken[p.index()], done, Endpoint::Device(d), value);
-                (Endpoint::Device(d), here)
+            _ => {
+                let value = self.devices[d].give(done);
+                self.deliver(Endpoint::Device(d), c, p, value, start, done, obs);
             }
-        };
-        dev.log.push((done, value));
-        self.transfers += 1;
-        obs.on_event(&SimEvent::Transfer { start, done, from, to, value });
+        }
         Met::Alone
     }
 
     /// The word `value` moved from core `w` (its port, the time it arrived)
-    /// to core `r` (its port, arrival and request) in `[start, done]`: both
-    /// sides booked as [`Simulation::pass`] books them. One call site per
-    /// direction, so each is laid out with its roles fixed.
+    /// to core `r` (its port, arrival and request) in `[start, done]`: the
+    /// books of [`Simulation::taken`] and [`Simulation::deliver`], which
+    /// `pass` calls, written out for the lean path with neither core's wait
+    /// set for it, one call site a direction so each is laid out with its
+    /// roles fixed (calling those two instead costs a frame 2.9 % more
+    /// instructions: the arriving core's wait set only to be taken, a
+    /// traffic check and the roles chosen at run time).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn moved<O: Observer>(&mut self, (w, wp, w_since): (usize, Port, Picos), (r, rp, r_since, r_req): (usize, Port, Picos, PortRequest), value: Word, start: Picos, done: Picos, obs: &mut O) {
@@ -390,22 +359,9 @@ impl Simulation {
             }
             Link::Device(d) => {
                 let d = d as usize;
-                let dev = &self.devices[d];
-                if reading != dev.is_source() {
-                    return self.park(c, req, obs);
-                }
-                let Some(at) = dev.ready_at() else {
+                let Some(start) = self.device_start(c, d, req, obs) else {
                     return self.park(c, req, obs);
                 };
-                if at > self.limit {
-                    // The reference engine ends the run at this wake-up.
-                    self.beyond = true;
-                    return self.park(c, req, obs);
-                }
-                let start = t.max(at);
-                if start > t {
-                    obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
-                }
                 if reading {
                     self.transfer((Endpoint::Device(d), DEVICE | d as u32), &[(c, p, p)], start, obs)
                 } else {
@@ -414,6 +370,27 @@ impl Simulation {
             }
             Link::None => self.park(c, req, obs),
         }
+    }
+
+    /// When core `c`, at its access `req` to device `d`, meets it (`None`:
+    /// not now, the core parks; past the step limit the run ends there, as
+    /// on the reference engine); the core's wait until then is told to `obs`.
+    fn device_start<O: Observer>(&mut self, c: usize, d: usize, req: PortRequest, obs: &mut O) -> Option<Picos> {
+        let dev = &self.devices[d];
+        if matches!(req, PortRequest::Read { .. }) != dev.is_source() {
+            return None;
+        }
+        let at = dev.ready_at()?;
+        if at > self.limit {
+            // The reference engine ends the run at this wake-up.
+            self.beyond = true;
+            return None;
+        }
+        let t = self.nodes[c].now;
+        if at > t {
+            obs.on_event(&SimEvent::Suspend { time: t, core: CoreId(c as u16), request: req });
+        }
+        Some(t.max(at))
     }
 
     /// The ports of `ports` with something on them at core `c`.

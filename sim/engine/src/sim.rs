@@ -129,6 +129,25 @@ impl Device {
     pub(crate) fn is_source(&self) -> bool {
         matches!(self.setup.kind, DeviceKind::Source { .. })
     }
+
+    /// A source's next word, moving now and done at `done`: logged, and the
+    /// source on to the word after.
+    pub(crate) fn give(&mut self, done: Picos) -> Word {
+        let DeviceKind::Source { words, .. } = &self.setup.kind else { unreachable!("only a source gives words") };
+        let v = words[self.next];
+        self.next += 1;
+        self.log.push((done, v));
+        v
+    }
+
+    /// `value` came in `[start, done]`: logged, and a sink free again an
+    /// interval after `start`.
+    pub(crate) fn take(&mut self, value: Word, start: Picos, done: Picos) {
+        self.log.push((done, value));
+        if let DeviceKind::Sink { interval } = self.setup.kind {
+            self.free_at = Picos(start.0.saturating_add(interval.0));
+        }
+    }
 }
 
 /// Words a sink collected.
@@ -209,10 +228,6 @@ pub struct Simulation {
     pub(crate) threads_used: usize,
     /// Direct engine: ready cores handled, for the looks at the interrupt flag.
     pub(crate) handled: u32,
-    /// Direct engine: nothing records per-core detail (no recorder, resume
-    /// log or traffic log), so a rendezvous on a chip may take the lean
-    /// path (module `direct`).
-    pub(crate) lean: bool,
 }
 
 /// Opcodes a computing core runs between looks at the interrupt flag (at the
@@ -380,7 +395,6 @@ impl Simulation {
             remote: None,
             threads_used: 1,
             handled: 0,
-            lean: false,
         }
     }
 
@@ -919,14 +933,7 @@ impl Simulation {
         let done = start + Picos(self.profile.classes.memory.ps);
         let (from_end, from_code) = from;
         let value = match from_end {
-            Endpoint::Device(d) => {
-                let dev = &mut self.devices[d];
-                let DeviceKind::Source { words, .. } = &dev.setup.kind else { unreachable!("writer devices are sources") };
-                let v = words[dev.next];
-                dev.next += 1;
-                dev.log.push((done, v));
-                v
-            }
+            Endpoint::Device(d) => self.devices[d].give(done),
             Endpoint::Core(..) => match self.nodes[from_code as usize].wait.map(|w| w.req) {
                 Some(PortRequest::Write { value, .. }) => value,
                 _ => Word::ZERO,
@@ -949,11 +956,7 @@ impl Simulation {
         for &(r, _, p) in readers {
             if r & DEVICE as usize != 0 {
                 let d = r & !(DEVICE as usize);
-                let dev = &mut self.devices[d];
-                dev.log.push((done, value));
-                if let DeviceKind::Sink { interval } = dev.setup.kind {
-                    dev.free_at = Picos(start.0.saturating_add(interval.0));
-                }
+                self.devices[d].take(value, start, done);
                 self.record(from_end, Endpoint::Device(d), value, start, done, obs);
             } else {
                 self.deliver(from_end, r, p, value, start, done, obs);
@@ -995,7 +998,7 @@ impl Simulation {
 
     /// Count a moved word, mix it into the fingerprint and tell the observer.
     #[inline(always)]
-    fn record<O: Observer>(&mut self, from: Endpoint, to: Endpoint, value: Word, start: Picos, done: Picos, obs: &mut O) {
+    pub(crate) fn record<O: Observer>(&mut self, from: Endpoint, to: Endpoint, value: Word, start: Picos, done: Picos, obs: &mut O) {
         let taken = match to {
             Endpoint::Core(c, p) => &mut self.nodes[c.0 as usize].taken[p.index()],
             Endpoint::Device(d) => &mut self.devices[d].taken,
