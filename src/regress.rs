@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 35] = [
+pub const SCENARIOS: [&str; 36] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -28,6 +28,7 @@ pub const SCENARIOS: [&str; 35] = [
     "scenarios/stereo/ssd-synthetic-wta.json",
     "scenarios/stereo/ssd-synthetic-wta-lean.json",
     "scenarios/stereo/ssd-synthetic-wta-stream.json",
+    "scenarios/stereo/ssd-synthetic-wta-ssd.json",
     "scenarios/stereo/sad-synthetic-3fps.json",
     "scenarios/stereo/sad-synthetic-wta-25fps.json",
     "scenarios/stereo/sad-synthetic-wta-27fps.json",

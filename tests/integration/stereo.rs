@@ -285,12 +285,13 @@ fn the_decidable_bad_pixel_rate_is_the_same_on_one_chip_and_in_bands() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// The streaming PE (`pe-stream.fs` fed by `feed.fs`) on frames made to break
-/// it, both costs, bit-exact and hazard-free (`--hazards trap`; exit 6 would
-/// be a wrong depth word, 5 a trap): every window at the largest SAD and SSD
-/// there is (2,295 and 9 x 32,512, a cost the key must hold in 18 bits),
-/// columns alternating black and white against their shift, noise, and
-/// frames of odd sizes down to the smallest the window and 16 disparities take.
+/// The streaming PEs (`pe-stream.fs` fed by `feed.fs`, both costs, and
+/// `pe-ssd.fs`) on frames made to break them, bit-exact and hazard-free
+/// (`--hazards trap`; exit 6 would be a wrong depth word, 5 a trap): every
+/// window at the largest SAD and SSD there is (2,295 and 9 x 32,512, a cost
+/// the key must hold in 18 bits), columns alternating black and white against
+/// their shift, noise, and frames of odd sizes down to the smallest the window
+/// and 16 disparities take.
 #[test]
 fn the_streaming_pe_is_bit_exact_on_extreme_frames() {
     let d = crate::support::tree("stream-extremes");
@@ -310,16 +311,16 @@ fn the_streaming_pe_is_bit_exact_on_extreme_frames() {
     for (name, left, right) in frames {
         std::fs::write(d.join(format!("scenarios/stereo/{name}_l.pgm")), left.pgm()).unwrap();
         std::fs::write(d.join(format!("scenarios/stereo/{name}_r.pgm")), right.pgm()).unwrap();
-        for cost in ["sad", "ssd"] {
-            let file = format!("scenarios/stereo/{name}-{cost}.json");
+        for (cost, placement) in [("sad", "stream"), ("ssd", "stream"), ("ssd", "ssd")] {
+            let file = format!("scenarios/stereo/{name}-{cost}-{placement}.json");
             let text = format!(
-                r#"{{ "version": 1, "kind": "stereo", "name": "{name}", "placement": "placement-wta-stream.json", "cost": "{cost}",
+                r#"{{ "version": 1, "kind": "stereo", "name": "{name}", "placement": "placement-wta-{placement}.json", "cost": "{cost}",
                      "input": {{ "files": {{ "dir": ".", "left": "{name}_l.pgm", "right": "{name}_r.pgm" }} }} }}"#
             );
             std::fs::write(d.join(&file), text).unwrap();
             let (code, out, err) = crate::support::s40(&["run", &file, "--hazards", "trap"], &d);
-            assert_eq!(code, 0, "{name} {cost}: {out}{err}");
-            assert!(out.contains("equal the reference (bit-exact)"), "{name} {cost}: {out}");
+            assert_eq!(code, 0, "{name} {cost} {placement}: {out}{err}");
+            assert!(out.contains("equal the reference (bit-exact)"), "{name} {cost} {placement}: {out}");
         }
     }
     let _ = std::fs::remove_dir_all(&d);
