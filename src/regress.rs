@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 36] = [
+pub const SCENARIOS: [&str; 39] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -25,6 +25,7 @@ pub const SCENARIOS: [&str; 36] = [
     "scenarios/stereo/sad-synthetic-wta-unrolled.json",
     "scenarios/stereo/sad-synthetic-wta-lean.json",
     "scenarios/stereo/sad-synthetic-wta-stream.json",
+    "scenarios/stereo/sad-synthetic-wta-sad.json",
     "scenarios/stereo/ssd-synthetic-wta.json",
     "scenarios/stereo/ssd-synthetic-wta-lean.json",
     "scenarios/stereo/ssd-synthetic-wta-stream.json",
@@ -39,12 +40,14 @@ pub const SCENARIOS: [&str; 36] = [
     "scenarios/stereo/oa-stripes-synthetic.json",
     "scenarios/stereo/oa-stripes-synthetic-lean.json",
     "scenarios/stereo/oa-stripes-synthetic-stream.json",
+    "scenarios/stereo/oa-stripes-synthetic-sad.json",
     "scenarios/stereo/oa-tiles-synthetic.json",
     "scenarios/stereo/oa-stripes-tsukuba.json",
     "scenarios/stereo/oa-tiles-tsukuba.json",
     "scenarios/stereo/sad-synthetic-4stripes.json",
     "scenarios/stereo/sad-synthetic-4stripes-lean.json",
     "scenarios/stereo/sad-synthetic-4stripes-stream.json",
+    "scenarios/stereo/sad-synthetic-4stripes-sad.json",
     "scenarios/stereo/sad-tsukuba-4stripes.json",
     "scenarios/stereo/sad-synthetic-vga.json",
     "scenarios/stereo/sad-tsukuba-bands.json",

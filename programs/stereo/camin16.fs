@@ -5,27 +5,39 @@
 \ words are camin.fs's. The scaling here, not in the feed, takes 20 opcodes
 \ a pixel out of the feed's fetch, which the first PE waits for: the
 \ chain-winner frame -1.8 % steps.
+\ With `unroll` 1 every shift is written out rather than a `for ... unext`
+\ loop (no count to set, no `.`s of the loop's word): 21 opcodes a pixel
+\ fewer for SAD, 28 for SSD, in 3 more words.
 needs cam
 needs head
 needs tail
 needs pe
 needs rev
 needs sq
+needs unroll
 : main
   begin
     cam b! @b  tail b! @b
   [if] rev
     over [if] sq [else] 2* 2* 2* 2* [then] pe b! !b
     dup 511 and dup [if] sq [else] 2* 2* 2* 2* [then] !b >r
-    [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then] !b
+    [if] unroll
+      [if] sq 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ [else] 2/ 2/ 2/ 2/ 2/ 0x3FFF0 and [then]
+    [else]
+      [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then]
+    [then] !b
     r>
   [else]
     dup 511 and >r
-    [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then]
+    [if] unroll
+      [if] sq 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ [else] 2/ 2/ 2/ 2/ 2/ 0x3FFF0 and [then]
+    [else]
+      [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then]
+    [then]
     pe b! !b
     r> dup [if] sq [else] 2* 2* 2* 2* [then] !b
     over [if] sq [else] 2* 2* 2* 2* [then] !b
   [then]
-    8 for 2* unext  +
+    [if] unroll 2* 2* 2* 2* 2* 2* 2* 2* 2* . + [else] 8 for 2* unext  + [then]
     head b! !b
   again

@@ -286,7 +286,8 @@ fn the_decidable_bad_pixel_rate_is_the_same_on_one_chip_and_in_bands() {
 }
 
 /// The streaming PEs (`pe-stream.fs` fed by `feed.fs`, both costs, and
-/// `pe-ssd.fs`) on frames made to break them, bit-exact and hazard-free
+/// `pe-sad.fs` and `pe-ssd.fs`, with the camera cores' shifts written out) on
+/// frames made to break them, bit-exact and hazard-free
 /// (`--hazards trap`; exit 6 would be a wrong depth word, 5 a trap): every
 /// window at the largest SAD and SSD there is (2,295 and 9 x 32,512, a cost
 /// the key must hold in 18 bits), columns alternating black and white against
@@ -311,7 +312,7 @@ fn the_streaming_pe_is_bit_exact_on_extreme_frames() {
     for (name, left, right) in frames {
         std::fs::write(d.join(format!("scenarios/stereo/{name}_l.pgm")), left.pgm()).unwrap();
         std::fs::write(d.join(format!("scenarios/stereo/{name}_r.pgm")), right.pgm()).unwrap();
-        for (cost, placement) in [("sad", "stream"), ("ssd", "stream"), ("ssd", "ssd")] {
+        for (cost, placement) in [("sad", "stream"), ("ssd", "stream"), ("sad", "sad"), ("ssd", "ssd")] {
             let file = format!("scenarios/stereo/{name}-{cost}-{placement}.json");
             let text = format!(
                 r#"{{ "version": 1, "kind": "stereo", "name": "{name}", "placement": "placement-wta-{placement}.json", "cost": "{cost}",

@@ -33,11 +33,11 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let (code, out, err) = s40(&["sweep", &f, "--out", "all", "-j", "2"], &d);
     assert_eq!(code, 7, "placement-oa*.json are no SAD placements, placement-wta-ssd.json is for SSD alone, a 48-pixel frame too narrow for 64 disparities: their runs fail, the sweep goes on: {out}{err}");
     let rows = table(&d.join("all"));
-    assert_eq!(rows.len(), 1 + 22, "{rows:#?}");
+    assert_eq!(rows.len(), 1 + 26, "{rows:#?}");
     assert!(rows[0].starts_with("id,placement,profile,scene,scene_height,scene_width,status,error,steps,fps,mw,pct_of_max,mj_per_frame,words_moved,relays,relay_tax_pct"), "{}", rows[0]);
     flat_rows_name_the_csv_columns(&d.join("all"));
     let ok: Vec<&String> = rows.iter().filter(|r| r.contains(",ok,")).collect();
-    assert_eq!(ok.len(), 12, "{rows:#?}");
+    assert_eq!(ok.len(), 14, "{rows:#?}");
     assert_eq!(ok.iter().filter(|r| r.contains("placement-deep32.json")).count(), 2, "a board placement sweeps like any: {rows:#?}");
     assert_eq!(rows.iter().filter(|r| r.contains("placement-deep64.json") && r.contains("64 disparities need at least 66x3")).count(), 2, "{rows:#?}");
     assert!(ok.iter().all(|r| r.contains(",true")), "every ok run is bit-exact: {ok:#?}");
@@ -59,7 +59,7 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let svg = |p: &str| std::fs::read_to_string(d.join(p)).unwrap();
     assert!(svg("all/axis-profile.svg").contains("by profile (mean over the other axes, bars from min to max)"), "{}", svg("all/axis-profile.svg"));
     let fps = svg("merged/axis-profile.svg");
-    assert!(fps.contains("runs per second [fps] by profile") && fps.contains(", 6 runs"), "{fps}");
+    assert!(fps.contains("runs per second [fps] by profile") && fps.contains(", 7 runs"), "{fps}");
     let md = |p: &str| std::fs::read_to_string(d.join(p).join("sweep.md")).unwrap().lines().take(3).collect::<Vec<_>>().join("\n");
     assert_eq!(md("merged"), md("all"), "the same head: sweep file and hash");
     assert_eq!(std::fs::read_to_string(d.join("merged/missing.txt")).unwrap(), "", "a whole table lacks no row");
@@ -67,17 +67,17 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let (code, out, err) = s40(&["sweep", "merge", "part0", "--out", "half"], &d);
     assert_eq!(code, 9, "{out}{err}");
     let missing = std::fs::read_to_string(d.join("half/missing.txt")).unwrap();
-    assert_eq!(missing.lines().count(), 11, "{missing}");
+    assert_eq!(missing.lines().count(), 13, "{missing}");
     for line in missing.lines() {
         let (id, settings) = line.split_once('\t').unwrap();
         assert!(settings.starts_with("placement=placement") && settings.contains("profile=s40c18"), "id, then settings: {line}");
         assert!(out.contains(&format!("{id} missing")) && out.contains(settings), "{missing}\n{out}");
         assert!(table(&d.join("part1")).iter().any(|r| r.starts_with(id)), "{missing}");
     }
-    assert!(err.contains("11 of 22 runs have no row") && err.lines().count() == 1, "{err}");
+    assert!(err.contains("13 of 26 runs have no row") && err.lines().count() == 1, "{err}");
     // Again: every row is there, nothing runs; the table stays.
     let (_, out, _) = s40(&["sweep", &f, "--out", "all"], &d);
-    assert!(out.contains("22 of 22 runs done"), "{out}");
+    assert!(out.contains("26 of 26 runs done"), "{out}");
     assert_eq!(table(&d.join("all")), rows);
     // A folder of another sweep file is refused unless --fresh.
     let g = spec(&d, "t.json", &SPEC.replace("\"width\": 48", "\"width\": 50"));
@@ -88,9 +88,9 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     std::fs::write(d.join(&f), SPEC.replace("\"height\": 12 } }]", "\"height\": 12 } }, { \"synthetic\": { \"width\": 36, \"height\": 12 } }]")).unwrap();
     let (code, out, err) = s40(&["sweep", &f, "--out", "all"], &d);
     assert_eq!(code, 7, "{out}{err}");
-    assert!(out.contains("44 of 44 runs done (22 ran, 22 reused from the folder)"), "{out}");
+    assert!(out.contains("52 of 52 runs done (26 ran, 26 reused from the folder)"), "{out}");
     let grown = table(&d.join("all"));
-    assert_eq!(grown.len(), 1 + 44);
+    assert_eq!(grown.len(), 1 + 52);
     assert!(rows[1..].iter().all(|r| grown.contains(r)), "the rows it had are there, unchanged");
 }
 
