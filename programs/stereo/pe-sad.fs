@@ -2,6 +2,7 @@
 \ (`placement-wta-sad.json`, `placement-oa-sad.json`): what `pe-stream.fs`
 \ with `sq` 0 computes, with the same protocol, feed and stacks (its header
 \ says how), in fewer opcodes: 73.6 a pixel against 82.7, 43 of 64 words.
+\ SAD only (`only sq 0`).
 \ The second and third rows pass their left pixel on after the row's cost
 \ rather than before it, in one word with the row's sum (`r> ! r> +`, the
 \ `+` in slot 3 needs no `.`), and every row's difference is the `+` in
@@ -14,6 +15,7 @@ needs prev
 needs succ
 needs j
 needs fwd
+only sq 0
 : main
   prev b!  succ a!
   0 >r 0 >r 0 >r 0 >r  0 0 0  tail ;

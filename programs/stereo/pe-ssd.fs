@@ -1,7 +1,7 @@
 \ pe-ssd: the streaming PE of the chain-winner mapping for SSD alone
 \ (`placement-wta-ssd.json`), what `pe-stream.fs` with `sq` 1 computes, in
-\ fewer opcodes: 184 a pixel against 214, 51 of 64 words. SSD only: under SAD
-\ (`sq` 0) the feed sends no winner and the pixels come scaled by 16.
+\ fewer opcodes: 184 a pixel against 214, 51 of 64 words. SSD only (`only sq
+\ 1`: under SAD the feed sends no winner and the pixels come scaled by 16).
 \
 \ Each pixel it takes from `prev` and passes on to `succ`, as pe-stream.fs:
 \   the right column s0 s1 s2 (rows y-2, y-1, y); it passes on the column of
@@ -28,6 +28,7 @@ needs prev
 needs succ
 needs j
 needs fwd
+only sq 1
 : main
   prev b!  succ a!
   [if] fwd 0 >r 0 >r 0 >r [then]  0 0  pixel ;

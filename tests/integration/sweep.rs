@@ -42,7 +42,7 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     assert_eq!(rows.iter().filter(|r| r.contains("placement-deep64.json") && r.contains("64 disparities need at least 66x3")).count(), 2, "{rows:#?}");
     assert!(ok.iter().all(|r| r.contains(",true")), "every ok run is bit-exact: {ok:#?}");
     assert_eq!(rows.iter().filter(|r| r.contains("placement-oa.json") && r.contains(",error,")).count(), 2, "{rows:#?}");
-    assert_eq!(rows.iter().filter(|r| r.contains("placement-wta-ssd.json") && r.contains(",mismatch,the depth map differs")).count(), 2, "{rows:#?}");
+    assert_eq!(rows.iter().filter(|r| r.contains("placement-wta-ssd.json") && r.contains(",error,") && r.contains("only for `sq` = 1")).count(), 2, "{rows:#?}");
     for name in ["sweep.jsonl", "sweep.md", "pareto.png", "pareto.svg", "axis-placement.png", "axis-profile.svg", "sweep.meta.json"] {
         assert!(d.join("all").join(name).is_file(), "{name}");
     }

@@ -124,9 +124,9 @@ struct Asm<'s> {
 }
 
 /// Words of the dialect itself, which caller symbols may not reuse.
-const DIRECTIVES: [&str; 24] = [
+const DIRECTIVES: [&str; 25] = [
     ":", ";", "org", "'", "jump", "call", "{", "}", ",", "begin", "again", "until", "-until", "for", "next",
-    "unext", "if", "-if", "then", "needs", "zeros", "[if]", "[else]", "[then]",
+    "unext", "if", "-if", "then", "needs", "only", "zeros", "[if]", "[else]", "[then]",
 ];
 
 /// True when `name` is an opcode, a port, a directive or `else`.
@@ -487,6 +487,25 @@ impl<'s> Asm<'s> {
         }
     }
 
+    /// `only NAME VALUE`: an error unless the caller gives constant NAME
+    /// with that value (a program written for one setting of a constant
+    /// that others share, so that a wrong placement fails with the reason
+    /// rather than computing something else).
+    fn only(&mut self, name: &Token<'_>, value: &Token<'_>) {
+        let Some(want) = is_number(value.text).then(|| parse_number(value.text)).flatten() else {
+            self.error((value.line, value.col), AsmErrorKind::UnknownWord(value.text.to_string()));
+            return;
+        };
+        match self.symbols.constants.get(name.text) {
+            None => {
+                self.error((name.line, name.col), AsmErrorKind::NotGiven(name.text.to_string()));
+                self.missing.push(name.text.to_string());
+            }
+            Some(&given) if given != want => self.error((name.line, name.col), AsmErrorKind::OnlyFor { name: name.text.to_string(), want, given }),
+            Some(_) => {}
+        }
+    }
+
     /// The token at `toks[i]`, assembled: how many tokens it used, or `None`
     /// when an unclosed `{` leaves nothing more to read.
     fn token(&mut self, toks: &[Token<'_>], i: usize) -> Option<usize> {
@@ -504,6 +523,14 @@ impl<'s> Asm<'s> {
                 };
                 self.directive(t, arg);
                 return Some(2);
+            }
+            "only" => {
+                let (Some(name), Some(value)) = (next, toks.get(i + 2)) else {
+                    self.error(at, AsmErrorKind::MissingArgument(t.text.to_string()));
+                    return Some(toks.len() - i);
+                };
+                self.only(name, value);
+                return Some(3);
             }
             "{" => {
                 let body = &toks[i + 1..];

@@ -63,6 +63,16 @@ pub enum AsmErrorKind {
     /// A caller-supplied constant or port named like an opcode, port or directive.
     #[error("symbol `{0}` is a reserved word")]
     ReservedName(String),
+    /// An `only NAME VALUE` whose constant the caller gives another value.
+    #[error("this program is only for `{name}` = {want}, and `{name}` is {given} here")]
+    OnlyFor {
+        /// The constant.
+        name: String,
+        /// The value the program is written for.
+        want: i64,
+        /// The value the caller gives.
+        given: i64,
+    },
     /// A `needs NAME` whose constant or port the caller does not give.
     #[error("needs `{0}`, which is not given (a constant or port of the placement)")]
     NotGiven(String),

@@ -182,6 +182,22 @@ fn needs_names_what_the_caller_must_give() {
 }
 
 #[test]
+fn only_refuses_another_value_of_a_constant() {
+    let mut syms = Symbols::default();
+    syms.constants.insert("sq".into(), 1);
+    let p = assemble("t.fs", "only sq 1 dup", &syms).unwrap();
+    assert_eq!(ops_at(&p, 0), [Dup, Nop, Nop, Nop]);
+    let e = assemble("t.fs", "dup\nonly sq 0", &syms).unwrap_err().to_string();
+    assert_eq!(e, "t.fs:2:6: this program is only for `sq` = 0, and `sq` is 1 here");
+    let e = assemble("t.fs", "only width 384", &syms).unwrap_err().to_string();
+    assert_eq!(e, "t.fs:1:6: needs `width`, which is not given (a constant or port of the placement)");
+    let e = assemble("t.fs", "only sq", &syms).unwrap_err().to_string();
+    assert_eq!(e, "t.fs:1:1: `only` needs an argument");
+    let e = assemble("t.fs", "only sq one", &syms).unwrap_err().to_string();
+    assert_eq!(e, "t.fs:1:9: unknown word `one`");
+}
+
+#[test]
 fn zeros_reserves_cleared_words() {
     let mut syms = Symbols::default();
     syms.constants.insert("len".into(), 5);
