@@ -848,10 +848,17 @@ fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, fig
     Ok(())
 }
 
+/// The least width a bar of [`sweep_axis`] gets: room for a value such as
+/// `placement-wta-unrolled.json` or `1,284,942 to 4,234,320` under or above it.
+const AXIS_SLOT_PX: u32 = 200;
+
 /// One axis of a sweep: the mean of `figure` over the runs at each of the
-/// axis's values, with the spread where there are several.
+/// axis's values, with the spread where there are several. The chart is
+/// 900 pixels wide, wider when its bars would be narrower than
+/// [`AXIS_SLOT_PX`], so that their labels never run into each other.
 pub fn sweep_axis(title: &str, figure: &str, bars: &[AxisBar]) -> Result<(Vec<u8>, String), String> {
-    render!((900u32, 500u32), |a: &DrawingArea<_, Shift>| draw_axis(a, title, figure, bars))
+    let width = (bars.len() as u32 * AXIS_SLOT_PX + 120).max(900);
+    render!((width, 500u32), |a: &DrawingArea<_, Shift>| draw_axis(a, title, figure, bars))
 }
 
 #[cfg(test)]
