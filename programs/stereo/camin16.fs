@@ -6,8 +6,9 @@
 \ a pixel out of the feed's fetch, which the first PE waits for: the
 \ chain-winner frame -1.8 % steps.
 \ With `unroll` 1 every shift is written out rather than a `for ... unext`
-\ loop (no count to set, no `.`s of the loop's word): 21 opcodes a pixel
-\ fewer for SAD, 28 for SSD, in 3 more words.
+\ loop (no count to set, no `.`s of the loop's word): 24 and 20 opcodes a
+\ pixel fewer for SAD (`rev` 0 and 1: 57 and 61 against 81), 23 and 19 for
+\ SSD, in 2 words fewer to 1 more.
 needs cam
 needs head
 needs tail

@@ -1,7 +1,8 @@
 \ pe-ssd: the streaming PE of the chain-winner mapping for SSD alone
 \ (`placement-wta-ssd.json`), what `pe-stream.fs` with `sq` 1 computes, in
-\ fewer opcodes: 184 a pixel against 214, 51 of 64 words. SSD only (`only sq
-\ 1`: under SAD the feed sends no winner and the pixels come scaled by 16).
+\ fewer opcodes: 184 a pixel against 214, 51 of 64 words. SSD only
+\ (`only sq 1`: under SAD the feed sends no winner and the pixels come
+\ scaled by 16).
 \
 \ Each pixel it takes from `prev` and passes on to `succ`, as pe-stream.fs:
 \   the right column s0 s1 s2 (rows y-2, y-1, y); it passes on the column of
@@ -11,7 +12,7 @@
 \   disparity `j`, when its SSD is less, else the one it took (the smaller
 \   disparity on a tie); the first PE's comes from the feed.
 \ A row's cost is floor(d*d/2), d = s + nL, made by `square`: |d| in A, the
-\ multiplicand 128|d| and a 0 under it, then eight multiply steps written
+\ multiplicand 128|d| in S under a 0 in T, then eight multiply steps written
 \ out (`. +*`, each after a `.`: a `+*` after an opcode that changed T is a
 \ carry hazard) with no loop count to set; the product's high half is the
 \ cost. A is put back on `succ` at the end. The data stack holds the window's

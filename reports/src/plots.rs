@@ -828,23 +828,19 @@ fn draw_axis<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, fig
     }))?;
     // The spread of several runs: a line from the least to the greatest,
     // capped at both ends.
-    let spread: Vec<(usize, &AxisBar)> = bars.iter().enumerate().filter(|(_, b)| b.runs > 1 && b.max > b.min).collect();
+    let spread_of = |b: &AxisBar| b.runs > 1 && b.max > b.min;
+    let spread: Vec<(usize, &AxisBar)> = bars.iter().enumerate().filter(|(_, b)| spread_of(b)).collect();
     chart.draw_series(spread.iter().map(|(i, b)| PathElement::new(vec![(SegmentValue::CenterOf(*i), b.min), (SegmentValue::CenterOf(*i), b.max)], BLACK.stroke_width(2))))?;
     chart.draw_series(spread.iter().flat_map(|(i, b)| [b.min, b.max].map(|v| EmptyElement::at((SegmentValue::CenterOf(*i), v)) + PathElement::new(vec![(-8, 0), (8, 0)], BLACK.stroke_width(2)))))?;
-    // Above each bar its mean, and where several runs share the value, their
-    // count and range on a line of its own, so that a label stays about as
-    // wide as its bar's slot (on one line it ran past the chart's edge).
+    // Above each bar its mean; where the runs at the value differ, their
+    // count beside it and their range on a line below, so that a label stays
+    // about as wide as its bar's slot.
     let above = ("sans-serif", 13).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Bottom));
     chart.draw_series(bars.iter().enumerate().map(|(i, b)| {
-        let (mean, range) = if b.runs > 1 && b.max > b.min {
-            (format!("{}, {} runs", crate::figure(b.mean), b.runs), format!("{} to {}", crate::figure(b.min), crate::figure(b.max)))
-        } else {
-            (crate::figure(b.mean), String::new())
-        };
-        EmptyElement::at((SegmentValue::CenterOf(i), b.max.max(b.mean)))
-            + Text::new(mean, (0, if range.is_empty() { 0 } else { -16 }), above.clone())
-            + Text::new(range, (0, 0), above.clone())
+        let (text, lift) = if spread_of(b) { (format!("{}, {} runs", crate::figure(b.mean), b.runs), -16) } else { (crate::figure(b.mean), 0) };
+        EmptyElement::at((SegmentValue::CenterOf(i), b.max.max(b.mean))) + Text::new(text, (0, lift), above.clone())
     }))?;
+    chart.draw_series(spread.iter().map(|(i, b)| Text::new(format!("{} to {}", crate::figure(b.min), crate::figure(b.max)), (SegmentValue::CenterOf(*i), b.max), above.clone())))?;
     Ok(())
 }
 

@@ -31,7 +31,7 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let d = tree("local");
     let f = spec(&d, "s.json", SPEC);
     let (code, out, err) = s40(&["sweep", &f, "--out", "all", "-j", "2"], &d);
-    assert_eq!(code, 7, "placement-oa*.json are no SAD placements, placement-wta-ssd.json is for SSD alone, a 48-pixel frame too narrow for 64 disparities: their runs fail, the sweep goes on: {out}{err}");
+    assert_eq!(code, 7, "placement-oa*.json have no depth sink, placement-wta-ssd.json is for SSD alone, a 48-pixel frame too narrow for 64 disparities: their runs fail, the sweep goes on: {out}{err}");
     let rows = table(&d.join("all"));
     assert_eq!(rows.len(), 1 + 26, "{rows:#?}");
     assert!(rows[0].starts_with("id,placement,profile,scene,scene_height,scene_width,status,error,steps,fps,mw,pct_of_max,mj_per_frame,words_moved,relays,relay_tax_pct"), "{}", rows[0]);

@@ -497,6 +497,7 @@ impl<'s> Asm<'s> {
             return;
         };
         match self.symbols.constants.get(name.text) {
+            None if self.symbols.ports.contains_key(name.text) => self.error((name.line, name.col), AsmErrorKind::OnlyOfPort(name.text.to_string())),
             None => {
                 self.error((name.line, name.col), AsmErrorKind::NotGiven(name.text.to_string()));
                 self.missing.push(name.text.to_string());

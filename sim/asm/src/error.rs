@@ -73,6 +73,9 @@ pub enum AsmErrorKind {
         /// The value the caller gives.
         given: i64,
     },
+    /// An `only NAME VALUE` whose NAME the caller gives as a port.
+    #[error("`only` tests a constant, and `{0}` is a port")]
+    OnlyOfPort(String),
     /// A `needs NAME` whose constant or port the caller does not give.
     #[error("needs `{0}`, which is not given (a constant or port of the placement)")]
     NotGiven(String),

@@ -29,7 +29,7 @@
 //! { op op op op }  { op call 0x12 }  one word, slot by slot (what `disassemble` prints)
 //! org N         continue at address N
 //! needs NAME    the caller must give constant or port NAME (else an error naming it)
-//! only NAME N   ... and constant NAME must be N (else an error naming both values)
+//! only NAME N   the caller must give constant NAME equal to N (else an error naming both values)
 //! zeros N       N data words of 0 (N a number or a constant)
 //! [if] N … [else] … [then]   assemble one branch: N (a number or constant) nonzero or zero
 //! ```

@@ -195,6 +195,11 @@ fn only_refuses_another_value_of_a_constant() {
     assert_eq!(e, "t.fs:1:1: `only` needs an argument");
     let e = assemble("t.fs", "only sq one", &syms).unwrap_err().to_string();
     assert_eq!(e, "t.fs:1:9: unknown word `one`");
+    syms.ports.insert("in".into(), 0x1D5);
+    let e = assemble("t.fs", "only in 1", &syms).unwrap_err().to_string();
+    assert_eq!(e, "t.fs:1:6: `only` tests a constant, and `in` is a port");
+    let p = assemble("t.fs", "[if] 0 only sq 0 [then] dup", &syms).unwrap();
+    assert_eq!(ops_at(&p, 0), [Dup, Nop, Nop, Nop], "a branch left out is not tested");
 }
 
 #[test]
