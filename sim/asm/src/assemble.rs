@@ -527,7 +527,7 @@ impl<'s> Asm<'s> {
             }
             "only" => {
                 let (Some(name), Some(value)) = (next, toks.get(i + 2)) else {
-                    self.error(at, AsmErrorKind::MissingArgument(t.text.to_string()));
+                    self.error(at, AsmErrorKind::OnlyArguments);
                     return Some(toks.len() - i);
                 };
                 self.only(name, value);

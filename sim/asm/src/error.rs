@@ -73,6 +73,9 @@ pub enum AsmErrorKind {
         /// The value the caller gives.
         given: i64,
     },
+    /// An `only` without both its name and its value.
+    #[error("`only` needs a constant's name and a value (`only sq 1`)")]
+    OnlyArguments,
     /// An `only NAME VALUE` whose NAME the caller gives as a port.
     #[error("`only` tests a constant, and `{0}` is a port")]
     OnlyOfPort(String),

@@ -192,7 +192,7 @@ fn only_refuses_another_value_of_a_constant() {
     let e = assemble("t.fs", "only width 384", &syms).unwrap_err().to_string();
     assert_eq!(e, "t.fs:1:6: needs `width`, which is not given (a constant or port of the placement)");
     let e = assemble("t.fs", "only sq", &syms).unwrap_err().to_string();
-    assert_eq!(e, "t.fs:1:1: `only` needs an argument");
+    assert_eq!(e, "t.fs:1:1: `only` needs a constant's name and a value (`only sq 1`)");
     let e = assemble("t.fs", "only sq one", &syms).unwrap_err().to_string();
     assert_eq!(e, "t.fs:1:9: unknown word `one`");
     syms.ports.insert("in".into(), 0x1D5);
