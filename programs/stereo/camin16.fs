@@ -22,19 +22,18 @@ needs unroll
   [if] rev
     over [if] sq [else] 2* 2* 2* 2* [then] pe b! !b
     dup 511 and dup [if] sq [else] 2* 2* 2* 2* [then] !b >r
-    [if] unroll
-      [if] sq 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ [else] 2/ 2/ 2/ 2/ 2/ 0x3FFF0 and [then]
-    [else]
-      [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then]
-    [then] !b
-    r>
   [else]
     dup 511 and >r
+  [then]
+    \ the oldest row, out of the ring word
     [if] unroll
       [if] sq 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ 2/ [else] 2/ 2/ 2/ 2/ 2/ 0x3FFF0 and [then]
     [else]
       [if] sq 8 for 2/ unext [else] 4 for 2/ unext 0x3FFF0 and [then]
     [then]
+  [if] rev
+    !b r>
+  [else]
     pe b! !b
     r> dup [if] sq [else] 2* 2* 2* 2* [then] !b
     over [if] sq [else] 2* 2* 2* 2* [then] !b

@@ -487,6 +487,13 @@ impl<'s> Asm<'s> {
         }
     }
 
+    /// A `needs` or `only` name the caller does not give: an error there,
+    /// and the name among those missing.
+    fn not_given(&mut self, name: &Token<'_>) {
+        self.error((name.line, name.col), AsmErrorKind::NotGiven(name.text.to_string()));
+        self.missing.push(name.text.to_string());
+    }
+
     /// `only NAME VALUE`: an error unless the caller gives constant NAME
     /// with that value (a program written for one setting of a constant
     /// that others share, so that a wrong placement fails with the reason
@@ -498,10 +505,7 @@ impl<'s> Asm<'s> {
         };
         match self.symbols.constants.get(name.text) {
             None if self.symbols.ports.contains_key(name.text) => self.error((name.line, name.col), AsmErrorKind::OnlyOfPort(name.text.to_string())),
-            None => {
-                self.error((name.line, name.col), AsmErrorKind::NotGiven(name.text.to_string()));
-                self.missing.push(name.text.to_string());
-            }
+            None => self.not_given(name),
             Some(&given) if given != want => self.error((name.line, name.col), AsmErrorKind::OnlyFor { name: name.text.to_string(), want, given }),
             Some(_) => {}
         }
@@ -709,8 +713,7 @@ impl<'s> Asm<'s> {
             "needs" => {
                 let given = self.symbols.constants.contains_key(arg.text) || self.symbols.ports.contains_key(arg.text);
                 if !given {
-                    self.error(arg_at, AsmErrorKind::NotGiven(arg.text.to_string()));
-                    self.missing.push(arg.text.to_string());
+                    self.not_given(arg);
                 }
             }
             "'" => match self.labels.get(arg.text) {

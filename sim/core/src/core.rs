@@ -154,6 +154,19 @@ enum Flow {
     Stop,
 }
 
+/// What follows an opcode that goes on to the next slot unless it parked or
+/// trapped (`Err`, its step put into `stop`).
+#[inline(always)]
+fn next_or_stop(done: Result<(), Step>, stop: &mut Step) -> Flow {
+    match done {
+        Ok(()) => Flow::Next,
+        Err(step) => {
+            *stop = step;
+            Flow::Stop
+        }
+    }
+}
+
 /// Pending access: the request and the opcode that finishes with it (`None` for
 /// an instruction fetch).
 #[derive(Clone, Copy, Debug)]
@@ -711,23 +724,15 @@ impl Core {
             StorePlus | Store => return self.store(self.a, op, stop),
             StoreB => return self.store(self.b, op, stop),
             MulStep => {
-                if let Err(step) = self.check_carry(op, slot, prev) {
-                    *stop = step;
-                    return Flow::Stop;
-                }
-                self.mul_step();
-                return Flow::Next;
+                let done = self.check_carry(op, slot, prev).map(|()| self.mul_step());
+                return next_or_stop(done, stop);
             }
             TwoStar => self.t = (self.t << 1) & MASK,
             TwoSlash => self.t = (self.t >> 1) | (self.t & SIGN),
             Inv => self.t = !self.t & MASK,
             Add => {
-                if let Err(step) = self.check_carry(op, slot, prev) {
-                    *stop = step;
-                    return Flow::Stop;
-                }
-                self.add();
-                return Flow::Next;
+                let done = self.check_carry(op, slot, prev).map(|()| self.add());
+                return next_or_stop(done, stop);
             }
             And => self.binary(self.s & self.t),
             Xor => self.binary(self.s ^ self.t),
@@ -823,31 +828,15 @@ impl Core {
     /// A read opcode `op` (`@p`, `@+`, `@`, `@b`) from `addr`.
     #[inline(always)]
     fn load(&mut self, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
-        match self.read_at(addr, op) {
-            Ok(v) => {
-                self.finish_read(op, v, false);
-                Flow::Next
-            }
-            Err(step) => {
-                *stop = step;
-                Flow::Stop
-            }
-        }
+        let done = self.read_at(addr, op).map(|v| self.finish_read(op, v, false));
+        next_or_stop(done, stop)
     }
 
     /// A write opcode `op` (`!p`, `!+`, `!`, `!b`) to `addr`.
     #[inline(always)]
     fn store(&mut self, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
-        match self.write_at(addr, op) {
-            Ok(()) => {
-                self.finish_write(op, false);
-                Flow::Next
-            }
-            Err(step) => {
-                *stop = step;
-                Flow::Stop
-            }
-        }
+        let done = self.write_at(addr, op).map(|()| self.finish_write(op, false));
+        next_or_stop(done, stop)
     }
 
     /// An ALU opcode on S and T (`+`, `and`, `xor`): the stack pops and T

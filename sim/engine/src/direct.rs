@@ -106,55 +106,57 @@ impl Simulation {
                     return Err(h);
                 }
             }
-            let outcome = match (lean, next.req) {
-                (false, _) => self.arrive_direct(next, obs),
-                (true, None) => self.resume_lean(next.core as usize, obs),
-                (true, Some(req)) => match self.meet(next.core as usize, req, obs) {
-                    Met::Moved(n) => {
-                        self.ready.push(Ready { core: n as u32, req: None });
-                        self.resume_lean(next.core as usize, obs)
-                    }
-                    Met::Alone => self.resume_lean(next.core as usize, obs),
-                    Met::Parked => Outcome::Done,
-                    Met::Other => self.arrive_direct(next, obs),
-                },
-            };
+            let outcome = if lean { self.lean(next, obs) } else { self.arrive_direct(next, obs) };
             outcome.halt()?;
         }
     }
 
-    /// Run core `c` on, and go on with it while its rendezvous take the
-    /// lean path: each word moved puts the partner on the ready stack and
-    /// lets `c` compute on at once. Any other access goes the general way.
-    fn resume_lean<O: Observer>(&mut self, c: usize, obs: &mut O) -> Outcome {
+    /// Go on with the ready core `next` while its rendezvous take the lean
+    /// path: its access first, if it has reached one, then computing on;
+    /// each word moved puts the partner on the ready stack and lets the core
+    /// compute on at once. Any other access goes the general way.
+    #[inline(always)]
+    fn lean<O: Observer>(&mut self, next: Ready, obs: &mut O) -> Outcome {
+        let c = next.core as usize;
         let mut alone = 0;
+        if let Some(req) = next.req {
+            if let Some(outcome) = self.lean_access(c, req, &mut alone, obs) {
+                return outcome;
+            }
+        }
         loop {
             let step = self.compute(c);
             if let Step::Port(req) = step {
                 if self.nodes[c].now <= self.limit {
-                    match self.meet(c, req, obs) {
-                        Met::Moved(n) => {
-                            self.ready.push(Ready { core: n as u32, req: None });
-                            continue;
-                        }
-                        Met::Alone if alone < ALONE => {
-                            alone += 1;
-                            continue;
-                        }
-                        Met::Alone => {
-                            // Back to the loop, which looks at the interrupt
-                            // and stop flags: a core trading with devices
-                            // alone would otherwise never return to it.
-                            self.ready.push(Ready { core: c as u32, req: None });
-                            return Outcome::Done;
-                        }
-                        Met::Parked => return Outcome::Done,
-                        Met::Other => return self.arrive_direct(Ready { core: c as u32, req: Some(req) }, obs),
+                    match self.lean_access(c, req, &mut alone, obs) {
+                        Some(outcome) => return outcome,
+                        None => continue,
                     }
                 }
             }
             return self.computed(c, step);
         }
+    }
+
+    /// Core `c`'s access `req` on the lean path: `None` when the core goes
+    /// on computing (a word moved, its partner put on the ready stack),
+    /// else how its turn ends. `alone` counts its device words in a row.
+    #[inline(always)]
+    fn lean_access<O: Observer>(&mut self, c: usize, req: PortRequest, alone: &mut u32, obs: &mut O) -> Option<Outcome> {
+        match self.meet(c, req, obs) {
+            Met::Moved(n) => self.ready.push(Ready { core: n as u32, req: None }),
+            Met::Alone if *alone < ALONE => *alone += 1,
+            Met::Alone => {
+                // Back to the loop, which looks at the interrupt and stop
+                // flags: a core trading with devices alone would otherwise
+                // never return to it.
+                self.ready.push(Ready { core: c as u32, req: None });
+                return Some(Outcome::Done);
+            }
+            Met::Parked => return Some(Outcome::Done),
+            Met::Other => return Some(self.arrive_direct(Ready { core: c as u32, req: Some(req) }, obs)),
+        }
+        None
     }
 
     /// The lean rendezvous: core `c` has reached `req`, a read or write
