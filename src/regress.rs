@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 39] = [
+pub const SCENARIOS: [&str; 41] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -48,6 +48,8 @@ pub const SCENARIOS: [&str; 39] = [
     "scenarios/stereo/sad-synthetic-4stripes-lean.json",
     "scenarios/stereo/sad-synthetic-4stripes-stream.json",
     "scenarios/stereo/sad-synthetic-4stripes-sad.json",
+    "scenarios/stereo/sad-synthetic-4frames-sad.json",
+    "scenarios/stereo/sad-synthetic-4frames-sad-180fps.json",
     "scenarios/stereo/sad-tsukuba-4stripes.json",
     "scenarios/stereo/sad-synthetic-vga.json",
     "scenarios/stereo/sad-tsukuba-bands.json",

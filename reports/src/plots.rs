@@ -730,8 +730,8 @@ fn draw_pareto<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, p
         .build_cartesian_2d((x0 - pad_x)..(x1 + pad_x), (y0 as f64 - pad_y).max(0.0)..(y1 as f64 + pad_y))?;
     chart
         .configure_mesh()
-        .x_desc("energy per run (mJ)")
-        .y_desc("steps per run")
+        .x_desc("energy per frame or run (mJ)")
+        .y_desc("steps per frame or run")
         // Spaces between thousands: at this size a comma reads as a decimal point.
         .y_label_formatter(&|v| crate::group(*v as u64).replace(',', " "))
         .label_style(("sans-serif", 13))

@@ -192,6 +192,11 @@ pub struct Results {
     /// Obstacle avoidance with tiles: that winner's heading.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub oa_lower_heading: Option<f64>,
+    /// Stereo on a board whose parts take whole frames: the frames the run
+    /// gave. The chip's totals are the run's; a frame's share of them is
+    /// what the figures and [`crate::experiment::Metrics`] give.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<u64>,
 }
 
 impl Results {

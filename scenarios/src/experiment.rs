@@ -135,10 +135,12 @@ pub struct Measured {
     pub row_times: Vec<(u64, u64)>,
 }
 
-/// The numbers every run gives, for tables: units in the names.
+/// The numbers every run gives, for tables: units in the names. A run is
+/// a frame for stereo; of a board whose parts take whole frames, steps,
+/// rate and energy are a frame's share of the run.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Metrics {
-    /// Steps of the run (a frame, for stereo).
+    /// Steps of a run (a frame, for stereo).
     pub steps: u64,
     /// Runs a second at the chip's speed (frames per second).
     pub fps: f64,
@@ -146,7 +148,7 @@ pub struct Metrics {
     pub mw: f64,
     /// Average power, % of the profile's maximum.
     pub pct_of_max: f64,
-    /// Energy of the run, mJ.
+    /// Energy of a run (a frame), mJ.
     pub mj_per_frame: f64,
     /// Words moved.
     pub words_moved: u64,
@@ -160,12 +162,13 @@ impl Metrics {
     /// The numbers of a run, from its document.
     pub fn of(doc: &RunDocument) -> Metrics {
         let c = &doc.chip;
+        let frames = doc.results.frames.unwrap_or(1).max(1);
         Metrics {
-            steps: c.steps,
-            fps: if c.seconds > 0.0 { 1.0 / c.seconds } else { 0.0 },
+            steps: (c.steps + frames / 2) / frames,
+            fps: if c.seconds > 0.0 { frames as f64 / c.seconds } else { 0.0 },
             mw: c.power_mw,
             pct_of_max: c.power_pct_of_max,
-            mj_per_frame: c.energy_j * 1e3,
+            mj_per_frame: c.energy_j * 1e3 / frames as f64,
             words_moved: c.words_moved,
             relays: c.relays,
             relay_tax_pct: c.relay_tax_pct,

@@ -1,6 +1,7 @@
 //! Boards of several chips: SerDes words at the profile's cost on both
 //! engines, routes over SerDes, and the stereo workloads on small frames
-//! (stripes, bands, the PE chain across chips) bit-exact.
+//! (stripes, bands, whole frames a chip each, the PE chain across chips)
+//! bit-exact.
 
 use crate::support::{run, Mem};
 use s40_engine::{ChipProfile, Picos};
@@ -121,6 +122,37 @@ fn stripes_over_a_board_give_the_whole_frames_depth_map() {
     }
 }
 
+/// Frame-parallel: each chip a whole frame, the figures a frame's share of
+/// the run, the cameras' rate the stream's (each chip every 4th frame).
+#[test]
+fn whole_frames_over_a_board_give_a_frame_a_chip() {
+    let (w, h) = (64, 24);
+    let s = scenario("placement-wta.json", w, h, r#", "board": "board-4.json", "split": "frames""#);
+    assert!(s.parts.iter().all(|p| p.view == Rect { x0: 0, x1: w, y0: 0, y1: h } && p.out == p.view));
+    let r = s.run_plain().unwrap();
+    assert!(r.stop.is_none(), "{:?}", r.stop);
+    assert_eq!((r.mismatches, r.outputs, r.expected), (0, 4 * w * h, 4 * w * h), "every chip's frame bit-exact");
+    assert_eq!((r.frames, r.whole_frame), (4, None), "four frames, nothing stitched");
+    let f = r.figures(w, h, s.disparities);
+    assert_eq!(f.steps, (r.report.steps + 2) / 4);
+    assert!((f.fps * r.report.seconds - 4.0).abs() < 1e-9 && (f.latency_seconds - r.report.seconds).abs() < 1e-15);
+    let one = r.one_chip_steps.unwrap();
+    assert!(one <= r.report.steps && r.report.steps < one + 100, "each chip as long as one chip alone: {} against {one}", r.report.steps);
+    let rows = stereo::figure_rows(&s, &r);
+    let row = |key: &str| rows.iter().find(|x| x.key == key).unwrap_or_else(|| panic!("{key}")).value;
+    assert!((row("energy_per_frame_mj") - r.report.energy_j * 1e3 / 4.0).abs() < 1e-12);
+    assert!((row("frame_latency_ms") - 4.0 * row("frame_time_ms")).abs() < 1e-3 * row("frame_time_ms"));
+    assert!(row("speedup_over_one_chip") > 3.99);
+    // A stream of 4,000 frames a second: each chip's cameras at 1,000.
+    let s = scenario("placement-wta.json", w, h, r#", "board": "board-4.json", "split": "frames", "camera-fps": 4000"#);
+    let r = s.run_plain().unwrap();
+    assert_eq!(r.mismatches, 0);
+    let fps = r.figures(w, h, s.disparities).fps;
+    assert!((3990.0..4000.0).contains(&fps), "{fps} fps: the stream's rate, but for the last pixels' way through");
+    let e = stereo::parts(SplitKind::Frames, (400, 8), 4, 16, 385).unwrap_err();
+    assert!(e.contains("400 columns") && e.contains("bands"), "{e}");
+}
+
 #[test]
 fn bands_differ_from_the_whole_frame_only_where_its_stream_wraps() {
     let s = scenario("placement-wta.json", 100, 9, r#", "board": "board-2.json", "split": "bands""#);
@@ -158,8 +190,9 @@ fn split_rectangles_cover_the_frame_with_the_overlap_the_window_needs() {
     let e = stereo::parts(SplitKind::Bands, (754, 8), 2, 16, 385).unwrap_err();
     assert!(e.contains("at most 753"), "{e}");
     // The reference on each view, stitched, is the whole frame's: for
-    // stripes everywhere, for bands but where the whole frame's stream wraps.
-    for (kind, (w, h)) in [(SplitKind::Stripes, (64, 30)), (SplitKind::Bands, (150, 12))] {
+    // stripes (and whole frames) everywhere, for bands but where the whole
+    // frame's stream wraps.
+    for (kind, (w, h)) in [(SplitKind::Stripes, (64, 30)), (SplitKind::Bands, (150, 12)), (SplitKind::Frames, (64, 30))] {
         stitch_the_reference(kind, w, h);
     }
 }
@@ -186,6 +219,7 @@ fn stitch_the_reference(kind: SplitKind, w: usize, h: usize) {
             let out = match kind {
                 SplitKind::Stripes => Rect { y0: k * h / chips, y1: (k + 1) * h / chips, ..v },
                 SplitKind::Bands => Rect { x0: next, x1: views.get(k + 1).map_or(w, |n| n.x0 + 16), ..v },
+                SplitKind::Frames => v,
             };
             next = out.x1;
             for y in out.y0..out.y1 {
@@ -196,7 +230,7 @@ fn stitch_the_reference(kind: SplitKind, w: usize, h: usize) {
         }
         let differ: Vec<usize> = (0..w * h).filter(|&i| stitched[i] != whole.pixels[i]).collect();
         assert!(differ.iter().all(|&i| kind == SplitKind::Bands && (i % w < 16 || i % w == w - 1)), "{kind:?}, {chips} chips: {} pixels differ", differ.len());
-        if kind == SplitKind::Stripes {
+        if kind != SplitKind::Bands {
             assert!(differ.is_empty());
         }
     }

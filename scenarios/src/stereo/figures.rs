@@ -5,13 +5,17 @@ use crate::gray::Gray;
 use crate::reference::{self, Cost};
 use s40_reports::FigureRow;
 
-/// The figures of one frame, beside the paper's (Tables 1 and 2).
+/// The figures of one frame, beside the paper's (Tables 1 and 2); of a run
+/// that gave several frames ([`StereoResult::frames`]), a frame's share.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Figures {
     /// Steps per frame.
     pub steps: u64,
-    /// Frame time, seconds.
+    /// Frame time, seconds: a frame every so long.
     pub seconds: f64,
+    /// A frame's latency, seconds: from its first pixel in to its last
+    /// depth word out (the frame time, but when parts take turns at frames).
+    pub latency_seconds: f64,
     /// Frames per second.
     pub fps: f64,
     /// Average power, mW.
@@ -39,11 +43,14 @@ impl StereoResult {
     pub fn figures(&self, width: usize, height: usize, disparities: usize) -> Figures {
         let r = &self.report;
         let px = (width * height) as f64;
-        let fps = if r.seconds > 0.0 { 1.0 / r.seconds } else { 0.0 };
-        let mops = r.ops as f64 * fps / 1e6;
+        let frames = self.frames.max(1);
+        let seconds = r.seconds / frames as f64;
+        let fps = if r.seconds > 0.0 { 1.0 / seconds } else { 0.0 };
+        let mops = if r.seconds > 0.0 { r.ops as f64 / r.seconds / 1e6 } else { 0.0 };
         Figures {
-            steps: r.steps,
-            seconds: r.seconds,
+            steps: (r.steps + frames as u64 / 2) / frames as u64,
+            seconds,
+            latency_seconds: r.seconds,
             fps,
             mw: r.power_mw,
             pct: r.power_pct_of_max,
@@ -52,8 +59,8 @@ impl StereoResult {
             mops,
             gops_per_w: if r.power_mw > 0.0 { mops / r.power_mw } else { 0.0 },
             mpds: px * disparities as f64 * fps / 1e6,
-            steps_per_pixel: r.steps as f64 / px,
-            ns_per_pixel: r.seconds * 1e9 / px,
+            steps_per_pixel: r.steps as f64 / frames as f64 / px,
+            ns_per_pixel: seconds * 1e9 / px,
         }
     }
 }
@@ -163,7 +170,7 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
         FigureRow::new("fps", "fps", f.fps, p.fps, 2),
         FigureRow::new("power (mW)", "power_mw", f.mw, p.mw, 2),
         FigureRow::new("power (% of max)", "power_pct_of_max", f.pct, p.pct, 2),
-        FigureRow::new("energy per frame (mJ)", "energy_per_frame_mj", r.report.energy_j * 1e3, p.mw.zip(p.fps).map(|(mw, fps)| mw / fps), 3).paper_as(|x| format!("{x:.3}")),
+        FigureRow::new("energy per frame (mJ)", "energy_per_frame_mj", r.report.energy_j * 1e3 / r.frames.max(1) as f64, p.mw.zip(p.fps).map(|(mw, fps)| mw / fps), 3).paper_as(|x| format!("{x:.3}")),
         FigureRow::new("input, each camera (Mbit/s)", "input_each_camera_mbps", f.input_mbps, p.input_mbps, 2),
         FigureRow::new("output (Mbit/s)", "output_mbps", f.output_mbps, p.output_mbps, 2),
         FigureRow::new("sustained (MOPs)", "sustained_mops", f.mops, p.mops, 2),
@@ -173,13 +180,16 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
         FigureRow::new("steps per pixel", "steps_per_pixel", f.steps_per_pixel, p.steps.map(|x| x as f64 / (384.0 * 288.0)), 1).paper_as(|x| format!("{x:.1}")),
         FigureRow::new("ns per pixel", "ns_per_pixel", f.ns_per_pixel, p.ns_per_pixel, 1).paper_as(|x| format!("{x} (hw)")),
     ];
+    if r.frames > 1 {
+        rows.insert(2, FigureRow::new("frame latency (ms)", "frame_latency_ms", f.latency_seconds * 1e3, None, 2));
+    }
     if r.chips.len() > 1 {
         let serdes: u64 = r.chips.iter().map(|c| c.serdes_words).sum();
         rows.push(FigureRow::new("chips", "chips", r.chips.len() as f64, None, 0));
-        rows.push(FigureRow::new("SerDes words per frame", "serdes_words_per_frame", serdes as f64, None, 0));
+        rows.push(FigureRow::new("SerDes words per frame", "serdes_words_per_frame", serdes as f64 / r.frames.max(1) as f64, None, 0));
     }
     if let Some(one) = r.one_chip_steps {
-        let speedup = if f.steps > 0 { one as f64 / f.steps as f64 } else { 0.0 };
+        let speedup = if r.report.steps > 0 { one as f64 * r.frames.max(1) as f64 / r.report.steps as f64 } else { 0.0 };
         let label = match s.parts.first().map_or(1, |p| p.chips.len()) {
             1 => "speedup over one chip".to_string(),
             k => format!("speedup over one part ({k} chips)"),

@@ -71,7 +71,7 @@ pub fn load_inputs(input: &InputFile, inputs: Inputs<'_>) -> Result<StereoScenar
             configure(&s.placement, &mut placement, s.cost, (&views.left, &views.right), s.camera_fps, oa)?;
             (placement.load(&s.placement, &placement_files)?, vec![], None)
         }
-        (Some(_), None) => return Err(invalid(file, "split", "missing: a scenario that names a board says how to split the frame over it (\"stripes\" or \"bands\")".into())),
+        (Some(_), None) => return Err(invalid(file, "split", "missing: a scenario that names a board says how to split the work over it (\"stripes\", \"bands\" or \"frames\")".into())),
         (None, Some(_)) => return Err(invalid(file, "board", "missing: a split frame needs a board to split it over".into())),
         (Some(board), Some(kind)) => {
             if oa.is_some() {

@@ -168,6 +168,7 @@ impl StereoScenario {
         if r.stop.is_none() {
             results.bit_exact = Some(r.mismatches == 0);
         }
+        results.frames = (r.frames > 1).then_some(r.frames as u64);
         match &r.oa_values {
             Some(v) => {
                 if let Some(st) = steering(self, v) {

@@ -31,7 +31,7 @@
 //! part, one on a board of its own as many chips as that board has (the
 //! scenario's board must have a multiple of them, joined the same way):
 //!
-//! * `"split": "stripes"`: horizontal stripes, frame-parallel; each stripe
+//! * `"split": "stripes"`: horizontal stripes of one frame; each stripe
 //!   reads 2 rows more above and below than it gives (the 3x3 window's row
 //!   above, and the row-end wrap of the stream), so the stitched depth map
 //!   is the whole frame's, pixel for pixel;
@@ -41,13 +41,22 @@
 //!   the reference of its own view; the stitched map equals the whole
 //!   frame's reference except where the whole-frame chip's window wraps
 //!   into the neighbouring row (columns x < D and x = W−1), which no band
-//!   reproduces, and which are border pixels anyway.
+//!   reproduces, and which are border pixels anyway;
+//! * `"split": "frames"`: whole frames, a part each (frame-parallel): the
+//!   parts take turns at a stream's frames, so the board gives as many
+//!   frames as it has parts in the time one part takes one. Each part is
+//!   given the scenario's pair (a scenario names one), and each is bit-exact
+//!   against the whole frame's reference. The figures are a frame's: the
+//!   steps, time and energy of the run over its frames, the fps its frames
+//!   over its time, and a frame's latency beside them (the time of the run:
+//!   a frame is as late as on one part). `camera-fps` is the stream's rate:
+//!   each part's cameras deliver every n-th frame, at that rate over n.
 //!
 //! | module | owns |
 //! | --- | --- |
 //! | `load` | the scenario file: its schema and checks, the images, the placement configured (one chip, or split over a board) |
 //! | `configure` | a placement set for a frame: ring segments' lengths and rounds, the PEs' cost, camera and UART rates |
-//! | `split` | a frame split over a board's chips: stripes or bands, each part's view and output, the parts' copies merged |
+//! | `split` | work split over a board's chips: a frame's stripes or bands, or whole frames; each part's view and output, the parts' copies merged |
 //! | `run` | a frame run: the depth map from the sink against the reference, a split frame stitched |
 //! | `baseline` | a split frame's one-chip baseline: run beside the board, its steps cached by inputs |
 //! | `figures` | the paper's columns, accuracy against ground truth, the interior against the shared map, steering |
@@ -263,6 +272,9 @@ pub struct StereoResult {
     pub one_chip_steps: Option<u64>,
     /// A split frame: when each chip's last depth word arrived, ps.
     pub part_done_ps: Vec<u64>,
+    /// Frames the run gave: 1, or a part each when the parts take whole
+    /// frames ([`SplitKind::Frames`]); the figures are per frame.
+    pub frames: usize,
 }
 
 pub(super) fn invalid(file: &str, key: &str, message: String) -> ScenarioError {

@@ -1,6 +1,6 @@
 //! Running a frame: the chip built and run, the depth map taken from the sink and compared with the reference, a split frame's parts stitched.
 
-use super::{StereoResult, StereoScenario};
+use super::{SplitKind, StereoResult, StereoScenario};
 use crate::error::ScenarioError;
 use crate::gray::Gray;
 use crate::reference::{self, Cost};
@@ -57,14 +57,17 @@ impl StereoScenario {
                     }
                 }
             }
-            let whole_frame = stop.is_none().then(|| {
+            // Parts of whole frames are each checked against the whole
+            // frame's reference above: there is nothing stitched.
+            let whole_frame = (stop.is_none() && self.split != Some(SplitKind::Frames)).then(|| {
                 let whole = reference::depth(&reference::stream(&self.left, &self.right, self.cost, self.disparities), w, h);
                 let differ: Vec<usize> = (0..w * h).filter(|&i| whole.pixels[i] != depth.pixels[i]).collect();
                 let border = differ.iter().filter(|&&i| i % w < self.disparities || i % w == w - 1).count();
                 (differ.len(), border, w * h)
             });
             let one_chip_steps = self.baseline_steps(sim, stop.is_some());
-            return StereoResult { report, depth, mismatches, outputs, stop, oa_values: None, expected, chips, whole_frame, one_chip_steps, part_done_ps };
+            let frames = SplitKind::frames(self.split, self.parts.len());
+            return StereoResult { report, depth, mismatches, outputs, stop, oa_values: None, expected, chips, whole_frame, one_chip_steps, part_done_ps, frames };
         }
         let words = words_of(sink);
         let expect = reference::stream(&self.left, &self.right, self.cost, self.disparities);
@@ -77,7 +80,7 @@ impl StereoScenario {
             Some(_) => (Gray::new(w, h), Some(words.clone())),
             None => (reference::depth(&words.iter().map(|&v| v as u8).collect::<Vec<_>>(), w, h), None),
         };
-        StereoResult { report, depth, mismatches, outputs: words.len(), stop, oa_values, expected: expect.len(), chips, whole_frame: None, one_chip_steps: None, part_done_ps: vec![] }
+        StereoResult { report, depth, mismatches, outputs: words.len(), stop, oa_values, expected: expect.len(), chips, whole_frame: None, one_chip_steps: None, part_done_ps: vec![], frames: 1 }
     }
 
     /// Run one frame without observing events.

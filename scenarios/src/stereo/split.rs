@@ -1,4 +1,4 @@
-//! Splitting a frame over a board: stripes or column bands ([`SplitKind`]), each part's view and output ([`parts`]), and the parts' images.
+//! Splitting work over a board: one frame in stripes or column bands, or whole frames a part each ([`SplitKind`]), each part's view and output ([`parts`]), and the parts' images.
 
 use super::configure::{ring_capacity, configure};
 use super::invalid;
@@ -13,10 +13,24 @@ use std::path::Path;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SplitKind {
-    /// Horizontal stripes, a part each (frame-parallel).
+    /// Horizontal stripes of one frame, a part each.
     Stripes,
-    /// Column bands, a part each (frames wider than a chip holds).
+    /// Column bands of one frame, a part each (frames wider than a chip holds).
     Bands,
+    /// Whole frames, a part each (frame-parallel): the parts take successive
+    /// frames of a stream, so the board gives as many frames as it has parts
+    /// in the time one part takes one, each frame as late as on one part.
+    Frames,
+}
+
+impl SplitKind {
+    /// Frames the board gives in one run: the parts, when each takes a whole frame.
+    pub fn frames(kind: Option<SplitKind>, parts: usize) -> usize {
+        match kind {
+            Some(SplitKind::Frames) => parts.max(1),
+            _ => 1,
+        }
+    }
 }
 
 /// A rectangle of the frame: columns `x0..x1`, rows `y0..y1`.
@@ -112,12 +126,15 @@ pub fn parts(kind: SplitKind, (width, height): (usize, usize), chips: usize, dis
             }
             Ok(views)
         }
+        SplitKind::Frames if width > ring => Err(format!("a whole frame of {width} columns does not fit a chip's row ring of {ring}: split it in column bands (\"bands\")")),
+        SplitKind::Frames => Ok(outs),
     }
 }
 
 /// The depth pixels each chip gives the frame: stripes of equal height;
 /// bands whose views (with their overlap) are of equal width, so that a
-/// board holds the widest frame its row rings can.
+/// board holds the widest frame its row rings can; the whole frame (of its
+/// own time) for frames.
 pub(super) fn outputs(kind: SplitKind, (width, height): (usize, usize), chips: usize, disparities: usize) -> Vec<Rect> {
     let share = |total: usize, k: usize| (k * total / chips, (k + 1) * total / chips);
     match kind {
@@ -143,6 +160,7 @@ pub(super) fn outputs(kind: SplitKind, (width, height): (usize, usize), chips: u
             }
             out
         }
+        SplitKind::Frames => vec![Rect { x0: 0, x1: width, y0: 0, y1: height }; chips],
     }
 }
 
@@ -216,12 +234,14 @@ pub(super) fn over_board(file: &str, (board, kind): (&str, SplitKind), frame: &F
     let outs = outputs(kind, (left.width, left.height), n, disparities);
     let views = parts(kind, (left.width, left.height), n, disparities, ring)
         .map_err(|m| invalid(file, "input", format!("{}x{} on {board} ({n} parts of {per_part} chip(s)): {m}", left.width, left.height)))?;
+    // Parts that take turns at a stream's frames each see every n-th frame.
+    let part_fps = camera_fps.map(|fps| fps / SplitKind::frames(Some(kind), n) as f64);
     let mut parts = vec![];
     let mut copies = vec![];
     for (k, (group, view)) in chips.chunks(per_part).zip(views).enumerate() {
         let (l, r) = (crop(left, view), crop(right, view));
         let mut p = placement.clone();
-        configure(placement_file, &mut p, cost, (&l, &r), camera_fps, None)?;
+        configure(placement_file, &mut p, cost, (&l, &r), part_fps, None)?;
         let alone = p.load(placement_file, &placement_files)?;
         let prefix = group[0].clone();
         copies.push(s40_mapping::BoardPart { prefix: prefix.clone(), chips: group.to_vec(), own: own.clone(), placement: p });

@@ -75,6 +75,7 @@ fn board_lines(o: &mut Summary, s: &StereoScenario, r: &StereoResult) {
     let how = match s.split {
         Some(SplitKind::Stripes) => format!("{} horizontal stripes, {each}", s.parts.len()),
         Some(SplitKind::Bands) => format!("{} column bands, {each}", s.parts.len()),
+        Some(SplitKind::Frames) => format!("{} whole frames at once, {each} (the scenario's pair on each)", s.parts.len()),
         None => format!("the PE chain over {} chips", board.chips.len()),
     };
     o.line("board", format!("{} chips ({}), {how}", board.chips.len(), board.chips.join(", ")));
@@ -82,14 +83,13 @@ fn board_lines(o: &mut Summary, s: &StereoScenario, r: &StereoResult) {
         // A part's view, on its first chip's line.
         let first = k % per_part == 0;
         let part = match (s.parts.get(k / per_part).filter(|_| first), r.part_done_ps.get(k / per_part)) {
-            (Some(p), Some(done)) => format!(
-                ", view {}x{} at ({},{}), its last depth word at step {}",
-                p.view.x1 - p.view.x0,
-                p.view.y1 - p.view.y0,
-                p.view.x0,
-                p.view.y0,
-                group(done / r.report.step_ps.max(1))
-            ),
+            (Some(p), Some(done)) => {
+                let view = match s.split {
+                    Some(SplitKind::Frames) => format!("frame {} of {}", k / per_part + 1, s.parts.len()),
+                    _ => format!("view {}x{} at ({},{})", p.view.x1 - p.view.x0, p.view.y1 - p.view.y0, p.view.x0, p.view.y0),
+                };
+                format!(", {view}, its last depth word at step {}", group(done / r.report.step_ps.max(1)))
+            }
             _ => String::new(),
         };
         let busy = c.cores.iter().filter(|x| x.role.is_some()).count();

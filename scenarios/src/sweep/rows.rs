@@ -156,11 +156,11 @@ pub fn figures() -> Vec<&'static str> {
 /// What a figure is, for a chart's axis.
 fn figure_name(key: &str) -> String {
     let known = match key {
-        "steps" => "steps per run",
-        "fps" => "runs per second",
+        "steps" => "steps per frame or run",
+        "fps" => "frames or runs per second",
         "mw" => "power (mW)",
         "pct_of_max" => "power (% of max)",
-        "mj_per_frame" => "energy per run (mJ)",
+        "mj_per_frame" => "energy per frame or run (mJ)",
         "words_moved" => "words moved",
         "relays" => "relay cores",
         "relay_tax_pct" => "relays' share of energy (%)",
