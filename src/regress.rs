@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// The scenarios `s40 regress` runs, relative to the repository root.
-pub const SCENARIOS: [&str; 41] = [
+pub const SCENARIOS: [&str; 42] = [
     "scenarios/demo/run.json",
     "scenarios/demo/placement.json",
     "scenarios/demo/placement-relays.json",
@@ -56,6 +56,7 @@ pub const SCENARIOS: [&str; 41] = [
     "scenarios/stereo/sad-synthetic-deep32.json",
     "scenarios/stereo/sad-tsukuba-deep32.json",
     "scenarios/stereo/sad-synthetic-deep64.json",
+    "scenarios/stereo/sad-synthetic-deep64-pack.json",
     "scenarios/stereo/sad-adirondack-12chips.json",
 ];
 

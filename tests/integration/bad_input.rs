@@ -254,6 +254,13 @@ fn json_cases() -> Vec<Case> {
         case("placement: trailing text", vec![text("p.json", r#"{ "version": 1, "roles": {} } }"#)], "check p.json", 2, &["p.json", "trailing characters", "line 1 column 31"]),
         case("placement of a scenario: syntax error", broken_placement("{ \"roles\": {\n "), "run scenarios/stereo/s.json", 2, &["bp.json", "line 2 column 1"]),
         case(
+            "placement of a scenario: camera cores not in pairs",
+            broken_placement(&std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stereo/placement-wta.json")).unwrap().replacen(r#""kind": "ring""#, r#""kind": "camera-in""#, 1)),
+            "run scenarios/stereo/s.json",
+            2,
+            &["bp.json", "`roles`", "`camera-in` in pairs", "found 3"],
+        ),
+        case(
             "placement of a scenario: trailing text",
             broken_placement(r#"{ "version": 1, "roles": {} } }"#),
             "run scenarios/stereo/s.json",

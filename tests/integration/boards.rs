@@ -91,11 +91,11 @@ fn the_serdes_word_time_is_a_profile_value() {
 fn stereo_files() -> Mem {
     let root = env!("CARGO_MANIFEST_DIR");
     let mut m = std::collections::HashMap::new();
-    for p in ["ring", "camin", "pe", "dout"] {
+    for p in ["ring", "camin", "pe", "dout", "pack", "unpack"] {
         m.insert(format!("../../programs/stereo/{p}.fs"), std::fs::read_to_string(format!("{root}/programs/stereo/{p}.fs")).unwrap());
     }
     m.insert("../../programs/relay.fs".into(), std::fs::read_to_string(format!("{root}/programs/relay.fs")).unwrap());
-    for p in ["placement-wta.json", "placement-deep32.json", "placement-deep64.json", "board-2.json", "board-4.json"] {
+    for p in ["placement-wta.json", "placement-deep32.json", "placement-deep64.json", "placement-deep64-pack.json", "board-2.json", "board-4.json"] {
         m.insert(p.into(), std::fs::read_to_string(format!("{root}/scenarios/stereo/{p}")).unwrap());
     }
     Mem(m)
@@ -166,7 +166,7 @@ fn bands_differ_from_the_whole_frame_only_where_its_stream_wraps() {
 
 #[test]
 fn the_pe_chain_continues_over_serdes_bit_exact() {
-    for (placement, d) in [("placement-deep32.json", 32), ("placement-deep64.json", 64)] {
+    for (placement, d) in [("placement-deep32.json", 32), ("placement-deep64.json", 64), ("placement-deep64-pack.json", 64)] {
         let s = scenario(placement, d + 10, 6, "");
         assert_eq!(s.disparities, d);
         let r = s.run_plain().unwrap();
@@ -176,6 +176,11 @@ fn the_pe_chain_continues_over_serdes_bit_exact() {
         let expect = reference::stream(&s.left, &s.right, Cost::Sad, d);
         assert!(expect.iter().any(|&v| v as usize >= 16), "{placement}: the frame exercises the far chips");
         assert!(r.chips.iter().skip(1).all(|c| c.ops > 0), "{placement}: every chip works");
+        // The chain of pack.fs and unpack.fs sends a pixel's newest two
+        // pixels and its winner, two words, where pe.fs's sends eight.
+        let words = if placement.contains("pack") { 2 } else { 8 };
+        let sent: Vec<u64> = r.chips.iter().map(|c| c.serdes_words).collect();
+        assert!(sent[..sent.len() - 1].iter().all(|&w| w == words * ((d + 10) * 6) as u64) && sent[sent.len() - 1] == 0, "{placement}: {sent:?}");
     }
 }
 

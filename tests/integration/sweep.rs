@@ -33,13 +33,15 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let (code, out, err) = s40(&["sweep", &f, "--out", "all", "-j", "2"], &d);
     assert_eq!(code, 7, "placement-oa*.json have no depth sink, placement-wta-ssd.json is for SSD alone, a 48-pixel frame too narrow for 64 disparities: their runs fail, the sweep goes on: {out}{err}");
     let rows = table(&d.join("all"));
-    assert_eq!(rows.len(), 1 + 26, "{rows:#?}");
+    assert_eq!(rows.len(), 1 + 28, "{rows:#?}");
     assert!(rows[0].starts_with("id,placement,profile,scene,scene_height,scene_width,status,error,steps,fps,mw,pct_of_max,mj_per_frame,words_moved,relays,relay_tax_pct"), "{}", rows[0]);
     flat_rows_name_the_csv_columns(&d.join("all"));
     let ok: Vec<&String> = rows.iter().filter(|r| r.contains(",ok,")).collect();
     assert_eq!(ok.len(), 14, "{rows:#?}");
     assert_eq!(ok.iter().filter(|r| r.contains("placement-deep32.json")).count(), 2, "a board placement sweeps like any: {rows:#?}");
-    assert_eq!(rows.iter().filter(|r| r.contains("placement-deep64.json") && r.contains("64 disparities need at least 66x3")).count(), 2, "{rows:#?}");
+    for deep in ["placement-deep64.json", "placement-deep64-pack.json"] {
+        assert_eq!(rows.iter().filter(|r| r.contains(deep) && r.contains("64 disparities need at least 66x3")).count(), 2, "{rows:#?}");
+    }
     assert!(ok.iter().all(|r| r.contains(",true")), "every ok run is bit-exact: {ok:#?}");
     assert_eq!(rows.iter().filter(|r| r.contains("placement-oa.json") && r.contains(",error,")).count(), 2, "{rows:#?}");
     assert_eq!(rows.iter().filter(|r| r.contains("placement-wta-ssd.json") && r.contains(",error,") && r.contains("only for `sq` = 1")).count(), 2, "{rows:#?}");
@@ -67,17 +69,17 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     let (code, out, err) = s40(&["sweep", "merge", "part0", "--out", "half"], &d);
     assert_eq!(code, 9, "{out}{err}");
     let missing = std::fs::read_to_string(d.join("half/missing.txt")).unwrap();
-    assert_eq!(missing.lines().count(), 13, "{missing}");
+    assert_eq!(missing.lines().count(), 14, "{missing}");
     for line in missing.lines() {
         let (id, settings) = line.split_once('\t').unwrap();
         assert!(settings.starts_with("placement=placement") && settings.contains("profile=s40c18"), "id, then settings: {line}");
         assert!(out.contains(&format!("{id} missing")) && out.contains(settings), "{missing}\n{out}");
         assert!(table(&d.join("part1")).iter().any(|r| r.starts_with(id)), "{missing}");
     }
-    assert!(err.contains("13 of 26 runs have no row") && err.lines().count() == 1, "{err}");
+    assert!(err.contains("14 of 28 runs have no row") && err.lines().count() == 1, "{err}");
     // Again: every row is there, nothing runs; the table stays.
     let (_, out, _) = s40(&["sweep", &f, "--out", "all"], &d);
-    assert!(out.contains("26 of 26 runs done"), "{out}");
+    assert!(out.contains("28 of 28 runs done"), "{out}");
     assert_eq!(table(&d.join("all")), rows);
     // A folder of another sweep file is refused unless --fresh.
     let g = spec(&d, "t.json", &SPEC.replace("\"width\": 48", "\"width\": 50"));
@@ -88,9 +90,9 @@ fn a_sweep_tables_every_run_and_shards_merge_to_the_same_table() {
     std::fs::write(d.join(&f), SPEC.replace("\"height\": 12 } }]", "\"height\": 12 } }, { \"synthetic\": { \"width\": 36, \"height\": 12 } }]")).unwrap();
     let (code, out, err) = s40(&["sweep", &f, "--out", "all"], &d);
     assert_eq!(code, 7, "{out}{err}");
-    assert!(out.contains("52 of 52 runs done (26 ran, 26 reused from the folder)"), "{out}");
+    assert!(out.contains("56 of 56 runs done (28 ran, 28 reused from the folder)"), "{out}");
     let grown = table(&d.join("all"));
-    assert_eq!(grown.len(), 1 + 52);
+    assert_eq!(grown.len(), 1 + 56);
     assert!(rows[1..].iter().all(|r| grown.contains(r)), "the rows it had are there, unchanged");
 }
 

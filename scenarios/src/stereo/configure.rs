@@ -25,18 +25,19 @@ pub(super) fn ring_capacity(p: &Placement) -> usize {
 }
 
 /// Set ring lengths, the cost and the camera streams in the placement.
-/// Roles are found by their `kind`: `camera-in` (two, each heading a row
-/// ring of `ring` segments, walked from its `head` port along each
-/// segment's `out` port, however those links are routed), `pe`, `feed` and
-/// `dout` (these, and the `camera-in` roles, given the cost as constant `sq`,
-/// 1 for SSD, which a program that does not need it ignores: so one
-/// placement serves both costs), and for obstacle avoidance `white`,
+/// Roles are found by their `kind`: `camera-in` (in pairs, a left and a
+/// right camera core on each chip that builds its own columns, each heading
+/// a row ring of `ring` segments, walked from its `head` port along each
+/// segment's `out` port, however those links are routed), `pe`, `feed`,
+/// `dout` and `pack` (these, and the `camera-in` roles, given the cost as
+/// constant `sq`, 1 for SSD, which a program that does not need it ignores:
+/// so one placement serves both costs), and for obstacle avoidance `white`,
 /// `obavoid` and `min-stripe`.
 pub(super) fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right): (&Gray, &Gray), fps: Option<f64>, oa: Option<OaParams>) -> Result<(), ScenarioError> {
     let width = left.width;
     let cams: Vec<String> = p.roles_of_kind("camera-in").map(str::to_string).collect();
-    if cams.len() != 2 {
-        return Err(invalid(file, "roles", format!("the stereo scenario needs two roles of kind `camera-in` (one a camera), found {}", cams.len())));
+    if cams.len() < 2 || !cams.len().is_multiple_of(2) {
+        return Err(invalid(file, "roles", format!("the stereo scenario needs roles of kind `camera-in` in pairs (a left and a right, on each chip that builds its own columns), found {}", cams.len())));
     }
     let mut lens: Vec<(String, usize)> = vec![];
     for cam in &cams {
@@ -66,7 +67,7 @@ pub(super) fn configure(file: &str, p: &mut Placement, cost: Cost, (left, right)
         let roles: Vec<String> = p.roles_of_kind(kind).map(str::to_string).collect();
         roles.iter().try_for_each(|r| p.set_constant(file, r, name, value)).map_err(Into::into)
     };
-    for kind in ["pe", "feed", "dout", "camera-in"] {
+    for kind in ["pe", "feed", "dout", "camera-in", "pack"] {
         set_all(p, kind, "sq", cost.pe_constant())?;
     }
     if let Some(oa) = oa {
