@@ -150,7 +150,7 @@ pub struct Metrics {
     pub pct_of_max: f64,
     /// Energy of a run (a frame), mJ.
     pub mj_per_frame: f64,
-    /// Words moved.
+    /// Words moved in a run (a frame).
     pub words_moved: u64,
     /// Relay cores the mapper placed.
     pub relays: usize,
@@ -169,7 +169,7 @@ impl Metrics {
             mw: c.power_mw,
             pct_of_max: c.power_pct_of_max,
             mj_per_frame: c.energy_j * 1e3 / frames as f64,
-            words_moved: c.words_moved,
+            words_moved: (c.words_moved + frames / 2) / frames,
             relays: c.relays,
             relay_tax_pct: c.relay_tax_pct,
         }

@@ -135,13 +135,16 @@ fn whole_frames_over_a_board_give_a_frame_a_chip() {
     assert_eq!((r.frames, r.whole_frame), (4, None), "four frames, nothing stitched");
     let f = r.figures(w, h, s.disparities);
     assert_eq!(f.steps, (r.report.steps + 2) / 4);
-    assert!((f.fps * r.report.seconds - 4.0).abs() < 1e-9 && (f.latency_seconds - r.report.seconds).abs() < 1e-15);
+    assert!((f.fps * r.report.seconds - 4.0).abs() < 1e-9);
     let one = r.one_chip_steps.unwrap();
     assert!(one <= r.report.steps && r.report.steps < one + 100, "each chip as long as one chip alone: {} against {one}", r.report.steps);
     let rows = stereo::figure_rows(&s, &r);
     let row = |key: &str| rows.iter().find(|x| x.key == key).unwrap_or_else(|| panic!("{key}")).value;
-    assert!((row("energy_per_frame_mj") - r.report.energy_j * 1e3 / 4.0).abs() < 1e-12);
-    assert!((row("frame_latency_ms") - 4.0 * row("frame_time_ms")).abs() < 1e-3 * row("frame_time_ms"));
+    // A frame costs what one chip spends on its frame, and is as late as
+    // one chip's frame.
+    assert!(r.chips.iter().all(|c| (c.energy_j * 1e3 - row("energy_per_frame_mj")).abs() < 1e-9 * row("energy_per_frame_mj")), "{:?}", r.chips.iter().map(|c| c.energy_j).collect::<Vec<_>>());
+    let one_ms = one as f64 * r.report.step_ps as f64 * 1e-9;
+    assert!((row("frame_latency_ms") - one_ms).abs() < 100.0 * r.report.step_ps as f64 * 1e-9, "{} ms against {one_ms}", row("frame_latency_ms"));
     assert!(row("speedup_over_one_chip") > 3.99);
     // A stream of 4,000 frames a second: each chip's cameras at 1,000.
     let s = scenario("placement-wta.json", w, h, r#", "board": "board-4.json", "split": "frames", "camera-fps": 4000"#);
@@ -151,6 +154,10 @@ fn whole_frames_over_a_board_give_a_frame_a_chip() {
     assert!((3990.0..4000.0).contains(&fps), "{fps} fps: the stream's rate, but for the last pixels' way through");
     let e = stereo::parts(SplitKind::Frames, (400, 8), 4, 16, 385).unwrap_err();
     assert!(e.contains("400 columns") && e.contains("bands"), "{e}");
+    // A stream slow enough that each chip's frame would outlast a run.
+    let text = r#"{ "version": 1, "kind": "stereo", "name": "t", "placement": "placement-wta.json", "cost": "sad", "input": { "synthetic": { "width": 64, "height": 24 } }, "board": "board-4.json", "split": "frames", "camera-fps": 0.01 }"#;
+    let e = stereo::load("t.json", text, Path::new("."), None, &stereo_files()).unwrap_err().to_string();
+    assert!(e.contains("camera-fps") && e.contains("every 4th frame") && e.contains("281 s"), "{e}");
 }
 
 #[test]
@@ -195,9 +202,8 @@ fn split_rectangles_cover_the_frame_with_the_overlap_the_window_needs() {
     let e = stereo::parts(SplitKind::Bands, (754, 8), 2, 16, 385).unwrap_err();
     assert!(e.contains("at most 753"), "{e}");
     // The reference on each view, stitched, is the whole frame's: for
-    // stripes (and whole frames) everywhere, for bands but where the whole
-    // frame's stream wraps.
-    for (kind, (w, h)) in [(SplitKind::Stripes, (64, 30)), (SplitKind::Bands, (150, 12)), (SplitKind::Frames, (64, 30))] {
+    // stripes everywhere, for bands but where the whole frame's stream wraps.
+    for (kind, (w, h)) in [(SplitKind::Stripes, (64, 30)), (SplitKind::Bands, (150, 12))] {
         stitch_the_reference(kind, w, h);
     }
 }
@@ -224,7 +230,7 @@ fn stitch_the_reference(kind: SplitKind, w: usize, h: usize) {
             let out = match kind {
                 SplitKind::Stripes => Rect { y0: k * h / chips, y1: (k + 1) * h / chips, ..v },
                 SplitKind::Bands => Rect { x0: next, x1: views.get(k + 1).map_or(w, |n| n.x0 + 16), ..v },
-                SplitKind::Frames => v,
+                SplitKind::Frames => unreachable!("whole frames are not stitched"),
             };
             next = out.x1;
             for y in out.y0..out.y1 {
@@ -235,7 +241,7 @@ fn stitch_the_reference(kind: SplitKind, w: usize, h: usize) {
         }
         let differ: Vec<usize> = (0..w * h).filter(|&i| stitched[i] != whole.pixels[i]).collect();
         assert!(differ.iter().all(|&i| kind == SplitKind::Bands && (i % w < 16 || i % w == w - 1)), "{kind:?}, {chips} chips: {} pixels differ", differ.len());
-        if kind != SplitKind::Bands {
+        if kind == SplitKind::Stripes {
             assert!(differ.is_empty());
         }
     }

@@ -16,6 +16,10 @@ pub struct Figures {
     /// A frame's latency, seconds: from its first pixel in to its last
     /// depth word out (the frame time, but when parts take turns at frames).
     pub latency_seconds: f64,
+    /// Frames the run gave, which share its steps, time and energy.
+    pub frames: usize,
+    /// Energy per frame, mJ.
+    pub energy_mj: f64,
     /// Frames per second.
     pub fps: f64,
     /// Average power, mW.
@@ -51,6 +55,8 @@ impl StereoResult {
             steps: (r.steps + frames as u64 / 2) / frames as u64,
             seconds,
             latency_seconds: r.seconds,
+            frames,
+            energy_mj: r.energy_j * 1e3 / frames as f64,
             fps,
             mw: r.power_mw,
             pct: r.power_pct_of_max,
@@ -170,7 +176,7 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
         FigureRow::new("fps", "fps", f.fps, p.fps, 2),
         FigureRow::new("power (mW)", "power_mw", f.mw, p.mw, 2),
         FigureRow::new("power (% of max)", "power_pct_of_max", f.pct, p.pct, 2),
-        FigureRow::new("energy per frame (mJ)", "energy_per_frame_mj", r.report.energy_j * 1e3 / r.frames.max(1) as f64, p.mw.zip(p.fps).map(|(mw, fps)| mw / fps), 3).paper_as(|x| format!("{x:.3}")),
+        FigureRow::new("energy per frame (mJ)", "energy_per_frame_mj", f.energy_mj, p.mw.zip(p.fps).map(|(mw, fps)| mw / fps), 3).paper_as(|x| format!("{x:.3}")),
         FigureRow::new("input, each camera (Mbit/s)", "input_each_camera_mbps", f.input_mbps, p.input_mbps, 2),
         FigureRow::new("output (Mbit/s)", "output_mbps", f.output_mbps, p.output_mbps, 2),
         FigureRow::new("sustained (MOPs)", "sustained_mops", f.mops, p.mops, 2),
@@ -180,16 +186,16 @@ pub fn figure_rows(s: &StereoScenario, r: &StereoResult) -> Vec<s40_reports::Fig
         FigureRow::new("steps per pixel", "steps_per_pixel", f.steps_per_pixel, p.steps.map(|x| x as f64 / (384.0 * 288.0)), 1).paper_as(|x| format!("{x:.1}")),
         FigureRow::new("ns per pixel", "ns_per_pixel", f.ns_per_pixel, p.ns_per_pixel, 1).paper_as(|x| format!("{x} (hw)")),
     ];
-    if r.frames > 1 {
+    if f.frames > 1 {
         rows.insert(2, FigureRow::new("frame latency (ms)", "frame_latency_ms", f.latency_seconds * 1e3, None, 2));
     }
     if r.chips.len() > 1 {
         let serdes: u64 = r.chips.iter().map(|c| c.serdes_words).sum();
         rows.push(FigureRow::new("chips", "chips", r.chips.len() as f64, None, 0));
-        rows.push(FigureRow::new("SerDes words per frame", "serdes_words_per_frame", serdes as f64 / r.frames.max(1) as f64, None, 0));
+        rows.push(FigureRow::new("SerDes words per frame", "serdes_words_per_frame", serdes as f64 / f.frames as f64, None, 0));
     }
     if let Some(one) = r.one_chip_steps {
-        let speedup = if r.report.steps > 0 { one as f64 * r.frames.max(1) as f64 / r.report.steps as f64 } else { 0.0 };
+        let speedup = if r.report.steps > 0 { one as f64 * f.frames as f64 / r.report.steps as f64 } else { 0.0 };
         let label = match s.parts.first().map_or(1, |p| p.chips.len()) {
             1 => "speedup over one chip".to_string(),
             k => format!("speedup over one part ({k} chips)"),

@@ -75,7 +75,7 @@ pub fn load_inputs(input: &InputFile, inputs: Inputs<'_>) -> Result<StereoScenar
         (None, Some(_)) => return Err(invalid(file, "board", "missing: a split frame needs a board to split it over".into())),
         (Some(board), Some(kind)) => {
             if oa.is_some() {
-                return Err(invalid(file, "split", "obstacle avoidance runs on one chip: its stripes and bands count the whole frame".into()));
+                return Err(invalid(file, "split", "obstacle avoidance runs on one chip: its 12 stripes count the whole frame, which no board's split gives it".into()));
             }
             let frame = Frame { placement_file: &s.placement, placement: &placement, cost: s.cost, camera_fps: s.camera_fps, disparities, left: &views.left, right: &views.right };
             let split = over_board(file, (board, kind), &frame, base, files)?;

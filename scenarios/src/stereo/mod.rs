@@ -26,8 +26,9 @@
 //! SerDes onto more chips: the frame then has as many disparities as the
 //! placement has roles of kind `pe` (`disparities`, when given, must agree).
 //! A scenario that names a `board` and a `split` copies its placement onto
-//! the board, a part of the frame to each copy, with the overlap its window
-//! and disparity range need ([`parts`]): a one-chip placement takes a chip a
+//! the board, a part of the work to each copy (a part of the frame, with the
+//! overlap its window and disparity range need, or a whole frame;
+//! [`parts`]): a one-chip placement takes a chip a
 //! part, one on a board of its own as many chips as that board has (the
 //! scenario's board must have a multiple of them, joined the same way):
 //!
@@ -224,8 +225,8 @@ pub struct StereoScenario {
     pub oa: Option<OaParams>,
     /// Disparities searched: the PE chain's length.
     pub disparities: usize,
-    /// A frame split over a board's chips: how, and each chip's part
-    /// (empty for a frame on one placement).
+    /// Work split over a board's chips: how, and each chip's part (empty
+    /// for a frame on one placement).
     pub split: Option<SplitKind>,
     /// See `split`.
     pub parts: Vec<Part>,
@@ -247,7 +248,8 @@ pub struct StereoScenario {
 pub struct StereoResult {
     /// The chip's counters.
     pub report: ChipReport,
-    /// The depth map (disparities).
+    /// The depth map (disparities); of whole frames a part each, the first
+    /// part's (every part is given the same pair and checked on its own).
     pub depth: Gray,
     /// Output stream words that differ from the reference.
     pub mismatches: usize,
@@ -273,7 +275,8 @@ pub struct StereoResult {
     /// A split frame: when each chip's last depth word arrived, ps.
     pub part_done_ps: Vec<u64>,
     /// Frames the run gave: 1, or a part each when the parts take whole
-    /// frames ([`SplitKind::Frames`]); the figures are per frame.
+    /// frames ([`SplitKind::Frames`]) and the run finished; the figures are
+    /// per frame.
     pub frames: usize,
 }
 

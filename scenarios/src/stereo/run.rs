@@ -41,14 +41,22 @@ impl StereoScenario {
             let mut depth = Gray::new(w, h);
             let (mut mismatches, mut outputs, mut expected) = (0, 0, 0);
             let mut part_done_ps = vec![];
-            for part in &self.parts {
+            let frames = self.split == Some(SplitKind::Frames);
+            // Parts of whole frames share the one reference, and the depth
+            // map is the first part's.
+            let shared = frames.then(|| reference::stream(&self.left, &self.right, self.cost, self.disparities));
+            for (k, part) in self.parts.iter().enumerate() {
                 let name = format!("{}/depth", part.chip);
                 part_done_ps.push(sinks.iter().find(|s| s.name == name).and_then(|s| s.words.last()).map_or(0, |(t, _)| t.0));
                 let words = words_of(&name);
-                let expect = reference::stream(&part.left, &part.right, self.cost, self.disparities);
+                let own = shared.is_none().then(|| reference::stream(&part.left, &part.right, self.cost, self.disparities));
+                let expect = shared.as_ref().or(own.as_ref()).map_or(&[][..], Vec::as_slice);
                 mismatches += expect.iter().zip(&words).filter(|(a, b)| **a as u32 != **b).count() + expect.len().abs_diff(words.len());
                 outputs += words.len();
                 expected += expect.len();
+                if frames && k > 0 {
+                    continue;
+                }
                 let (vw, vh) = (part.view.x1 - part.view.x0, part.view.y1 - part.view.y0);
                 let got = reference::depth(&words.iter().map(|&v| v as u8).collect::<Vec<_>>(), vw, vh);
                 for y in part.out.y0..part.out.y1 {
@@ -59,14 +67,15 @@ impl StereoScenario {
             }
             // Parts of whole frames are each checked against the whole
             // frame's reference above: there is nothing stitched.
-            let whole_frame = (stop.is_none() && self.split != Some(SplitKind::Frames)).then(|| {
+            let whole_frame = (stop.is_none() && !frames).then(|| {
                 let whole = reference::depth(&reference::stream(&self.left, &self.right, self.cost, self.disparities), w, h);
                 let differ: Vec<usize> = (0..w * h).filter(|&i| whole.pixels[i] != depth.pixels[i]).collect();
                 let border = differ.iter().filter(|&&i| i % w < self.disparities || i % w == w - 1).count();
                 (differ.len(), border, w * h)
             });
             let one_chip_steps = self.baseline_steps(sim, stop.is_some());
-            let frames = SplitKind::frames(self.split, self.parts.len());
+            // A run that stopped early gave no whole frames to share its figures.
+            let frames = if frames && stop.is_none() { self.parts.len() } else { 1 };
             return StereoResult { report, depth, mismatches, outputs, stop, oa_values: None, expected, chips, whole_frame, one_chip_steps, part_done_ps, frames };
         }
         let words = words_of(sink);

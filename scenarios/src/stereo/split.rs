@@ -23,16 +23,6 @@ pub enum SplitKind {
     Frames,
 }
 
-impl SplitKind {
-    /// Frames the board gives in one run: the parts, when each takes a whole frame.
-    pub fn frames(kind: Option<SplitKind>, parts: usize) -> usize {
-        match kind {
-            Some(SplitKind::Frames) => parts.max(1),
-            _ => 1,
-        }
-    }
-}
-
 /// A rectangle of the frame: columns `x0..x1`, rows `y0..y1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct Rect {
@@ -234,8 +224,12 @@ pub(super) fn over_board(file: &str, (board, kind): (&str, SplitKind), frame: &F
     let outs = outputs(kind, (left.width, left.height), n, disparities);
     let views = parts(kind, (left.width, left.height), n, disparities, ring)
         .map_err(|m| invalid(file, "input", format!("{}x{} on {board} ({n} parts of {per_part} chip(s)): {m}", left.width, left.height)))?;
-    // Parts that take turns at a stream's frames each see every n-th frame.
-    let part_fps = camera_fps.map(|fps| fps / SplitKind::frames(Some(kind), n) as f64);
+    // Parts that take turns at a stream's frames each see every n-th frame:
+    // the model deals each part its frame at the stream's rate over n.
+    let part_fps = camera_fps.map(|fps| if kind == SplitKind::Frames { fps / n as f64 } else { fps });
+    if let Some(f) = part_fps.filter(|&f| f < 1.0 / 281.0) {
+        return Err(invalid(file, "camera-fps", format!("{}: each of the {n} parts' cameras delivers every {n}th frame, at {f} frames a second, and a frame must arrive within the 281 s a run can simulate", camera_fps.unwrap_or_default())));
+    }
     let mut parts = vec![];
     let mut copies = vec![];
     for (k, (group, view)) in chips.chunks(per_part).zip(views).enumerate() {
