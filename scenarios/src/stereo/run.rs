@@ -41,20 +41,26 @@ impl StereoScenario {
             let mut depth = Gray::new(w, h);
             let (mut mismatches, mut outputs, mut expected) = (0, 0, 0);
             let mut part_done_ps = vec![];
-            let frames = self.split == Some(SplitKind::Frames);
+            let whole_frames = self.split == Some(SplitKind::Frames);
             // Parts of whole frames share the one reference, and the depth
             // map is the first part's.
-            let shared = frames.then(|| reference::stream(&self.left, &self.right, self.cost, self.disparities));
+            let shared = whole_frames.then(|| reference::stream(&self.left, &self.right, self.cost, self.disparities));
             for (k, part) in self.parts.iter().enumerate() {
                 let name = format!("{}/depth", part.chip);
                 part_done_ps.push(sinks.iter().find(|s| s.name == name).and_then(|s| s.words.last()).map_or(0, |(t, _)| t.0));
                 let words = words_of(&name);
-                let own = shared.is_none().then(|| reference::stream(&part.left, &part.right, self.cost, self.disparities));
-                let expect = shared.as_ref().or(own.as_ref()).map_or(&[][..], Vec::as_slice);
+                let own;
+                let expect: &[u8] = match &shared {
+                    Some(e) => e,
+                    None => {
+                        own = reference::stream(&part.left, &part.right, self.cost, self.disparities);
+                        &own
+                    }
+                };
                 mismatches += expect.iter().zip(&words).filter(|(a, b)| **a as u32 != **b).count() + expect.len().abs_diff(words.len());
                 outputs += words.len();
                 expected += expect.len();
-                if frames && k > 0 {
+                if whole_frames && k > 0 {
                     continue;
                 }
                 let (vw, vh) = (part.view.x1 - part.view.x0, part.view.y1 - part.view.y0);
@@ -67,7 +73,7 @@ impl StereoScenario {
             }
             // Parts of whole frames are each checked against the whole
             // frame's reference above: there is nothing stitched.
-            let whole_frame = (stop.is_none() && !frames).then(|| {
+            let whole_frame = (stop.is_none() && !whole_frames).then(|| {
                 let whole = reference::depth(&reference::stream(&self.left, &self.right, self.cost, self.disparities), w, h);
                 let differ: Vec<usize> = (0..w * h).filter(|&i| whole.pixels[i] != depth.pixels[i]).collect();
                 let border = differ.iter().filter(|&&i| i % w < self.disparities || i % w == w - 1).count();
@@ -75,7 +81,7 @@ impl StereoScenario {
             });
             let one_chip_steps = self.baseline_steps(sim, stop.is_some());
             // A run that stopped early gave no whole frames to share its figures.
-            let frames = if frames && stop.is_none() { self.parts.len() } else { 1 };
+            let frames = if whole_frames && stop.is_none() { self.parts.len() } else { 1 };
             return StereoResult { report, depth, mismatches, outputs, stop, oa_values: None, expected, chips, whole_frame, one_chip_steps, part_done_ps, frames };
         }
         let words = words_of(sink);
