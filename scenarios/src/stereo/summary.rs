@@ -16,7 +16,8 @@ pub fn summary(file: &str, s: &StereoScenario, r: &StereoResult) -> Summary {
     let mut o = Summary::default();
     o.line("scenario", format!("{} ({file})", s.name));
     o.line("frame", format!("{w}x{h}, {} disparities, 3x3 window, {}, profile {}", s.disparities, s.cost.name(), r.report.profile));
-    o.line("run", format!("{}; {} cores programmed, {} words moved", status(r.stop.as_ref()), s.run.roles.len(), group(r.report.transfers)));
+    let frames = if r.frames > 1 { format!(" ({} frames)", r.frames) } else { String::new() };
+    o.line("run", format!("{}; {} cores programmed, {} words moved{frames}", status(r.stop.as_ref()), s.run.roles.len(), group(r.report.transfers)));
     board_lines(&mut o, s, r);
     if r.stop.is_some() {
         o.line("exact", "not applicable: the frame did not finish");
