@@ -3,7 +3,7 @@
 use super::configure::configure;
 use super::run::cost_steps;
 use super::split::{SplitKind, over_board, Frame};
-use super::{invalid, Input, OaParams, Paper, StereoScenario};
+use super::{invalid, Input, OaParams, Paper, StereoScenario, SLOWEST_CAMERA_FPS};
 use crate::error::ScenarioError;
 use crate::experiment::Inputs;
 use crate::gray::Gray;
@@ -112,8 +112,7 @@ fn check_settings(file: &str, s: &ScenarioFile) -> Result<Option<OaParams>, Scen
         return Err(invalid(file, "version", format!("version {} is not supported (1 is)", s.version)));
     }
     if let Some(fps) = s.camera_fps {
-        // A frame must arrive within the 2^48 ps (281 s) a run can simulate.
-        if !(1.0 / 281.0..=1e6).contains(&fps) {
+        if !(SLOWEST_CAMERA_FPS..=1e6).contains(&fps) {
             return Err(invalid(file, "camera-fps", format!("{fps}: a camera rate is 1/281 (a frame within the 281 s a run can simulate) to 1,000,000 frames a second")));
         }
     }

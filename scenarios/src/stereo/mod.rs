@@ -87,6 +87,10 @@ use s40_engine::{ChipReport, SimError};
 use s40_mapping::LoadedRun;
 use serde::Deserialize;
 
+/// The slowest camera a scenario may have, frames a second: a frame must
+/// arrive within the 2^48 ps (281 s) a run can simulate.
+pub(super) const SLOWEST_CAMERA_FPS: f64 = 1.0 / 281.0;
+
 /// Words a ring segment's buffer can hold (64 minus its 9 words of code).
 pub const RING_WORDS: usize = 55;
 

@@ -1,7 +1,7 @@
 //! Splitting work over a board: one frame in stripes or column bands, or whole frames a part each ([`SplitKind`]), each part's view and output ([`parts`]), and the parts' images.
 
 use super::configure::{ring_capacity, configure};
-use super::invalid;
+use super::{invalid, SLOWEST_CAMERA_FPS};
 use crate::error::ScenarioError;
 use crate::gray::Gray;
 use crate::reference::Cost;
@@ -227,7 +227,7 @@ pub(super) fn over_board(file: &str, (board, kind): (&str, SplitKind), frame: &F
     // Parts that take turns at a stream's frames each see every n-th frame:
     // the model deals each part its frame at the stream's rate over n.
     let part_fps = camera_fps.map(|fps| if kind == SplitKind::Frames { fps / n as f64 } else { fps });
-    if let Some(f) = part_fps.filter(|&f| f < 1.0 / 281.0) {
+    if let Some(f) = part_fps.filter(|&f| f < SLOWEST_CAMERA_FPS) {
         return Err(invalid(file, "camera-fps", format!("{}: each of the {n} parts' cameras delivers every {n}th frame, at {f} frames a second, and a frame must arrive within the 281 s a run can simulate", camera_fps.unwrap_or_default())));
     }
     let mut parts = vec![];

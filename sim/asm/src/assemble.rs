@@ -499,7 +499,7 @@ impl<'s> Asm<'s> {
     /// that others share, so that a wrong placement fails with the reason
     /// rather than computing something else).
     fn only(&mut self, name: &Token<'_>, value: &Token<'_>) {
-        let Some(want) = is_number(value.text).then(|| parse_number(value.text)).flatten() else {
+        let Some(want) = parse_number(value.text) else {
             self.error((value.line, value.col), AsmErrorKind::UnknownWord(value.text.to_string()));
             return;
         };
