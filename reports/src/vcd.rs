@@ -48,7 +48,8 @@ pub struct Vcd<W: Write> {
     from: Picos,
     to: Picos,
     last: Option<u64>,
-    grid: Board,
+    /// Each core's compass side of each port (`Port::index`), by name.
+    sides: Vec<[&'static str; 4]>,
     state: Vec<CoreState>,
     /// Transfer ends ahead of the stream: (time, core, port index).
     ends: BinaryHeap<Reverse<(u64, usize, usize)>>,
@@ -131,7 +132,8 @@ impl<W: Write> Vcd<W> {
         }
         head.push_str("$end\n");
         let error = out.write_all(head.as_bytes()).err();
-        Vcd { out, from, to, last: None, grid, state: vec![CoreState::default(); cores], ends: BinaryHeap::new(), opened: false, written: head.len() as u64, max_bytes, cut: None, error }
+        let sides = grid.ids().map(|c| Port::ALL.map(|p| grid.side_of(c, p).name())).collect();
+        Vcd { out, from, to, last: None, sides, state: vec![CoreState::default(); cores], ends: BinaryHeap::new(), opened: false, written: head.len() as u64, max_bytes, cut: None, error }
     }
 
     /// Every signal of core `i` in state `st`, as VCD lines.
@@ -221,8 +223,8 @@ impl<W: Write> Vcd<W> {
                 for (e, reads) in [(from, false), (to, true)] {
                     let Endpoint::Core(c, port) = e else { continue };
                     let i = c.0 as usize;
-                    let side = self.grid.side_of(c, port).name();
-                    let Some(st) = self.state.get_mut(i) else { continue };
+                    let (Some(sides), Some(st)) = (self.sides.get(i), self.state.get_mut(i)) else { continue };
+                    let side = sides[port.index()];
                     st.suspended = false;
                     st.moved = !st.moved;
                     st.side = Some(side);
@@ -236,9 +238,15 @@ impl<W: Write> Vcd<W> {
                             }
                         }
                     }
-                    st.ports[port.index()][2] = true;
-                    line(&mut out, &|| format!("1{}", port_sig(i, port.index(), 2)));
-                    self.ends.push(Reverse((done.0, i, port.index())));
+                    // A transfer that ends before the window leaves its
+                    // signal low at the window's start: no end to queue
+                    // (a core's transfers follow one another, so no later
+                    // one on the port is still under way when it ends).
+                    if done >= self.from {
+                        st.ports[port.index()][2] = true;
+                        line(&mut out, &|| format!("1{}", port_sig(i, port.index(), 2)));
+                        self.ends.push(Reverse((done.0, i, port.index())));
+                    }
                     if reads {
                         st.word = value.get();
                         line(&mut out, &|| format!("b{:b} {}", value.get(), sig(i, 1)));
@@ -332,5 +340,29 @@ mod tests {
         assert!(at("10").contains(&format!("1{write}\n")), "{body}");
         assert!(at("30").contains(&format!("0{write}\n")) && at("30").contains(&format!("1{transfer}\n")) && at("30").contains("seast"), "{body}");
         assert!(at("40").contains(&format!("0{transfer}\n")), "{body}");
+    }
+
+    /// A window that starts late opens with each core's state at its start:
+    /// a transfer that ended before it is low there, one under way at its
+    /// start is high and falls inside it.
+    #[test]
+    fn a_late_window_opens_with_the_transfers_under_way() {
+        let grid = Board::single(Grid { columns: 2, rows: 1 });
+        let names = vec!["src".to_string(), "dst".to_string()];
+        let mut v = Vcd::new(vec![], (Picos(100), Picos(1000)), &names, grid.clone(), 1 << 20);
+        let east = grid.port_of(CoreId(0), s40_engine::Side::East);
+        let west = grid.port_of(CoreId(1), s40_engine::Side::West);
+        let word = |start, done, value| SimEvent::Transfer { start: Picos(start), done: Picos(done), from: Endpoint::Core(CoreId(0), east), to: Endpoint::Core(CoreId(1), west), value: Word::masked(value) };
+        v.on_event(&word(30, 40, 5));
+        v.on_event(&word(90, 120, 6));
+        v.on_event(&SimEvent::Suspend { time: Picos(150), core: CoreId(1), request: PortRequest::IoRead });
+        let text = String::from_utf8(v.finish().unwrap()).unwrap();
+        let body = &text[text.find("$end\n#").unwrap()..];
+        let at = |t: &str| body.lines().skip_while(|l| *l != format!("#{t}")).skip(1).take_while(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect::<String>();
+        let (out, into) = (port_sig(0, east.index(), 2), port_sig(1, west.index(), 2));
+        assert!(at("100").contains(&format!("1{out}\n")) && at("100").contains(&format!("1{into}\n")), "{body}");
+        assert!(at("100").contains(&format!("b110 {}\n", sig(1, 1))), "the last word read: {body}");
+        assert!(at("120").contains(&format!("0{out}\n")) && at("120").contains(&format!("0{into}\n")), "{body}");
+        assert!(!body.contains("#30") && !body.contains("#40") && !body.contains("#90"), "{body}");
     }
 }
