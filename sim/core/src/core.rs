@@ -167,6 +167,17 @@ fn next_or_stop(done: Result<(), Step>, stop: &mut Step) -> Flow {
     }
 }
 
+/// [`Region::of`] with RAM, where most accesses and nearly every fetch go,
+/// told apart first by one test of bits 7 and 8.
+#[inline(always)]
+fn region(addr: u32) -> Region {
+    if addr & 0x180 == 0 {
+        Region::Ram((addr & 0x3F) as usize)
+    } else {
+        Region::of(addr)
+    }
+}
+
 /// Pending access: the request and the opcode that finishes with it (`None` for
 /// an instruction fetch).
 #[derive(Clone, Copy, Debug)]
@@ -201,14 +212,12 @@ pub struct Core {
     carry: bool,
     dsp: usize,
     rsp: usize,
-    ram_decoded_ok: u64,
     ds: [u32; 8],
     rs: [u32; 8],
     ram: [u32; 64],
-    /// Each RAM word's opcodes, decoded on first fetch; bit `i` of
-    /// `ram_decoded_ok` says entry `i` matches `ram[i]` (a store clears it).
-    /// Programs fetch the same few words millions of times and store into
-    /// code rarely, so this takes decoding off the fetch path.
+    /// Each RAM word's opcodes, decoded whenever the word is written: a
+    /// frame fetches RAM words some 80 million times and stores far fewer,
+    /// so a fetch neither decodes nor asks whether it must.
     ram_decoded: [[Opcode; 4]; 64],
     /// The opcode retired last, and whether it changed P9 (the carry hazard's inputs).
     prev: Opcode,
@@ -261,8 +270,7 @@ impl Core {
             rom,
             iaddr: 0,
             decoded: [Opcode::Nop; 4],
-            ram_decoded: [[Opcode::Nop; 4]; 64],
-            ram_decoded_ok: 0,
+            ram_decoded: [Bundle::slot_opcodes(0x134A9); 64],
             pending: None,
             prev: Opcode::Nop,
             p9_flipped: false,
@@ -324,8 +332,8 @@ impl Core {
     /// A reset core with `image` in RAM from address 0 and P = `entry`.
     pub fn with_program(image: &[Word], entry: u16) -> Core {
         let mut c = Core::new();
-        for (dst, w) in c.ram.iter_mut().zip(image) {
-            *dst = w.get();
+        for (i, w) in image.iter().take(64).enumerate() {
+            c.write_ram(i, w.get());
         }
         c.p = entry as u32 & 0x3FF;
         c
@@ -418,6 +426,13 @@ impl Core {
         v
     }
 
+    /// Store `w` into RAM word `i` and decode it for fetching.
+    #[inline(always)]
+    fn write_ram(&mut self, i: usize, w: u32) {
+        self.ram[i] = w;
+        self.ram_decoded[i] = Bundle::slot_opcodes(w);
+    }
+
     /// Move past the opcode in the current slot.
     fn next_slot(&mut self) {
         self.slot += 1;
@@ -431,7 +446,7 @@ impl Core {
     /// Start a read at `addr`: memory answers at once, a port parks the core.
     #[inline(always)]
     fn read_at(&mut self, addr: u32, op: Opcode) -> Result<u32, Step> {
-        match Region::of(addr) {
+        match region(addr) {
             Region::Ram(i) => Ok(self.ram[i]),
             Region::Rom(_) => Ok(self.rom),
             Region::Ports(ports) => Err(self.park(PortRequest::Read { ports, kind: ReadKind::Data }, Some(op))),
@@ -443,10 +458,9 @@ impl Core {
     /// Start a write of T at `addr`.
     #[inline(always)]
     fn write_at(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
-        match Region::of(addr) {
+        match region(addr) {
             Region::Ram(i) => {
-                self.ram[i] = self.t;
-                self.ram_decoded_ok &= !(1 << i);
+                self.write_ram(i, self.t);
                 Ok(())
             }
             Region::Rom(_) => Err(Step::Trap(Trap::RomWrite { addr: (addr & 0x1FF) as u16 })),
@@ -529,14 +543,15 @@ impl Core {
     /// parks or traps.
     #[inline(always)]
     fn fetch(&mut self) -> Result<(), Step> {
-        match Region::of(self.p) {
+        match region(self.p) {
             Region::Ram(i) => {
-                if self.ram_decoded_ok & (1 << i) == 0 {
-                    self.ram_decoded[i] = Bundle::slot_opcodes(self.ram[i]);
-                    self.ram_decoded_ok |= 1 << i;
-                }
                 self.i = self.ram[i];
                 self.decoded = self.ram_decoded[i];
+                self.iaddr = self.p;
+                // A RAM address's increment stays within its low 7 bits.
+                self.p = (self.p & !0x7F) | ((self.p + 1) & 0x7F);
+                self.slot = 0;
+                return Ok(());
             }
             Region::Rom(_) => self.set_i(self.rom),
             Region::Ports(ports) => {
