@@ -118,7 +118,8 @@ pub enum Command {
         /// Threads for a board on the direct engine, a group of chips each
         /// (a split frame's parts whole); the result is the one-thread result.
         /// One thread with --report, --record, --dump-on-stop, --critical-path,
-        /// --what-if or -vvv, which watch the run's events.
+        /// --what-if or -vvv, which watch the run's events (with --report, a
+        /// trace window given in steps runs again on a second thread beside it).
         #[arg(short = 'j', long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
         threads: u16,
         /// Record the run's happens-before graph and print its critical path

@@ -275,6 +275,10 @@ fn one_thread_why(o: &RunOpts, grid: &s40_engine::Board, engine: &str) -> Option
     if o.threads < 2 || engine.contains("threads") {
         return None;
     }
+    if o.report.is_some() && matches!(o.trace, s40_scenarios::report::TraceWindow::Steps(..)) && !grid.is_board() {
+        // The trace window's replay took the second thread.
+        return None;
+    }
     Some(match () {
         _ if !grid.is_board() => "threads are for boards, a group of chips each",
         _ if o.report.is_some() || o.analysis.is_some() || o.record.is_some() || o.dump_on_stop.is_some() || o.verbose >= 3 => {
@@ -489,7 +493,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let m = match &report_dir {
         Some(dir) => {
             let critical_path = o.analysis.as_ref().is_some_and(|a| a.critical_path);
-            let opts = s40_scenarios::report::ReportOptions { trace: o.trace, stats: o.stats, trace_max_bytes: o.trace_max_bytes, trace_gz: o.trace_gz, theme: o.theme, critical_path };
+            let opts = s40_scenarios::report::ReportOptions { trace: o.trace, stats: o.stats, trace_max_bytes: o.trace_max_bytes, trace_gz: o.trace_gz, theme: o.theme, critical_path, threads: o.threads };
             let mut progress = Progress::new(step, chip.builder.devices());
             let (m, cuts) = s40_scenarios::report::run_with_report(&exp, sim, dir, &opts, &mut progress, Some(interrupt_flag())).map_err(report_error)?;
             for c in &cuts {

@@ -12,14 +12,16 @@
 //!
 //! The trace writers need events in global time order, which only the
 //! reference engine gives, so every figure, table and plot comes from the
-//! whole run on the engine asked for and only the trace window is run again.
+//! whole run on the engine asked for and only the trace window is run again:
+//! after the run, or, when the window is given in steps and the options
+//! allow two threads, beside it from the start, its result the same.
 //! Every file is written atomically into a [`ReportDir`] the caller claimed;
 //! files an earlier run left that this one does not write are removed.
 
 use crate::error::ScenarioError;
 use crate::document::{Latency, LinkLatency};
 use crate::experiment::{status, table_roles, Experiment, Measured};
-use s40_engine::{Engine, Observer, Picos, SimError, Simulation};
+use s40_engine::{ChipBuilder, Engine, Finished, Observer, Picos, SimError, Simulation};
 use s40_reports::heatmap::Theme;
 use s40_reports::html::Picture;
 use s40_reports::plots::Utilisation;
@@ -77,6 +79,10 @@ pub struct ReportOptions {
     /// Record the run's graph and write its critical path: summary lines,
     /// `critical-path.csv` and `critical-path.png/.svg`.
     pub critical_path: bool,
+    /// Threads the report may take: with two or more, a trace window given
+    /// in steps (known before the run) is run again on a thread of its own
+    /// beside the whole run, rather than after it.
+    pub threads: usize,
 }
 
 /// Why a report could not be written. Nothing of the report is left.
@@ -201,8 +207,9 @@ impl TraceWriters {
 }
 
 /// Run `sim` (built from `exp`) to its end with `watch` seeing every event,
-/// then the trace window again on the reference engine, and write the whole
-/// report into `dir`. A run stopped early (deadlock, step limit, Ctrl-C)
+/// then the trace window again on the reference engine (beside the run, on
+/// a second thread, when `o.threads` allows it and the window is given in
+/// steps), and write the whole report into `dir`. A run stopped early (deadlock, step limit, Ctrl-C)
 /// writes its partial report; one stopped while only its trace was being
 /// written writes nothing. Returns what the run measured and where a trace
 /// stopped at its size limit (also in the summary and the document).
@@ -216,52 +223,85 @@ pub fn run_with_report<O: Observer>(
 ) -> Result<(Measured, Vec<TraceCut>), ReportError> {
     let step = sim.profile().step_ps;
     let grid_len = sim.board().len();
-    // The whole run on the engine asked for: the utilisation, each core's
-    // latest transfer and the statistics take events in any order.
-    let window = o.stats.window_steps.map(|w| Picos(w.max(1).saturating_mul(step)));
-    let noc = NocStats::new(grid_len, step, window, Picos(o.stats.warmup_steps.saturating_mul(step)));
-    let mut whole = (watch, ((Utilisation::new(grid_len, Picos(step * 100)), LastTransfers::new(grid_len)), noc));
-    let (mut m, graph) = match o.critical_path {
-        true => exp.run_recorded(sim, &mut whole),
-        false => (exp.run_on(sim, &mut whole), None),
+    // A window in steps is known before the run: on a second thread its
+    // replay needs nothing of the whole run, and runs beside it.
+    let beside = match o.trace {
+        TraceWindow::Steps(a, b) if o.threads > 1 => Some((a, b)),
+        _ => None,
     };
-    let (_, ((util, last), noc)) = whole;
-    let (steps, said) = trace_window(o.trace, &m)?;
-    if steps.0 >= m.report.steps && m.stop.is_none() {
-        return Err(ReportError::EmptyWindow { from: steps.0, steps: m.report.steps });
-    }
-    let mut writers = TraceWriters::start(dir, o, steps, exp)?;
-    let mut window = exp.scenario.chip().builder.clone().engine(Engine::Reference);
-    if steps.1 < m.report.steps {
+    std::thread::scope(|scope| {
+        let early = match beside {
+            Some(steps) => {
+                let writers = TraceWriters::start(dir, o, steps, exp)?;
+                let chip = exp.scenario.chip();
+                let (builder, file, flag) = (chip.builder.clone(), chip.file.clone(), interrupt.clone());
+                let limit = builder.limit();
+                Some(scope.spawn(move || replay((builder, file), writers, steps, limit, flag)))
+            }
+            None => None,
+        };
+        // The whole run on the engine asked for: the utilisation, each core's
+        // latest transfer and the statistics take events in any order.
+        let window = o.stats.window_steps.map(|w| Picos(w.max(1).saturating_mul(step)));
+        let noc = NocStats::new(grid_len, step, window, Picos(o.stats.warmup_steps.saturating_mul(step)));
+        let mut whole = (watch, ((Utilisation::new(grid_len, Picos(step * 100)), LastTransfers::new(grid_len)), noc));
+        let (mut m, graph) = match o.critical_path {
+            true => exp.run_recorded(sim, &mut whole),
+            false => (exp.run_on(sim, &mut whole), None),
+        };
+        let (_, ((util, last), noc)) = whole;
+        let replayed = early.map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)));
+        let (steps, said) = trace_window(o.trace, &m)?;
+        if steps.0 >= m.report.steps && m.stop.is_none() {
+            return Err(ReportError::EmptyWindow { from: steps.0, steps: m.report.steps });
+        }
+        let (mut writers, replayed) = match replayed {
+            Some(r) => r?,
+            None => {
+                let chip = exp.scenario.chip();
+                replay((chip.builder.clone(), chip.file.clone()), TraceWriters::start(dir, o, steps, exp)?, steps, m.report.steps, interrupt)?
+            }
+        };
+        if matches!(replayed, Err(SimError::Interrupted { .. })) && !matches!(m.stop, Some(SimError::Interrupted { .. })) {
+            return Err(ReportError::Interrupted);
+        }
+        writers.trace.close_at_window_end(|c, since| last.moves_after(c, since));
+        writers.trace.close_counters(Picos(m.report.end_ps));
+        let trace_name = writers.trace_name;
+        let cuts = writers.finish(step)?;
+        m.summary.lines.push(("trace".to_string(), format!("steps {} to {}{said}", s40_reports::group(steps.0), s40_reports::group(steps.1))));
+        let mb = o.trace_max_bytes >> 20;
+        m.summary.lines.extend(cuts.iter().map(|c| ("trace".to_string(), format!("{} stops at step {}, where it reached --trace-max {mb} MB", c.file, s40_reports::group(c.step)))));
+        if !cuts.is_empty() {
+            m.doc.trace_cut_at_step = Some(cuts.iter().map(|c| (c.file.to_string(), c.step)).collect());
+        }
+        let record = noc.finish(Picos(m.report.end_ps));
+        statistics(exp, &mut m, record, o.stats)?;
+        if let (Some(g), None) = (graph, &m.stop) {
+            explain(exp, &mut m, &g)?;
+        }
+        write_outputs(dir, exp, &m, Some((util, trace_name)), o.theme)?;
+        Ok((m, cuts))
+    })
+}
+
+/// Run the trace window `steps` of the chip `builder` (from `file`) again
+/// on the reference engine into `writers`: to the window's end when the run
+/// goes past it (`run_steps`: the run's steps, or before the run the
+/// builder's step limit), else to the run's end.
+fn replay((builder, file): (ChipBuilder, String), mut writers: TraceWriters, steps: (u64, u64), run_steps: u64, interrupt: Option<Arc<AtomicBool>>) -> Result<(TraceWriters, Result<Finished, SimError>), ReportError> {
+    let mut window = builder.engine(Engine::Reference);
+    if steps.1 < run_steps {
         window = window.step_limit(steps.1);
     }
-    let mut replay = window.build().map_err(|error| ScenarioError::Map(s40_mapping::MapError::Build { file: exp.scenario.chip().file.clone(), error }))?;
+    let mut replay = window.build().map_err(|error| ScenarioError::Map(s40_mapping::MapError::Build { file, error }))?;
     if let Some(flag) = interrupt {
         replay.set_interrupt(flag);
     }
     let mut pair = (writers.trace, writers.vcd);
     let replayed = replay.run(&mut pair);
-    if matches!(replayed, Err(SimError::Interrupted { .. })) && !matches!(m.stop, Some(SimError::Interrupted { .. })) {
-        return Err(ReportError::Interrupted);
-    }
     (writers.trace, writers.vcd) = pair;
-    writers.trace.close_at_window_end(|c, since| last.moves_after(c, since));
-    writers.trace.close_counters(Picos(m.report.end_ps));
-    let trace_name = writers.trace_name;
-    let cuts = writers.finish(step)?;
-    m.summary.lines.push(("trace".to_string(), format!("steps {} to {}{said}", s40_reports::group(steps.0), s40_reports::group(steps.1))));
-    let mb = o.trace_max_bytes >> 20;
-    m.summary.lines.extend(cuts.iter().map(|c| ("trace".to_string(), format!("{} stops at step {}, where it reached --trace-max {mb} MB", c.file, s40_reports::group(c.step)))));
-    if !cuts.is_empty() {
-        m.doc.trace_cut_at_step = Some(cuts.iter().map(|c| (c.file.to_string(), c.step)).collect());
-    }
-    let record = noc.finish(Picos(m.report.end_ps));
-    statistics(exp, &mut m, record, o.stats)?;
-    if let (Some(g), None) = (graph, &m.stop) {
-        explain(exp, &mut m, &g)?;
-    }
-    write_outputs(dir, exp, &m, Some((util, trace_name)), o.theme)?;
-    Ok((m, cuts))
+    Ok((writers, replayed))
 }
 
 /// `--trace-rows` checked before the run: a run without frame rows, or rows

@@ -337,6 +337,31 @@ fn a_report_folder_written_again_holds_only_the_new_run() {
     assert!(d.join("r/trace.json.gz").is_file() && d.join("r/report.html").is_file());
 }
 
+/// A trace window given in steps runs again on a second thread beside the
+/// whole run (`-j 2`): the report is the one-thread report, byte for byte,
+/// for a window inside the run and one past its end, and no note says the
+/// run took one thread.
+#[test]
+fn a_trace_window_replayed_beside_the_run_is_the_one_thread_report() {
+    let d = crate::support::tree("beside");
+    let small = r#"{ "version": 1, "kind": "stereo", "name": "small", "placement": "placement-wta.json", "cost": "sad", "input": { "synthetic": { "width": 48, "height": 12 } } }"#;
+    std::fs::write(d.join("scenarios/stereo/small.json"), small).unwrap();
+    for (from, to) in [("60000", "70000"), ("100000", "900000")] {
+        let mut reports = vec![];
+        for j in ["1", "2"] {
+            let dir = format!("r{from}-{j}");
+            let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/small.json", "--report", &dir, "--trace-from", from, "--trace-to", to, "-j", j], &d);
+            assert_eq!(code, 0, "{err}");
+            assert!(j == "1" || !err.contains("took one thread"), "-j {j}: {err}");
+            reports.push(["trace.json", "trace.vcd", "summary.json"].map(|f| std::fs::read(d.join(&dir).join(f)).unwrap()));
+        }
+        assert!(reports[0][0].len() > 100_000, "window {from}..{to}: a trace of {} bytes", reports[0][0].len());
+        for (k, f) in ["trace.json", "trace.vcd", "summary.json"].iter().enumerate() {
+            assert!(reports[0][k] == reports[1][k], "window {from}..{to}: {f} differs on two threads");
+        }
+    }
+}
+
 /// The trace of a window, written from a run stopped at the window's end and
 /// closed with each core's latest transfer from a whole direct-engine run
 /// (what `run --report` does), holds the same events as the trace of a whole

@@ -213,6 +213,11 @@ impl ChipBuilder {
         self
     }
 
+    /// The step limit ([`ChipBuilder::step_limit`]).
+    pub fn limit(&self) -> u64 {
+        self.step_limit
+    }
+
     /// Check everything and make the simulation.
     pub fn build(self) -> Result<Simulation, BuildError> {
         self.profile.check(&self.profile.name)?;
