@@ -21,7 +21,7 @@
 //! (still valid JSON) and [`ChromeTrace::cut_at`] says when. Timestamps are
 //! microseconds, as the format wants.
 
-use s40_engine::{Board, Endpoint, Observer, Picos, SimEvent};
+use s40_engine::{Board, CoreAtCut, Endpoint, Observer, Picos, SimEvent};
 use std::collections::BTreeMap;
 use std::io::Write;
 
@@ -122,6 +122,14 @@ impl<W: Write> ChromeTrace<W> {
             t.emit(serde_json::json!({"name": "thread_name", "ph": "M", "pid": pid, "tid": i, "args": {"name": name}}));
         }
         t
+    }
+
+    /// Take each core's suspension at the window's start from a cut there
+    /// ([`s40_engine::Simulation::cut_at`]), in place of the events before it.
+    pub fn start_from(&mut self, cores: &[CoreAtCut]) {
+        for (s, cut) in self.suspended.iter_mut().zip(cores) {
+            *s = cut.waiting.map(|w| w.0);
+        }
     }
 
     /// The process of core `c`: its chip, from 1.

@@ -15,13 +15,14 @@
 //! queue until the stream reaches it); only changes inside the window
 //! `[from, to)` are written, and they are written as the run goes, until
 //! `max_bytes` are written ([`Vcd::cut_at`] says when that was). Every event
-//! before the window still updates each core's state, and the window opens
-//! with a dump of it, so a window that starts late shows the state at its
-//! start. Timescale: 1 ps.
+//! before the window still updates each core's state (or a cut at the
+//! window's start gives it, [`Vcd::start_from`]), and the window opens with
+//! a dump of it, so a window that starts late shows the state at its start.
+//! Timescale: 1 ps.
 
 use s40_core::PortRequest;
-use s40_engine::{Board, Endpoint, Observer, Picos, SimEvent};
-use s40_isa::Port;
+use s40_engine::{Board, CoreAtCut, Endpoint, Observer, Picos, SimEvent};
+use s40_isa::{Port, PortSet};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::io::Write;
@@ -134,6 +135,30 @@ impl<W: Write> Vcd<W> {
         let error = out.write_all(head.as_bytes()).err();
         let sides = grid.ids().map(|c| Port::ALL.map(|p| grid.side_of(c, p).name())).collect();
         Vcd { out, from, to, last: None, sides, state: vec![CoreState::default(); cores], ends: BinaryHeap::new(), opened: false, written: head.len() as u64, max_bytes, cut: None, error }
+    }
+
+    /// Take each core's state at the window's start from a cut there
+    /// ([`s40_engine::Simulation::cut_at`]), in place of the events before
+    /// it: what they would have left.
+    pub fn start_from(&mut self, cores: &[CoreAtCut]) {
+        for (i, (cut, (st, sides))) in cores.iter().zip(self.state.iter_mut().zip(&self.sides)).enumerate() {
+            st.word = cut.word.get();
+            st.moved = cut.odd;
+            st.side = cut.last.map(|(_, _, p)| sides[p.index()]);
+            st.suspended = cut.waiting.is_some();
+            let (ports, h) = match cut.waiting.map(|w| w.1) {
+                Some(PortRequest::Read { ports, .. }) => (ports, 0),
+                Some(PortRequest::Write { ports, .. }) => (ports, 1),
+                _ => (PortSet::from_bits(0), 0),
+            };
+            for p in ports.iter() {
+                st.ports[p.index()][h] = true;
+            }
+            if let Some((_, done, p)) = cut.last.filter(|l| l.1 >= self.from) {
+                st.ports[p.index()][2] = true;
+                self.ends.push(Reverse((done.0, i, p.index())));
+            }
+        }
     }
 
     /// Every signal of core `i` in state `st`, as VCD lines.

@@ -4,7 +4,7 @@
 //!
 //! ```text
 //!   Simulation ─run (engine asked for; utilisation, each core's latest transfer, the caller's observer)─► Measured
-//!        builder ─run again on the reference engine to the window's end (trace.json, trace.vcd)──────────┤
+//!        builder ─direct engine to the window, reference engine through it (trace.json, trace.vcd)───────┤
 //!                  open suspended slices closed from each core's latest transfer ◄────────────────────────┘
 //!   Measured ─► write_outputs: the kind's files, summary.txt/.md/.json, roles/links/cores.csv,
 //!               heatmap, power, ports (utilisation, activity with a trace), report.html
@@ -169,6 +169,8 @@ struct TraceWriters {
     json_file: TempFile,
     vcd_file: TempFile,
     trace_name: &'static str,
+    /// Why a window that starts late replayed from step 0, not from a cut.
+    uncut: Option<String>,
 }
 
 impl TraceWriters {
@@ -188,7 +190,7 @@ impl TraceWriters {
         let stream = Stream::new(json_file.handle().map_err(output)?, o.trace_gz);
         let trace = ChromeTrace::new(stream, (from, to), tracks, Some(counters), o.trace_max_bytes);
         let vcd = Vcd::new(std::io::BufWriter::new(vcd_file.handle().map_err(output)?), (from, to), &scopes(exp), grid, o.trace_max_bytes);
-        Ok(TraceWriters { trace, vcd, json_file, vcd_file, trace_name })
+        Ok(TraceWriters { trace, vcd, json_file, vcd_file, trace_name, uncut: None })
     }
 
     /// Close the streams and commit them; where each stopped at its size limit.
@@ -267,9 +269,12 @@ pub fn run_with_report<O: Observer>(
         }
         writers.trace.close_at_window_end(|c, since| last.moves_after(c, since));
         writers.trace.close_counters(Picos(m.report.end_ps));
-        let trace_name = writers.trace_name;
+        let (trace_name, uncut) = (writers.trace_name, writers.uncut.take());
         let cuts = writers.finish(step)?;
         m.summary.lines.push(("trace".to_string(), format!("steps {} to {}{said}", s40_reports::group(steps.0), s40_reports::group(steps.1))));
+        if let Some(why) = uncut {
+            m.summary.lines.push(("trace".to_string(), format!("replayed from step 0, not from a cut at the window's start: {why}")));
+        }
         let mb = o.trace_max_bytes >> 20;
         m.summary.lines.extend(cuts.iter().map(|c| ("trace".to_string(), format!("{} stops at step {}, where it reached --trace-max {mb} MB", c.file, s40_reports::group(c.step)))));
         if !cuts.is_empty() {
@@ -288,15 +293,39 @@ pub fn run_with_report<O: Observer>(
 /// Run the trace window `steps` of the chip `builder` (from `file`) again
 /// on the reference engine into `writers`: to the window's end when the run
 /// goes past it (`run_steps`: the run's steps, or before the run the
-/// builder's step limit), else to the run's end.
+/// builder's step limit), else to the run's end. A window that starts late
+/// replays from a cut at its start ([`Simulation::cut_at`]: the direct
+/// engine up to it), its writers given each core's state there; where a run
+/// cannot be cut there (a SerDes word met before the window crosses into
+/// it, a run the direct engine hands over), from step 0.
 fn replay((builder, file): (ChipBuilder, String), mut writers: TraceWriters, steps: (u64, u64), run_steps: u64, interrupt: Option<Arc<AtomicBool>>) -> Result<(TraceWriters, Result<Finished, SimError>), ReportError> {
     let mut window = builder.engine(Engine::Reference);
     if steps.1 < run_steps {
         window = window.step_limit(steps.1);
     }
-    let mut replay = window.build().map_err(|error| ScenarioError::Map(s40_mapping::MapError::Build { file, error }))?;
-    if let Some(flag) = interrupt {
-        replay.set_interrupt(flag);
+    let from = Picos(steps.0.saturating_mul(window.profile().step_ps));
+    let build = || {
+        let mut sim = window.clone().build().map_err(|error| ScenarioError::Map(s40_mapping::MapError::Build { file: file.clone(), error }))?;
+        if let Some(flag) = &interrupt {
+            sim.set_interrupt(flag.clone());
+        }
+        Ok::<_, ReportError>(sim)
+    };
+    let mut replay = build()?;
+    if steps.0 > 0 {
+        match replay.cut_at(from) {
+            Ok(cores) => {
+                writers.trace.start_from(&cores);
+                writers.vcd.start_from(&cores);
+            }
+            Err(_) if interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) => {
+                return Ok((writers, Err(SimError::Interrupted { time: from })));
+            }
+            Err(why) => {
+                writers.uncut = Some(why);
+                replay = build()?;
+            }
+        }
     }
     let mut pair = (writers.trace, writers.vcd);
     let replayed = replay.run(&mut pair);

@@ -362,6 +362,73 @@ fn a_trace_window_replayed_beside_the_run_is_the_one_thread_report() {
     }
 }
 
+/// A trace window replayed from a cut at its start (the direct engine up to
+/// the window, the reference engine from there) writes the bytes of one
+/// replayed from step 0: on the relays, on a stereo frame early and late,
+/// and on a board whose chips trade over SerDes, where a cut with a SerDes
+/// word crossing into the window is refused, saying so.
+#[test]
+fn a_trace_window_from_a_cut_is_the_replay_from_step_0() {
+    let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stereo");
+    let load = |name: &str| {
+        let text = std::fs::read_to_string(base.join(name)).unwrap();
+        let input = s40_mapping::InputFile::parse(name, text).unwrap();
+        let folder = s40_mapping::Folder { base: base.clone() };
+        let exp = s40_scenarios::Experiment::load(&input, s40_scenarios::Inputs::new(&folder, &base), &s40_scenarios::Kinds::builtin()).unwrap();
+        exp.scenario.chip().builder.clone()
+    };
+    let (stereo, board) = (load("sad-synthetic-wta.json"), load("sad-synthetic-deep32.json"));
+    let relays = relay_placement().builder;
+    let windows: [(&s40_engine::ChipBuilder, u64, u64); 10] = [
+        (&relays, 1000, 4000),
+        (&relays, 3000, 7000),
+        (&relays, 9000, 20000),
+        (&stereo, 20_000, 23_000),
+        (&stereo, 123_457, 127_000),
+        (&stereo, 600_001, 604_000),
+        (&stereo, 1_500_000, 1_503_000),
+        (&board, 400_000, 402_000),
+        (&board, 1_000_001, 1_002_000),
+        (&board, 1_700_017, 1_702_000),
+    ];
+    let (mut cut_ok, mut refused) = (0, vec![]);
+    for (builder, from, to) in windows {
+        let (a, b) = (Picos(from * 1600), Picos(to * 1600));
+        let writers = |sim: &s40_engine::Simulation| {
+            let grid = sim.board().clone();
+            let names: Vec<String> = grid.ids().map(|i| format!("core{}", i.0)).collect();
+            let tracks = Tracks { title: "cut".into(), cores: names.clone(), programmed: vec![true; names.len()], devices: builder.devices().iter().map(|d| d.name.clone()).collect(), grid: grid.clone() };
+            let counters = s40_reports::trace::Counters { bin: Picos(200 * 1600), active_mw: 4.5, suspended_mw: 0.0001 };
+            (ChromeTrace::new(Vec::new(), (a, b), tracks, Some(counters), u64::MAX), s40_reports::vcd::Vcd::new(Vec::new(), (a, b), &names, grid, u64::MAX))
+        };
+        let window = builder.clone().engine(s40_engine::Engine::Reference).step_limit(to);
+        let mut whole = window.clone().build().unwrap();
+        let mut want = writers(&whole);
+        let _ = whole.run(&mut want);
+        let mut cut = window.build().unwrap();
+        let mut got = writers(&cut);
+        match cut.cut_at(a) {
+            Ok(cores) => {
+                got.0.start_from(&cores);
+                got.1.start_from(&cores);
+                cut_ok += 1;
+            }
+            Err(why) => {
+                refused.push(format!("{from}: {why}"));
+                continue;
+            }
+        }
+        let _ = cut.run(&mut got);
+        let (want_json, got_json) = (want.0.finish().unwrap(), got.0.finish().unwrap());
+        let (want_vcd, got_vcd) = (String::from_utf8(want.1.finish().unwrap()).unwrap(), String::from_utf8(got.1.finish().unwrap()).unwrap());
+        assert!(want_json.len() > 10_000, "window {from}..{to}: {} bytes", want_json.len());
+        assert!(want_vcd == got_vcd, "window {from}..{to}: the VCDs differ first at line {:?}", want_vcd.lines().zip(got_vcd.lines()).position(|(x, y)| x != y));
+        assert!(want_json == got_json, "window {from}..{to}: the Chrome traces differ");
+    }
+    assert!(cut_ok >= windows.len() - 2, "{cut_ok} cut; refused: {refused:?}");
+    assert!(refused.iter().all(|r| r.contains("SerDes")), "only a board's SerDes word may refuse a cut: {refused:?}");
+}
+
 /// The trace of a window, written from a run stopped at the window's end and
 /// closed with each core's latest transfer from a whole direct-engine run
 /// (what `run --report` does), holds the same events as the trace of a whole

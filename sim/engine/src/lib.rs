@@ -12,6 +12,7 @@
 //! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
 //! | `direct` | the direct engine: rendezvous from the two local clocks, no queue |
 //! | `threads` | the direct engine on a thread a group of a board's chips, joined by a mailbox where SerDes links cross |
+//! | [`cut`] | a direct run to a time handed on to the reference engine as it would stand there, each core's state there |
 //! | [`debug`] | a run that pauses, each core's state and last resume state, the traffic log a replay runs against |
 //! | [`record`] | the run's happens-before graph: exact re-timing under other costs (what-if), the critical path, each core's slack |
 //! | [`event`] | [`SimEvent`], [`Observer`], the event-stream [`Fingerprint`] |
@@ -85,9 +86,13 @@
 //!
 //! # Ordering contract
 //!
-//! Events are handled in order of (time, sequence number), where the sequence
-//! number counts every event posted since the run began: equal-time events come
-//! out first-posted, first-handled. At time 0 the cores start in id order. A
+//! Events are handled in order of (time, target): among events at one time,
+//! the cores' by id, then the devices'. The order is a function of the state
+//! alone, not of when each event was posted, so a run can be cut at any time
+//! and handed to the reference engine there ([`Simulation::cut_at`]: what a
+//! late trace window replays from) with the events of a run from step 0;
+//! a first-posted, first-handled order would need the posting history, which
+//! the direct engine never had. At time 0 the cores start in id order. A
 //! multiport read served by several writers at once takes the first of
 //! right, down, left, up. Nothing reads the wall clock or a random source, so
 //! the same inputs give the same event stream, the same [`Fingerprint`], the
@@ -103,6 +108,7 @@
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod build;
+pub mod cut;
 pub mod debug;
 mod direct;
 pub mod error;
@@ -118,6 +124,7 @@ mod threads;
 
 pub use debug::{Access, AccessKind, CoreState, Partner, Progress, Resumed, Traffic, TrafficError};
 pub use build::{ChipBuilder, CoreSetup, DeviceKind, DeviceSetup, SourceMap};
+pub use cut::CoreAtCut;
 pub use error::{BlockedCore, BuildError, DeadlockReport, SimError};
 pub use event::{Endpoint, Fingerprint, NoObserver, Observer, SimEvent};
 pub use grid::{Board, CoreId, Grid, Side};

@@ -1,6 +1,7 @@
 //! [`EventQueue`]: the reference engine's pending events in the crate's
-//! ordering contract, (time, sequence number): earliest first, and first
-//! posted first among equal times. (The direct engine needs no queue.)
+//! ordering contract, (time, target): earliest first, and among equal
+//! times the cores by id, then the devices. (The direct engine needs no
+//! queue.)
 //!
 //! Why a sorted vector and not a binary heap: at most one event is pending
 //! per running core plus a few device wake-ups, so the queue is short (about
@@ -9,10 +10,9 @@
 //! event down a place with masks instead of branches: where a new event
 //! lands is data no branch predictor can guess, and on a stereo frame the
 //! misses of a heap's sifts (or of a binary search) cost more than the pass.
-//! Inserting a new event in front of every pending one with the same time
-//! keeps equal times first-posted, first-handled without storing sequence
-//! numbers, so an event is one 64-bit key, `time << 16 | target`, and the
-//! comparison one 64-bit compare. That holds times below [`HORIZON`]: the
+//! An event is one 64-bit key, `time << 16 | target`, whose order is the
+//! contract's, so the comparison is one 64-bit compare (a target has one
+//! event pending at a time). That holds times below [`HORIZON`]: the
 //! builder refuses a step limit past it, and the engine posts every event
 //! after the limit (which only ends the run) at the limit + 1 ps. Targets
 //! fit the 16 bits: a profile has at most 4096 cores, and devices sit one to
@@ -21,8 +21,7 @@
 //! The last event posted waits in a staging slot and enters the vector only
 //! when the next one is posted: when it is the earliest of all (about one
 //! pop in eight on a stereo frame), the pop takes it straight from the slot
-//! and it is never inserted. Being the latest posted, it loses every tie
-//! with the vector.
+//! and it is never inserted.
 
 use s40_core::Picos;
 
@@ -38,8 +37,7 @@ pub(crate) struct EventQueue {
 }
 
 impl EventQueue {
-    /// Post an event for `target` at `time`, after every pending one at or
-    /// before `time`.
+    /// Post an event for `target` at `time`.
     #[inline]
     pub(crate) fn push(&mut self, time: Picos, target: u32) {
         if let Some((t, target)) = self.staged.replace((time.0, target)) {
@@ -52,13 +50,12 @@ impl EventQueue {
     fn insert(&mut self, t: u64, target: u32) {
         debug_assert!(t < HORIZON.0 && target <= 0xFFFF);
         let key = t << 16 | u64::from(target);
-        let bound = t << 16 | 0xFFFF;
         let n = self.keys.len();
         self.keys.push(key);
         let keys = &mut self.keys[..=n];
         let mut later = 0;
         for j in (0..n).rev() {
-            let before = keys[j] <= bound;
+            let before = keys[j] <= key;
             let mask = u64::from(before).wrapping_neg();
             keys[j + 1] = (keys[j] & mask) | (keys[j + 1] & !mask);
             later += usize::from(!before);
@@ -70,7 +67,7 @@ impl EventQueue {
     #[inline]
     pub(crate) fn pop_until(&mut self, until: Picos) -> Option<(Picos, u32)> {
         if let Some((t, target)) = self.staged {
-            if self.keys.last().is_none_or(|&first| t < first >> 16) {
+            if self.keys.last().is_none_or(|&first| (t << 16 | u64::from(target)) < first) {
                 if t > until.0 {
                     return None;
                 }
@@ -112,9 +109,9 @@ mod tests {
     use std::collections::BinaryHeap;
 
     /// Random posts and pops come out exactly as from a binary heap ordered
-    /// by (time, sequence number), with many equal times.
+    /// by (time, target), with many equal times.
     #[test]
-    fn pops_in_time_then_post_order() {
+    fn pops_in_time_then_target_order() {
         let mut q = EventQueue::default();
         let mut heap = BinaryHeap::new();
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -125,14 +122,14 @@ mod tests {
             if x % 5 < 3 {
                 let (time, target) = (x % 100, (x >> 32) as u32 & 0xFFFF);
                 q.push(Picos(time), target);
-                heap.push(Reverse((time, seq, target)));
+                heap.push(Reverse((time, target, seq)));
             } else {
-                let want = heap.pop().map(|Reverse((t, _, target))| (Picos(t), target));
+                let want = heap.pop().map(|Reverse((t, target, _))| (Picos(t), target));
                 assert_eq!(q.pop_until(Picos(u64::MAX)), want);
             }
             assert_eq!(q.len(), heap.len());
         }
-        while let Some(Reverse((t, _, target))) = heap.pop() {
+        while let Some(Reverse((t, target, _))) = heap.pop() {
             assert_eq!(q.pop_until(Picos(u64::MAX)), Some((Picos(t), target)));
         }
         assert_eq!(q.pop_until(Picos(u64::MAX)), None);

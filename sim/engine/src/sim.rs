@@ -479,7 +479,7 @@ impl Simulation {
 
     /// Post an event; one after the limit only ends the run, so it is posted
     /// at the limit + 1 ps (which keeps times below the queue's horizon).
-    fn post(&mut self, time: Picos, target: u32) {
+    pub(crate) fn post(&mut self, time: Picos, target: u32) {
         self.queue.push(time.min(self.limit + Picos(1)), target);
     }
 
