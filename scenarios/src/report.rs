@@ -297,7 +297,7 @@ pub fn run_with_report<O: Observer>(
 /// replays from a cut at its start ([`Simulation::cut_at`]: the direct
 /// engine up to it), its writers given each core's state there; where a run
 /// cannot be cut there (a SerDes word met before the window crosses into
-/// it, a run the direct engine hands over), from step 0.
+/// it, a run the direct engine hands over, a trap), from step 0.
 fn replay((builder, file): (ChipBuilder, String), mut writers: TraceWriters, steps: (u64, u64), run_steps: u64, interrupt: Option<Arc<AtomicBool>>) -> Result<(TraceWriters, Result<Finished, SimError>), ReportError> {
     let mut window = builder.engine(Engine::Reference);
     if steps.1 < run_steps {

@@ -3,11 +3,12 @@
 //! cores that deadlock or trap, random device rates and step limits), on one
 //! chip and across a SerDes link between two chips at random word times (the
 //! board also on two threads, a chip each), end the same way with the same
-//! report, fingerprint, sink logs and utilisation on both.
+//! report, fingerprint, sink logs and utilisation on both; and cut at any
+//! step and handed to the reference engine there, they go on as from step 0.
 
 use crate::support::same_on_both;
 use proptest::prelude::*;
-use s40_engine::{ChipBuilder, ChipProfile, CoreId, Engine, NoObserver, Picos, Side};
+use s40_engine::{ChipBuilder, ChipProfile, CoreId, Engine, NoObserver, Observer, Picos, Side, SimEvent};
 use s40_reports::plots::Utilisation;
 
 use crate::support::{QUAD, SNAKE};
@@ -72,6 +73,7 @@ fn pipeline(b: ChipBuilder, snake: &[(u16, Side, Side)], kinds: &[Kind], words: 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
+    /// Cut at a random step, the network goes on as from step 0 too.
     #[test]
     fn random_networks_run_the_same_on_both_engines(
         kinds in proptest::collection::vec(kind(), 4),
@@ -79,10 +81,11 @@ proptest! {
         source_ps in 0u64..20_000,
         sink_ps in 0u64..30_000,
         step_limit in prop_oneof![Just(1_000_000u64), 20u64..400],
+        step in 1u64..300,
     ) {
         let b = chip(&kinds, words, source_ps, sink_ps, step_limit);
         let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
-        let mut direct = b.build().unwrap();
+        let mut direct = b.clone().build().unwrap();
         // The utilisation bins are built from the suspensions the events tell.
         let (mut seen_ref, mut seen_direct) = (Utilisation::new(4, Picos(8000)), Utilisation::new(4, Picos(8000)));
         let want = reference.run(&mut seen_ref);
@@ -90,7 +93,50 @@ proptest! {
         same_on_both(&want, &reference, &got, &direct);
         let end = Picos(reference.report().end_ps);
         prop_assert_eq!(seen_direct.finish(end), seen_ref.finish(end));
+        let taken = cut_runs_on(&b, step.min(step_limit))?;
+        if kinds.iter().all(|k| matches!(k, Kind::Relay | Kind::Delay(_) | Kind::Compute(_))) {
+            prop_assert!(taken, "a point-to-point chip is always cut");
+        }
     }
+}
+
+/// The events a run tells, in the order it tells them.
+#[derive(Debug, Default)]
+struct Told(Vec<SimEvent>);
+
+impl Observer for Told {
+    fn on_event(&mut self, event: &SimEvent) {
+        self.0.push(*event);
+    }
+}
+
+/// When an event happened: a suspension's time, a transfer's start.
+fn at(e: &SimEvent) -> Picos {
+    match *e {
+        SimEvent::Suspend { time, .. } => time,
+        SimEvent::Transfer { start, .. } => start,
+    }
+}
+
+/// Cut `b` at step `step` ([`s40_engine::Simulation::cut_at`]) and run it on:
+/// where the cut is taken, the run ends as the reference engine's from step
+/// 0, and tells the events that one tells from the cut on, in its order.
+/// Returns whether the cut was taken.
+fn cut_runs_on(b: &ChipBuilder, step: u64) -> Result<bool, TestCaseError> {
+    let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
+    let mut all = Told::default();
+    let want = reference.run(&mut all);
+    let mut cut = b.clone().build().unwrap();
+    let from = Picos(step * b.profile().step_ps);
+    if cut.cut_at(from).is_err() {
+        return Ok(false);
+    }
+    let mut after = Told::default();
+    let got = cut.run(&mut after);
+    same_on_both(&want, &reference, &got, &cut);
+    let tail: Vec<SimEvent> = all.0.into_iter().filter(|e| at(e) >= from).collect();
+    prop_assert_eq!(after.0, tail);
+    Ok(true)
 }
 
 /// A trap right after a word from a source or into a sink is the same trap
@@ -153,12 +199,13 @@ proptest! {
         sink_ps in 0u64..30_000,
         serdes_ps in 1u64..40_000,
         step_limit in prop_oneof![Just(1_000_000u64), 20u64..400],
+        step in 1u64..300,
     ) {
         let b = board(&kinds, words, (source_ps, sink_ps, serdes_ps), step_limit);
         let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
         // On two threads, a chip each: every word between them goes through the mailbox.
         let mut two = b.clone().threads(2).build().unwrap();
-        let mut direct = b.build().unwrap();
+        let mut direct = b.clone().build().unwrap();
         let (mut seen_ref, mut seen_direct) = (Utilisation::new(8, Picos(8000)), Utilisation::new(8, Picos(8000)));
         let want = reference.run(&mut seen_ref);
         let got = direct.run(&mut seen_direct);
@@ -173,6 +220,7 @@ proptest! {
         if direct.report().engine == "direct" {
             prop_assert_eq!(two.report().engine, "direct on 2 threads");
         }
+        cut_runs_on(&b, step.min(step_limit))?;
     }
 }
 
@@ -188,4 +236,22 @@ fn a_relay_board_moves_every_word_over_serdes() {
     assert_eq!(sim.report().engine, "direct");
     let gap = (f.sinks[0].words[9].0 - f.sinks[0].words[8].0).0;
     assert_eq!(gap, 30_000 + 700 + 5_100 + 5_100);
+}
+/// Relays between a source and a sink slower than they are, cut at every
+/// step of the run: each cut goes on as from step 0, among them cuts where
+/// the first core waits for the source's next word and the last for the
+/// sink to take one.
+#[test]
+fn a_relay_chain_cut_at_every_step_goes_on_as_from_step_0() {
+    let b = chip(&[Kind::Relay; 4], 10, 19_000, 25_000, 1_000_000);
+    let mut whole = b.clone().build().unwrap();
+    whole.run(&mut NoObserver).unwrap();
+    let (mut on_source, mut on_sink) = (0, 0);
+    for step in 1..=whole.report().steps {
+        assert!(cut_runs_on(&b, step).unwrap(), "step {step}: not cut");
+        let cores = b.clone().build().unwrap().cut_at(Picos(step * 1600)).unwrap();
+        on_source += usize::from(matches!(cores[0].waiting, Some((_, s40_core::PortRequest::Read { .. }))));
+        on_sink += usize::from(matches!(cores[2].waiting, Some((_, s40_core::PortRequest::Write { .. }))));
+    }
+    assert!(on_source > 5 && on_sink > 5, "cuts with a core waiting on the source: {on_source}, on the sink: {on_sink}");
 }

@@ -22,8 +22,8 @@
 //! exactly as from step 0. Refused: a cut the rest of the crate does not
 //! model this way (a SerDes word met before it whose transfer, after the
 //! wire time, starts after it: its events belong to the window, told when
-//! the meeting is handled; a run the direct engine hands over; a recorder
-//! or a log).
+//! the meeting is handled; a run the direct engine hands over; a trap or
+//! an interrupt on the way; a recorder or a log).
 
 use crate::event::{Endpoint, Observer, SimEvent};
 use crate::sim::{Link, Ran, Simulation};
@@ -126,7 +126,11 @@ impl Simulation {
                 }
                 continue;
             }
-            if self.nodes[c].core.pending().is_none() {
+            // Held mid-computation: on to its next access, as it would have
+            // run from its last resume; not past the limit, where it stopped
+            // in any case (the cut's limit held it at its first opcode to end
+            // at or after `at`, the run's at its first to end after the limit).
+            if self.nodes[c].core.pending().is_none() && self.nodes[c].now <= self.limit {
                 if let Step::Trap(_) = self.compute(c) {
                     return Err("a core traps after the cut".into());
                 }
@@ -149,6 +153,8 @@ impl Simulation {
 
     /// The device core `c`, parked on `req`, waits for, and when it is
     /// ready: the wake-up the reference engine posted when the core parked.
+    /// One at most: a wait on several ports with a device that will be
+    /// ready is one the direct engine hands over (`could_meet`).
     fn device_awaited(&self, c: usize, req: PortRequest) -> Option<(Picos, usize)> {
         let (ports, reading) = match req {
             PortRequest::Read { ports, .. } => (ports, true),

@@ -8,7 +8,7 @@
 //! | [`grid`] | [`CoreId`], [`Side`], [`Grid`], the port parity rule, [`Board`]: chips joined by SerDes links |
 //! | [`profile`] | [`ChipProfile`]: grid, I/O and SerDes cores, class costs, step, power, a SerDes word's cost |
 //! | [`build`] | [`ChipBuilder`]: cores, programs and devices, checked, to a [`Simulation`] |
-//! | `queue` | the pending events in (time, sequence) order |
+//! | `queue` | the pending events in (time, target) order |
 //! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
 //! | `direct` | the direct engine: rendezvous from the two local clocks, no queue |
 //! | `threads` | the direct engine on a thread a group of a board's chips, joined by a mailbox where SerDes links cross |
@@ -93,8 +93,9 @@
 //! late trace window replays from) with the events of a run from step 0;
 //! a first-posted, first-handled order would need the posting history, which
 //! the direct engine never had. At time 0 the cores start in id order. A
-//! multiport read served by several writers at once takes the first of
-//! right, down, left, up. Nothing reads the wall clock or a random source, so
+//! multiport read that finds several writers parked takes the first of
+//! right, down, left, up (a writer arriving at the reader's time is parked
+//! or not by the target order). Nothing reads the wall clock or a random source, so
 //! the same inputs give the same event stream, the same [`Fingerprint`], the
 //! same counts and the same output bytes. An interrupt flag
 //! ([`Simulation::set_interrupt`]) makes a computing core look at it every

@@ -11,8 +11,9 @@
 //! lands is data no branch predictor can guess, and on a stereo frame the
 //! misses of a heap's sifts (or of a binary search) cost more than the pass.
 //! An event is one 64-bit key, `time << 16 | target`, whose order is the
-//! contract's, so the comparison is one 64-bit compare (a target has one
-//! event pending at a time). That holds times below [`HORIZON`]: the
+//! contract's, so the comparison is one 64-bit compare (two equal keys, a
+//! device's wake-ups posted twice for one time, are interchangeable). That
+//! holds times below [`HORIZON`]: the
 //! builder refuses a step limit past it, and the engine posts every event
 //! after the limit (which only ends the run) at the limit + 1 ps. Targets
 //! fit the 16 bits: a profile has at most 4096 cores, and devices sit one to
