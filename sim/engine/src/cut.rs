@@ -108,7 +108,7 @@ impl Simulation {
         }
         if tally.ahead {
             // Its events belong to the window, and were told to no writer.
-            return Err("a SerDes word met before the window starts crossing inside it".into());
+            return Err("a SerDes word met before the window crosses into it".into());
         }
         self.limit = limit;
         self.direct = false;
