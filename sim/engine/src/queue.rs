@@ -13,11 +13,10 @@
 //! An event is one 64-bit key, `time << 16 | target`, whose order is the
 //! contract's, so the comparison is one 64-bit compare (two equal keys, a
 //! device's wake-ups posted twice for one time, are interchangeable). That
-//! holds times below [`HORIZON`]: the
-//! builder refuses a step limit past it, and the engine posts every event
-//! after the limit (which only ends the run) at the limit + 1 ps. Targets
-//! fit the 16 bits: a profile has at most 4096 cores, and devices sit one to
-//! an outward port.
+//! holds times below [`HORIZON`]: the builder refuses a step limit past it,
+//! and the engine posts every event after the limit (which only ends the
+//! run) at the limit + 1 ps. Targets fit the 16 bits: a profile has at most
+//! 4096 cores, and devices sit one to an outward port.
 //!
 //! The last event posted waits in a staging slot and enters the vector only
 //! when the next one is posted: when it is the earliest of all (about one
