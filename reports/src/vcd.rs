@@ -89,6 +89,16 @@ fn port_sig(i: usize, p: usize, h: usize) -> String {
     sig(i, 4 + 3 * p + h)
 }
 
+/// The ports a core waiting on `request` raises, and which of their
+/// handshake signals (0 read, 1 write); none for io.
+fn waits_on(request: PortRequest) -> Option<(PortSet, usize)> {
+    match request {
+        PortRequest::Read { ports, .. } => Some((ports, 0)),
+        PortRequest::Write { ports, .. } => Some((ports, 1)),
+        PortRequest::IoRead | PortRequest::IoWrite(_) => None,
+    }
+}
+
 fn bit(b: bool) -> char {
     if b { '1' } else { '0' }
 }
@@ -146,13 +156,10 @@ impl<W: Write> Vcd<W> {
             st.moved = cut.odd;
             st.side = cut.last.map(|(_, _, p)| sides[p.index()]);
             st.suspended = cut.waiting.is_some();
-            let (ports, h) = match cut.waiting.map(|w| w.1) {
-                Some(PortRequest::Read { ports, .. }) => (ports, 0),
-                Some(PortRequest::Write { ports, .. }) => (ports, 1),
-                _ => (PortSet::from_bits(0), 0),
-            };
-            for p in ports.iter() {
-                st.ports[p.index()][h] = true;
+            if let Some((ports, h)) = cut.waiting.and_then(|w| waits_on(w.1)) {
+                for p in ports.iter() {
+                    st.ports[p.index()][h] = true;
+                }
             }
             if let Some((_, done, p)) = cut.last.filter(|l| l.1 >= self.from) {
                 st.ports[p.index()][2] = true;
@@ -234,11 +241,7 @@ impl<W: Write> Vcd<W> {
                 let Some(st) = self.state.get_mut(i) else { return out };
                 st.suspended = true;
                 line(&mut out, &|| format!("1{}", sig(i, 0)));
-                let (ports, h) = match request {
-                    PortRequest::Read { ports, .. } => (ports, 0),
-                    PortRequest::Write { ports, .. } => (ports, 1),
-                    PortRequest::IoRead | PortRequest::IoWrite(_) => return out,
-                };
+                let Some((ports, h)) = waits_on(request) else { return out };
                 for p in ports.iter() {
                     st.ports[p.index()][h] = true;
                     line(&mut out, &|| format!("1{}", port_sig(i, p.index(), h)));

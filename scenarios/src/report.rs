@@ -231,14 +231,14 @@ pub fn run_with_report<O: Observer>(
         TraceWindow::Steps(a, b) if o.threads > 1 => Some((a, b)),
         _ => None,
     };
+    let chip = || (exp.scenario.chip().builder.clone(), exp.scenario.chip().file.clone());
     std::thread::scope(|scope| {
         let early = match beside {
             Some(steps) => {
                 let writers = TraceWriters::start(dir, o, steps, exp)?;
-                let chip = exp.scenario.chip();
-                let (builder, file, flag) = (chip.builder.clone(), chip.file.clone(), interrupt.clone());
-                let limit = builder.limit();
-                Some(scope.spawn(move || replay((builder, file), writers, steps, limit, flag)))
+                let (chip, flag) = (chip(), interrupt.clone());
+                let limit = chip.0.limit();
+                Some(scope.spawn(move || replay(chip, writers, steps, limit, flag)))
             }
             None => None,
         };
@@ -259,10 +259,7 @@ pub fn run_with_report<O: Observer>(
         }
         let (mut writers, replayed) = match replayed {
             Some(r) => r?,
-            None => {
-                let chip = exp.scenario.chip();
-                replay((chip.builder.clone(), chip.file.clone()), TraceWriters::start(dir, o, steps, exp)?, steps, m.report.steps, interrupt)?
-            }
+            None => replay(chip(), TraceWriters::start(dir, o, steps, exp)?, steps, m.report.steps, interrupt)?,
         };
         if matches!(replayed, Err(SimError::Interrupted { .. })) && !matches!(m.stop, Some(SimError::Interrupted { .. })) {
             return Err(ReportError::Interrupted);

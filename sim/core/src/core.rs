@@ -34,6 +34,8 @@ use s40_isa::{Bundle, Opcode, PortSet, Region, Word};
 const MASK: u32 = Word::MASK;
 const SIGN: u32 = Word::SIGN;
 const P9: u32 = 0x200;
+/// Every RAM word after reset: `call 0x0A9`.
+const RESET_RAM: u32 = 0x134A9;
 /// `slot` value meaning "fetch the next word first".
 const FETCH: u8 = 4;
 
@@ -167,17 +169,6 @@ fn next_or_stop(done: Result<(), Step>, stop: &mut Step) -> Flow {
     }
 }
 
-/// [`Region::of`] with RAM, where most accesses and nearly every fetch go,
-/// told apart first by one test of bits 7 and 8.
-#[inline(always)]
-fn region(addr: u32) -> Region {
-    if addr & 0x180 == 0 {
-        Region::Ram((addr & 0x3F) as usize)
-    } else {
-        Region::of(addr)
-    }
-}
-
 /// Pending access: the request and the opcode that finishes with it (`None` for
 /// an instruction fetch).
 #[derive(Clone, Copy, Debug)]
@@ -266,11 +257,11 @@ impl Core {
             i: 0,
             slot: FETCH,
             carry: false,
-            ram: [0x134A9; 64],
+            ram: [RESET_RAM; 64],
             rom,
             iaddr: 0,
             decoded: [Opcode::Nop; 4],
-            ram_decoded: [Bundle::slot_opcodes(0x134A9); 64],
+            ram_decoded: [Bundle::slot_opcodes(RESET_RAM); 64],
             pending: None,
             prev: Opcode::Nop,
             p9_flipped: false,
@@ -446,7 +437,7 @@ impl Core {
     /// Start a read at `addr`: memory answers at once, a port parks the core.
     #[inline(always)]
     fn read_at(&mut self, addr: u32, op: Opcode) -> Result<u32, Step> {
-        match region(addr) {
+        match Region::of(addr) {
             Region::Ram(i) => Ok(self.ram[i]),
             Region::Rom(_) => Ok(self.rom),
             Region::Ports(ports) => Err(self.park(PortRequest::Read { ports, kind: ReadKind::Data }, Some(op))),
@@ -458,7 +449,7 @@ impl Core {
     /// Start a write of T at `addr`.
     #[inline(always)]
     fn write_at(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
-        match region(addr) {
+        match Region::of(addr) {
             Region::Ram(i) => {
                 self.write_ram(i, self.t);
                 Ok(())
@@ -543,15 +534,10 @@ impl Core {
     /// parks or traps.
     #[inline(always)]
     fn fetch(&mut self) -> Result<(), Step> {
-        match region(self.p) {
+        match Region::of(self.p) {
             Region::Ram(i) => {
                 self.i = self.ram[i];
                 self.decoded = self.ram_decoded[i];
-                self.iaddr = self.p;
-                // A RAM address's increment stays within its low 7 bits.
-                self.p = (self.p & !0x7F) | ((self.p + 1) & 0x7F);
-                self.slot = 0;
-                return Ok(());
             }
             Region::Rom(_) => self.set_i(self.rom),
             Region::Ports(ports) => {

@@ -26,7 +26,7 @@
 //! an interrupt on the way; a recorder or a log).
 
 use crate::event::{Endpoint, Observer, SimEvent};
-use crate::sim::{Link, Ran, Simulation};
+use crate::sim::{Link, Ran, Simulation, Wait};
 use s40_core::{Picos, PortRequest, Step};
 use s40_isa::{Port, Word};
 
@@ -121,7 +121,7 @@ impl Simulation {
         for c in 0..ncores {
             if let Some(wait) = self.nodes[c].wait {
                 tally.cores[c].waiting = Some((wait.since, wait.req));
-                if let Some(d) = self.device_awaited(c, wait.req) {
+                if let Some(d) = self.device_awaited(c, wait) {
                     pending.push((d.0, (ncores + d.1) as u32));
                 }
                 continue;
@@ -151,17 +151,16 @@ impl Simulation {
         Ok(tally.cores)
     }
 
-    /// The device core `c`, parked on `req`, waits for, and when it is
+    /// The device core `c`, parked on `wait`, waits for, and when it is
     /// ready: the wake-up the reference engine posted when the core parked.
     /// One at most: a wait on several ports with a device that will be
     /// ready is one the direct engine hands over (`could_meet`).
-    fn device_awaited(&self, c: usize, req: PortRequest) -> Option<(Picos, usize)> {
+    fn device_awaited(&self, c: usize, Wait { since, req }: Wait) -> Option<(Picos, usize)> {
         let (ports, reading) = match req {
             PortRequest::Read { ports, .. } => (ports, true),
             PortRequest::Write { ports, .. } => (ports, false),
             _ => return None,
         };
-        let since = self.nodes[c].wait.map(|w| w.since)?;
         ports.iter().find_map(|p| match self.nodes[c].links[p.index()] {
             Link::Device(d) => {
                 let dev = &self.devices[d as usize];

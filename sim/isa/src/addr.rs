@@ -36,14 +36,15 @@ pub enum Region {
 
 impl Region {
     /// Decode the low 9 bits of `addr`.
+    /// RAM, where most accesses and nearly every fetch go, is told apart
+    /// first, by one test of bits 7 and 8.
+    #[inline(always)]
     pub const fn of(addr: u32) -> Region {
         let a = addr & 0x1FF;
-        if a & IO_SPACE == 0 {
-            if a & 0x80 == 0 {
-                Region::Ram((a & 0x3F) as usize)
-            } else {
-                Region::Rom((a & 0x3F) as usize)
-            }
+        if a & 0x180 == 0 {
+            Region::Ram((a & 0x3F) as usize)
+        } else if a & IO_SPACE == 0 {
+            Region::Rom((a & 0x3F) as usize)
         } else {
             let sel = a ^ 0x155;
             if sel == 0x008 {
