@@ -168,19 +168,19 @@ pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
 /// Progress on stderr (indicatif draws nothing when stderr is not a
 /// terminal): a bar with percentage, rate and ETA when the run's length can
 /// be estimated (paced sources: the last word's time), else a spinner with
-/// the simulated step.
+/// the simulated step. It takes no events, only the engine's now-and-then
+/// times ([`Observer::on_progress`]).
 #[derive(Debug)]
 pub(crate) struct Progress {
     bar: indicatif::ProgressBar,
-    events: u64,
+    /// Times told so far.
+    told: u64,
     step_ps: u64,
     /// The estimated end, in steps.
     estimate: Option<u64>,
-    /// The latest step seen: the direct engine hands out events of
-    /// different cores out of time order, so a sample can be behind.
+    /// The latest step seen: the direct engine runs its cores apart, so a
+    /// time told can be behind an earlier one.
     step: u64,
-    /// Asks for no events ([`Progress::threaded`]).
-    silent: bool,
 }
 
 impl Progress {
@@ -198,68 +198,58 @@ impl Progress {
             .filter(|&e| e > 0);
         let bar = match estimate {
             Some(e) => {
-                let style = indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% of about {human_len} steps ({elapsed} so far), ETA {eta}, {msg}")
+                let style = indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% of about {human_len} steps ({elapsed} so far), ETA {eta}")
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
                 indicatif::ProgressBar::new(e).with_style(style)
             }
             None => indicatif::ProgressBar::new_spinner(),
         };
         bar.set_message("starting");
-        Progress { bar, events: 0, step_ps, estimate, step: 0, silent: false }
+        Progress { bar, told: 0, step_ps, estimate, step: 0 }
     }
 
-    /// A spinner that turns on its own and asks for no events, so a board
-    /// may run on up to `threads` threads (which tell no observer anything).
+    /// A spinner that turns on its own, for a board that may run on up to
+    /// `threads` threads (which tell no observer anything).
     fn threaded(step_ps: u64, threads: usize) -> Progress {
         let bar = indicatif::ProgressBar::new_spinner();
         bar.set_message(format!("running, up to {threads} threads"));
         bar.enable_steady_tick(std::time::Duration::from_millis(120));
-        Progress { bar, events: 0, step_ps: step_ps.max(1), estimate: None, step: 0, silent: true }
-    }
-
-    /// Show the step and event count (every 2^18 events).
-    #[cold]
-    fn show(&mut self, event: &s40_engine::SimEvent) {
-        let t = match *event {
-            s40_engine::SimEvent::Suspend { time, .. } => time,
-            s40_engine::SimEvent::Transfer { start, .. } => start,
-        };
-        self.step = self.step.max(t.0 / self.step_ps);
-        let step = self.step;
-        match self.estimate {
-            Some(e) => {
-                self.bar.set_position(step.min(e));
-                self.bar.set_message(format!("{} events", s40_reports::group(self.events)));
-            }
-            None => {
-                self.bar.set_message(format!("step {}, {} events", s40_reports::group(step), s40_reports::group(self.events)));
-                self.bar.tick();
-            }
-        }
+        Progress { bar, told: 0, step_ps: step_ps.max(1), estimate: None, step: 0 }
     }
 }
 
 impl Observer for Progress {
-    #[inline]
-    fn on_event(&mut self, event: &s40_engine::SimEvent) {
-        self.events += 1;
-        if self.events.is_multiple_of(1 << 18) {
-            self.show(event);
-        }
-    }
+    fn on_event(&mut self, _: &s40_engine::SimEvent) {}
 
     fn any_order(&self) -> bool {
         true
     }
 
     fn restart(&mut self) {
-        self.events = 0;
+        self.told = 0;
         self.step = 0;
         self.bar.reset();
     }
 
     fn ignores_events(&self) -> bool {
-        self.silent
+        true
+    }
+
+    /// Show the step, at every 16th time told (about every 65,000 cores
+    /// handled or events).
+    fn on_progress(&mut self, time: s40_engine::Picos) {
+        self.step = self.step.max(time.0 / self.step_ps);
+        self.told += 1;
+        if !self.told.is_multiple_of(16) {
+            return;
+        }
+        match self.estimate {
+            Some(e) => self.bar.set_position(self.step.min(e)),
+            None => {
+                self.bar.set_message(format!("step {}", s40_reports::group(self.step)));
+                self.bar.tick();
+            }
+        }
     }
 }
 

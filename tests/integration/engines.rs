@@ -255,3 +255,50 @@ fn a_relay_chain_cut_at_every_step_goes_on_as_from_step_0() {
     }
     assert!(on_source > 5 && on_sink > 5, "cuts with a core waiting on the source: {on_source}, on the sink: {on_sink}");
 }
+
+/// An observer that ignores events and keeps the progress times told.
+#[derive(Debug, Default)]
+struct Progress {
+    events: u64,
+    times: Vec<Picos>,
+}
+
+impl Observer for Progress {
+    fn on_event(&mut self, _: &SimEvent) {
+        self.events += 1;
+    }
+
+    fn any_order(&self) -> bool {
+        true
+    }
+
+    fn ignores_events(&self) -> bool {
+        true
+    }
+
+    fn on_progress(&mut self, time: Picos) {
+        self.times.push(time);
+    }
+}
+
+/// An observer that ignores events is told none on either engine, and is
+/// told progress now and then (every 4,096 cores or events handled), with
+/// times within the run: in order on the reference engine.
+#[test]
+fn an_observer_that_ignores_events_is_told_progress_only() {
+    let b = chip(&[Kind::Relay, Kind::Delay(3), Kind::Relay, Kind::Relay], 20_000, 0, 0, 1_000_000);
+    for engine in [Engine::Direct, Engine::Reference] {
+        let mut sim = b.clone().engine(engine).build().unwrap();
+        let mut seen = Progress::default();
+        sim.run(&mut seen).unwrap();
+        let end = Picos(sim.report().end_ps);
+        assert_eq!(seen.events, 0, "{engine:?}");
+        // 20,000 words through 4 cores to a sink: some 100,000 transfers, in
+        // some 57,000 cores handled on the direct engine.
+        assert!(seen.times.len() >= 10, "{engine:?}: {} progress times", seen.times.len());
+        assert!(seen.times.iter().all(|&t| t <= end), "{engine:?}");
+        if engine == Engine::Reference {
+            assert!(seen.times.windows(2).all(|w| w[0] <= w[1]));
+        }
+    }
+}

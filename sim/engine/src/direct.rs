@@ -105,6 +105,7 @@ impl Simulation {
                     self.ready.push(next);
                     return Err(h);
                 }
+                obs.on_progress(self.nodes[next.core as usize].now);
             }
             let outcome = if lean { self.lean(next, obs) } else { self.arrive_direct(next, obs) };
             outcome.halt()?;

@@ -74,9 +74,49 @@ pub trait Observer {
     }
 
     /// True when the observer does nothing with events, so a run may go on
-    /// several threads ([`crate::ChipBuilder::threads`]) without telling it.
+    /// several threads ([`crate::ChipBuilder::threads`]) without telling it,
+    /// and a run on one thread tells it none ([`Quiet`]): building an event
+    /// costs a frame some 2 % of its instructions, even for an observer that
+    /// only counts them.
     fn ignores_events(&self) -> bool {
         false
+    }
+
+    /// Called now and then, events or not (every 4,096 cores the direct
+    /// engine handles, every 4,096 events of the reference engine; not on a
+    /// run on several threads), with a simulated time the run has reached:
+    /// for a progress display. The direct engine's cores run apart, so a
+    /// time can be behind an earlier one.
+    fn on_progress(&mut self, _time: Picos) {}
+}
+
+/// An observer that ignores events, as a run drives it: no events told (an
+/// observer's `on_event` is not a call the compiler can leave out when the
+/// observer is only known to ignore them at run time), the rest passed on.
+pub(crate) struct Quiet<'a, O: Observer>(pub(crate) &'a mut O);
+
+impl<O: Observer> Observer for Quiet<'_, O> {
+    #[inline(always)]
+    fn on_event(&mut self, _: &SimEvent) {}
+
+    fn any_order(&self) -> bool {
+        self.0.any_order()
+    }
+
+    fn restart(&mut self) {
+        self.0.restart();
+    }
+
+    fn wants_pause(&mut self) -> bool {
+        self.0.wants_pause()
+    }
+
+    fn ignores_events(&self) -> bool {
+        true
+    }
+
+    fn on_progress(&mut self, time: Picos) {
+        self.0.on_progress(time);
     }
 }
 
@@ -121,6 +161,11 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     fn ignores_events(&self) -> bool {
         self.0.ignores_events() && self.1.ignores_events()
     }
+
+    fn on_progress(&mut self, time: Picos) {
+        self.0.on_progress(time);
+        self.1.on_progress(time);
+    }
 }
 
 /// An observer lent to a run watches it as it would itself.
@@ -144,6 +189,10 @@ impl<O: Observer + ?Sized> Observer for &mut O {
 
     fn ignores_events(&self) -> bool {
         (**self).ignores_events()
+    }
+
+    fn on_progress(&mut self, time: Picos) {
+        (**self).on_progress(time);
     }
 }
 

@@ -7,7 +7,7 @@
 use crate::build::{ChipBuilder, DeviceKind, DeviceSetup, SourceMap};
 use crate::error::{BlockedCore, DeadlockReport, SimError};
 use crate::record::End;
-use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
+use crate::event::{Endpoint, Fingerprint, Observer, Quiet, SimEvent};
 use crate::grid::{Board, CoreId, Grid, Side};
 use crate::profile::ChipProfile;
 use crate::queue::EventQueue;
@@ -584,8 +584,17 @@ impl Simulation {
     /// direct engine runs only with an observer that takes events in any
     /// order; it hands the run to the reference engine, from time 0, when it
     /// meets an access whose answer depends on global time.
-    /// [`Simulation::engine_ran`] then says why.
+    /// [`Simulation::engine_ran`] then says why. An observer that ignores
+    /// events is told none ([`Observer::ignores_events`]).
     pub fn run<O: Observer>(&mut self, obs: &mut O) -> Result<Finished, SimError> {
+        if obs.ignores_events() {
+            return self.run_told(&mut Quiet(obs));
+        }
+        self.run_told(obs)
+    }
+
+    /// [`Simulation::run`] telling `obs` every event.
+    fn run_told<O: Observer>(&mut self, obs: &mut O) -> Result<Finished, SimError> {
         if self.ran.is_none() {
             self.ran = Some(match self.engine {
                 Engine::Reference => Ran::Reference,
@@ -644,9 +653,12 @@ impl Simulation {
         let mut handled: u32 = 0;
         while let Some((t, target)) = self.queue.pop_until(until) {
             handled = handled.wrapping_add(1);
-            if handled.is_multiple_of(4096) && self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
-                self.post(t, target);
-                return Err(SimError::Interrupted { time: self.now });
+            if handled.is_multiple_of(4096) {
+                if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                    self.post(t, target);
+                    return Err(SimError::Interrupted { time: self.now });
+                }
+                obs.on_progress(t);
             }
             if t > self.limit {
                 self.now = self.limit;
