@@ -28,7 +28,7 @@
 //! where the limit is known).
 
 use crate::time::{CostTable, Picos};
-use s40_isa::addr::{incr, IO_REG};
+use s40_isa::addr::{incr, incr_memory, IO_REG};
 use s40_isa::{Bundle, Opcode, PortSet, Region, Word};
 
 const MASK: u32 = Word::MASK;
@@ -530,11 +530,12 @@ impl Core {
         }
     }
 
-    /// Fetch the word at P. `Err` carries the step to report when the fetch
-    /// parks or traps.
+    /// Fetch the word at P (the caller moves to slot 0). `Err` carries the
+    /// step to report when the fetch parks or traps.
     #[inline(always)]
     fn fetch(&mut self) -> Result<(), Step> {
-        match Region::of(self.p) {
+        let p = self.p;
+        match Region::of(p) {
             Region::Ram(i) => {
                 self.i = self.ram[i];
                 self.decoded = self.ram_decoded[i];
@@ -544,12 +545,12 @@ impl Core {
                 return Err(self.park(PortRequest::Read { ports, kind: ReadKind::Fetch }, None));
             }
             Region::Io | Region::Undefined(_) => {
-                return Err(Step::Trap(Trap::UndefinedIo { addr: (self.p & 0x1FF) as u16 }));
+                return Err(Step::Trap(Trap::UndefinedIo { addr: (p & 0x1FF) as u16 }));
             }
         }
-        self.iaddr = self.p;
-        self.p = incr(self.p) & 0x3FF;
-        self.slot = 0;
+        self.iaddr = p;
+        // In memory, P stays 10 bits: no I/O test and no mask.
+        self.p = incr_memory(p);
         Ok(())
     }
 
@@ -575,6 +576,7 @@ impl Core {
             if let Err(step) = self.fetch() {
                 return step;
             }
+            self.slot = 0;
         }
         let slot = self.slot & 3;
         let op = self.decoded[slot as usize];

@@ -36,7 +36,7 @@
 
 use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
 use crate::grid::CoreId;
-use crate::sim::{Finished, Halt, Link, Outcome, Ready, Simulation, Wait, DEVICE};
+use crate::sim::{Finished, Halt, Link, Outcome, Ready, Route, Simulation, Wait, DEVICE};
 use crate::SimError;
 use s40_core::{Picos, PortRequest, Step};
 use s40_isa::{Port, PortSet, Word};
@@ -177,17 +177,12 @@ impl Simulation {
             _ => return Met::Other,
         };
         let node = &self.nodes[c];
-        let live = ports.bits() & node.linked;
-        if live & node.serdes != 0 {
-            return Met::Other;
-        }
-        let Some(p) = PortSet::from_bits(live).only() else { return Met::Other };
-        let (n, q) = match node.links[p.index()] {
-            Link::Core(n, q) => (n, q),
-            Link::Device(d) => return self.meet_device(c, p, d as usize, req, obs),
-            Link::None => return Met::Other,
+        let (n, q, p) = match node.routes[ports.bits() as usize & 15] {
+            Route::Core { n, q, p } => (n as usize, q, p),
+            Route::Device { d, p } => return self.meet_device(c, p, d as usize, req, obs),
+            Route::Other => return Met::Other,
         };
-        let (n, t) = (n as usize, node.now);
+        let t = node.now;
         let partner = &self.nodes[n];
         let Some(Wait { since, req: theirs }) = partner.wait else { return self.park_lean(c, t, req, obs) };
         let (value, their) = match (theirs, req) {

@@ -40,6 +40,20 @@ pub(crate) enum Link {
     Device(u16),
 }
 
+/// Where an access on a set of ports goes on the lean rendezvous
+/// ([`Node::routes`]): one live port, on the chip, to a core or a device;
+/// anything else (no live port, several, a SerDes link) is the general
+/// path's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Route {
+    /// Port `p` to core `n`, whose port is `q`.
+    Core { n: u16, q: Port, p: Port },
+    /// Port `p` to device `d`.
+    Device { d: u16, p: Port },
+    /// The general path.
+    Other,
+}
+
 /// A parked core: what it waits on and since when.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Wait {
@@ -63,6 +77,10 @@ pub(crate) struct Node {
     pub(crate) linked: u8,
     /// The ports that are SerDes links to another chip, as [`PortSet`] bits.
     pub(crate) serdes: u8,
+    /// Where an access on each set of ports goes on the lean rendezvous,
+    /// by [`PortSet`] bits: made once from `links`, `linked` and `serdes`,
+    /// so the access looks up one entry.
+    pub(crate) routes: [Route; 16],
     /// Its opcode costs: an index into `Simulation::tables`.
     pub(crate) table: u16,
     pub(crate) io_written: u32,
@@ -82,6 +100,21 @@ pub(crate) struct Node {
 }
 
 impl Node {
+    /// Make `routes` from the links.
+    fn route(&mut self) {
+        for bits in 0..16u8 {
+            let live = bits & self.linked;
+            self.routes[bits as usize] = match PortSet::from_bits(live).only() {
+                Some(p) if live & self.serdes == 0 => match self.links[p.index()] {
+                    Link::Core(n, q) => Route::Core { n, q, p },
+                    Link::Device(d) => Route::Device { d, p },
+                    Link::None => Route::Other,
+                },
+                _ => Route::Other,
+            };
+        }
+    }
+
     /// True when port `p` is a SerDes link to another chip.
     #[inline(always)]
     pub(crate) fn is_serdes(&self, p: Port) -> bool {
@@ -329,6 +362,7 @@ impl Simulation {
                     .filter(|&&p| grid.is_serdes(id, grid.side_of(id, p)))
                     .map(|&p| PortSet::single(p).bits())
                     .sum(),
+                routes: [Route::Other; 16],
                 table: 0,
                 role: None,
                 source: None,
@@ -353,6 +387,7 @@ impl Simulation {
         for n in &mut nodes {
             n.core.set_hazard_check(b.profile.hazards);
             n.linked = Port::ALL.iter().filter(|p| n.links[p.index()] != Link::None).map(|&p| PortSet::single(p).bits()).sum();
+            n.route();
         }
         let step = b.profile.step_ps;
         let mut tables = vec![b.profile.cost_table()];

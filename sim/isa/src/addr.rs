@@ -67,8 +67,15 @@ pub const fn incr(addr: u32) -> u32 {
     if addr & IO_SPACE != 0 {
         addr
     } else {
-        (addr & !0x7F) | ((addr + 1) & 0x7F)
+        incr_memory(addr)
     }
+}
+
+/// [`incr`] of an address known to be in RAM or ROM (bit 8 clear): the
+/// interpreter's fetch has just told the region apart.
+#[inline(always)]
+pub const fn incr_memory(addr: u32) -> u32 {
+    (addr & !0x7F) | ((addr + 1) & 0x7F)
 }
 
 /// One of a core's four comm ports, by its F18A name (not a compass direction;
