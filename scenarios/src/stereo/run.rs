@@ -129,9 +129,10 @@ pub fn cost_steps(cost: Cost, files: &dyn ProgramSource) -> Option<(u64, u64)> {
         image.push(s40_isa::Bundle::new(&[s40_isa::Opcode::FetchP, s40_isa::Opcode::Jump], entry as u32).ok()?.emit());
         image.push(s40_isa::Word::from_i64(x)?);
         let mut core = s40_core::Core::with_program(&image, start as u16);
+        core.set_costs(&costs);
         let mut now = s40_core::Picos(0);
         let mut counts = [0u64; 32];
-        let _ = core.run(&costs, &mut now, s40_core::Picos(10_000), &mut counts);
+        let _ = core.run(&mut now, s40_core::Picos(10_000), &mut counts);
         Some(counts.iter().sum::<u64>() - 2 + 6)
     };
     let (a, b) = (steps(-10)?, steps(10)?);

@@ -210,6 +210,8 @@ pub struct Core {
     /// frame fetches RAM words some 80 million times and stores far fewer,
     /// so a fetch neither decodes nor asks whether it must.
     ram_decoded: [[Opcode; 4]; 64],
+    /// Each opcode's duration, by code ([`Core::set_costs`]).
+    time: [u64; 32],
     /// The opcode retired last, and whether it changed P9 (the carry hazard's inputs).
     prev: Opcode,
     p9_flipped: bool,
@@ -262,6 +264,7 @@ impl Core {
             iaddr: 0,
             decoded: [Opcode::Nop; 4],
             ram_decoded: [Bundle::slot_opcodes(RESET_RAM); 64],
+            time: CostTable::db001().time.map(|t| t.0),
             pending: None,
             prev: Opcode::Nop,
             p9_flipped: false,
@@ -269,6 +272,12 @@ impl Core {
             hazards: 0,
             first_hazard: None,
         }
+    }
+
+    /// Each opcode's duration from now on, as [`Core::run`] charges it (the
+    /// DB001 timings of [`CostTable::db001`] until set).
+    pub fn set_costs(&mut self, costs: &CostTable) {
+        self.time = costs.time.map(|t| t.0);
     }
 
     /// What the core does at a carry-hazard add ([`HazardCheck`]).
@@ -592,15 +601,15 @@ impl Core {
     }
 
     /// Run opcodes until one needs a port or io access or traps, or until the
-    /// local time `now` passes `limit`. Each retired opcode adds its cost to
-    /// `now` and one to `counts[code]`. Returns the step that stopped the run
+    /// local time `now` passes `limit`. Each retired opcode adds its cost
+    /// ([`Core::set_costs`]) to `now` and one to `counts[code]`. Returns the step that stopped the run
     /// (`Retired` means the limit was reached).
     ///
     /// Always inlined: the engine calls it once per port access, a few
     /// opcodes at a time on a stereo frame, and the call's entry and exit
     /// were 5 % of a frame's instructions (callgrind).
     #[inline(always)]
-    pub fn run(&mut self, costs: &CostTable, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
+    pub fn run(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
         if let Some(p) = self.pending {
             return Step::Port(p.req);
         }
@@ -634,7 +643,7 @@ impl Core {
                         }
                         // Codes are 0..32: the mask spares a bounds check.
                         let c = op.code() as usize & 31;
-                        t += costs.time[c].0;
+                        t += self.time[c];
                         counts[c] += 1;
                         slot = match flow {
                             Flow::Next => $k + 1,
@@ -649,7 +658,7 @@ impl Core {
                             // The word ended, or a taken `unext` restarts it.
                             self.prev = op;
                             if $k == 1 && slot == 0 {
-                                self.unext_rounds(costs, &mut t, limit.0, counts);
+                                self.unext_rounds(&mut t, limit.0, counts);
                             }
                             continue 'run;
                         }
@@ -675,13 +684,13 @@ impl Core {
     /// opcode-by-opcode execution gives. The rest (none, or the rounds that
     /// would cross the limit) go the usual way.
     #[inline(never)]
-    fn unext_rounds(&mut self, costs: &CostTable, t: &mut u64, limit: u64, counts: &mut [u64; 32]) {
+    fn unext_rounds(&mut self, t: &mut u64, limit: u64, counts: &mut [u64; 32]) {
         let x = self.decoded[0];
         if self.decoded[1] != Opcode::Unext || !matches!(x, Opcode::Nop | Opcode::TwoStar | Opcode::TwoSlash | Opcode::MulStep) {
             return;
         }
         let (cx, cu) = (x.code() as usize & 31, Opcode::Unext.code() as usize & 31);
-        let round = costs.time[cx].0 + costs.time[cu].0;
+        let round = self.time[cx] + self.time[cu];
         let k = u64::from(self.r).min((limit - *t) / round.max(1));
         if k == 0 {
             return;

@@ -23,6 +23,11 @@
 //!   engine ──step()──► Core ──Step::Retired(op)──► engine charges CostTable[op]
 //!                        └──Step::Port(req)──────► engine rendezvous ──complete_*()──► Core
 //! ```
+//!
+//! [`Core::run`], which runs to the next access or a time limit, charges the
+//! opcodes itself, from a copy of the core's [`CostTable`] durations
+//! ([`Core::set_costs`]): a table passed in on every run cost a stereo frame
+//! 3.6 % more instructions (its address reloaded at every opcode).
 #![warn(missing_docs, missing_debug_implementations, unreachable_pub)]
 
 pub mod core;

@@ -25,9 +25,10 @@ fn alu(c: &mut Criterion) {
     g.bench_function("interpreter", |b| {
         b.iter(|| {
             let mut core = Core::with_program(&p.image(), p.entry);
+            core.set_costs(&costs);
             let mut now = Picos::ZERO;
             let mut counts = [0u64; 32];
-            core.run(&costs, &mut now, Picos(OPS * profile.step_ps - 1), &mut counts);
+            core.run(&mut now, Picos(OPS * profile.step_ps - 1), &mut counts);
             counts.iter().sum::<u64>()
         })
     });

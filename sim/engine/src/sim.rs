@@ -398,6 +398,9 @@ impl Simulation {
             });
             nodes[core.0 as usize].table = i as u16;
         }
+        for n in &mut nodes {
+            n.core.set_costs(&tables[n.table as usize]);
+        }
         let cheapest = tables.iter().flat_map(|t| t.time.iter()).map(|t| t.0).filter(|&t| t > 0).min().unwrap_or(1);
         Simulation {
             tables,
@@ -563,7 +566,7 @@ impl Simulation {
                 Some(_) => self.limit.min(node.now + self.slice),
                 None => self.limit,
             };
-            match node.core.run(&self.tables[node.table as usize], &mut node.now, until, &mut node.counts) {
+            match node.core.run(&mut node.now, until, &mut node.counts) {
                 Step::Retired(_) if node.now <= self.limit => {
                     if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                         self.preempted = true;

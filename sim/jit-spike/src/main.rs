@@ -346,8 +346,9 @@ fn main() {
     }
     if side == "interpreter" {
         let mut core = Core::with_program(&image, program.entry);
+        core.set_costs(&costs);
         let (mut now, mut counts) = (Picos(0), [0u64; 32]);
-        core.run(&costs, &mut now, Picos(opcodes * time[Opcode::Dup.code() as usize]), &mut counts);
+        core.run(&mut now, Picos(opcodes * time[Opcode::Dup.code() as usize]), &mut counts);
         println!("interpreter: {} opcodes", counts.iter().sum::<u64>());
         return;
     }
@@ -370,9 +371,10 @@ fn main() {
     // The interpreter to the same opcode: `Core::run` to just before the
     // native code's time, then one opcode at a time.
     let mut core = Core::with_program(&image, program.entry);
+    core.set_costs(&costs);
     let (mut now, mut counts) = (Picos(0), [0u64; 32]);
     let started = Instant::now();
-    core.run(&costs, &mut now, Picos(st.now.saturating_sub(time[Opcode::Jump.code() as usize])), &mut counts);
+    core.run(&mut now, Picos(st.now.saturating_sub(time[Opcode::Jump.code() as usize])), &mut counts);
     let interpreted = started.elapsed();
     while counts.iter().sum::<u64>() < ran {
         match core.step() {

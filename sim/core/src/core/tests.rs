@@ -475,7 +475,7 @@ fn run_charges_costs_and_stops_at_port() {
     let mut core = Core::with_program(&image, 0);
     let mut now = Picos(100);
     let mut counts = [0; 32];
-    let step = core.run(&CostTable::db001(), &mut now, Picos(u64::MAX), &mut counts);
+    let step = core.run(&mut now, Picos(u64::MAX), &mut counts);
     assert!(matches!(step, Step::Port(PortRequest::Read { .. })));
     assert_eq!(now, Picos(100 + 5100 + 3 * 1500));
     assert_eq!(counts[FetchP.code() as usize], 1);
@@ -524,7 +524,7 @@ fn unext_rounds_at_once_match_single_steps() {
             let mut fast = Core::with_program(&image, 0);
             let mut slow = fast.clone();
             let (mut t_fast, mut c_fast) = (Picos(0), [0u64; 32]);
-            let end = fast.run(&costs, &mut t_fast, Picos(limit), &mut c_fast);
+            let end = fast.run(&mut t_fast, Picos(limit), &mut c_fast);
             let (mut t_slow, mut c_slow) = (0u64, [0u64; 32]);
             let end_slow = steps_to(&mut slow, &costs, limit, &mut t_slow, &mut c_slow);
             prop_assert_eq!(end, end_slow);
@@ -538,12 +538,11 @@ fn unext_rounds_at_once_match_single_steps() {
 }
 
 /// [`Core::run`] on random RAM (any word: ports, ROM, traps, hazards, stores
-/// into code) ends where stepping opcode by opcode does, with the same
-/// state, counts and time, wherever the limit falls; twice in a row, so a
-/// run that stopped at its limit goes on from mid-word.
+/// into code) and random class costs ends where stepping opcode by opcode
+/// does, with the same state, counts and time, wherever the limit falls;
+/// twice in a row, so a run that stopped at its limit goes on from mid-word.
 #[test]
 fn run_matches_single_steps_on_random_programs() {
-    let costs = CostTable::db001();
     let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config { cases: 2000, ..Default::default() });
     // A word: any 18 bits, or opcodes (mostly ALU, stack and control) with
     // an address field in RAM, so runs go on for a while and loop.
@@ -564,16 +563,18 @@ fn run_matches_single_steps_on_random_programs() {
             Bundle::new(&ops, field).map_or(Word::ZERO, |b| b.emit())
         }),
     ];
-    let strategy = (proptest::collection::vec(word, 64), 0u16..64, 0u64..400_000, 0u64..400_000, 0usize..3);
+    let strategy = (proptest::collection::vec(word, 64), 0u16..64, 0u64..400_000, 0u64..400_000, 0usize..3, proptest::array::uniform4(1u64..8000));
     runner
-        .run(&strategy, |(image, entry, first, second, check)| {
+        .run(&strategy, |(image, entry, first, second, check, classes)| {
+            let costs = CostTable::from_classes(classes.map(Picos), [Femtojoules(0); 4]);
             let mut fast = Core::with_program(&image, entry);
+            fast.set_costs(&costs);
             fast.set_hazard_check([HazardCheck::Off, HazardCheck::Warn, HazardCheck::Trap][check]);
             let mut slow = fast.clone();
             let (mut t_fast, mut c_fast) = (Picos(0), [0u64; 32]);
             let (mut t_slow, mut c_slow) = (0u64, [0u64; 32]);
             for limit in [first, first + second] {
-                let end = fast.run(&costs, &mut t_fast, Picos(limit), &mut c_fast);
+                let end = fast.run(&mut t_fast, Picos(limit), &mut c_fast);
                 let end_slow = steps_to(&mut slow, &costs, limit, &mut t_slow, &mut c_slow);
                 prop_assert_eq!(end, end_slow);
                 prop_assert_eq!(t_fast.0, t_slow);
