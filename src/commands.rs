@@ -181,6 +181,9 @@ pub(crate) struct Progress {
     /// The latest step seen: the direct engine runs its cores apart, so a
     /// time told can be behind an earlier one.
     step: u64,
+    /// Says it takes events, so that a board's run stays on one thread
+    /// ([`Progress::one_thread`]).
+    one_thread: bool,
 }
 
 impl Progress {
@@ -204,8 +207,19 @@ impl Progress {
             }
             None => indicatif::ProgressBar::new_spinner(),
         };
-        bar.set_message("starting");
-        Progress { bar, told: 0, step_ps, estimate, step: 0 }
+        if estimate.is_none() {
+            bar.set_message("starting");
+        }
+        Progress { bar, told: 0, step_ps, estimate, step: 0, one_thread: false }
+    }
+
+    /// [`Progress::new`] for a run that stays on one thread whatever `-j`
+    /// says (`--dump-on-stop`: a dump of a board stopped on threads is not
+    /// what the debugger's tests hold): it says it takes events.
+    fn one_thread(step_ps: u64, devices: &[s40_engine::DeviceSetup]) -> Progress {
+        let mut p = Progress::new(step_ps, devices);
+        p.one_thread = true;
+        p
     }
 
     /// A spinner that turns on its own, for a board that may run on up to
@@ -214,7 +228,7 @@ impl Progress {
         let bar = indicatif::ProgressBar::new_spinner();
         bar.set_message(format!("running, up to {threads} threads"));
         bar.enable_steady_tick(std::time::Duration::from_millis(120));
-        Progress { bar, told: 0, step_ps: step_ps.max(1), estimate: None, step: 0 }
+        Progress { bar, told: 0, step_ps: step_ps.max(1), estimate: None, step: 0, one_thread: false }
     }
 }
 
@@ -232,7 +246,7 @@ impl Observer for Progress {
     }
 
     fn ignores_events(&self) -> bool {
-        true
+        !self.one_thread
     }
 
     /// Show the step, at every 16th time told (about every 65,000 cores
@@ -497,12 +511,12 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             }
             m
         }
-        None if o.record.is_some() || o.dump_on_stop.is_some() => crate::debug::run_kept(&exp, sim, o.record.as_deref(), o.dump_on_stop.as_deref(), &mut Progress::new(step, chip.builder.devices()))?,
+        None if o.record.is_some() || o.dump_on_stop.is_some() => crate::debug::run_kept(&exp, sim, o.record.as_deref(), o.dump_on_stop.as_deref(), &mut Progress::one_thread(step, chip.builder.devices()))?,
         None => match &o.analysis {
             Some(a) => return analyse(a, &exp, sim),
             None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
             None if o.threads > 1 && grid.is_board() => exp.run_on(sim, &mut Progress::threaded(step, o.threads)),
-            None => exp.run_on(sim, &mut (Progress::new(step, chip.builder.devices()), NoObserver)),
+            None => exp.run_on(sim, &mut Progress::new(step, chip.builder.devices())),
         },
     };
     set_time(m.report.end_ps);

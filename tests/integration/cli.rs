@@ -321,6 +321,17 @@ fn threads_not_taken_say_why() {
     assert_eq!(out, crate::support::s40(&["run", "--demo"], root).1);
 }
 
+/// A board's run with `--dump-on-stop` stays on one thread whatever `-j`
+/// says (its progress line takes no events, yet the dump is of one thread's
+/// run), and says so.
+#[test]
+fn a_board_kept_for_a_dump_stays_on_one_thread() {
+    let d = crate::support::small_stripes_tree("dump-one-thread");
+    let (code, _, err) = crate::support::s40(&["run", "scenarios/stereo/sad-synthetic-4stripes.json", "-j", "2", "--dump-on-stop", "dump"], &d);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("note: -j 2: the run took one thread: --report, --critical-path, --what-if, --record, --dump-on-stop"), "{err}");
+}
+
 #[test]
 fn regress_refuses_a_filter_that_matches_nothing() {
     bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "nosuchthing"], "--only nosuchthing: no scenario's path contains it");

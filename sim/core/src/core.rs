@@ -210,8 +210,8 @@ pub struct Core {
     /// frame fetches RAM words some 80 million times and stores far fewer,
     /// so a fetch neither decodes nor asks whether it must.
     ram_decoded: [[Opcode; 4]; 64],
-    /// Each opcode's duration, by code ([`Core::set_costs`]).
-    time: [u64; 32],
+    /// Each opcode's duration in picoseconds, by code ([`Core::set_costs`]).
+    durations_ps: [u64; 32],
     /// The opcode retired last, and whether it changed P9 (the carry hazard's inputs).
     prev: Opcode,
     p9_flipped: bool,
@@ -242,7 +242,8 @@ pub fn rom_word() -> Word {
 impl Core {
     /// A core in the simulator reset state of ISA.md §1: R, S, T and both
     /// stacks 0x15555, A = 0, B = io, RAM all `call 0x0A9` (0x134A9), P = the
-    /// multiport-execute address (the core waits for code from any neighbour).
+    /// multiport-execute address (the core waits for code from any neighbour);
+    /// its opcodes take DB001's times until [`Core::set_costs`].
     pub fn new() -> Core {
         let rom = rom_word().get();
         Core {
@@ -264,7 +265,7 @@ impl Core {
             iaddr: 0,
             decoded: [Opcode::Nop; 4],
             ram_decoded: [Bundle::slot_opcodes(RESET_RAM); 64],
-            time: CostTable::db001().time.map(|t| t.0),
+            durations_ps: CostTable::db001().time.map(|t| t.0),
             pending: None,
             prev: Opcode::Nop,
             p9_flipped: false,
@@ -277,7 +278,7 @@ impl Core {
     /// Each opcode's duration from now on, as [`Core::run`] charges it (the
     /// DB001 timings of [`CostTable::db001`] until set).
     pub fn set_costs(&mut self, costs: &CostTable) {
-        self.time = costs.time.map(|t| t.0);
+        self.durations_ps = costs.time.map(|t| t.0);
     }
 
     /// What the core does at a carry-hazard add ([`HazardCheck`]).
@@ -602,8 +603,9 @@ impl Core {
 
     /// Run opcodes until one needs a port or io access or traps, or until the
     /// local time `now` passes `limit`. Each retired opcode adds its cost
-    /// ([`Core::set_costs`]) to `now` and one to `counts[code]`. Returns the step that stopped the run
-    /// (`Retired` means the limit was reached).
+    /// ([`Core::set_costs`]: DB001's unless set) to `now` and one to
+    /// `counts[code]`. Returns the step that stopped the run (`Retired`
+    /// means the limit was reached).
     ///
     /// Always inlined: the engine calls it once per port access, a few
     /// opcodes at a time on a stereo frame, and the call's entry and exit
@@ -643,7 +645,7 @@ impl Core {
                         }
                         // Codes are 0..32: the mask spares a bounds check.
                         let c = op.code() as usize & 31;
-                        t += self.time[c];
+                        t += self.durations_ps[c];
                         counts[c] += 1;
                         slot = match flow {
                             Flow::Next => $k + 1,
@@ -690,7 +692,7 @@ impl Core {
             return;
         }
         let (cx, cu) = (x.code() as usize & 31, Opcode::Unext.code() as usize & 31);
-        let round = self.time[cx] + self.time[cu];
+        let round = self.durations_ps[cx] + self.durations_ps[cu];
         let k = u64::from(self.r).min((limit - *t) / round.max(1));
         if k == 0 {
             return;

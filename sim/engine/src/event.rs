@@ -1,8 +1,9 @@
 //! What the engine tells observers, and the cheap fingerprint of it.
 //!
-//! Observers get every [`SimEvent`] as it happens; reports and trace writers
-//! consume these and never re-derive engine state. With [`NoObserver`] the
-//! calls compile away.
+//! Observers get every [`SimEvent`] as it happens, unless they ignore events
+//! ([`Observer::ignores_events`]: then none, and a time now and then for a
+//! progress display); reports and trace writers consume these and never
+//! re-derive engine state. With [`NoObserver`] the calls compile away.
 
 use crate::grid::CoreId;
 use s40_core::{Picos, PortRequest};
@@ -75,16 +76,17 @@ pub trait Observer {
 
     /// True when the observer does nothing with events, so a run may go on
     /// several threads ([`crate::ChipBuilder::threads`]) without telling it,
-    /// and a run on one thread tells it none ([`Quiet`]): building an event
-    /// costs a frame some 2 % of its instructions, even for an observer that
-    /// only counts them.
+    /// and [`crate::Simulation::run`] on one thread tells it none: building
+    /// the events cost a stereo frame 4.9 % of its instructions, for an
+    /// observer that only counted them.
     fn ignores_events(&self) -> bool {
         false
     }
 
     /// Called now and then, events or not (every 4,096 cores the direct
-    /// engine handles, every 4,096 events of the reference engine; not on a
-    /// run on several threads), with a simulated time the run has reached:
+    /// engine handles, every 4,096 arrivals the reference engine's queue
+    /// hands out; not on a run on several threads), with a simulated time
+    /// the run has reached:
     /// for a progress display. The direct engine's cores run apart, so a
     /// time can be behind an earlier one.
     fn on_progress(&mut self, _time: Picos) {}

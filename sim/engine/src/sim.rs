@@ -100,8 +100,8 @@ pub(crate) struct Node {
 }
 
 impl Node {
-    /// Make `routes` from the links.
-    fn route(&mut self) {
+    /// Make `routes` from the links (which nothing changes after).
+    fn make_routes(&mut self) {
         for bits in 0..16u8 {
             let live = bits & self.linked;
             self.routes[bits as usize] = match PortSet::from_bits(live).only() {
@@ -387,7 +387,7 @@ impl Simulation {
         for n in &mut nodes {
             n.core.set_hazard_check(b.profile.hazards);
             n.linked = Port::ALL.iter().filter(|p| n.links[p.index()] != Link::None).map(|&p| PortSet::single(p).bits()).sum();
-            n.route();
+            n.make_routes();
         }
         let step = b.profile.step_ps;
         let mut tables = vec![b.profile.cost_table()];
@@ -623,7 +623,8 @@ impl Simulation {
     /// order; it hands the run to the reference engine, from time 0, when it
     /// meets an access whose answer depends on global time.
     /// [`Simulation::engine_ran`] then says why. An observer that ignores
-    /// events is told none ([`Observer::ignores_events`]).
+    /// events is told none ([`Observer::ignores_events`]): the engines are
+    /// compiled for it once more, with every event left out.
     pub fn run<O: Observer>(&mut self, obs: &mut O) -> Result<Finished, SimError> {
         if obs.ignores_events() {
             return self.run_told(&mut Quiet(obs));
@@ -691,17 +692,18 @@ impl Simulation {
         let mut handled: u32 = 0;
         while let Some((t, target)) = self.queue.pop_until(until) {
             handled = handled.wrapping_add(1);
-            if handled.is_multiple_of(4096) {
-                if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
-                    self.post(t, target);
-                    return Err(SimError::Interrupted { time: self.now });
-                }
-                obs.on_progress(t);
+            let now_and_then = handled.is_multiple_of(4096);
+            if now_and_then && self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                self.post(t, target);
+                return Err(SimError::Interrupted { time: self.now });
             }
             if t > self.limit {
                 self.now = self.limit;
                 self.stopped_at = Some(self.limit);
                 return Err(SimError::StepLimit { steps: self.step_limit, time: self.limit });
+            }
+            if now_and_then {
+                obs.on_progress(t);
             }
             self.now = t;
             let outcome = if target < ncores {

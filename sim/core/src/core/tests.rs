@@ -522,6 +522,7 @@ fn unext_rounds_at_once_match_single_steps() {
                 j(&[Jump], 6),
             ];
             let mut fast = Core::with_program(&image, 0);
+            fast.set_costs(&costs);
             let mut slow = fast.clone();
             let (mut t_fast, mut c_fast) = (Picos(0), [0u64; 32]);
             let end = fast.run(&mut t_fast, Picos(limit), &mut c_fast);
