@@ -86,9 +86,8 @@ pub trait Observer {
     /// Called now and then, events or not (every 4,096 cores the direct
     /// engine handles, every 4,096 arrivals the reference engine's queue
     /// hands out; not on a run on several threads), with a simulated time
-    /// the run has reached:
-    /// for a progress display. The direct engine's cores run apart, so a
-    /// time can be behind an earlier one.
+    /// the run has reached, for a progress display. The direct engine's
+    /// cores run apart, so a time can be behind an earlier one.
     fn on_progress(&mut self, _time: Picos) {}
 }
 
