@@ -181,9 +181,6 @@ pub(crate) struct Progress {
     /// The latest step seen: the direct engine runs its cores apart, so a
     /// time told can be behind an earlier one.
     step: u64,
-    /// Says it takes events, so that a board's run stays on one thread
-    /// ([`Progress::one_thread`]).
-    one_thread: bool,
 }
 
 impl Progress {
@@ -210,16 +207,7 @@ impl Progress {
         if estimate.is_none() {
             bar.set_message("starting");
         }
-        Progress { bar, told: 0, step_ps, estimate, step: 0, one_thread: false }
-    }
-
-    /// [`Progress::new`] for a run that stays on one thread whatever `-j`
-    /// says (`--dump-on-stop`: a dump of a board stopped on threads is not
-    /// what the debugger's tests hold): it says it takes events.
-    fn one_thread(step_ps: u64, devices: &[s40_engine::DeviceSetup]) -> Progress {
-        let mut p = Progress::new(step_ps, devices);
-        p.one_thread = true;
-        p
+        Progress { bar, told: 0, step_ps, estimate, step: 0 }
     }
 
     /// A spinner that turns on its own, for a board that may run on up to
@@ -228,7 +216,7 @@ impl Progress {
         let bar = indicatif::ProgressBar::new_spinner();
         bar.set_message(format!("running, up to {threads} threads"));
         bar.enable_steady_tick(std::time::Duration::from_millis(120));
-        Progress { bar, told: 0, step_ps: step_ps.max(1), estimate: None, step: 0, one_thread: false }
+        Progress { bar, told: 0, step_ps: step_ps.max(1), estimate: None, step: 0 }
     }
 }
 
@@ -246,7 +234,7 @@ impl Observer for Progress {
     }
 
     fn ignores_events(&self) -> bool {
-        !self.one_thread
+        true
     }
 
     /// Show the step, at every 16th time told (about every 65,000 cores
@@ -454,7 +442,9 @@ pub(crate) fn prepare(file: Option<&Path>, demo: bool, placement: Option<&Path>,
 fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
     let (i, mut exp) = prepare(file, demo, o.placement.as_deref(), o.data.as_deref(), o.profile.as_deref(), o.step_limit)?;
     exp.set_engine(o.engine);
-    exp.set_threads(o.threads);
+    // A dump is of a run on one thread (the one the debugger's tests hold);
+    // a recording keeps one by itself.
+    exp.set_threads(if o.dump_on_stop.is_some() { 1 } else { o.threads });
     if let Some(dir) = cache_dir() {
         exp.set_cache_dir(dir);
     }
@@ -511,7 +501,7 @@ fn run(file: Option<&Path>, demo: bool, o: &RunOpts) -> Result<()> {
             }
             m
         }
-        None if o.record.is_some() || o.dump_on_stop.is_some() => crate::debug::run_kept(&exp, sim, o.record.as_deref(), o.dump_on_stop.as_deref(), &mut Progress::one_thread(step, chip.builder.devices()))?,
+        None if o.record.is_some() || o.dump_on_stop.is_some() => crate::debug::run_kept(&exp, sim, o.record.as_deref(), o.dump_on_stop.as_deref(), &mut Progress::new(step, chip.builder.devices()))?,
         None => match &o.analysis {
             Some(a) => return analyse(a, &exp, sim),
             None if o.verbose >= 3 => exp.run_on(sim, &mut TraceEvents(s40_scenarios::report::tracks(&exp))),
