@@ -191,6 +191,9 @@ pub enum Command {
         /// Only scenarios whose path contains this text.
         #[arg(long)]
         only: Option<String>,
+        /// Leave out scenarios whose path contains this text (repeatable).
+        #[arg(long, value_name = "TEXT")]
+        skip: Vec<String>,
         /// Scenarios at once (default: every core).
         #[arg(short, long)]
         jobs: Option<usize>,

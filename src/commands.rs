@@ -85,9 +85,10 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Asm { file, constants, ports, words, fix_hazards } => asm(&file, &constants, &ports, words, fix_hazards),
         Command::Disasm { file } => disasm(&file),
         Command::Check { file, data } => check(&file, data.as_deref()),
-        Command::Regress { bless, root, only, jobs, engine, threads } => {
+        Command::Regress { bless, root, only, skip, jobs, engine, threads } => {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
-            crate::regress::regress(&root, bless, only.as_deref(), jobs, (engine.into(), threads.into()))
+            let choice = crate::regress::Choice { only: only.as_deref(), skip: &skip };
+            crate::regress::regress(&root, bless, choice, jobs, (engine.into(), threads.into()))
         }
         Command::Debug { file, commands, json, data, placement, profile, step_limit, replay, role, core, with } => {
             let opts = crate::debug::DebugOpts { file, commands, json, data, placement, profile, step_limit };

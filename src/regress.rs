@@ -136,10 +136,20 @@ fn core_changes(want: Option<&Value>, now: Option<&Value>) -> String {
 /// A scenario's record (or `None` when skipped) and its wall seconds, once it has run.
 type Finished = Option<(Result<Option<Value>>, f64)>;
 
-/// Run the regression (only scenarios whose path contains `only`, if given);
-/// with `bless`, record their goldens instead of comparing. Every scenario
-/// runs on `engine`, a board on up to `threads` threads.
-pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize, (engine, threads): (s40_engine::Engine, usize)) -> Result<()> {
+/// Which scenarios a regression runs: those whose path contains `only`
+/// (every one when `None`), less those whose path contains any of `skip`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Choice<'a> {
+    /// `--only`.
+    pub only: Option<&'a str>,
+    /// `--skip`, repeatable.
+    pub skip: &'a [String],
+}
+
+/// Run the regression on the scenarios of `choice`; with `bless`, record
+/// their goldens instead of comparing. Every scenario runs on `engine`, a
+/// board on up to `threads` threads.
+pub fn regress(root: &Path, bless: bool, choice: Choice, jobs: usize, (engine, threads): (s40_engine::Engine, usize)) -> Result<()> {
     let golden_path: PathBuf = root.join("scenarios/goldens.json");
     let mut goldens: serde_json::Map<String, Value> = match std::fs::read_to_string(&golden_path) {
         Ok(t) => serde_json::from_str(&t).with_context(|| format!("{}: not valid JSON", golden_path.display()))?,
@@ -147,9 +157,16 @@ pub fn regress(root: &Path, bless: bool, only: Option<&str>, jobs: usize, (engin
         Err(e) => bail!("cannot read {}: {e} (record it with `s40 regress --bless`)", golden_path.display()),
     };
     let mut changes = vec![];
-    let chosen: Vec<&str> = SCENARIOS.into_iter().filter(|s| only.is_none_or(|o| s.contains(o))).collect();
+    let asked: Vec<&str> = SCENARIOS.into_iter().filter(|s| choice.only.is_none_or(|o| s.contains(o))).collect();
+    if asked.is_empty() {
+        bail!("--only {}: no scenario's path contains it (see `s40 regress` for the list)", choice.only.unwrap_or(""));
+    }
+    let (chosen, skipped): (Vec<&str>, Vec<&str>) = asked.into_iter().partition(|s| !choice.skip.iter().any(|k| s.contains(k.as_str())));
     if chosen.is_empty() {
-        bail!("--only {}: no scenario's path contains it (see `s40 regress` for the list)", only.unwrap_or(""));
+        bail!("--skip leaves no scenario to run");
+    }
+    for rel in &skipped {
+        out(&format!("{rel}: skipped (--skip)\n"))?;
     }
     // `jobs` scenarios at once; their results are reported in list order.
     let next = std::sync::atomic::AtomicUsize::new(0);

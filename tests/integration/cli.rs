@@ -335,6 +335,18 @@ fn a_board_kept_for_a_dump_stays_on_one_thread() {
 #[test]
 fn regress_refuses_a_filter_that_matches_nothing() {
     bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "nosuchthing"], "--only nosuchthing: no scenario's path contains it");
+    bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "demo", "--skip", "demo"], "--skip leaves no scenario to run");
+}
+
+/// `--skip` leaves a scenario out and says so; the rest run and pass.
+#[test]
+fn regress_skips_what_it_is_told_and_says_so() {
+    let (code, out, err) = s40(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "demo", "--skip", "relays"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("scenarios/demo/placement-relays.json: skipped (--skip)\n"), "{out}");
+    assert!(out.contains("scenarios/demo/run.json: ") && out.contains(" steps ("), "{out}");
+    assert_eq!(out.matches("placement-relays").count(), 1, "{out}");
+    assert!(out.ends_with("no changes\n"), "{out}");
 }
 
 /// A report folder is one run's: a second run asking for it while the first
