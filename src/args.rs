@@ -189,7 +189,7 @@ pub enum Command {
         #[arg(long, default_value = ".")]
         root: PathBuf,
         /// Only scenarios whose path contains this text.
-        #[arg(long)]
+        #[arg(long, value_name = "TEXT")]
         only: Option<String>,
         /// Leave out scenarios whose path contains this text (repeatable).
         #[arg(long, value_name = "TEXT")]

@@ -161,9 +161,12 @@ pub fn regress(root: &Path, bless: bool, choice: Choice, jobs: usize, (engine, t
     if asked.is_empty() {
         bail!("--only {}: no scenario's path contains it (see `s40 regress` for the list)", choice.only.unwrap_or(""));
     }
+    if let Some(k) = choice.skip.iter().find(|k| !asked.iter().any(|s| s.contains(k.as_str()))) {
+        bail!("--skip {k}: no scenario's path contains it (see `s40 regress` for the list)");
+    }
     let (chosen, skipped): (Vec<&str>, Vec<&str>) = asked.into_iter().partition(|s| !choice.skip.iter().any(|k| s.contains(k.as_str())));
     if chosen.is_empty() {
-        bail!("--skip leaves no scenario to run");
+        bail!("--skip {}: no scenario is left to run", choice.skip.join(", --skip "));
     }
     for rel in &skipped {
         out(&format!("{rel}: skipped (--skip)\n"))?;

@@ -335,7 +335,8 @@ fn a_board_kept_for_a_dump_stays_on_one_thread() {
 #[test]
 fn regress_refuses_a_filter_that_matches_nothing() {
     bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "nosuchthing"], "--only nosuchthing: no scenario's path contains it");
-    bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "demo", "--skip", "demo"], "--skip leaves no scenario to run");
+    bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--only", "demo", "--skip", "demo"], "--skip demo: no scenario is left to run");
+    bad(&["regress", "--root", env!("CARGO_MANIFEST_DIR"), "--skip", "relays", "--skip", "nosuchthing"], "--skip nosuchthing: no scenario's path contains it");
 }
 
 /// `--skip` leaves a scenario out and says so; the rest run and pass.

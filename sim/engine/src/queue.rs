@@ -48,7 +48,8 @@ impl EventQueue {
     /// Put an event into the vector in its place.
     #[inline]
     fn insert(&mut self, t: u64, target: u32) {
-        debug_assert!(t < HORIZON.0 && target <= 0xFFFF);
+        // The key has 48 bits of time and 16 of target: beyond, it would wrap.
+        assert!(t < HORIZON.0 && target <= 0xFFFF, "an event past the horizon or for target {target}");
         let key = t << 16 | u64::from(target);
         let n = self.keys.len();
         self.keys.push(key);
