@@ -2,12 +2,14 @@
 # CI fuzzing: installs cargo-fuzz if missing, seeds the corpora, fuzzes every
 # target for a short while (FUZZ_SECONDS, default 15), then replays the
 # regression inputs. Exits non-zero on any crash, hang or failed build.
-# Usage: fuzz/ci.sh (SANITIZER=none to build without AddressSanitizer).
+# Usage: fuzz/ci.sh (SANITIZER=address to build with AddressSanitizer: s40's
+# code has no `unsafe`, so it finds what the panics and overflow checks find,
+# with fewer inputs a second and a longer build).
 set -uo pipefail
 fuzz="$(cd "$(dirname "$0")" && pwd)"
 cd "$fuzz"
 export RUSTC_BOOTSTRAP=1
-sanitizer="${SANITIZER:-address}"
+sanitizer="${SANITIZER:-none}"
 seconds="${FUZZ_SECONDS:-15}"
 command -v cargo-fuzz > /dev/null || cargo install cargo-fuzz --locked || exit 1
 ./seed.sh > /dev/null || exit 1

@@ -2,12 +2,12 @@
 # Replays every regression input: each file under fuzz/regressions/<target>/
 # runs once through its target. Prints one line per input and a total; exits
 # non-zero when any input still crashes. Usage: fuzz/run-regressions.sh
-# (SANITIZER=none to build without AddressSanitizer).
+# (SANITIZER=address to build with AddressSanitizer).
 set -uo pipefail
 fuzz="$(cd "$(dirname "$0")" && pwd)"
 cd "$fuzz"
 export RUSTC_BOOTSTRAP=1
-sanitizer="${SANITIZER:-address}"
+sanitizer="${SANITIZER:-none}"
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 passed=0

@@ -143,15 +143,14 @@ fn scenarios() -> Vec<String> {
     v.as_object().unwrap().keys().cloned().collect()
 }
 
-/// Board scenarios whose mapping a smaller pinned scenario has, beside that
-/// twin: recorded and rerun, they take a third of the test's time (alone
-/// on two threads, 139 s with them, 95 s without), and what they add to
-/// their twin is scale (more chips, a second frame rate, two words a pixel
-/// over the same SerDes chain), not a kind of event the graph records.
-const LARGE_TWINS: [(&str, &str); 3] = [
-    ("sad-synthetic-4frames-sad-180fps.json", "sad-synthetic-4frames-sad.json"),
-    ("sad-synthetic-deep64.json", "sad-synthetic-deep32.json"),
-    ("sad-synthetic-deep64-pack.json", "sad-synthetic-deep32.json"),
+/// Two boards whose kinds of mapping smaller pinned scenarios have, beside
+/// those twins: what they add is scale, not a kind of event the graph
+/// records. The 64-disparity chain is the 32-disparity one over four chips
+/// instead of two; the 180-fps board is the frame-parallel board with its
+/// cameras paced, as the one-chip 3-fps scenario's are.
+const LARGE_TWINS: [(&str, &[&str]); 2] = [
+    ("sad-synthetic-deep64.json", &["sad-synthetic-deep32.json"]),
+    ("sad-synthetic-4frames-sad-180fps.json", &["sad-synthetic-4frames-sad.json", "sad-synthetic-3fps.json"]),
 ];
 
 /// Every pinned scenario: the critical path is as long as the run, and a
@@ -160,7 +159,7 @@ const LARGE_TWINS: [(&str, &str); 3] = [
 /// scenarios on Tsukuba and Adirondack map as their synthetic twins do and
 /// take minutes more, and so do the boards of [`LARGE_TWINS`]: they run
 /// with `S40_ANALYSIS_ALL=1` (and are skipped, saying so and naming the
-/// twin, without it).
+/// twins, without it).
 #[test]
 fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -168,18 +167,20 @@ fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() 
     let pinned = scenarios();
     let twin = |f: &str| -> Option<String> {
         if f.contains("tsukuba") || f.contains("adirondack") {
-            return Some("a synthetic twin".into());
+            return Some("a synthetic twin maps the same".into());
         }
-        let (_, twin) = LARGE_TWINS.iter().find(|(large, _)| f.ends_with(large))?;
-        assert!(pinned.iter().any(|p| p.ends_with(twin)), "{f}: its twin {twin} is not pinned");
-        Some((*twin).into())
+        let (_, twins) = LARGE_TWINS.iter().find(|(large, _)| f.ends_with(&format!("/{large}")))?;
+        for twin in *twins {
+            assert!(pinned.iter().any(|p| p.ends_with(&format!("/{twin}"))), "{f}: its twin {twin} is not pinned");
+        }
+        Some(format!("its kinds of mapping are in {}", twins.join(" and ")))
     };
     let mut files = vec![];
     for f in &pinned {
         match twin(f) {
             Some(twin) if !all => {
                 // Straight to stderr: the test harness captures eprintln!, and a skip must show.
-                let _ = writeln!(std::io::stderr(), "SKIPPED {f}: {twin} maps the same; S40_ANALYSIS_ALL=1 runs it");
+                let _ = writeln!(std::io::stderr(), "SKIPPED {f}: {twin}; S40_ANALYSIS_ALL=1 runs it");
             }
             _ => files.push(f.clone()),
         }
