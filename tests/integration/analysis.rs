@@ -143,7 +143,7 @@ fn scenarios() -> Vec<String> {
     v.as_object().unwrap().keys().cloned().collect()
 }
 
-/// Two boards whose kinds of mapping smaller pinned scenarios have, beside
+/// Two boards whose kinds of mapping other pinned scenarios have, with
 /// those twins: what they add is scale, not a kind of event the graph
 /// records. The 64-disparity chain is the 32-disparity one over four chips
 /// instead of two; the 180-fps board is the frame-parallel board with its
@@ -165,7 +165,8 @@ fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() 
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let all = std::env::var("S40_ANALYSIS_ALL").is_ok_and(|v| v == "1");
     let pinned = scenarios();
-    let twin = |f: &str| -> Option<String> {
+    // Why `f` is skipped unless all are asked for (`None`: it runs).
+    let skip_reason = |f: &str| -> Option<String> {
         if f.contains("tsukuba") || f.contains("adirondack") {
             return Some("a synthetic twin maps the same".into());
         }
@@ -177,10 +178,10 @@ fn on_every_pinned_scenario_the_path_is_the_run_and_the_estimate_is_the_rerun() 
     };
     let mut files = vec![];
     for f in &pinned {
-        match twin(f) {
-            Some(twin) if !all => {
+        match skip_reason(f) {
+            Some(why) if !all => {
                 // Straight to stderr: the test harness captures eprintln!, and a skip must show.
-                let _ = writeln!(std::io::stderr(), "SKIPPED {f}: {twin}; S40_ANALYSIS_ALL=1 runs it");
+                let _ = writeln!(std::io::stderr(), "SKIPPED {f}: {why}; S40_ANALYSIS_ALL=1 runs it");
             }
             _ => files.push(f.clone()),
         }
