@@ -4,7 +4,8 @@
 //! chip and across a SerDes link between two chips at random word times (the
 //! board also on two threads, a chip each), end the same way with the same
 //! report, fingerprint, sink logs and utilisation on both; and cut at any
-//! step and handed to the reference engine there, they go on as from step 0.
+//! step and handed to the reference engine there, they go on as from step 0;
+//! networks that compute long between words end alike on native code.
 
 use crate::support::same_on_both;
 use proptest::prelude::*;
@@ -29,6 +30,8 @@ enum Kind {
     WriteBack,
     /// Passes one word on, then reads an undefined I/O address.
     Trap,
+    /// Computes `d` rounds of a loop before passing each word on.
+    Loop(u8),
 }
 
 impl Kind {
@@ -42,6 +45,7 @@ impl Kind {
             Kind::MultiWrite => ": main in b! both a! begin @b ! again".into(),
             Kind::WriteBack => ": main in b! @b !b".into(),
             Kind::Trap => ": main in b! out a! @b ! 0x100 a! @".into(),
+            Kind::Loop(d) => format!(": main in b! out a! begin @b {d} for dup xor inv 2* next ! again"),
         }
     }
 }
@@ -96,6 +100,37 @@ proptest! {
         let taken = cut_runs_on(&b, step.min(step_limit))?;
         if kinds.iter().all(|k| matches!(k, Kind::Relay | Kind::Delay(_) | Kind::Compute(_))) {
             prop_assert!(taken, "a point-to-point chip is always cut");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Networks whose cores compute long between words get native code on
+    /// the direct engine, and end as on the reference engine and as on the
+    /// direct engine's interpreter alone, at any step limit.
+    #[test]
+    fn cores_on_native_code_run_as_on_the_interpreter(
+        kinds in proptest::collection::vec(prop_oneof![1 => Just(Kind::Relay), 3 => (20u8..60).prop_map(Kind::Loop)], 4),
+        words in 100usize..300,
+        source_ps in 0u64..20_000,
+        sink_ps in 0u64..30_000,
+        step_limit in prop_oneof![Just(100_000_000u64), 2_000u64..200_000],
+    ) {
+        let b = chip(&kinds, words, source_ps, sink_ps, step_limit);
+        let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
+        let mut native = b.clone().build().unwrap();
+        let mut interpreted = b.clone().build().unwrap();
+        interpreted.set_native(false);
+        let want = reference.run(&mut NoObserver);
+        let got = native.run(&mut NoObserver);
+        same_on_both(&want, &reference, &got, &native);
+        let got = interpreted.run(&mut NoObserver);
+        same_on_both(&want, &reference, &got, &interpreted);
+        prop_assert_eq!(interpreted.native_cores(), 0);
+        if step_limit == 100_000_000 && kinds.iter().any(|k| matches!(k, Kind::Loop(_))) {
+            prop_assert!(native.native_cores() > 0, "no core got native code");
         }
     }
 }

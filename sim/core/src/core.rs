@@ -82,7 +82,7 @@ pub enum PortRequest {
 /// fetch (the opcode before the fetched word); `.` and `unext` leave S, T
 /// and P9 alone, and so do the jumps, calls, returns, `next`, `if` and `-if`
 /// unless the P they set differs from the old one in bit 9.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum HazardCheck {
     /// Add correctly and say nothing.
     Off,
@@ -218,7 +218,50 @@ pub struct Core {
     hazard_check: HazardCheck,
     /// Carry-hazard adds run, and where the first was: (word address, slot).
     hazards: u64,
-    first_hazard: Option<(u16, u8)>,
+    /// ((word address << 8) | slot) + 1 of the first; 0 for none.
+    first_hazard: u64,
+    /// The P values (0x00 to 0x7F) RAM words were fetched from, a bit each
+    /// ([`Core::fetched`]).
+    fetched: [u64; 2],
+    /// RAM words native code was made from ([`Core::watch`]), a bit each,
+    /// and whether a store has changed one since.
+    watched: u64,
+    stale: bool,
+}
+
+/// Where native code (the `s40-jit` crate) finds a core's state: byte
+/// offsets into [`Core`] of the fields it reads and writes, and their
+/// types. T, S, R, A, B, P, I and the word's address are `u32`; the stack
+/// indices `usize` (the entry below S or R, 0..8); the stacks `[u32; 8]`;
+/// the opcode retired last, whether it flipped P9, the slot and each of a
+/// decoded word's four opcodes are a byte (an opcode by its code, 0..32;
+/// a flag 0 or 1; a slot 0..4, 4 meaning a fetch is due); the hazard count
+/// and the first hazard ((word address << 8 | slot) + 1, 0 for none) `u64`;
+/// RAM `[u32; 64]` and its decoded opcodes `[[u8; 4]; 64]`. Native code
+/// keeps every value in range, as the interpreter does.
+#[derive(Clone, Copy, Debug)]
+#[allow(missing_docs)]
+pub struct Layout {
+    pub t: usize,
+    pub s: usize,
+    pub r: usize,
+    pub a: usize,
+    pub b: usize,
+    pub p: usize,
+    pub i: usize,
+    pub iaddr: usize,
+    pub decoded: usize,
+    pub slot: usize,
+    pub dsp: usize,
+    pub rsp: usize,
+    pub ds: usize,
+    pub rs: usize,
+    pub ram: usize,
+    pub ram_decoded: usize,
+    pub prev: usize,
+    pub p9_flipped: usize,
+    pub hazards: usize,
+    pub first_hazard: usize,
 }
 
 impl Default for Core {
@@ -271,7 +314,10 @@ impl Core {
             p9_flipped: false,
             hazard_check: HazardCheck::default(),
             hazards: 0,
-            first_hazard: None,
+            first_hazard: 0,
+            fetched: [0; 2],
+            watched: 0,
+            stale: false,
         }
     }
 
@@ -293,7 +339,75 @@ impl Core {
 
     /// The first carry-hazard add: (word address, slot).
     pub fn first_hazard(&self) -> Option<(u16, u8)> {
-        self.first_hazard
+        self.first_hazard.checked_sub(1).map(|f| ((f >> 8) as u16, (f & 0xFF) as u8))
+    }
+
+    /// Whether the core is between two words with nothing pending: where
+    /// native code may take over ([`Core::registers`]).
+    #[inline(always)]
+    pub fn at_word_boundary(&self) -> bool {
+        self.pending.is_none() && self.slot == FETCH
+    }
+
+    /// Where native code finds the fields it works on ([`Layout`]).
+    pub const LAYOUT: Layout = Layout {
+        t: std::mem::offset_of!(Core, t),
+        s: std::mem::offset_of!(Core, s),
+        r: std::mem::offset_of!(Core, r),
+        a: std::mem::offset_of!(Core, a),
+        b: std::mem::offset_of!(Core, b),
+        p: std::mem::offset_of!(Core, p),
+        i: std::mem::offset_of!(Core, i),
+        iaddr: std::mem::offset_of!(Core, iaddr),
+        decoded: std::mem::offset_of!(Core, decoded),
+        slot: std::mem::offset_of!(Core, slot),
+        dsp: std::mem::offset_of!(Core, dsp),
+        rsp: std::mem::offset_of!(Core, rsp),
+        ds: std::mem::offset_of!(Core, ds),
+        rs: std::mem::offset_of!(Core, rs),
+        ram: std::mem::offset_of!(Core, ram),
+        ram_decoded: std::mem::offset_of!(Core, ram_decoded),
+        prev: std::mem::offset_of!(Core, prev),
+        p9_flipped: std::mem::offset_of!(Core, p9_flipped),
+        hazards: std::mem::offset_of!(Core, hazards),
+        first_hazard: std::mem::offset_of!(Core, first_hazard),
+    };
+
+    /// The 64 RAM words, raw.
+    #[inline(always)]
+    pub fn ram_words(&self) -> &[u32; 64] {
+        &self.ram
+    }
+
+    /// Each opcode's duration in picoseconds, by code ([`Core::set_costs`]).
+    pub fn durations(&self) -> &[u64; 32] {
+        &self.durations_ps
+    }
+
+    /// What the core does at a carry-hazard add ([`Core::set_hazard_check`]).
+    pub fn hazard_check(&self) -> HazardCheck {
+        self.hazard_check
+    }
+
+    /// The P values RAM words were fetched from, bit `p` for P `p` (0x00 to
+    /// 0x7F: P9 clear, RAM and its mirror), by [`Core::run_noting`] and
+    /// [`Core::run_word`] ([`Core::run`] and [`Core::step`] leave it).
+    #[inline(always)]
+    pub fn fetched(&self) -> u128 {
+        u128::from(self.fetched[0]) | (u128::from(self.fetched[1]) << 64)
+    }
+
+    /// Watch RAM words `words` (bit `i` for word `i`) for stores, from now:
+    /// [`Core::stale`] says whether one has been written since.
+    pub fn watch(&mut self, words: u64) {
+        self.watched = words;
+        self.stale = false;
+    }
+
+    /// Whether a store has written a word [`Core::watch`] watches.
+    #[inline(always)]
+    pub fn stale(&self) -> bool {
+        self.stale
     }
 
     /// Whether `op` in `slot`, run after `prev`, would add with unsettled inputs now.
@@ -319,7 +433,9 @@ impl Core {
             return Err(Step::Trap(Trap::CarryHazard { op, slot, after: prev }));
         }
         self.hazards += 1;
-        self.first_hazard.get_or_insert((self.iaddr as u16, slot));
+        if self.first_hazard == 0 {
+            self.first_hazard = ((u64::from(self.iaddr) << 8) | u64::from(slot)) + 1;
+        }
         Ok(())
     }
 
@@ -432,6 +548,7 @@ impl Core {
     fn write_ram(&mut self, i: usize, w: u32) {
         self.ram[i] = w;
         self.ram_decoded[i] = Bundle::slot_opcodes(w);
+        self.stale |= (self.watched >> i) & 1 != 0;
     }
 
     /// Move past the opcode in the current slot.
@@ -543,12 +660,15 @@ impl Core {
     /// Fetch the word at P (the caller moves to slot 0). `Err` carries the
     /// step to report when the fetch parks or traps.
     #[inline(always)]
-    fn fetch(&mut self) -> Result<(), Step> {
+    fn fetch<const TRACK: bool>(&mut self) -> Result<(), Step> {
         let p = self.p;
         match Region::of(p) {
             Region::Ram(i) => {
                 self.i = self.ram[i];
                 self.decoded = self.ram_decoded[i];
+                if TRACK {
+                    self.fetched[(p >> 6) as usize & 1] |= 1 << (p & 0x3F);
+                }
             }
             Region::Rom(_) => self.set_i(self.rom),
             Region::Ports(ports) => {
@@ -583,7 +703,7 @@ impl Core {
             return Step::Port(p.req);
         }
         if self.slot == FETCH {
-            if let Err(step) = self.fetch() {
+            if let Err(step) = self.fetch::<false>() {
                 return step;
             }
             self.slot = 0;
@@ -612,6 +732,29 @@ impl Core {
     /// were 5 % of a frame's instructions (callgrind).
     #[inline(always)]
     pub fn run(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
+        self.run_until::<false, false>(now, limit, counts)
+    }
+
+    /// [`Core::run`], noting the RAM words it fetches ([`Core::fetched`]).
+    #[inline(always)]
+    pub fn run_noting(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
+        self.run_until::<false, true>(now, limit, counts)
+    }
+
+    /// [`Core::run`], stopping also where the word being run ends (or, at a
+    /// word boundary, the next word): `Retired` with `now` at or below
+    /// `limit` then. Native code runs whole words and hands the core back
+    /// here for a word it does not cover, or from the slot it stopped at.
+    #[inline(always)]
+    pub fn run_word(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
+        self.run_until::<true, true>(now, limit, counts)
+    }
+
+    /// [`Core::run`] (`WORD` false) and [`Core::run_word`] (`WORD` true),
+    /// noting fetched words or not (`TRACK`: a core's first runs and its
+    /// runs with native code; the rest are spared the work).
+    #[inline(always)]
+    fn run_until<const WORD: bool, const TRACK: bool>(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
         if let Some(p) = self.pending {
             return Step::Port(p.req);
         }
@@ -627,7 +770,7 @@ impl Core {
         let mut stop = Step::Retired(Opcode::Nop);
         let result = 'run: loop {
             if slot == FETCH {
-                if let Err(step) = self.fetch() {
+                if let Err(step) = self.fetch::<TRACK>() {
                     break step;
                 }
                 slot = 0;
@@ -662,6 +805,9 @@ impl Core {
                             if $k == 1 && slot == 0 {
                                 self.unext_rounds(&mut t, limit.0, counts);
                             }
+                            if WORD && slot == FETCH {
+                                break 'run Step::Retired(op);
+                            }
                             continue 'run;
                         }
                     }
@@ -673,6 +819,9 @@ impl Core {
             site!(3);
             self.prev = self.decoded[3];
             slot = FETCH;
+            if WORD {
+                break Step::Retired(self.prev);
+            }
         };
         self.slot = slot;
         *now = Picos(t);

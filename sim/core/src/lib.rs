@@ -33,5 +33,5 @@
 pub mod core;
 pub mod time;
 
-pub use crate::core::{Core, HazardCheck, PortRequest, ReadKind, Step, Trap};
+pub use crate::core::{Core, HazardCheck, Layout, PortRequest, ReadKind, Step, Trap};
 pub use time::{CostTable, Femtojoules, Picos};

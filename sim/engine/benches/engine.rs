@@ -1,5 +1,6 @@
 //! Engine speed: (a) one core in a tight ALU loop, simulated opcodes per
-//! second, through the bare interpreter and through each engine; (b) a chain
+//! second, through the bare interpreter and through each engine (the direct
+//! one with and without native code); (b) a chain
 //! of 2, 8 and all 40 cores passing words, transfers per second, on each engine.
 //!
 //! `cargo bench -p s40-engine`
@@ -32,7 +33,8 @@ fn alu(c: &mut Criterion) {
             counts.iter().sum::<u64>()
         })
     });
-    for (name, engine) in ENGINES {
+    // The direct engine runs the loop on native code; `direct-interpreter` without it.
+    for (name, engine, native) in [("direct", Engine::Direct, true), ("direct-interpreter", Engine::Direct, false), ("reference", Engine::Reference, false)] {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut sim = ChipBuilder::new(profile.clone())
@@ -41,6 +43,7 @@ fn alu(c: &mut Criterion) {
                     .engine(engine)
                     .build()
                     .unwrap();
+                sim.set_native(native);
                 let _ = sim.run(&mut NoObserver);
                 sim.report().ops
             })

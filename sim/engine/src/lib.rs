@@ -11,6 +11,7 @@
 //! | `queue` | the pending events in (time, target) order |
 //! | [`sim`] | [`Simulation::run`]: the reference event loop, rendezvous, io status, deadlock |
 //! | `direct` | the direct engine: rendezvous from the two local clocks, no queue |
+//! | `native` | which cores run on native code (the `s40-jit` crate) on the direct engine, and when it is made |
 //! | `threads` | the direct engine on a thread a group of a board's chips, joined by a mailbox where SerDes links cross |
 //! | [`cut`] | a direct run to a time handed on to the reference engine as it would stand there, each core's state there |
 //! | [`debug`] | a run that pauses, each core's state and last resume state, the traffic log a replay runs against |
@@ -116,6 +117,7 @@ pub mod error;
 pub mod event;
 pub mod grid;
 pub mod json;
+mod native;
 pub mod profile;
 mod queue;
 pub mod record;

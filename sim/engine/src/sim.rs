@@ -97,6 +97,8 @@ pub(crate) struct Node {
     pub(crate) counts: [u64; 32],
     pub(crate) role: Option<String>,
     pub(crate) source: Option<SourceMap>,
+    /// Its native code on the direct engine (module `native`).
+    pub(crate) native: crate::native::Slot,
 }
 
 impl Node {
@@ -261,6 +263,10 @@ pub struct Simulation {
     pub(crate) threads_used: usize,
     /// Direct engine: ready cores handled, for the looks at the interrupt flag.
     pub(crate) handled: u32,
+    /// Direct engine: run cores on native code where it has it (module `native`).
+    pub(crate) native: bool,
+    /// The native code made so far.
+    pub(crate) natives: crate::native::Natives,
 }
 
 /// Opcodes a computing core runs between looks at the interrupt flag (at the
@@ -366,6 +372,7 @@ impl Simulation {
                 table: 0,
                 role: None,
                 source: None,
+                native: Default::default(),
             })
             .collect();
         for c in b.cores {
@@ -433,6 +440,8 @@ impl Simulation {
             remote: None,
             threads_used: 1,
             handled: 0,
+            native: true,
+            natives: Default::default(),
         }
     }
 
@@ -488,6 +497,18 @@ impl Simulation {
         if self.ran.is_none() {
             self.engine = engine;
         }
+    }
+
+    /// Whether the direct engine runs cores on native code where it can
+    /// (the default; the `s40-jit` crate). Off, it runs the interpreter
+    /// alone, as the reference engine always does.
+    pub fn set_native(&mut self, native: bool) {
+        self.native = native;
+    }
+
+    /// Cores with native code now (direct engine; module `native`).
+    pub fn native_cores(&self) -> usize {
+        self.nodes.iter().filter(|n| n.native.has_code()).count()
     }
 
     /// Words moved so far (core-to-core and device transfers).
@@ -561,12 +582,39 @@ impl Simulation {
     #[inline(always)]
     pub(crate) fn compute(&mut self, c: usize) -> Step {
         let node = &mut self.nodes[c];
+        if self.direct && self.native && node.native.watched() {
+            return self.compute_native(c);
+        }
         loop {
             let until = match &self.interrupt {
                 Some(_) => self.limit.min(node.now + self.slice),
                 None => self.limit,
             };
             match node.core.run(&mut node.now, until, &mut node.counts) {
+                Step::Retired(_) if node.now <= self.limit => {
+                    if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                        self.preempted = true;
+                        break Step::Retired(s40_isa::Opcode::Nop);
+                    }
+                }
+                step => break step,
+            }
+        }
+    }
+
+    /// [`Simulation::compute`] for a core with native code, or still looked
+    /// at for it (module `native`). Out of line, and the loop written out
+    /// twice: with the test inside the loop above a frame cost 4 % more
+    /// instructions, and with one loop shared through a closure 3.5 %.
+    #[inline(never)]
+    fn compute_native(&mut self, c: usize) -> Step {
+        let node = &mut self.nodes[c];
+        loop {
+            let until = match &self.interrupt {
+                Some(_) => self.limit.min(node.now + self.slice),
+                None => self.limit,
+            };
+            match node.native.run(&mut node.core, &mut self.natives, &mut node.now, until, &mut node.counts) {
                 Step::Retired(_) if node.now <= self.limit => {
                     if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                         self.preempted = true;
