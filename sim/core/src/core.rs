@@ -342,13 +342,6 @@ impl Core {
         self.first_hazard.checked_sub(1).map(|f| ((f >> 8) as u16, (f & 0xFF) as u8))
     }
 
-    /// Whether the core is between two words with nothing pending: where
-    /// native code may take over ([`Core::registers`]).
-    #[inline(always)]
-    pub fn at_word_boundary(&self) -> bool {
-        self.pending.is_none() && self.slot == FETCH
-    }
-
     /// Where native code finds the fields it works on ([`Layout`]).
     pub const LAYOUT: Layout = Layout {
         t: std::mem::offset_of!(Core, t),
@@ -389,8 +382,8 @@ impl Core {
         self.hazard_check
     }
 
-    /// The P values RAM words were fetched from, bit `p` for P `p` (0x00 to
-    /// 0x7F: P9 clear, RAM and its mirror), by [`Core::run_noting`] and
+    /// The P values 0x00 to 0x7F (RAM and its mirror, P9 clear) words were
+    /// fetched from, bit `p` for P `p`, by [`Core::run_noting`] and
     /// [`Core::run_word`] ([`Core::run`] and [`Core::step`] leave it).
     #[inline(always)]
     pub fn fetched(&self) -> u128 {
@@ -666,7 +659,7 @@ impl Core {
             Region::Ram(i) => {
                 self.i = self.ram[i];
                 self.decoded = self.ram_decoded[i];
-                if TRACK {
+                if TRACK && p < 0x80 {
                     self.fetched[(p >> 6) as usize & 1] |= 1 << (p & 0x3F);
                 }
             }

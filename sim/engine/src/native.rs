@@ -9,14 +9,17 @@
 //! pipelines' cores run about five opcodes between accesses, and there a
 //! frame measured 15 % more instructions on native code than on the
 //! interpreter (compiles aside); a core looping on arithmetic runs several
-//! times as fast. So each core is watched for its first [`WARM`] computes:
-//! when they averaged at least [`LONG`] of simulated time (some 40 opcodes),
-//! it gets native code made from the RAM words it has fetched; else it stays
-//! on the interpreter and is watched again, at most [`LOOKS`] times. A core
-//! with code has it made again when it fetches words the code lacks or
-//! stores into one it has (it is stale, and runs on the interpreter until
-//! then), at most [`BUILDS`] times. The code is looked up by what it is made
-//! from ([`Key`]), so cores that run one program share one compile. The
+//! times as fast. So each core is watched in windows of 64 computes
+//! (`WARM`; while undecided a core runs at most 1 µs at a time, so one that
+//! never waits is watched too): when a window averaged at least 60 ns of
+//! simulated time (`LONG`, some 40 opcodes), the core gets native code made
+//! from the RAM words it has fetched; after 4 short windows (`LOOKS`) it
+//! stays on the interpreter. A core with code has it made again when it has
+//! fetched words the code lacks or stored into one it has (it is stale, and
+//! runs on the interpreter until then), at most 8 times (`BUILDS`); it goes
+//! back to the interpreter for good when a window was short, or when its
+//! code is stale past that. The code is looked up by what it is made from
+//! (`Key`), so cores that run one program share one compile. The
 //! reference engine never runs native code: it stays the interpreter's
 //! oracle, and every golden holds on both.
 
@@ -151,6 +154,12 @@ mod with {
                 }
                 Some(code) => core.stale() || core.fetched() & !code.entries() != 0,
             };
+            if self.code.is_some() && (!long || (due && self.builds >= BUILDS)) {
+                // Its computes have become short, or its code is stale for
+                // good: the interpreter from now on.
+                (self.code, self.looks) = (None, LOOKS);
+                return;
+            }
             if !due || self.builds >= BUILDS || core.fetched() == 0 {
                 return;
             }

@@ -31,9 +31,12 @@
 //! enters this code for it (the engine makes new code, or leaves the core
 //! to the interpreter). The code depends on nothing else but the cost table
 //! and the hazard mode it was made for ([`Key`]), so cores that run one
-//! program share it. The one `unsafe` here is calling the finished function
-//! through a pointer cranelift returns; the function only reads and writes
-//! the memory it is handed (registers, counts, RAM, the time).
+//! program share it. The `unsafe` here: the finished code's address made a
+//! function pointer, the module's memory freed when the last [`Native`]
+//! goes, and `Send`/`Sync` for code nothing writes. The function reads and
+//! writes only the memory it is handed (the core's fields at
+//! [`Core::LAYOUT`]'s offsets, every index masked into range; the counts;
+//! the time).
 
 use cranelift_codegen::ir::condcodes::IntCC;
 use cranelift_codegen::ir::{types, AbiParam, Block, InstBuilder, MemFlagsData, Value};
@@ -93,10 +96,14 @@ impl Key {
 /// from (4: a fetch is due).
 type Entry = extern "C" fn(*mut u8, *mut u64, *mut u64, u64, u32);
 
+/// The code reads the stack indices (`usize`) as 64-bit values and makes
+/// 64-bit addresses.
+const _: () = assert!(std::mem::size_of::<usize>() == 8);
+
 /// Native code for one [`Key`].
 pub struct Native {
-    /// Owns the code `entry` points into.
-    _module: JITModule,
+    /// Owns the code `entry` points into (taken only to free it).
+    module: Option<JITModule>,
     entry: Entry,
     /// P values with a block, bit `p` (P 0x00 to 0x7F).
     covers: u128,
@@ -106,6 +113,17 @@ pub struct Native {
 impl std::fmt::Debug for Native {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Native").field("words", &format_args!("{:#018x}", self.words)).finish_non_exhaustive()
+    }
+}
+
+impl Drop for Native {
+    fn drop(&mut self) {
+        if let Some(module) = self.module.take() {
+            // SAFETY: `entry` is the module's only function and goes with
+            // this `Native`: nothing calls it again. (Dropped without this,
+            // the module would keep its memory.)
+            unsafe { module.free_memory() };
+        }
     }
 }
 
@@ -145,7 +163,7 @@ impl Native {
         // signature (three pointers, a u64, a u32), and the module that
         // owns it lives as long as this `Native`.
         let entry = unsafe { std::mem::transmute::<*const u8, Entry>(code) };
-        Ok(Native { _module: module, entry, covers, words: key.words })
+        Ok(Native { module: Some(module), entry, covers, words: key.words })
     }
 
     /// The RAM words the code was made from (for [`s40_core::Core::watch`]).
@@ -851,6 +869,10 @@ impl<'a> Gen<'a> {
             Store | StorePlus | StoreB | StoreP => {
                 // Stores go through the interpreter, which decodes and watches RAM.
                 self.leave_mid(pv, k, *p);
+                if op == StoreP {
+                    // Into RAM (P is there): P moves on, for the slots after.
+                    *p = incr(*p);
+                }
                 return Went::Left;
             }
             Jump | Call => {

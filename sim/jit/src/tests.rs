@@ -51,8 +51,8 @@ fn word() -> impl Strategy<Value = Word> {
 /// for the words the interpreter fetched in a first run) and [`Core::run`]
 /// end each of several runs alike (step, registers, RAM, slot, time,
 /// counts), the port requests between them answered alike. Stores into
-/// the compiled words (which make the core stale) and counted carry hazards
-/// happen in many cases.
+/// the compiled words (which make the core stale), counted carry hazards and
+/// runs that enter native code (either way it is made) happen in many cases.
 #[test]
 fn native_code_runs_as_the_interpreter_does() {
     let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config { cases: 400, ..Default::default() });
@@ -66,6 +66,8 @@ fn native_code_runs_as_the_interpreter_does() {
         any::<bool>(),
     );
     let (stale, hazards) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    // Runs that enter native code, with code for every word and for the fetched ones.
+    let entered = [AtomicUsize::new(0), AtomicUsize::new(0)];
     runner
         .run(&strategy, |(image, entry, limits, check, classes, regs, warm)| {
             let costs = CostTable::from_classes(classes.map(Picos), [Femtojoules(0); 4]);
@@ -90,8 +92,13 @@ fn native_code_runs_as_the_interpreter_does() {
                 }
                 let end_slow = slow.run(&mut t_slow, Picos(limit), &mut c_slow);
                 let end_fast = match &native {
-                    Some(n) => run(&mut fast, n, &mut t_fast, Picos(limit), &mut c_fast),
-                    None => fast.run(&mut t_fast, Picos(limit), &mut c_fast),
+                    Some(n) => {
+                        if n.enters(&fast) {
+                            entered[usize::from(warm)].fetch_add(1, Ordering::Relaxed);
+                        }
+                        run(&mut fast, n, &mut t_fast, Picos(limit), &mut c_fast)
+                    }
+                    None => fast.run_noting(&mut t_fast, Picos(limit), &mut c_fast),
                 };
                 prop_assert_eq!(end_fast, end_slow);
                 prop_assert_eq!(t_fast, t_slow);
@@ -115,6 +122,7 @@ fn native_code_runs_as_the_interpreter_does() {
         .unwrap();
     assert!(stale.load(Ordering::Relaxed) > 20, "stores into code: {stale:?}");
     assert!(hazards.load(Ordering::Relaxed) > 5, "hazards counted: {hazards:?}");
+    assert!(entered.iter().all(|e| e.load(Ordering::Relaxed) > 50), "runs entering native code: {entered:?}");
 }
 
 /// The ALU loop runs in native code, alike with the interpreter over a long run.
@@ -124,10 +132,10 @@ fn the_alu_loop_runs_alike() {
     let mut fast = Core::with_program(&asm.image(), asm.entry);
     let mut slow = fast.clone();
     let (mut t1, mut c1, mut t2, mut c2) = (Picos(0), [0u64; 32], Picos(0), [0u64; 32]);
-    fast.run(&mut t1, Picos(1_000), &mut c1);
+    fast.run_noting(&mut t1, Picos(100_000), &mut c1);
     let native = Native::compile(&Key::of(&fast)).expect("compiles");
     fast.watch(native.words());
-    assert!(native.covers(fast.p()) || fast.slot() != 4);
+    assert!(native.covers(fast.word_addr()));
     run(&mut fast, &native, &mut t1, Picos(500_000_000), &mut c1);
     slow.run(&mut t2, Picos(500_000_000), &mut c2);
     assert_eq!((t1, c1, state(&fast), fast.hazards(), fast.first_hazard()), (t2, c2, state(&slow), slow.hazards(), slow.first_hazard()));
