@@ -7,7 +7,8 @@
 //!
 //! What it does. [`Native::compile`] makes one native function from a
 //! core's RAM: a block per word address the core has fetched (P 0x00 to
-//! 0x7F, so P9 clear and no extended arithmetic), entered by a switch on P;
+//! 0x7F, so P9 clear and no extended arithmetic), entered by a switch on P
+//! (or on word and slot, for a core coming back mid-word);
 //! the registers live in SSA values for as long as the code runs, a jump or
 //! call to a compiled word is a direct branch, the time is checked once a
 //! word (the whole word must end by the limit, else the interpreter takes
@@ -17,12 +18,17 @@
 //! ([`s40_core::Core::run_word`]) for what it leaves: a port or io access,
 //! a store, a read outside RAM, a word not compiled, a carry hazard under
 //! [`HazardCheck::Trap`], a word that would cross the limit. It leaves
-//! before the opcode in question, mid-word, and the interpreter goes on
-//! from that slot to the word's end, then hands back.
+//! before the opcode in question, mid-word; the interpreter runs that
+//! opcode (an access parks the core there), and the code takes the core
+//! back at the next slot (the word, slot and P checked), or at the next
+//! word boundary.
 //!
 //! Why a JIT and not a better interpreter: the interpreter pays an indirect
 //! jump, the slot bookkeeping and registers in memory at every opcode,
-//! about 40 instructions an opcode; this code about 8 on an ALU loop.
+//! about 40 instructions an opcode; this code about 7.5 on an ALU loop.
+//! Where it does not pay: a core that runs a few opcodes between accesses,
+//! where entering and leaving cost what the opcodes save (the engine's
+//! module `native` says which cores get it).
 //!
 //! What makes it safe to run. The code reads RAM at run time for data
 //! (`@p`, `@`, `@+`, `@b`), so only the words it was made from as code
