@@ -222,7 +222,7 @@ pub struct Core {
     first_hazard: u64,
     /// The P values (0x00 to 0x7F) RAM words were fetched from, a bit each
     /// ([`Core::fetched`]).
-    fetched: [u64; 2],
+    fetched: u128,
     /// RAM words native code was made from ([`Core::watch`]), a bit each,
     /// and whether a store has changed one since.
     watched: u64,
@@ -315,7 +315,7 @@ impl Core {
             hazard_check: HazardCheck::default(),
             hazards: 0,
             first_hazard: 0,
-            fetched: [0; 2],
+            fetched: 0,
             watched: 0,
             stale: false,
         }
@@ -387,7 +387,7 @@ impl Core {
     /// [`Core::run_word`] ([`Core::run`] and [`Core::step`] leave it).
     #[inline(always)]
     pub fn fetched(&self) -> u128 {
-        u128::from(self.fetched[0]) | (u128::from(self.fetched[1]) << 64)
+        self.fetched
     }
 
     /// Watch RAM words `words` (bit `i` for word `i`) for stores, from now:
@@ -660,7 +660,7 @@ impl Core {
                 self.i = self.ram[i];
                 self.decoded = self.ram_decoded[i];
                 if TRACK && p < 0x80 {
-                    self.fetched[(p >> 6) as usize & 1] |= 1 << (p & 0x3F);
+                    self.fetched |= 1 << p;
                 }
             }
             Region::Rom(_) => self.set_i(self.rom),

@@ -295,6 +295,16 @@ fn mf() -> MemFlagsData {
     MemFlagsData::trusted()
 }
 
+/// Whether the word `raw` restarts in native code at a taken `unext`: it
+/// has one on its path, and P does not move inside it (`@p`, `!p`: the
+/// restarted word would read on from another P; the interpreter does that).
+fn restarts(raw: u32) -> bool {
+    let ops = Bundle::slot_opcodes(raw);
+    let end = ops.iter().position(|o| o.ends_word()).unwrap_or(3);
+    let path = &ops[..=end];
+    path.contains(&Opcode::Unext) && !path.iter().any(|&o| matches!(o, Opcode::FetchP | Opcode::StoreP))
+}
+
 /// P after `p` in memory: the low 7 bits count and wrap.
 fn incr(p: u32) -> u32 {
     (p & !0x7F) | ((p + 1) & 0x7F)
@@ -349,8 +359,7 @@ impl<'a> Gen<'a> {
             if (key.entries >> pv) & 1 != 0 {
                 covers |= 1 << pv;
                 head[pv] = Some(b.create_block());
-                let ops = Bundle::slot_opcodes(key.word(pv & 63));
-                if ops.contains(&Opcode::Unext) {
+                if restarts(key.word(pv & 63)) {
                     again[pv] = Some(b.create_block());
                 }
             }
@@ -621,8 +630,6 @@ impl<'a> Gen<'a> {
         let end = ops.iter().position(|o| o.ends_word()).unwrap_or(3);
         let cost: u64 = ops[..=end].iter().map(|o| self.key.durations[o.code() as usize & 31]).sum();
         let p_next = incr(pv);
-        // A word whose P moves inside it (`@p`) restarts from the interpreter.
-        let fixed_p = !ops[..=end].iter().any(|&o| matches!(o, Opcode::FetchP | Opcode::StoreP));
         let body = self.b.create_block();
         for (entry, is_head) in [(self.head[pv as usize], true), (self.again[pv as usize], false)] {
             let Some(entry) = entry else { continue };
@@ -662,7 +669,7 @@ impl<'a> Gen<'a> {
             } else if !open {
                 break;
             }
-            match self.slot(pv, k, op, raw, &mut p, fixed_p) {
+            match self.slot(pv, k, op, raw, &mut p) {
                 Went::On => {}
                 Went::Left => open = false,
                 Went::Ended => {
@@ -768,7 +775,7 @@ impl<'a> Gen<'a> {
 
     /// The opcode `op` in slot `k` of the word at `pv` (raw `raw`), P being
     /// `*p` (moved by `@p`).
-    fn slot(&mut self, pv: u32, k: usize, op: Opcode, raw: u32, p: &mut u32, fixed_p: bool) -> Went {
+    fn slot(&mut self, pv: u32, k: usize, op: Opcode, raw: u32, p: &mut u32) -> Went {
         use Opcode::*;
         let v = self.v;
         let dest = |p: u32| Bundle::destination(k, raw & [0x3FF, 0xFF, 0x7, 0][k], p);
@@ -961,7 +968,7 @@ impl<'a> Gen<'a> {
                     g.b.def_var(v.r, r);
                     g.set_prev(Unext);
                     match g.again[pv as usize] {
-                        Some(again) if fixed_p => {
+                        Some(again) => {
                             g.flush();
                             g.b.ins().jump(again, &[]);
                         }
