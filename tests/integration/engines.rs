@@ -95,6 +95,11 @@ proptest! {
         let want = reference.run(&mut seen_ref);
         let got = direct.run(&mut seen_direct);
         same_on_both(&want, &reference, &got, &direct);
+        prop_assert_eq!(direct.words_met_in_runs(), 0, "an observer told events sees every word");
+        // Told no events, the direct engine moves words inside a core's run.
+        let mut quiet = b.clone().build().unwrap();
+        let got = quiet.run(&mut NoObserver);
+        same_on_both(&want, &reference, &got, &quiet);
         let end = Picos(reference.report().end_ps);
         prop_assert_eq!(seen_direct.finish(end), seen_ref.finish(end));
         let taken = cut_runs_on(&b, step.min(step_limit))?;
@@ -245,6 +250,11 @@ proptest! {
         let want = reference.run(&mut seen_ref);
         let got = direct.run(&mut seen_direct);
         same_on_both(&want, &reference, &got, &direct);
+        prop_assert_eq!(direct.words_met_in_runs(), 0, "an observer told events sees every word");
+        // Told no events, the direct engine moves words inside a core's run.
+        let mut quiet = b.clone().build().unwrap();
+        let got = quiet.run(&mut NoObserver);
+        same_on_both(&want, &reference, &got, &quiet);
         prop_assert_eq!(direct.chip_reports(), reference.chip_reports().into_iter().map(|mut r| { r.engine = direct.report().engine; r }).collect::<Vec<_>>());
         let end = Picos(reference.report().end_ps);
         prop_assert_eq!(seen_direct.finish(end), seen_ref.finish(end));
@@ -289,6 +299,26 @@ fn a_relay_chain_cut_at_every_step_goes_on_as_from_step_0() {
         on_sink += usize::from(matches!(cores[2].waiting, Some((_, s40_core::PortRequest::Write { .. }))));
     }
     assert!(on_source > 5 && on_sink > 5, "cuts with a core waiting on the source: {on_source}, on the sink: {on_sink}");
+}
+
+/// Told no events, a relay chain moves words inside the cores' runs (a
+/// core meeting a partner already parked goes on in its run), and ends as
+/// when told every event and as on the reference engine; told events, it
+/// moves none that way.
+#[test]
+fn words_met_inside_a_run_end_as_words_met_between_runs() {
+    let b = chip(&[Kind::Relay, Kind::Delay(3), Kind::Relay, Kind::Relay], 2_000, 0, 0, 1_000_000);
+    let mut reference = b.clone().engine(Engine::Reference).build().unwrap();
+    let want = reference.run(&mut NoObserver);
+    let mut quiet = b.clone().build().unwrap();
+    let got = quiet.run(&mut NoObserver);
+    same_on_both(&want, &reference, &got, &quiet);
+    let mut told = b.clone().build().unwrap();
+    let got = told.run(&mut Told::default());
+    same_on_both(&want, &reference, &got, &told);
+    assert_eq!(told.words_met_in_runs(), 0);
+    // Of some 10,000 words, the core-to-core ones met where the partner was parked.
+    assert!(quiet.words_met_in_runs() > 2_000, "{} of {} words", quiet.words_met_in_runs(), quiet.transfers());
 }
 
 /// An observer that ignores events and keeps the progress times told.

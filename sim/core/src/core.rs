@@ -39,6 +39,29 @@ const RESET_RAM: u32 = 0x134A9;
 /// `slot` value meaning "fetch the next word first".
 const FETCH: u8 = 4;
 
+/// What a run asks at a data read or write on ports, before the core
+/// parks on it: whether the word moves now, the partner being there
+/// already ([`Core::run_meeting`]). The engine answers; the core knows only
+/// this question.
+pub trait Rendezvous {
+    /// The core reaches, at `now`, a read (`write` `None`) or a write of the
+    /// word in `write` on `ports`. `Some((word, done))`: the word moved, done
+    /// at `done` (the word read; for a write, anything), and the opcode
+    /// retires then; `None`: the core parks on it.
+    fn meet(&mut self, ports: PortSet, write: Option<Word>, now: Picos) -> Option<(Word, Picos)>;
+}
+
+/// No rendezvous during a run: every access parks ([`Core::run`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Parks;
+
+impl Rendezvous for Parks {
+    #[inline(always)]
+    fn meet(&mut self, _: PortSet, _: Option<Word>, _: Picos) -> Option<(Word, Picos)> {
+        None
+    }
+}
+
 /// What a pending port read is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReadKind {
@@ -49,7 +72,8 @@ pub enum ReadKind {
 }
 
 /// A request the core cannot finish alone. The core stays parked on it until
-/// the driver calls [`Core::complete_read`] or [`Core::complete_write`].
+/// the driver calls [`Core::complete_read`] or [`Core::complete_write`]
+/// (or, in [`Core::run_meeting`], a [`Rendezvous`] finishes it on the spot).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PortRequest {
     /// Read one word from any port of the set (several = multiport read).
@@ -167,6 +191,28 @@ fn next_or_stop(done: Result<(), Step>, stop: &mut Step) -> Flow {
             Flow::Stop
         }
     }
+}
+
+/// T, S, the data stack's index and P, the registers nearly every opcode
+/// or word touches: held in a local while [`Core::run`] runs (as fields of
+/// the core, behind a pointer, they were a load and a store at every
+/// opcode, each opcode waiting on the last one's store), in the core
+/// between runs. The rest stay in the core: with R, A and B (and P) held
+/// here too, a frame measured 3 % more instructions than with T, S and the
+/// index alone and ran no quicker; I with its opcodes, 3 % more and no
+/// quicker.
+#[derive(Clone, Copy, Debug)]
+struct Top {
+    t: u32,
+    s: u32,
+    dsp: usize,
+    p: u32,
+}
+
+/// Whether P9 is set: extended arithmetic (`+` and `+*` carry).
+#[inline(always)]
+fn extended(d: &Top) -> bool {
+    d.p & P9 != 0
 }
 
 /// Pending access: the request and the opcode that finishes with it (`None` for
@@ -416,10 +462,16 @@ impl Core {
         !exempt && unsettled
     }
 
-    /// Before a `+` or `+*` in `slot`, run after `prev`: count or trap a carry hazard.
+    /// Before a `+` or `+*` in `slot`, run after `prev` (`None`: the word's
+    /// previous slot, or at slot 0 the opcode retired last): count or trap a
+    /// carry hazard.
     #[inline(always)]
-    fn check_carry(&mut self, op: Opcode, slot: u8, prev: Opcode) -> Result<(), Step> {
-        if self.hazard_check == HazardCheck::Off || !self.carry_hazard(op, slot, prev) {
+    fn check_carry(&mut self, op: Opcode, slot: u8, prev: Option<Opcode>) -> Result<(), Step> {
+        if self.hazard_check == HazardCheck::Off {
+            return Ok(());
+        }
+        let prev = prev.unwrap_or(if slot == 0 { self.prev } else { self.decoded[(slot as usize + 3) & 3] });
+        if !self.carry_hazard(op, slot, prev) {
             return Ok(());
         }
         if self.hazard_check == HazardCheck::Trap {
@@ -434,9 +486,9 @@ impl Core {
 
     /// P becomes `p`: a control opcode notes whether P9 changed.
     #[inline(always)]
-    fn set_p(&mut self, p: u32) {
-        self.p9_flipped = (self.p ^ p) & P9 != 0;
-        self.p = p;
+    fn set_p(&mut self, d: &mut Top, p: u32) {
+        self.p9_flipped = (d.p ^ p) & P9 != 0;
+        d.p = p;
     }
 
     /// A reset core with `image` in RAM from address 0 and P = `entry`.
@@ -508,18 +560,32 @@ impl Core {
         self.pending.map(|p| p.req)
     }
 
-    fn push(&mut self, v: u32) {
-        self.dsp = (self.dsp + 1) & 7;
-        self.ds[self.dsp] = self.s;
-        self.s = self.t;
-        self.t = v;
+    /// T, S, the data stack's index and P, taken out for a run ([`Top`]).
+    #[inline(always)]
+    fn top(&self) -> Top {
+        Top { t: self.t, s: self.s, dsp: self.dsp, p: self.p }
     }
 
-    fn pop(&mut self) -> u32 {
-        let v = self.t;
-        self.t = self.s;
-        self.s = self.ds[self.dsp];
-        self.dsp = (self.dsp + 7) & 7;
+    /// T, S, the data stack's index and P put back after a run.
+    #[inline(always)]
+    fn set_top(&mut self, d: Top) {
+        (self.t, self.s, self.dsp, self.p) = (d.t, d.s, d.dsp, d.p);
+    }
+
+    #[inline(always)]
+    fn push(&mut self, d: &mut Top, v: u32) {
+        d.dsp = (d.dsp + 1) & 7;
+        self.ds[d.dsp] = d.s;
+        d.s = d.t;
+        d.t = v;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self, d: &mut Top) -> u32 {
+        let v = d.t;
+        d.t = d.s;
+        d.s = self.ds[d.dsp];
+        d.dsp = (d.dsp + 7) & 7;
         v
     }
 
@@ -566,42 +632,44 @@ impl Core {
         }
     }
 
-    /// Start a write of T at `addr`.
+    /// Start a write of T (`t`) at `addr`.
     #[inline(always)]
-    fn write_at(&mut self, addr: u32, op: Opcode) -> Result<(), Step> {
+    fn write_at(&mut self, t: u32, addr: u32, op: Opcode) -> Result<(), Step> {
         match Region::of(addr) {
             Region::Ram(i) => {
-                self.write_ram(i, self.t);
+                self.write_ram(i, t);
                 Ok(())
             }
             Region::Rom(_) => Err(Step::Trap(Trap::RomWrite { addr: (addr & 0x1FF) as u16 })),
             Region::Ports(ports) => {
-                let value = Word::masked(self.t);
+                let value = Word::masked(t);
                 Err(self.park(PortRequest::Write { ports, value }, Some(op)))
             }
-            Region::Io => Err(self.park(PortRequest::IoWrite(Word::masked(self.t)), Some(op))),
+            Region::Io => Err(self.park(PortRequest::IoWrite(Word::masked(t)), Some(op))),
             Region::Undefined(addr) => Err(Step::Trap(Trap::UndefinedIo { addr })),
         }
     }
 
     /// The effects a read opcode has once its word `v` is known.
-    fn finish_read(&mut self, op: Opcode, v: u32, from_port: bool) {
+    #[inline(always)]
+    fn finish_read(&mut self, d: &mut Top, op: Opcode, v: u32, from_port: bool) {
         match op {
-            Opcode::FetchP if !from_port => self.p = incr(self.p) & 0x3FF,
+            Opcode::FetchP if !from_port => d.p = incr(d.p) & 0x3FF,
             Opcode::FetchPlus if !from_port => self.a = incr(self.a) & MASK,
             _ => {}
         }
-        self.push(v);
+        self.push(d, v);
     }
 
     /// The effects a write opcode has once its word is taken.
-    fn finish_write(&mut self, op: Opcode, to_port: bool) {
+    #[inline(always)]
+    fn finish_write(&mut self, d: &mut Top, op: Opcode, to_port: bool) {
         match op {
-            Opcode::StoreP if !to_port => self.p = incr(self.p) & 0x3FF,
+            Opcode::StoreP if !to_port => d.p = incr(d.p) & 0x3FF,
             Opcode::StorePlus if !to_port => self.a = incr(self.a) & MASK,
             _ => {}
         }
-        self.pop();
+        self.pop(d);
     }
 
     /// Finish the pending read with `w`. Returns the opcode that retires with
@@ -619,7 +687,9 @@ impl Core {
                 None
             }
             (PortRequest::Read { .. } | PortRequest::IoRead, Some(op)) => {
-                self.finish_read(op, w.get(), true);
+                let mut d = self.top();
+                self.finish_read(&mut d, op, w.get(), true);
+                self.set_top(d);
                 self.next_slot();
                 self.prev = op;
                 Some(op)
@@ -638,7 +708,9 @@ impl Core {
         let pending = self.pending.take()?;
         match (pending.req, pending.op) {
             (PortRequest::Write { .. } | PortRequest::IoWrite(_), Some(op)) => {
-                self.finish_write(op, true);
+                let mut d = self.top();
+                self.finish_write(&mut d, op, true);
+                self.set_top(d);
                 self.next_slot();
                 self.prev = op;
                 Some(op)
@@ -653,8 +725,8 @@ impl Core {
     /// Fetch the word at P (the caller moves to slot 0). `Err` carries the
     /// step to report when the fetch parks or traps.
     #[inline(always)]
-    fn fetch<const TRACK: bool>(&mut self) -> Result<(), Step> {
-        let p = self.p;
+    fn fetch<const TRACK: bool>(&mut self, d: &mut Top) -> Result<(), Step> {
+        let p = d.p;
         match Region::of(p) {
             Region::Ram(i) => {
                 self.i = self.ram[i];
@@ -673,7 +745,7 @@ impl Core {
         }
         self.iaddr = p;
         // In memory, P stays 10 bits: no I/O test and no mask.
-        self.p = incr_memory(p);
+        d.p = incr_memory(p);
         Ok(())
     }
 
@@ -685,9 +757,9 @@ impl Core {
     }
 
     /// Jump target for the address opcode in `slot` of the current word.
-    fn dest(&self, slot: u8) -> u32 {
+    fn dest(&self, d: &Top, slot: u8) -> u32 {
         let field = self.i & [0x3FF, 0xFF, 0x7][slot as usize];
-        Bundle::destination(slot as usize, field, self.p)
+        Bundle::destination(slot as usize, field, d.p)
     }
 
     /// Run one opcode (fetching first when the current word is finished).
@@ -695,8 +767,10 @@ impl Core {
         if let Some(p) = self.pending {
             return Step::Port(p.req);
         }
+        // A fetch that parks or traps leaves the core as it was.
+        let mut d = self.top();
         if self.slot == FETCH {
-            if let Err(step) = self.fetch::<false>() {
+            if let Err(step) = self.fetch::<false>(&mut d) {
                 return step;
             }
             self.slot = 0;
@@ -704,7 +778,9 @@ impl Core {
         let slot = self.slot & 3;
         let op = self.decoded[slot as usize];
         let mut stop = Step::Retired(op);
-        match self.exec(op, slot, self.prev, &mut stop) {
+        let flow = self.exec(&mut d, op, slot, Some(self.prev), &mut stop);
+        self.set_top(d);
+        match flow {
             Flow::Next => self.slot = slot + 1,
             Flow::End => self.slot = FETCH,
             Flow::Restart => self.slot = 0,
@@ -725,13 +801,25 @@ impl Core {
     /// were 5 % of a frame's instructions (callgrind).
     #[inline(always)]
     pub fn run(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
-        self.run_until::<false, false>(now, limit, counts)
+        self.run_until::<false, false, Parks>(now, limit, counts, &mut Parks)
+    }
+
+    /// [`Core::run`], asking `rendezvous` at each data read or write on
+    /// ports whether the word moves now: if it does, the opcode retires at
+    /// the time given back (its count added, no cost: the transfer is its
+    /// time) and the run goes on, as after [`Core::complete_read`] or
+    /// [`Core::complete_write`] and a new run; else the core parks there.
+    /// The engine's lean rendezvous uses it, so a word met on the spot costs
+    /// no return from the run and no new one.
+    #[inline(always)]
+    pub fn run_meeting<R: Rendezvous>(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32], rendezvous: &mut R) -> Step {
+        self.run_until::<false, false, R>(now, limit, counts, rendezvous)
     }
 
     /// [`Core::run`], noting the RAM words it fetches ([`Core::fetched`]).
     #[inline(always)]
     pub fn run_noting(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
-        self.run_until::<false, true>(now, limit, counts)
+        self.run_until::<false, true, Parks>(now, limit, counts, &mut Parks)
     }
 
     /// [`Core::run`], stopping also where the word being run ends (or, at a
@@ -740,14 +828,15 @@ impl Core {
     /// here for a word it does not cover, or from the slot it stopped at.
     #[inline(always)]
     pub fn run_word(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
-        self.run_until::<true, true>(now, limit, counts)
+        self.run_until::<true, true, Parks>(now, limit, counts, &mut Parks)
     }
 
     /// [`Core::run`] (`WORD` false) and [`Core::run_word`] (`WORD` true),
     /// noting fetched words or not (`TRACK`: a core's first runs and its
-    /// runs with native code; the rest are spared the work).
+    /// runs with native code; the rest are spared the work), asking `meet`
+    /// at accesses ([`Core::run_meeting`]).
     #[inline(always)]
-    fn run_until<const WORD: bool, const TRACK: bool>(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32]) -> Step {
+    fn run_until<const WORD: bool, const TRACK: bool, R: Rendezvous>(&mut self, now: &mut Picos, limit: Picos, counts: &mut [u64; 32], meet: &mut R) -> Step {
         if let Some(p) = self.pending {
             return Step::Port(p.req);
         }
@@ -757,13 +846,15 @@ impl Core {
         // each with its own jump table, and an opcode that goes on to the
         // next slot falls into the next site with no slot kept in memory.
         // The opcode run before a site's is the word's previous slot (slot
-        // 0: `prev`, kept where a word ends or restarts), for the carry
-        // hazard check.
+        // 0: `prev`, kept where a word ends or restarts), looked up by the
+        // carry hazard check of an add alone (read at every opcode, it was
+        // 0.7 % of a frame's instructions).
         let mut slot = self.slot;
+        let mut d = self.top();
         let mut stop = Step::Retired(Opcode::Nop);
         let result = 'run: loop {
             if slot == FETCH {
-                if let Err(step) = self.fetch::<TRACK>() {
+                if let Err(step) = self.fetch::<TRACK>(&mut d) {
                     break step;
                 }
                 slot = 0;
@@ -772,11 +863,22 @@ impl Core {
                 ($k:literal) => {
                     if slot == $k {
                         let op = self.decoded[$k];
-                        let prev = if $k == 0 { self.prev } else { self.decoded[($k + 3) & 3] };
-                        let flow = self.exec(op, $k, prev, &mut stop);
+                        let flow = self.exec(&mut d, op, $k, None, &mut stop);
                         if let Flow::Stop = flow {
+                            if let Some(done) = self.met(&mut d, op, stop, t, meet) {
+                                // Retired at the transfer's end, at no cost of
+                                // its own; on with the next opcode whatever
+                                // the time, as a new run would.
+                                counts[op.code() as usize & 31] += 1;
+                                t = done;
+                                slot = $k + 1;
+                                self.prev = op;
+                                continue 'run;
+                            }
                             slot = $k;
-                            self.prev = prev;
+                            if $k > 0 {
+                                self.prev = self.decoded[($k + 3) & 3];
+                            }
                             break 'run stop;
                         }
                         // Codes are 0..32: the mask spares a bounds check.
@@ -796,7 +898,7 @@ impl Core {
                             // The word ended, or a taken `unext` restarts it.
                             self.prev = op;
                             if $k == 1 && slot == 0 {
-                                self.unext_rounds(&mut t, limit.0, counts);
+                                t = self.unext_rounds(&mut d, t, limit.0, counts);
                             }
                             if WORD && slot == FETCH {
                                 break 'run Step::Retired(op);
@@ -817,8 +919,28 @@ impl Core {
             }
         };
         self.slot = slot;
+        self.set_top(d);
         *now = Picos(t);
         result
+    }
+
+    /// The access `op` stopped at (`stop`, at time `t`) if `meet` moved its
+    /// word now: the opcode's effects done as [`Core::complete_read`] or
+    /// [`Core::complete_write`] would, and the transfer's end returned.
+    #[inline(always)]
+    fn met<R: Rendezvous>(&mut self, d: &mut Top, op: Opcode, stop: Step, t: u64, meet: &mut R) -> Option<u64> {
+        let (ports, write) = match stop {
+            Step::Port(PortRequest::Read { ports, kind: ReadKind::Data }) => (ports, None),
+            Step::Port(PortRequest::Write { ports, value }) => (ports, Some(value)),
+            _ => return None,
+        };
+        let (word, done) = meet.meet(ports, write, Picos(t))?;
+        self.pending = None;
+        match write {
+            None => self.finish_read(d, op, word.get(), true),
+            Some(_) => self.finish_write(d, op, true),
+        }
+        Some(done.0)
     }
 
     /// A taken `unext` that loops over one opcode in slot 0 touching neither
@@ -826,32 +948,37 @@ impl Core {
     /// `for 2/ unext`, `for +* unext`): run the rounds left at once, as many
     /// as end at or before `limit`, with the registers, counts and time that
     /// opcode-by-opcode execution gives. The rest (none, or the rounds that
-    /// would cross the limit) go the usual way.
-    #[inline(never)]
-    fn unext_rounds(&mut self, t: &mut u64, limit: u64, counts: &mut [u64; 32]) {
+    /// would cross the limit) go the usual way. Returns the time after
+    /// them: `t` goes in and out by value, so the interpreter's clock stays
+    /// in a register (its address taken by a call out of line, it lived on
+    /// the stack, a load and a store at every opcode).
+    #[inline(always)]
+    fn unext_rounds(&mut self, d: &mut Top, t: u64, limit: u64, counts: &mut [u64; 32]) -> u64 {
         let x = self.decoded[0];
         if self.decoded[1] != Opcode::Unext || !matches!(x, Opcode::Nop | Opcode::TwoStar | Opcode::TwoSlash | Opcode::MulStep) {
-            return;
+            return t;
         }
         let (cx, cu) = (x.code() as usize & 31, Opcode::Unext.code() as usize & 31);
         let round = self.durations_ps[cx] + self.durations_ps[cu];
-        let k = u64::from(self.r).min((limit - *t) / round.max(1));
+        let k = u64::from(self.r).min((limit - t) / round.max(1));
         if k == 0 {
-            return;
+            return t;
         }
         match x {
-            Opcode::TwoStar => self.t = if k >= 18 { 0 } else { (self.t << k) & MASK },
-            Opcode::TwoSlash => self.t = ((((self.t << 14) as i32) >> 14) >> k.min(17)) as u32 & MASK,
-            Opcode::MulStep => (0..k).for_each(|_| self.mul_step()),
+            Opcode::TwoStar => d.t = if k >= 18 { 0 } else { (d.t << k) & MASK },
+            Opcode::TwoSlash => d.t = ((((d.t << 14) as i32) >> 14) >> k.min(17)) as u32 & MASK,
+            Opcode::MulStep => (0..k).for_each(|_| self.mul_step(d)),
             _ => {}
         }
         self.r -= k as u32;
-        *t += k * round;
         counts[cx] += k;
         counts[cu] += k;
+        t + k * round
     }
 
-    /// Run `op`, the opcode in `slot` of the current word, run after `prev`:
+    /// Run `op`, the opcode in `slot` of the current word, run after `prev`
+    /// (`None`: the word's previous slot, or at slot 0 the opcode retired
+    /// last, looked up only by an add that needs it):
     /// what follows it ([`Flow`]), or the step to report when it parks or
     /// traps. The slot itself is the caller's to move.
     ///
@@ -862,53 +989,53 @@ impl Core {
     /// and an arm whose opcode always goes on to the next slot says so as a
     /// constant the site's branch folds away.
     #[inline(always)]
-    fn exec(&mut self, op: Opcode, slot: u8, prev: Opcode, stop: &mut Step) -> Flow {
+    fn exec(&mut self, d: &mut Top, op: Opcode, slot: u8, prev: Option<Opcode>, stop: &mut Step) -> Flow {
         use Opcode::*;
         match op {
-            Ret => self.ret(),
-            Ex => self.ex(),
-            Jump => self.jump(slot),
-            Call => self.call(slot),
+            Ret => self.ret(d),
+            Ex => self.ex(d),
+            Jump => self.jump(d, slot),
+            Call => self.call(d, slot),
             Unext => return self.unext(),
-            Next => self.next(slot),
-            If => self.jump_if(self.t == 0, slot),
-            MinusIf => self.jump_if(self.t & SIGN == 0, slot),
-            FetchP => return self.load(self.p, op, stop),
-            FetchPlus | Fetch => return self.load(self.a, op, stop),
-            FetchB => return self.load(self.b, op, stop),
-            StoreP => return self.store(self.p, op, stop),
-            StorePlus | Store => return self.store(self.a, op, stop),
-            StoreB => return self.store(self.b, op, stop),
+            Next => self.next(d, slot),
+            If => self.jump_if(d, d.t == 0, slot),
+            MinusIf => self.jump_if(d, d.t & SIGN == 0, slot),
+            FetchP => return self.load(d, d.p, op, stop),
+            FetchPlus | Fetch => return self.load(d, self.a, op, stop),
+            FetchB => return self.load(d, self.b, op, stop),
+            StoreP => return self.store(d, d.p, op, stop),
+            StorePlus | Store => return self.store(d, self.a, op, stop),
+            StoreB => return self.store(d, self.b, op, stop),
             MulStep => {
-                let done = self.check_carry(op, slot, prev).map(|()| self.mul_step());
+                let done = self.check_carry(op, slot, prev).map(|()| self.mul_step(d));
                 return next_or_stop(done, stop);
             }
-            TwoStar => self.t = (self.t << 1) & MASK,
-            TwoSlash => self.t = (self.t >> 1) | (self.t & SIGN),
-            Inv => self.t = !self.t & MASK,
+            TwoStar => d.t = (d.t << 1) & MASK,
+            TwoSlash => d.t = (d.t >> 1) | (d.t & SIGN),
+            Inv => d.t = !d.t & MASK,
             Add => {
-                let done = self.check_carry(op, slot, prev).map(|()| self.add());
+                let done = self.check_carry(op, slot, prev).map(|()| self.add(d));
                 return next_or_stop(done, stop);
             }
-            And => self.binary(self.s & self.t),
-            Xor => self.binary(self.s ^ self.t),
+            And => self.binary(d, d.s & d.t),
+            Xor => self.binary(d, d.s ^ d.t),
             Drop => {
-                self.pop();
+                self.pop(d);
             }
-            Dup => self.push(self.t),
+            Dup => self.push(d, d.t),
             FromR => {
                 let v = self.rpop();
-                self.push(v);
+                self.push(d, v);
             }
-            Over => self.push(self.s),
-            A => self.push(self.a),
+            Over => self.push(d, d.s),
+            A => self.push(d, self.a),
             Nop => {}
             ToR => {
-                let v = self.pop();
+                let v = self.pop(d);
                 self.rpush(v);
             }
-            BStore => self.b = self.pop() & 0x1FF,
-            AStore => self.a = self.pop(),
+            BStore => self.b = self.pop(d) & 0x1FF,
+            AStore => self.a = self.pop(d),
         }
         match op {
             Ret | Ex | Jump | Call | Next | If | MinusIf => Flow::End,
@@ -918,31 +1045,32 @@ impl Core {
 
     /// `;`: P from R, which pops; the word ends.
     #[inline(always)]
-    fn ret(&mut self) {
+    fn ret(&mut self, d: &mut Top) {
         let p = self.rpop() & 0x3FF;
-        self.set_p(p);
+        self.set_p(d, p);
     }
 
     /// `ex`: swap P and R; the word ends.
     #[inline(always)]
-    fn ex(&mut self) {
-        let p = self.p;
-        self.set_p(self.r & 0x3FF);
+    fn ex(&mut self, d: &mut Top) {
+        let p = d.p;
+        self.set_p(d, self.r & 0x3FF);
         self.r = p;
     }
 
     /// `jump` from `slot`: P from the address field; the word ends.
     #[inline(always)]
-    fn jump(&mut self, slot: u8) {
-        self.set_p(self.dest(slot));
+    fn jump(&mut self, d: &mut Top, slot: u8) {
+        let to = self.dest(d, slot);
+        self.set_p(d, to);
     }
 
     /// `call` from `slot`: P onto the return stack, then as `jump`.
     #[inline(always)]
-    fn call(&mut self, slot: u8) {
-        let d = self.dest(slot);
-        self.rpush(self.p);
-        self.set_p(d);
+    fn call(&mut self, d: &mut Top, slot: u8) {
+        let to = self.dest(d, slot);
+        self.rpush(d.p);
+        self.set_p(d, to);
     }
 
     /// `unext`: at R = 0 pop R and go on; else count R down and restart the
@@ -961,21 +1089,23 @@ impl Core {
     /// `next` from `slot`: at R = 0 pop R; else count R down and jump. The
     /// word ends either way.
     #[inline(always)]
-    fn next(&mut self, slot: u8) {
+    fn next(&mut self, d: &mut Top, slot: u8) {
         if self.r == 0 {
             self.rpop();
             self.p9_flipped = false;
         } else {
             self.r = (self.r - 1) & MASK;
-            self.set_p(self.dest(slot));
+            let to = self.dest(d, slot);
+            self.set_p(d, to);
         }
     }
 
     /// `if` or `-if` from `slot`: jump when `taken`; the word ends either way.
     #[inline(always)]
-    fn jump_if(&mut self, taken: bool, slot: u8) {
+    fn jump_if(&mut self, d: &mut Top, taken: bool, slot: u8) {
         if taken {
-            self.set_p(self.dest(slot));
+            let to = self.dest(d, slot);
+            self.set_p(d, to);
         } else {
             self.p9_flipped = false;
         }
@@ -983,54 +1113,51 @@ impl Core {
 
     /// A read opcode `op` (`@p`, `@+`, `@`, `@b`) from `addr`.
     #[inline(always)]
-    fn load(&mut self, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
-        let done = self.read_at(addr, op).map(|v| self.finish_read(op, v, false));
+    fn load(&mut self, d: &mut Top, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
+        let done = self.read_at(addr, op).map(|v| self.finish_read(d, op, v, false));
         next_or_stop(done, stop)
     }
 
     /// A write opcode `op` (`!p`, `!+`, `!`, `!b`) to `addr`.
     #[inline(always)]
-    fn store(&mut self, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
-        let done = self.write_at(addr, op).map(|()| self.finish_write(op, false));
+    fn store(&mut self, d: &mut Top, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
+        let done = self.write_at(d.t, addr, op).map(|()| self.finish_write(d, op, false));
         next_or_stop(done, stop)
     }
 
     /// An ALU opcode on S and T (`+`, `and`, `xor`): the stack pops and T
     /// becomes `t`.
     #[inline(always)]
-    fn binary(&mut self, t: u32) {
-        self.pop();
-        self.t = t;
+    fn binary(&mut self, d: &mut Top, t: u32) {
+        self.pop(d);
+        d.t = t;
     }
 
     /// `+`, with the carry in and out of extended arithmetic (P9 set).
     #[inline(always)]
-    fn add(&mut self) {
-        let sum = self.s + self.t + u32::from(self.extended() && self.carry);
-        if self.extended() {
+    fn add(&mut self, d: &mut Top) {
+        let sum = d.s + d.t + u32::from(extended(d) && self.carry);
+        if extended(d) {
             self.carry = sum >> 18 != 0;
         }
-        self.binary(sum & MASK);
-    }
-
-    fn extended(&self) -> bool {
-        self.p & P9 != 0
+        self.binary(d, sum & MASK);
     }
 
     /// `+*` exactly as DB001 §2.3.3 (ISA.md §3): T:A is one 36-bit register.
-    fn mul_step(&mut self) {
+    #[inline(always)]
+    fn mul_step(&mut self, d: &mut Top) {
         if self.a & 1 == 0 {
-            self.a = (self.a >> 1) | ((self.t & 1) << 17);
-            self.t = (self.t >> 1) | (self.t & SIGN);
+            self.a = (self.a >> 1) | ((d.t & 1) << 17);
+            d.t = (d.t >> 1) | (d.t & SIGN);
         } else {
             let sext = |v: u32| v | ((v & SIGN) << 1);
-            let cin = u32::from(self.extended() && self.carry);
-            let sum19 = (sext(self.s) + sext(self.t) + cin) & 0x7FFFF;
-            if self.extended() {
-                self.carry = (self.s + self.t + cin) >> 18 != 0;
+            let cin = u32::from(extended(d) && self.carry);
+            let sum19 = (sext(d.s) + sext(d.t) + cin) & 0x7FFFF;
+            if extended(d) {
+                self.carry = (d.s + d.t + cin) >> 18 != 0;
             }
             self.a = ((sum19 & 1) << 17) | (self.a >> 1);
-            self.t = sum19 >> 1;
+            d.t = sum19 >> 1;
         }
     }
 }

@@ -9,10 +9,12 @@
 //!
 //! # How a core meets the world
 //!
-//! A core never calls out. When an opcode touches a port or the io register,
-//! [`Core::step`] returns [`Step::Port`] with a [`PortRequest`] and the core
-//! stays parked on that opcode; whoever drives it answers later with
-//! [`Core::complete_read`] or [`Core::complete_write`]. This is the resumable
+//! When an opcode touches a port or the io register, [`Core::step`] returns
+//! [`Step::Port`] with a [`PortRequest`] and the core stays parked on that
+//! opcode; whoever drives it answers later with [`Core::complete_read`] or
+//! [`Core::complete_write`]. (The one call out: [`Core::run_meeting`] asks a
+//! [`Rendezvous`] at a data access whether the word moves now, for an engine
+//! that can tell at once; if not, the core parks as here.) This is the resumable
 //! form of a bus trait: a trait method would have to return "not yet" anyway
 //! for a blocking rendezvous, and a returned request lets the engine answer it
 //! only once the global clock reaches the core's local time, which is what keeps
@@ -33,5 +35,5 @@
 pub mod core;
 pub mod time;
 
-pub use crate::core::{Core, HazardCheck, Layout, PortRequest, ReadKind, Step, Trap};
+pub use crate::core::{Core, HazardCheck, Layout, Parks, PortRequest, ReadKind, Rendezvous, Step, Trap};
 pub use time::{CostTable, Femtojoules, Picos};

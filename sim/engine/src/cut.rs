@@ -131,7 +131,7 @@ impl Simulation {
             // in any case (the cut's limit held it at its first opcode to end
             // at or after `at`, the run's at its first to end after the limit).
             if self.nodes[c].core.pending().is_none() && self.nodes[c].now <= self.limit {
-                if let Step::Trap(_) = self.compute(c) {
+                if let Step::Trap(_) = self.compute(c, false) {
                     return Err("a core traps after the cut".into());
                 }
                 if std::mem::take(&mut self.preempted) {

@@ -27,6 +27,21 @@
 //! a partner on several live ports) takes the general path below, which
 //! the lean one mirrors count for count: every golden holds on both.
 //!
+//! When the observer ignores events too, the word moves without the core
+//! leaving its run: the interpreter asks [`Meeting`] at the access
+//! ([`s40_core::Core::run_meeting`]) and goes on at the next opcode, the
+//! books as [`Simulation::moved`] keeps them; the core returns to the loop
+//! for anything else (a park, a device's word, the general path's cases, a
+//! fetch from a port, the limit); a core whose partner is not there parks
+//! from inside the run, its wait set there. Only [`Simulation::lean`]'s runs meet so:
+//! a core resumed by the general path parks at its accesses, as before,
+//! and is met when it is next handled, so the order cores are handled in
+//! is the lean path's. A frame moves nearly all its core-to-core words
+//! that way (a 128x72 chain-winner frame: 1.34 M of 1.37 M), saving the
+//! return from the run and the next one (the 384x288 frame about 5 %
+//! quicker; an 8-core word chain 6 % fewer instructions a word).
+//! [`Simulation::words_met_in_runs`] counts them.
+//!
 //! What does depend on global time is handed over: an `io` status read, a
 //! multiport read or write that could meet a partner on more than one port,
 //! and a trap (the reference engine reports the first in time order). The
@@ -36,9 +51,9 @@
 
 use crate::event::{Endpoint, Fingerprint, Observer, SimEvent};
 use crate::grid::CoreId;
-use crate::sim::{Finished, Halt, Link, Outcome, Ready, Route, Simulation, Wait, DEVICE};
+use crate::sim::{Finished, Halt, Link, Node, Outcome, Ready, Route, Simulation, Wait, DEVICE};
 use crate::SimError;
-use s40_core::{Picos, PortRequest, Step};
+use s40_core::{Picos, PortRequest, ReadKind, Rendezvous, Step};
 use s40_isa::{Port, PortSet, Word};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -85,8 +100,10 @@ impl Simulation {
     /// interrupt flag or `stop` (another thread's end) is seen.
     pub(crate) fn drain<O: Observer>(&mut self, obs: &mut O, stop: Option<&AtomicBool>) -> Result<(), Halt> {
         // The lean path when nothing records per-core detail (no recorder,
-        // resume log or traffic log): fixed for the run.
+        // resume log or traffic log): fixed for the run. With an observer
+        // that ignores events, its word moves happen inside a core's run.
         let lean = self.recorder.is_none() && self.resumes.is_none() && self.traffic.is_none();
+        let in_runs = lean && obs.ignores_events();
         loop {
             if std::mem::take(&mut self.preempted) {
                 return Err(Halt::Interrupted);
@@ -107,7 +124,7 @@ impl Simulation {
                 }
                 obs.on_progress(self.nodes[next.core as usize].now);
             }
-            let outcome = if lean { self.lean(next, obs) } else { self.arrive_direct(next, obs) };
+            let outcome = if lean { self.lean(next, obs, in_runs) } else { self.arrive_direct(next, obs) };
             outcome.halt()?;
         }
     }
@@ -117,7 +134,7 @@ impl Simulation {
     /// each word moved puts the partner on the ready stack and lets the core
     /// compute on at once. Any other access goes the general way.
     #[inline(always)]
-    fn lean<O: Observer>(&mut self, next: Ready, obs: &mut O) -> Outcome {
+    fn lean<O: Observer>(&mut self, next: Ready, obs: &mut O, in_runs: bool) -> Outcome {
         let c = next.core as usize;
         let mut alone = 0;
         if let Some(req) = next.req {
@@ -126,8 +143,12 @@ impl Simulation {
             }
         }
         loop {
-            let step = self.compute(c);
+            let step = self.compute(c, in_runs);
             if let Step::Port(req) = step {
+                if self.nodes[c].wait.is_some() {
+                    // Parked inside the run, its partner not there (`Meeting`).
+                    return Outcome::Done;
+                }
                 if self.nodes[c].now <= self.limit {
                     match self.lean_access(c, req, &mut alone, obs) {
                         Some(outcome) => return outcome,
@@ -237,7 +258,10 @@ impl Simulation {
     /// set for it, one call site a direction so each is laid out with its
     /// roles fixed (calling those two instead costs a frame 2.9 % more
     /// instructions: the arriving core's wait set only to be taken, a
-    /// traffic check and the roles chosen at run time).
+    /// traffic check and the roles chosen at run time). [`Meeting`] books a
+    /// word moved inside a run alike, but for the running core's opcode
+    /// count, registers and time: a change here goes there too (the tests
+    /// hold both to the reference engine).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn moved<O: Observer>(&mut self, (w, wp, w_since): (usize, Port, Picos), (r, rp, r_since, r_req): (usize, Port, Picos, PortRequest), value: Word, start: Picos, done: Picos, obs: &mut O) {
@@ -419,5 +443,144 @@ impl Simulation {
         let time = self.nodes[c].now;
         obs.on_event(&SimEvent::Suspend { time, core: CoreId(c as u16), request });
         Outcome::Done
+    }
+}
+
+/// The lean rendezvous from inside a core's run ([`s40_core::Rendezvous`]):
+/// core `c`, at a data read or write whose one live port is wired on the
+/// chip to a partner already parked on the matching access with one live
+/// port, moves the word there and runs on; the books are
+/// [`Simulation::moved`]'s, but for the opcode's count, the core's
+/// registers and its time, which the run does. A partner not parked on
+/// the matching access leaves the core parked, its wait set here as
+/// `park_lean` sets it, so [`Simulation::lean`] does not look at the
+/// partner again (a second look cost a 128x72 frame 3.9 % of its
+/// instructions; no suspend event is owed, the meeting being on only
+/// for an observer that ignores events). Anything else (a device, io,
+/// SerDes, several live ports here or at the partner, the limit passed)
+/// stops the run at the access, for `lean` to take up as before; a fetch
+/// from a port never asks.
+///
+/// Why pointers: the run holds core `c`'s core, time and counts
+/// ([`Simulation::compute`] takes them from `nodes` itself); `meet`
+/// touches only node `c`'s port books, routes and wait, the partner's node
+/// (never `c`), the ready stack and the transfer counts, all through these
+/// pointers, so no two live references overlap.
+pub(crate) struct Meeting {
+    nodes: *mut Node,
+    c: usize,
+    ready: *mut Vec<Ready>,
+    transfers: *mut u64,
+    met: *mut u64,
+    len: usize,
+    memory: Picos,
+    limit: Picos,
+    on: bool,
+}
+
+impl Meeting {
+    /// A meeting for core `c` of `sim`, moving words when `on`.
+    ///
+    /// # Safety
+    /// While it lives, nothing may reach `sim.nodes`, `sim.ready`,
+    /// `sim.transfers` or `sim.met_in_runs` but through it and through the
+    /// core, time and counts of node `c` taken from [`Meeting::node`] (even
+    /// a shared look at another node retags the whole slice, against the
+    /// core's borrow).
+    #[inline(always)]
+    pub(crate) unsafe fn new(sim: &mut Simulation, c: usize, on: bool) -> Meeting {
+        assert!(c < sim.nodes.len(), "core {c} of {}", sim.nodes.len());
+        Meeting {
+            nodes: sim.nodes.as_mut_ptr(),
+            c,
+            ready: std::ptr::addr_of_mut!(sim.ready),
+            transfers: std::ptr::addr_of_mut!(sim.transfers),
+            met: std::ptr::addr_of_mut!(sim.met_in_runs),
+            len: sim.nodes.len(),
+            memory: Picos(sim.profile.classes.memory.ps),
+            limit: sim.limit,
+            on,
+        }
+    }
+
+    /// Node `c`.
+    #[inline(always)]
+    pub(crate) fn node(&self) -> *mut Node {
+        // SAFETY: `c` is in range (`new` asserts it).
+        unsafe { self.nodes.add(self.c) }
+    }
+}
+
+impl Rendezvous for Meeting {
+    #[inline(always)]
+    fn meet(&mut self, ports: PortSet, write: Option<Word>, now: Picos) -> Option<(Word, Picos)> {
+        if !self.on || now > self.limit {
+            return None;
+        }
+        // SAFETY: the pointers are valid for the run (`new`), and used as
+        // the type's docs say: node `c` only for its routes, port books and wait,
+        // the partner (another node) whole.
+        unsafe {
+            let me = self.nodes.add(self.c);
+            let Route::Core { n, q, p } = (*me).routes[ports.bits() as usize & 15] else { return None };
+            let n = n as usize;
+            debug_assert!(n < self.len, "a route to core {n} of {}", self.len);
+            if n == self.c {
+                return None;
+            }
+            let partner = &mut *self.nodes.add(n);
+            // The match `Simulation::meet` makes, written out: one helper
+            // for both, returning the match, cost a 128x72 frame 6 % more
+            // instructions.
+            let matched = match (partner.wait, write) {
+                (Some(Wait { since, req: theirs @ PortRequest::Write { ports, value } }), None) if ports.contains(q) => Some((since, theirs, value, ports)),
+                (Some(Wait { since, req: theirs @ PortRequest::Read { ports, .. } }), Some(value)) if ports.contains(q) => Some((since, theirs, value, ports)),
+                _ => None,
+            };
+            let Some((since, theirs, value, their)) = matched else {
+                // No partner there: the core parks, as `meet` would park it
+                // (`park_lean`), and `lean` finds it parked.
+                let req = match write {
+                    None => PortRequest::Read { ports, kind: ReadKind::Data },
+                    Some(value) => PortRequest::Write { ports, value },
+                };
+                (*me).wait = Some(Wait { since: now, req });
+                return None;
+            };
+            if their.bits() & partner.linked != PortSet::single(q).bits() {
+                return None;
+            }
+            let start = now.max(since);
+            let done = start + self.memory;
+            partner.wait = None;
+            partner.now = done;
+            match write {
+                None => {
+                    partner.words_out[q.index()] += 1;
+                    partner.suspended[q.index()][1] += (start - since).0;
+                    if let Some(op) = partner.core.complete_write() {
+                        partner.counts[op.code() as usize & 31] += 1;
+                    }
+                    (*me).words_in[p.index()] += 1;
+                    (*me).suspended[p.index()][0] += (start - now).0;
+                    Fingerprint::transfer(&mut (*me).taken[p.index()], done, Endpoint::Core(CoreId(n as u16), q), value);
+                }
+                Some(_) => {
+                    (*me).words_out[p.index()] += 1;
+                    (*me).suspended[p.index()][1] += (start - now).0;
+                    partner.words_in[q.index()] += 1;
+                    partner.book_wait(theirs, q, (start - since).0);
+                    match partner.core.complete_read(value) {
+                        Some(op) => partner.counts[op.code() as usize & 31] += 1,
+                        None => partner.port_fetches += 1,
+                    }
+                    Fingerprint::transfer(&mut partner.taken[q.index()], done, Endpoint::Core(CoreId(self.c as u16), p), value);
+                }
+            }
+            *self.transfers += 1;
+            *self.met += 1;
+            (*self.ready).push(Ready { core: n as u32, req: None });
+            Some((value, done))
+        }
     }
 }

@@ -224,6 +224,8 @@ pub struct Simulation {
     pub(crate) limit: Picos,
     pub(crate) step_limit: u64,
     pub(crate) transfers: u64,
+    /// Of those, the words moved from inside a core's run (`direct::Meeting`).
+    pub(crate) met_in_runs: u64,
     /// The engine asked for.
     engine: Engine,
     /// What ran, once [`Simulation::run`] started.
@@ -420,6 +422,7 @@ impl Simulation {
             limit: Picos(b.step_limit.saturating_mul(step)),
             step_limit: b.step_limit,
             transfers: 0,
+            met_in_runs: 0,
             engine: b.engine,
             ran: None,
             ready: vec![],
@@ -516,6 +519,14 @@ impl Simulation {
         self.transfers
     }
 
+    /// Of [`Simulation::transfers`], the words the direct engine moved from
+    /// inside a core's run: a core meeting a partner already parked, on the
+    /// lean path with an observer that ignores events (module `direct`).
+    /// None on the reference engine, or with events or per-core detail kept.
+    pub fn words_met_in_runs(&self) -> u64 {
+        self.met_in_runs
+    }
+
     /// Counters so far, at the current time: of the chip, or of every chip
     /// of a board together (cores numbered on the board).
     pub fn report(&self) -> ChipReport {
@@ -569,7 +580,7 @@ impl Simulation {
             let n = &self.nodes[c];
             r.note(c, n.now, &n.core, &n.counts);
         }
-        let step = self.compute(c);
+        let step = self.compute(c, false);
         if let Some(r) = self.recorder.as_mut() {
             r.leave(c, &self.nodes[c].counts);
         }
@@ -577,21 +588,31 @@ impl Simulation {
     }
 
     /// Run core `c`'s interpreter from its local time to its next port
-    /// access, a trap, the step limit or (with an interrupt flag set) a
-    /// preemption, which sets `self.preempted`.
+    /// access it cannot finish (with `in_runs`, the direct engine's lean
+    /// path, an access whose partner is parked already moves its word and
+    /// the run goes on: `direct::Meeting`), a trap, the step limit or (with
+    /// an interrupt flag set) a preemption, which sets `self.preempted`.
     #[inline(always)]
-    pub(crate) fn compute(&mut self, c: usize) -> Step {
-        let node = &mut self.nodes[c];
-        if self.direct && self.native && node.native.watched() {
+    pub(crate) fn compute(&mut self, c: usize, in_runs: bool) -> Step {
+        if self.direct && self.native && self.nodes[c].native.watched() {
             return self.compute_native(c);
         }
+        // SAFETY: until it goes, at the end of this function, `self.nodes`
+        // is reached only through `meeting` and the three fields below;
+        // `self.ready` and the transfer counts not at all (the loop reads
+        // the interrupt flag, the limits and sets `preempted`).
+        let mut meeting = unsafe { crate::direct::Meeting::new(self, c, in_runs && self.direct) };
+        let node = meeting.node();
+        // SAFETY: `node` is node `c` (`Meeting::node`); the three fields
+        // are disjoint, and `meeting` touches none of them (its docs).
+        let (core, now, counts) = unsafe { (&mut *std::ptr::addr_of_mut!((*node).core), &mut *std::ptr::addr_of_mut!((*node).now), &mut *std::ptr::addr_of_mut!((*node).counts)) };
         loop {
             let until = match &self.interrupt {
-                Some(_) => self.limit.min(node.now + self.slice),
+                Some(_) => self.limit.min(*now + self.slice),
                 None => self.limit,
             };
-            match node.core.run(&mut node.now, until, &mut node.counts) {
-                Step::Retired(_) if node.now <= self.limit => {
+            match core.run_meeting(now, until, counts, &mut meeting) {
+                Step::Retired(_) if *now <= self.limit => {
                     if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                         self.preempted = true;
                         break Step::Retired(s40_isa::Opcode::Nop);

@@ -222,7 +222,7 @@ impl Simulation {
                 .collect();
             handles.into_iter().map(|h| h.join().unwrap_or_else(Err).unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
         });
-        let before = self.transfers;
+        let (before, met_before) = (self.transfers, self.met_in_runs);
         for (k, copy) in copies.into_iter().enumerate() {
             let mine = |c: usize| group_of[c] == k as u16;
             for (c, node) in copy.nodes.into_iter().enumerate() {
@@ -236,6 +236,7 @@ impl Simulation {
                 }
             }
             self.transfers += copy.transfers - before;
+            self.met_in_runs += copy.met_in_runs - met_before;
             self.beyond |= copy.beyond;
             self.preempted |= copy.preempted;
             self.ready.extend(copy.ready);

@@ -24,8 +24,8 @@
 //! word boundary.
 //!
 //! Why a JIT and not a better interpreter: the interpreter pays an indirect
-//! jump, the slot bookkeeping and registers in memory at every opcode,
-//! about 40 instructions an opcode; this code about 7.5 on an ALU loop.
+//! jump, the slot bookkeeping, the time and the counts at every opcode,
+//! some 40 to 45 instructions an opcode; this code about 7.5 on an ALU loop.
 //! Where it does not pay: a core that runs a few opcodes between accesses,
 //! where entering and leaving cost what the opcodes save (the engine's
 //! module `native` says which cores get it).

@@ -390,7 +390,7 @@ fn test_extended_arithmetic_by_p9() {
     assert_eq!(rig.core.t().get(), 1, "carry added in");
     rig.steps(2);
     assert_eq!(rig.core.p(), 0x009, "return to a P9-clear address leaves the mode");
-    assert!(!rig.core.extended());
+    assert_eq!(rig.core.p() & 0x200, 0);
 }
 
 #[test]
@@ -545,26 +545,7 @@ fn unext_rounds_at_once_match_single_steps() {
 #[test]
 fn run_matches_single_steps_on_random_programs() {
     let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config { cases: 2000, ..Default::default() });
-    // A word: any 18 bits, or opcodes (mostly ALU, stack and control) with
-    // an address field in RAM, so runs go on for a while and loop.
-    let word = prop_oneof![
-        1 => (0u32..0x40000).prop_map(Word::masked),
-        3 => (proptest::collection::vec(0u8..32, 4), 0u32..64).prop_map(|(codes, field)| {
-            // `;` and `ex` return to R's reset value and `@b`/`!b`/`b!` reach
-            // the io register: the raw words have those.
-            let mut ops = vec![];
-            for (slot, op) in codes.iter().filter_map(|&c| Opcode::from_code(c)).enumerate() {
-                let op = if matches!(op, Ret | Ex | FetchB | StoreB | BStore) || (slot == 3 && (op.takes_address() || !op.fits_slot3())) { Nop } else { op };
-                ops.push(op);
-                if op.takes_address() {
-                    break;
-                }
-            }
-            let field = field & [0x3F, 0x3F, 0x7, 0][ops.len() - 1];
-            Bundle::new(&ops, field).map_or(Word::ZERO, |b| b.emit())
-        }),
-    ];
-    let strategy = (proptest::collection::vec(word, 64), 0u16..64, 0u64..400_000, 0u64..400_000, 0usize..3, proptest::array::uniform4(1u64..8000));
+    let strategy = (proptest::collection::vec(random_word(), 64), 0u16..64, 0u64..400_000, 0u64..400_000, 0usize..3, proptest::array::uniform4(1u64..8000));
     runner
         .run(&strategy, |(image, entry, first, second, check, classes)| {
             let costs = CostTable::from_classes(classes.map(Picos), [Femtojoules(0); 4]);
@@ -588,6 +569,107 @@ fn run_matches_single_steps_on_random_programs() {
             Ok(())
         })
         .unwrap();
+}
+
+/// A rendezvous that moves a word when a hash of the access says so, up to
+/// a limit: the word and the delay from the hash too.
+struct Coin {
+    limit: u64,
+    moved: u64,
+}
+
+impl Coin {
+    fn toss(&self, ports: PortSet, write: Option<Word>, now: Picos) -> Option<(Word, Picos)> {
+        let h = (now.0 ^ (u64::from(ports.bits()) << 40) ^ write.map_or(7, |w| u64::from(w.get()) << 20)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        (now.0 <= self.limit && h >> 63 == 1).then(|| (Word::masked((h >> 20) as u32), Picos(now.0 + (h >> 40) % 9000)))
+    }
+}
+
+impl Rendezvous for Coin {
+    fn meet(&mut self, ports: PortSet, write: Option<Word>, now: Picos) -> Option<(Word, Picos)> {
+        let met = self.toss(ports, write, now);
+        self.moved += u64::from(met.is_some());
+        met
+    }
+}
+
+/// [`Core::run_meeting`] on random RAM ends as [`Core::run`] does with the
+/// same words moved between runs ([`Core::complete_read`],
+/// [`Core::complete_write`], the time set to the transfer's end): the same
+/// step, state, counts and time; words move inside runs in many cases.
+#[test]
+fn a_rendezvous_inside_a_run_is_as_one_between_runs() {
+    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config { cases: 1000, ..Default::default() });
+    // Some word pairs set A to a port and read or write it (`@p a! @` or
+    // `@p a! !`, then the port).
+    let strategy = (proptest::collection::vec(random_word(), 64), proptest::collection::vec(0usize..5, 32), 0u16..64, 0u64..400_000, 0u64..400_000, proptest::array::uniform4(1u64..8000));
+    let met_cases = std::sync::atomic::AtomicUsize::new(0);
+    runner
+        .run(&strategy, |(mut image, ports, entry, first, second, classes)| {
+            for (k, &p) in ports.iter().enumerate() {
+                if let Some(&port) = Port::ALL.get(p) {
+                    image[2 * k] = w(&[FetchP, AStore, [Fetch, Store][k % 2]]);
+                    image[2 * k + 1] = Word::masked(u32::from(port.addr()));
+                }
+            }
+            let costs = CostTable::from_classes(classes.map(Picos), [Femtojoules(0); 4]);
+            let mut fast = Core::with_program(&image, entry);
+            fast.set_costs(&costs);
+            let mut slow = fast.clone();
+            let (mut t_fast, mut c_fast) = (Picos(0), [0u64; 32]);
+            let (mut t_slow, mut c_slow) = (Picos(0), [0u64; 32]);
+            for limit in [first, first + second] {
+                let mut coin = Coin { limit, moved: 0 };
+                let end = fast.run_meeting(&mut t_fast, Picos(limit), &mut c_fast, &mut coin);
+                let end_slow = loop {
+                    let step = slow.run(&mut t_slow, Picos(limit), &mut c_slow);
+                    let (ports, write) = match step {
+                        Step::Port(PortRequest::Read { ports, kind: ReadKind::Data }) => (ports, None),
+                        Step::Port(PortRequest::Write { ports, value }) => (ports, Some(value)),
+                        _ => break step,
+                    };
+                    let Some((word, done)) = coin.toss(ports, write, t_slow) else { break step };
+                    let op = if write.is_some() { slow.complete_write() } else { slow.complete_read(word) };
+                    c_slow[op.expect("a data access").code() as usize] += 1;
+                    t_slow = done;
+                };
+                prop_assert_eq!(end, end_slow);
+                prop_assert_eq!(t_fast, t_slow);
+                prop_assert_eq!(c_fast, c_slow);
+                prop_assert_eq!(format!("{fast:?}"), format!("{slow:?}"));
+                if coin.moved > 0 {
+                    met_cases.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
+                if !matches!(end, Step::Retired(_)) {
+                    break;
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    assert!(met_cases.into_inner() > 100, "runs with words moved inside: too few");
+}
+
+/// A random RAM word: any 18 bits, or opcodes (mostly ALU, stack and
+/// control) with an address field in RAM, so runs go on for a while and loop.
+fn random_word() -> impl Strategy<Value = Word> {
+    prop_oneof![
+        1 => (0u32..0x40000).prop_map(Word::masked),
+        3 => (proptest::collection::vec(0u8..32, 4), 0u32..64).prop_map(|(codes, field)| {
+            // `;` and `ex` return to R's reset value and `@b`/`!b`/`b!` reach
+            // the io register: the raw words have those.
+            let mut ops = vec![];
+            for (slot, op) in codes.iter().filter_map(|&c| Opcode::from_code(c)).enumerate() {
+                let op = if matches!(op, Ret | Ex | FetchB | StoreB | BStore) || (slot == 3 && (op.takes_address() || !op.fits_slot3())) { Nop } else { op };
+                ops.push(op);
+                if op.takes_address() {
+                    break;
+                }
+            }
+            let field = field & [0x3F, 0x3F, 0x7, 0][ops.len() - 1];
+            Bundle::new(&ops, field).map_or(Word::ZERO, |b| b.emit())
+        }),
+    ]
 }
 
 /// Run `image` from 0 under `check` until `ops` opcodes have retired or it
