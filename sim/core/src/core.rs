@@ -28,7 +28,7 @@
 //! where the limit is known).
 
 use crate::time::{CostTable, Picos};
-use s40_isa::addr::{incr, incr_memory, IO_REG};
+use s40_isa::addr::{incr_memory, IO_REG};
 use s40_isa::{Bundle, Opcode, PortSet, Region, Word};
 
 const MASK: u32 = Word::MASK;
@@ -174,6 +174,9 @@ enum Flow {
     End,
     /// A taken `unext`: slot 0 of the same word.
     Restart,
+    /// A data access whose word moved at once ([`Rendezvous::meet`]): the
+    /// next slot, the run's clock at the transfer's end.
+    Met,
     /// It parked or trapped, not retired: the step to report is in the
     /// caller's out-parameter (a payload here would make every opcode
     /// return a large value).
@@ -650,23 +653,28 @@ impl Core {
         }
     }
 
-    /// The effects a read opcode has once its word `v` is known.
+    /// The effects a read opcode has once its word `v` is known. Not from a
+    /// port, the address was in RAM or ROM ([`Core::read_at`]): bit 8 clear,
+    /// so the increment is [`incr_memory`], keeping P in 10 bits and A in
+    /// 18 (the I/O test and the mask of `incr` were 0.3 % of a frame's
+    /// instructions).
     #[inline(always)]
     fn finish_read(&mut self, d: &mut Top, op: Opcode, v: u32, from_port: bool) {
         match op {
-            Opcode::FetchP if !from_port => d.p = incr(d.p) & 0x3FF,
-            Opcode::FetchPlus if !from_port => self.a = incr(self.a) & MASK,
+            Opcode::FetchP if !from_port => d.p = incr_memory(d.p),
+            Opcode::FetchPlus if !from_port => self.a = incr_memory(self.a),
             _ => {}
         }
         self.push(d, v);
     }
 
-    /// The effects a write opcode has once its word is taken.
+    /// The effects a write opcode has once its word is taken (not to a
+    /// port, in RAM: the increment as in [`Core::finish_read`]).
     #[inline(always)]
     fn finish_write(&mut self, d: &mut Top, op: Opcode, to_port: bool) {
         match op {
-            Opcode::StoreP if !to_port => d.p = incr(d.p) & 0x3FF,
-            Opcode::StorePlus if !to_port => self.a = incr(self.a) & MASK,
+            Opcode::StoreP if !to_port => d.p = incr_memory(d.p),
+            Opcode::StorePlus if !to_port => self.a = incr_memory(self.a),
             _ => {}
         }
         self.pop(d);
@@ -778,10 +786,10 @@ impl Core {
         let slot = self.slot & 3;
         let op = self.decoded[slot as usize];
         let mut stop = Step::Retired(op);
-        let flow = self.exec(&mut d, op, slot, Some(self.prev), &mut stop);
+        let flow = self.exec(&mut d, op, slot, Some(self.prev), &mut stop, &mut 0, &mut Parks);
         self.set_top(d);
         match flow {
-            Flow::Next => self.slot = slot + 1,
+            Flow::Next | Flow::Met => self.slot = slot + 1,
             Flow::End => self.slot = FETCH,
             Flow::Restart => self.slot = 0,
             Flow::Stop => return stop,
@@ -863,47 +871,45 @@ impl Core {
                 ($k:literal) => {
                     if slot == $k {
                         let op = self.decoded[$k];
-                        let flow = self.exec(&mut d, op, $k, None, &mut stop);
-                        if let Flow::Stop = flow {
-                            if let Some(done) = self.met(&mut d, op, stop, t, meet) {
-                                // Retired at the transfer's end, at no cost of
-                                // its own; on with the next opcode whatever
-                                // the time, as a new run would.
-                                counts[op.code() as usize & 31] += 1;
-                                t = done;
-                                slot = $k + 1;
-                                self.prev = op;
-                                continue 'run;
-                            }
-                            slot = $k;
-                            if $k > 0 {
-                                self.prev = self.decoded[($k + 3) & 3];
-                            }
-                            break 'run stop;
-                        }
+                        let flow = self.exec(&mut d, op, $k, None, &mut stop, &mut t, meet);
                         // Codes are 0..32: the mask spares a bounds check.
                         let c = op.code() as usize & 31;
-                        t += self.durations_ps[c];
-                        counts[c] += 1;
-                        slot = match flow {
-                            Flow::Next => $k + 1,
-                            Flow::Restart => 0,
-                            _ => FETCH,
-                        };
-                        if t > limit.0 {
-                            self.prev = op;
-                            break 'run Step::Retired(op);
-                        }
-                        if slot != $k + 1 {
-                            // The word ended, or a taken `unext` restarts it.
-                            self.prev = op;
-                            if $k == 1 && slot == 0 {
-                                t = self.unext_rounds(&mut d, t, limit.0, counts);
+                        if let Flow::Met = flow {
+                            // Retired at the transfer's end (`t`), at no cost
+                            // of its own; on with the next slot whatever the
+                            // time, as a new run would.
+                            counts[c] += 1;
+                            slot = $k + 1;
+                        } else {
+                            if let Flow::Stop = flow {
+                                slot = $k;
+                                if $k > 0 {
+                                    self.prev = self.decoded[($k + 3) & 3];
+                                }
+                                break 'run stop;
                             }
-                            if WORD && slot == FETCH {
+                            t += self.durations_ps[c];
+                            counts[c] += 1;
+                            slot = match flow {
+                                Flow::Next => $k + 1,
+                                Flow::Restart => 0,
+                                _ => FETCH,
+                            };
+                            if t > limit.0 {
+                                self.prev = op;
                                 break 'run Step::Retired(op);
                             }
-                            continue 'run;
+                            if slot != $k + 1 {
+                                // The word ended, or a taken `unext` restarts it.
+                                self.prev = op;
+                                if $k == 1 && slot == 0 {
+                                    t = self.unext_rounds(&mut d, t, limit.0, counts);
+                                }
+                                if WORD && slot == FETCH {
+                                    break 'run Step::Retired(op);
+                                }
+                                continue 'run;
+                            }
                         }
                     }
                 };
@@ -912,8 +918,8 @@ impl Core {
             site!(1);
             site!(2);
             site!(3);
+            // Every site goes on with `slot` at the next one: here FETCH.
             self.prev = self.decoded[3];
-            slot = FETCH;
             if WORD {
                 break Step::Retired(self.prev);
             }
@@ -922,25 +928,6 @@ impl Core {
         self.set_top(d);
         *now = Picos(t);
         result
-    }
-
-    /// The access `op` stopped at (`stop`, at time `t`) if `meet` moved its
-    /// word now: the opcode's effects done as [`Core::complete_read`] or
-    /// [`Core::complete_write`] would, and the transfer's end returned.
-    #[inline(always)]
-    fn met<R: Rendezvous>(&mut self, d: &mut Top, op: Opcode, stop: Step, t: u64, meet: &mut R) -> Option<u64> {
-        let (ports, write) = match stop {
-            Step::Port(PortRequest::Read { ports, kind: ReadKind::Data }) => (ports, None),
-            Step::Port(PortRequest::Write { ports, value }) => (ports, Some(value)),
-            _ => return None,
-        };
-        let (word, done) = meet.meet(ports, write, Picos(t))?;
-        self.pending = None;
-        match write {
-            None => self.finish_read(d, op, word.get(), true),
-            Some(_) => self.finish_write(d, op, true),
-        }
-        Some(done.0)
     }
 
     /// A taken `unext` that loops over one opcode in slot 0 touching neither
@@ -988,8 +975,13 @@ impl Core {
     /// `match` over the classes with a `match` per class dispatches twice,
     /// and an arm whose opcode always goes on to the next slot says so as a
     /// constant the site's branch folds away.
+    ///
+    /// `t` is the run's clock, set by an access whose word moves at once
+    /// (`Flow::Met`) and asked of `meet` ([`Core::load`]); the run's locals
+    /// go in by reference (this is always inlined into the run).
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn exec(&mut self, d: &mut Top, op: Opcode, slot: u8, prev: Option<Opcode>, stop: &mut Step) -> Flow {
+    fn exec<R: Rendezvous>(&mut self, d: &mut Top, op: Opcode, slot: u8, prev: Option<Opcode>, stop: &mut Step, t: &mut u64, meet: &mut R) -> Flow {
         use Opcode::*;
         match op {
             Ret => self.ret(d),
@@ -1000,12 +992,12 @@ impl Core {
             Next => self.next(d, slot),
             If => self.jump_if(d, d.t == 0, slot),
             MinusIf => self.jump_if(d, d.t & SIGN == 0, slot),
-            FetchP => return self.load(d, d.p, op, stop),
-            FetchPlus | Fetch => return self.load(d, self.a, op, stop),
-            FetchB => return self.load(d, self.b, op, stop),
-            StoreP => return self.store(d, d.p, op, stop),
-            StorePlus | Store => return self.store(d, self.a, op, stop),
-            StoreB => return self.store(d, self.b, op, stop),
+            FetchP => return self.load(d, d.p, op, stop, t, meet),
+            FetchPlus | Fetch => return self.load(d, self.a, op, stop, t, meet),
+            FetchB => return self.load(d, self.b, op, stop, t, meet),
+            StoreP => return self.store(d, d.p, op, stop, t, meet),
+            StorePlus | Store => return self.store(d, self.a, op, stop, t, meet),
+            StoreB => return self.store(d, self.b, op, stop, t, meet),
             MulStep => {
                 let done = self.check_carry(op, slot, prev).map(|()| self.mul_step(d));
                 return next_or_stop(done, stop);
@@ -1111,16 +1103,33 @@ impl Core {
         }
     }
 
-    /// A read opcode `op` (`@p`, `@+`, `@`, `@b`) from `addr`.
+    /// A read opcode `op` (`@p`, `@+`, `@`, `@b`) from `addr`, at time `t`:
+    /// on ports, `meet` asked first whether the word moves now (`Met`, `t`
+    /// set to the transfer's end).
     #[inline(always)]
-    fn load(&mut self, d: &mut Top, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
+    fn load<R: Rendezvous>(&mut self, d: &mut Top, addr: u32, op: Opcode, stop: &mut Step, t: &mut u64, meet: &mut R) -> Flow {
+        if let Region::Ports(ports) = Region::of(addr) {
+            if let Some((word, done)) = meet.meet(ports, None, Picos(*t)) {
+                self.finish_read(d, op, word.get(), true);
+                *t = done.0;
+                return Flow::Met;
+            }
+        }
         let done = self.read_at(addr, op).map(|v| self.finish_read(d, op, v, false));
         next_or_stop(done, stop)
     }
 
-    /// A write opcode `op` (`!p`, `!+`, `!`, `!b`) to `addr`.
+    /// A write opcode `op` (`!p`, `!+`, `!`, `!b`) to `addr`, at time `t`,
+    /// `meet` asked first on ports as by [`Core::load`].
     #[inline(always)]
-    fn store(&mut self, d: &mut Top, addr: u32, op: Opcode, stop: &mut Step) -> Flow {
+    fn store<R: Rendezvous>(&mut self, d: &mut Top, addr: u32, op: Opcode, stop: &mut Step, t: &mut u64, meet: &mut R) -> Flow {
+        if let Region::Ports(ports) = Region::of(addr) {
+            if let Some((_, done)) = meet.meet(ports, Some(Word::masked(d.t)), Picos(*t)) {
+                self.finish_write(d, op, true);
+                *t = done.0;
+                return Flow::Met;
+            }
+        }
         let done = self.write_at(d.t, addr, op).map(|()| self.finish_write(d, op, false));
         next_or_stop(done, stop)
     }
