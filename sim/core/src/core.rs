@@ -654,10 +654,10 @@ impl Core {
     }
 
     /// The effects a read opcode has once its word `v` is known. Not from a
-    /// port, the address was in RAM or ROM ([`Core::read_at`]): bit 8 clear,
-    /// so the increment is [`incr_memory`], keeping P in 10 bits and A in
-    /// 18 (the I/O test and the mask of `incr` were 0.3 % of a frame's
-    /// instructions).
+    /// port or io, the address was in RAM or ROM ([`Core::read_at`]): bit 8
+    /// clear, so the increment is [`incr_memory`], which changes bits 0-6
+    /// only, so P and A keep their widths (the I/O test and the mask of
+    /// `incr` were 0.3 % of a frame's instructions).
     #[inline(always)]
     fn finish_read(&mut self, d: &mut Top, op: Opcode, v: u32, from_port: bool) {
         match op {
@@ -786,6 +786,7 @@ impl Core {
         let slot = self.slot & 3;
         let op = self.decoded[slot as usize];
         let mut stop = Step::Retired(op);
+        // With `Parks` no word moves at an access: `Flow::Met` cannot come back.
         let flow = self.exec(&mut d, op, slot, Some(self.prev), &mut stop, &mut 0, &mut Parks);
         self.set_top(d);
         match flow {
@@ -976,9 +977,10 @@ impl Core {
     /// and an arm whose opcode always goes on to the next slot says so as a
     /// constant the site's branch folds away.
     ///
-    /// `t` is the run's clock, set by an access whose word moves at once
-    /// (`Flow::Met`) and asked of `meet` ([`Core::load`]); the run's locals
-    /// go in by reference (this is always inlined into the run).
+    /// `t` is the run's clock: passed to `meet` at a data access on ports
+    /// ([`Core::load`], [`Core::store`]) and set to the transfer's end on
+    /// `Flow::Met`; the run's locals go in by reference (this is always
+    /// inlined into the run).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn exec<R: Rendezvous>(&mut self, d: &mut Top, op: Opcode, slot: u8, prev: Option<Opcode>, stop: &mut Step, t: &mut u64, meet: &mut R) -> Flow {

@@ -72,7 +72,8 @@ pub const fn incr(addr: u32) -> u32 {
 }
 
 /// [`incr`] of an address known to be in RAM or ROM (bit 8 clear): the
-/// interpreter's fetch has just told the region apart.
+/// interpreter's fetch, or its memory read or write, has just told the
+/// region apart.
 #[inline(always)]
 pub const fn incr_memory(addr: u32) -> u32 {
     (addr & !0x7F) | ((addr + 1) & 0x7F)
