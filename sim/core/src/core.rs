@@ -465,15 +465,15 @@ impl Core {
         !exempt && unsettled
     }
 
-    /// Before a `+` or `+*` in `slot`, run after `prev` (`None`: the word's
-    /// previous slot, or at slot 0 the opcode retired last): count or trap a
-    /// carry hazard.
+    /// Before a `+` or `+*` in `slot`: count or trap a carry hazard. The
+    /// opcode run before it is the word's previous slot, or at slot 0 the
+    /// opcode retired last (`prev`), looked up here, by an add alone.
     #[inline(always)]
-    fn check_carry(&mut self, op: Opcode, slot: u8, prev: Option<Opcode>) -> Result<(), Step> {
+    fn check_carry(&mut self, op: Opcode, slot: u8) -> Result<(), Step> {
         if self.hazard_check == HazardCheck::Off {
             return Ok(());
         }
-        let prev = prev.unwrap_or(if slot == 0 { self.prev } else { self.decoded[(slot as usize + 3) & 3] });
+        let prev = if slot == 0 { self.prev } else { self.decoded[(slot as usize + 3) & 3] };
         if !self.carry_hazard(op, slot, prev) {
             return Ok(());
         }
@@ -787,7 +787,7 @@ impl Core {
         let op = self.decoded[slot as usize];
         let mut stop = Step::Retired(op);
         // With `Parks` no word moves at an access: `Flow::Met` cannot come back.
-        let flow = self.exec(&mut d, op, slot, Some(self.prev), &mut stop, &mut 0, &mut Parks);
+        let flow = self.exec(&mut d, op, slot, &mut stop, &mut 0, &mut Parks);
         self.set_top(d);
         match flow {
             Flow::Next | Flow::Met => self.slot = slot + 1,
@@ -872,44 +872,47 @@ impl Core {
                 ($k:literal) => {
                     if slot == $k {
                         let op = self.decoded[$k];
-                        let flow = self.exec(&mut d, op, $k, None, &mut stop, &mut t, meet);
+                        let flow = self.exec(&mut d, op, $k, &mut stop, &mut t, meet);
                         // Codes are 0..32: the mask spares a bounds check.
                         let c = op.code() as usize & 31;
-                        if let Flow::Met = flow {
-                            // Retired at the transfer's end (`t`), at no cost
-                            // of its own; on with the next slot whatever the
-                            // time, as a new run would.
-                            counts[c] += 1;
-                            slot = $k + 1;
-                        } else {
-                            if let Flow::Stop = flow {
+                        match flow {
+                            Flow::Stop => {
                                 slot = $k;
                                 if $k > 0 {
                                     self.prev = self.decoded[($k + 3) & 3];
                                 }
                                 break 'run stop;
                             }
-                            t += self.durations_ps[c];
-                            counts[c] += 1;
-                            slot = match flow {
-                                Flow::Next => $k + 1,
-                                Flow::Restart => 0,
-                                _ => FETCH,
-                            };
-                            if t > limit.0 {
-                                self.prev = op;
-                                break 'run Step::Retired(op);
+                            // Retired at the transfer's end (`t`), at no cost
+                            // of its own; on with the next slot whatever the
+                            // time, as a new run would.
+                            Flow::Met => {
+                                counts[c] += 1;
+                                slot = $k + 1;
                             }
-                            if slot != $k + 1 {
-                                // The word ended, or a taken `unext` restarts it.
-                                self.prev = op;
-                                if $k == 1 && slot == 0 {
-                                    t = self.unext_rounds(&mut d, t, limit.0, counts);
-                                }
-                                if WORD && slot == FETCH {
+                            Flow::Next | Flow::End | Flow::Restart => {
+                                t += self.durations_ps[c];
+                                counts[c] += 1;
+                                slot = match flow {
+                                    Flow::Next => $k + 1,
+                                    Flow::Restart => 0,
+                                    _ => FETCH,
+                                };
+                                if t > limit.0 {
+                                    self.prev = op;
                                     break 'run Step::Retired(op);
                                 }
-                                continue 'run;
+                                if slot != $k + 1 {
+                                    // The word ended, or a taken `unext` restarts it.
+                                    self.prev = op;
+                                    if $k == 1 && slot == 0 {
+                                        t = self.unext_rounds(&mut d, t, limit.0, counts);
+                                    }
+                                    if WORD && slot == FETCH {
+                                        break 'run Step::Retired(op);
+                                    }
+                                    continue 'run;
+                                }
                             }
                         }
                     }
@@ -964,9 +967,7 @@ impl Core {
         t + k * round
     }
 
-    /// Run `op`, the opcode in `slot` of the current word, run after `prev`
-    /// (`None`: the word's previous slot, or at slot 0 the opcode retired
-    /// last, looked up only by an add that needs it):
+    /// Run `op`, the opcode in `slot` of the current word:
     /// what follows it ([`Flow`]), or the step to report when it parks or
     /// traps. The slot itself is the caller's to move.
     ///
@@ -981,9 +982,8 @@ impl Core {
     /// ([`Core::load`], [`Core::store`]) and set to the transfer's end on
     /// `Flow::Met`; the run's locals go in by reference (this is always
     /// inlined into the run).
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn exec<R: Rendezvous>(&mut self, d: &mut Top, op: Opcode, slot: u8, prev: Option<Opcode>, stop: &mut Step, t: &mut u64, meet: &mut R) -> Flow {
+    fn exec<R: Rendezvous>(&mut self, d: &mut Top, op: Opcode, slot: u8, stop: &mut Step, t: &mut u64, meet: &mut R) -> Flow {
         use Opcode::*;
         match op {
             Ret => self.ret(d),
@@ -1001,14 +1001,14 @@ impl Core {
             StorePlus | Store => return self.store(d, self.a, op, stop, t, meet),
             StoreB => return self.store(d, self.b, op, stop, t, meet),
             MulStep => {
-                let done = self.check_carry(op, slot, prev).map(|()| self.mul_step(d));
+                let done = self.check_carry(op, slot).map(|()| self.mul_step(d));
                 return next_or_stop(done, stop);
             }
             TwoStar => d.t = (d.t << 1) & MASK,
             TwoSlash => d.t = (d.t >> 1) | (d.t & SIGN),
             Inv => d.t = !d.t & MASK,
             Add => {
-                let done = self.check_carry(op, slot, prev).map(|()| self.add(d));
+                let done = self.check_carry(op, slot).map(|()| self.add(d));
                 return next_or_stop(done, stop);
             }
             And => self.binary(d, d.s & d.t),

@@ -601,7 +601,7 @@ impl Simulation {
         // is reached only through `meeting` and the three fields below;
         // `self.ready` and the transfer counts not at all (the loop reads
         // the interrupt flag, the limits and sets `preempted`).
-        let mut meeting = unsafe { crate::direct::Meeting::new(self, c, in_runs && self.direct) };
+        let mut meeting = unsafe { crate::direct::Meeting::new(self, c, in_runs) };
         let node = meeting.node();
         // SAFETY: `node` is node `c` (`Meeting::node`); the three fields
         // are disjoint, and `meeting` touches none of them (its docs).
